@@ -1,0 +1,27 @@
+"""The one exception hierarchy of ptinto-opt; the CLI turns any of them into one line."""
+
+from __future__ import annotations
+
+
+class PtintoError(Exception):
+    """Base class of every error ptinto-opt raises on purpose (exit code 2 in the CLI)."""
+
+
+class TerrainError(PtintoError):
+    """A terrain file or specification that cannot be used (names file, row, column)."""
+
+
+class StartError(PtintoError):
+    """A start position the robot cannot stand on in its rest pose."""
+
+
+class TrajectoryFormatError(PtintoError):
+    """A trajectory CSV that does not follow PTINTO.md section 6."""
+
+
+class NoSolutionFound(PtintoError):
+    """An optimisation problem the solver could not solve (infeasible or failed)."""
+
+
+class MovementListError(PtintoError):
+    """A movement list with an unknown command or bad arguments (names the line)."""

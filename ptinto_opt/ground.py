@@ -1,0 +1,214 @@
+"""The ground: a grid of 50 cm blocks with integer heights in cm (PTINTO.md section 3).
+
+Entry (i, j) of the grid (0-based) is the block covering x in [0.5 i, 0.5 i + 0.5) m and
+y in [0.5 j, 0.5 j + 0.5) m; outside the grid the floor is the plane Z = 0.
+
+Terrain specifications understood by :func:`load_terrain`:
+
+- ``paper``: the paper's ground (4 rows of zeros, the 6 published rows, 4 rows of zeros);
+  start above (1.0 m, 2.5 m), goal x >= 6.0 m.
+- ``flat``: the same 14 x 10 grid, all zeros, same start and goal.
+- ``random:SEED`` (optionally ``random:SEED:ROWSxCOLS``): a seeded random terrain, heights
+  0-20 cm in 5 cm steps, the first 4 rows flat (zero) as the start area.
+- any other string: a CSV file (no header, one line per block row, integer cm).
+
+A file or random terrain starts at x = 1.0 m and the middle of its width, with the goal
+1.0 m before its far end.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .errors import StartError, TerrainError
+from .geometry import PTINTO, RobotGeometry, feet_local, rest_angles
+
+BLOCK = 0.5  # [m] block side
+START_ROWS = 4  # rows of the flat start area in built-in and random terrains
+
+PAPER_ROWS = (
+    (5, 5, 0, 0, 0, 0, 0, 0, 0, 0),
+    (5, 10, 5, 0, 0, 0, 5, 5, 5, 5),
+    (10, 10, 10, 5, 5, 5, 5, 5, 5, 5),
+    (20, 20, 10, 10, 10, 10, 10, 10, 5, 5),
+    (10, 20, 20, 20, 10, 10, 10, 20, 10, 5),
+    (10, 10, 10, 10, 10, 20, 20, 20, 10, 5),
+)
+
+
+@dataclass(frozen=True)
+class Terrain:
+    """A block terrain with its default start and goal.
+
+    Attributes:
+        heights_cm: block heights [cm], integer array of shape (rows along x, cols along y).
+        name: how the user named it (``paper``, ``flat``, ``random:7`` or a path).
+        start_xy: default start of the body centre [m].
+        goal_x: default goal: the body centre's x at least this [m].
+    """
+
+    heights_cm: np.ndarray
+    name: str
+    start_xy: tuple[float, float]
+    goal_x: float
+
+    @property
+    def heights(self) -> np.ndarray:
+        """Block heights [m], shape (rows, cols)."""
+        return self.heights_cm.astype(float) * 0.01
+
+    @property
+    def size(self) -> tuple[float, float]:
+        """Extent of the grid along x and y [m]."""
+        return self.heights_cm.shape[0] * BLOCK, self.heights_cm.shape[1] * BLOCK
+
+    def height_at(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Ground height at points (x, y) [m]; 0 outside the grid."""
+        x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+        i = np.floor(x / BLOCK).astype(int)
+        j = np.floor(y / BLOCK).astype(int)
+        rows, cols = self.heights_cm.shape
+        inside = (i >= 0) & (i < rows) & (j >= 0) & (j < cols)
+        h = self.heights[np.clip(i, 0, rows - 1), np.clip(j, 0, cols - 1)]
+        return np.where(inside, h, 0.0)
+
+    def floor(self, foot_xy: np.ndarray, half_width: float = PTINTO.foot_half_width
+              ) -> np.ndarray:
+        """Floor(F): the highest ground under the four footprint corners [m].
+
+        Args:
+            foot_xy: foot centres, shape (..., 2) or (..., 3) (z ignored) [m].
+        """
+        foot_xy = np.asarray(foot_xy, dtype=float)
+        x, y = foot_xy[..., 0], foot_xy[..., 1]
+        corners = [self.height_at(x + sx * half_width, y + sy * half_width)
+                   for sx in (-1, 1) for sy in (-1, 1)]
+        return np.max(corners, axis=0)
+
+    def max_height_in(self, x0: float, x1: float, y0: float, y1: float) -> float:
+        """Highest ground over the closed rectangle [x0, x1] x [y0, y1] [m]."""
+        rows, cols = self.heights_cm.shape
+        i0, i1 = int(math.floor(x0 / BLOCK)), int(math.floor(x1 / BLOCK))
+        j0, j1 = int(math.floor(y0 / BLOCK)), int(math.floor(y1 / BLOCK))
+        best = 0.0 if (i0 < 0 or j0 < 0 or i1 >= rows or j1 >= cols) else -np.inf
+        ii0, ii1 = max(i0, 0), min(i1, rows - 1)
+        jj0, jj1 = max(j0, 0), min(j1, cols - 1)
+        if ii0 <= ii1 and jj0 <= jj1:
+            best = max(best, float(self.heights[ii0:ii1 + 1, jj0:jj1 + 1].max()))
+        return float(best)
+
+    def block_bounds(self, i: int, j: int) -> tuple[float, float, float, float, float]:
+        """(x0, x1, y0, y1, top) of block (i, j) [m]; outside the grid, top 0."""
+        rows, cols = self.heights_cm.shape
+        top = float(self.heights[i, j]) if (0 <= i < rows and 0 <= j < cols) else 0.0
+        return i * BLOCK, (i + 1) * BLOCK, j * BLOCK, (j + 1) * BLOCK, top
+
+
+def paper_terrain() -> Terrain:
+    rows = [(0,) * 10] * START_ROWS + list(PAPER_ROWS) + [(0,) * 10] * 4
+    return Terrain(np.array(rows, dtype=int), "paper", (1.0, 2.5), 6.0)
+
+
+def flat_terrain() -> Terrain:
+    return Terrain(np.zeros((14, 10), dtype=int), "flat", (1.0, 2.5), 6.0)
+
+
+def random_terrain(seed: int, rows: int = 14, cols: int = 10) -> Terrain:
+    """Heights drawn uniformly from {0, 5, 10, 15, 20} cm; the first 4 rows flat (0)."""
+    rng = np.random.default_rng(seed)
+    h = 5 * rng.integers(0, 5, size=(rows, cols))
+    h[:START_ROWS] = 0
+    return _with_default_start(h, f"random:{seed}" + ("" if (rows, cols) == (14, 10)
+                                                      else f":{rows}x{cols}"))
+
+
+def _with_default_start(h: np.ndarray, name: str) -> Terrain:
+    rows, cols = h.shape
+    return Terrain(h.astype(int), name, (1.0, cols * BLOCK / 2), rows * BLOCK - 1.0)
+
+
+def read_terrain_csv(path: str | Path) -> Terrain:
+    """Read a terrain CSV (no header, integer cm); errors name file, row and column."""
+    path = Path(path)
+    if not path.exists():
+        raise TerrainError(f"{path}: terrain file not found")
+    if path.is_dir():
+        raise TerrainError(f"{path}: is a directory, not a terrain file")
+    try:
+        text = path.read_text()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise TerrainError(f"{path}: cannot read terrain file ({exc})") from None
+    rows: list[list[int]] = []
+    for r, line in enumerate(csv.reader(text.splitlines()), start=1):
+        if not line or all(not c.strip() for c in line):
+            if r == 1 or rows:
+                raise TerrainError(f"{path}: row {r}: empty row")
+            continue
+        values = []
+        for c, cell in enumerate(line, start=1):
+            cell = cell.strip()
+            try:
+                v = int(cell)
+            except ValueError:
+                kind = "NaN" if cell.lower() in ("nan", "+nan", "-nan") else "non-integer"
+                raise TerrainError(
+                    f"{path}: row {r}, column {c}: {kind} height {cell!r} "
+                    "(heights are non-negative integers in cm)") from None
+            if v < 0:
+                raise TerrainError(f"{path}: row {r}, column {c}: negative height {v} cm")
+            values.append(v)
+        if rows and len(values) != len(rows[0]):
+            raise TerrainError(f"{path}: row {r}: {len(values)} columns, expected "
+                               f"{len(rows[0])} like row 1 (ragged rows)")
+        rows.append(values)
+    if not rows:
+        raise TerrainError(f"{path}: empty terrain file")
+    return _with_default_start(np.array(rows, dtype=int), str(path))
+
+
+def load_terrain(spec: str) -> Terrain:
+    """A terrain from a specification (see the module docstring)."""
+    if spec == "paper":
+        return paper_terrain()
+    if spec == "flat":
+        return flat_terrain()
+    if spec.startswith("random:"):
+        parts = spec.split(":")
+        try:
+            seed = int(parts[1])
+            rows, cols = (14, 10)
+            if len(parts) == 3:
+                rows, cols = (int(v) for v in parts[2].lower().split("x"))
+            if len(parts) > 3 or rows < 1 or cols < 1 or seed < 0:
+                raise ValueError
+        except ValueError:
+            raise TerrainError(f"{spec}: expected random:SEED or random:SEED:ROWSxCOLS "
+                               "with non-negative integers") from None
+        return random_terrain(seed, rows, cols)
+    return read_terrain_csv(spec)
+
+
+def rest_feet_world(start_xy: tuple[float, float], floor_z: float,
+                    geo: RobotGeometry = PTINTO) -> np.ndarray:
+    """World feet of the rest pose with the body centre above ``start_xy`` [m], (6, 3)."""
+    f = feet_local(rest_angles(geo), geo)
+    return f + np.array([start_xy[0], start_xy[1], floor_z + geo.body_height])
+
+
+def check_start(terrain: Terrain, start_xy: tuple[float, float],
+                geo: RobotGeometry = PTINTO) -> float:
+    """The floor height under the rest footprints, or StartError when they differ [m]."""
+    feet = rest_feet_world(start_xy, 0.0, geo)
+    floors = terrain.floor(feet)
+    if np.ptp(floors) > 1e-12:
+        heights = ", ".join(f"{100 * z:g}" for z in floors)
+        raise StartError(
+            f"{terrain.name}: start ({start_xy[0]:g} m, {start_xy[1]:g} m) is not flat: "
+            f"the rest footprints of legs 1-6 stand on heights {heights} cm; the robot "
+            "starts in the rest pose, so all six must be equal")
+    return float(floors[0])

@@ -1,0 +1,90 @@
+"""The outcome of a planning run (either planner) and its export to a directory."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .trajectory import Trajectory, write_csv, write_json
+
+STATUSES = ("reached", "blocked", "paces_exhausted")
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """What a planner returns.
+
+    Attributes:
+        method: ``baseline``, ``baseline_lift25`` style names or ``optimised``.
+        terrain: the terrain's name.
+        status: one of :data:`STATUSES`.
+        reason: a sentence saying why the run ended (where and why when blocked).
+        paces: paces begun.
+        trajectory: every recorded state.
+        wall_time_s: planning (compute) time [s].
+        pace_times_s: compute time of each pace [s].
+        extra: method-specific numbers for the summary (parameters, counters).
+    """
+
+    method: str
+    terrain: str
+    status: str
+    reason: str
+    paces: int
+    trajectory: Trajectory
+    wall_time_s: float
+    pace_times_s: tuple[float, ...] = ()
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def distance_m(self) -> float:
+        """Body centre x at the end minus at the start [m]."""
+        x = self.trajectory.body_pos[:, 0]
+        return float(x[-1] - x[0])
+
+    def pace_advances(self) -> np.ndarray:
+        """Body x advance of each pace [m]."""
+        t = self.trajectory
+        out = []
+        start_x = t.body_pos[0, 0]
+        for p in range(1, int(t.pace.max()) + 1):
+            idx = np.nonzero(t.pace == p)[0]
+            if len(idx) == 0:
+                out.append(0.0)
+                continue
+            end_x = t.body_pos[idx[-1], 0]
+            out.append(float(end_x - start_x))
+            start_x = end_x
+        return np.array(out)
+
+
+def summary(result: RunResult, min_margin_m: float, check_ok: bool,
+            check_problems: list[str] | None = None) -> dict:
+    """The summary.json record of a run."""
+    adv = result.pace_advances()
+    return {
+        "method": result.method,
+        "terrain": result.terrain,
+        "status": result.status,
+        "reason": result.reason,
+        "paces": result.paces,
+        "distance_m": round(result.distance_m, 6),
+        "mean_stride_m": round(float(adv.mean()), 6) if len(adv) else 0.0,
+        "best_stride_m": round(float(adv.max()), 6) if len(adv) else 0.0,
+        "min_stability_margin_m": round(float(min_margin_m), 6),
+        "wall_time_s": round(result.wall_time_s, 4),
+        "rows": len(result.trajectory),
+        "checker_ok": bool(check_ok),
+        "checker_problems": list(check_problems or []),
+        **result.extra,
+    }
+
+
+def export(result: RunResult, out_dir: str | Path, summary_record: dict) -> None:
+    """Write ``trajectory.csv`` and ``summary.json`` into ``out_dir`` (atomically)."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    write_csv(out / "trajectory.csv", result.trajectory)
+    write_json(out / "summary.json", summary_record)

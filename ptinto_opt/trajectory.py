@@ -1,0 +1,266 @@
+"""Robot states, trajectories and their CSV export (PTINTO.md section 6).
+
+A :class:`Trajectory` is the recorded sequence of states of a run, stored as numpy arrays
+(SI units); ``write_csv``/``read_csv`` convert at the boundary (angles in degrees in the
+CSV, as the column names say). Files are written atomically.
+
+``t_s`` is the nominal time: every recorded state is one increment of the step motors
+(at most 1 cm or 1 deg), and the motors are taken to make :data:`STEPS_PER_SECOND`
+increments per second, so row k is at t = k / STEPS_PER_SECOND.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .errors import TrajectoryFormatError
+from .geometry import LEG_NAMES, PTINTO, RobotGeometry, leg_points_local
+
+STEPS_PER_SECOND = 10.0  # nominal step-motor rate [1/s]
+SECTIONS = ("raise", "progress", "lower", "angles", "height", "turn")
+
+HEAD = ["pace", "section", "step", "t_s", "body_x_m", "body_y_m", "body_z_m",
+        "body_qw", "body_qx", "body_qy", "body_qz"]
+LEG_COLS = ["supp_{j}", "foot_{j}_x_m", "foot_{j}_y_m", "foot_{j}_z_m", "a1_{j}_deg",
+            "a2_{j}_deg", "a3_{j}_deg", "hip_act_{j}_m", "knee_act_{j}_m"]
+COLUMNS = HEAD + [c.format(j=leg) for leg in LEG_NAMES for c in LEG_COLS]
+
+
+@dataclass(frozen=True)
+class State:
+    """One recorded robot state.
+
+    Attributes:
+        pace: pace number, from 1.
+        section: one of :data:`SECTIONS`.
+        body_pos: body centre Ol in the world [m], (3,).
+        body_rot: B, whose columns are the local axes in world coordinates, (3, 3).
+        angles: (A1, A2, A3) per leg [rad], (6, 3).
+        feet_world: foot centres F in the world [m], (6, 3).
+        supp: whether each foot is supported, (6,) bool.
+    """
+
+    pace: int
+    section: str
+    body_pos: np.ndarray
+    body_rot: np.ndarray
+    angles: np.ndarray
+    feet_world: np.ndarray
+    supp: np.ndarray
+
+    @property
+    def feet_local(self) -> np.ndarray:
+        """Foot centres in the local frame [m], (6, 3)."""
+        return (self.feet_world - self.body_pos) @ self.body_rot
+
+
+@dataclass
+class Trajectory:
+    """States in order, as arrays with a leading axis of length N (rows)."""
+
+    pace: np.ndarray  # (N,) int
+    section: np.ndarray  # (N,) str
+    body_pos: np.ndarray  # (N, 3)
+    body_rot: np.ndarray  # (N, 3, 3)
+    angles: np.ndarray  # (N, 6, 3) [rad]
+    feet_world: np.ndarray  # (N, 6, 3)
+    supp: np.ndarray  # (N, 6) bool
+    hip_act: np.ndarray | None = field(default=None)  # (N, 6) as read from a file
+    knee_act: np.ndarray | None = field(default=None)
+
+    @classmethod
+    def from_states(cls, states: list[State]) -> Trajectory:
+        return cls(
+            pace=np.array([s.pace for s in states], dtype=int),
+            section=np.array([s.section for s in states], dtype=object),
+            body_pos=np.array([s.body_pos for s in states], dtype=float).reshape(-1, 3),
+            body_rot=np.array([s.body_rot for s in states], dtype=float).reshape(-1, 3, 3),
+            angles=np.array([s.angles for s in states], dtype=float).reshape(-1, 6, 3),
+            feet_world=np.array([s.feet_world for s in states], dtype=float).reshape(-1, 6, 3),
+            supp=np.array([s.supp for s in states], dtype=bool).reshape(-1, 6),
+        )
+
+    def __len__(self) -> int:
+        return len(self.pace)
+
+    def state(self, k: int) -> State:
+        return State(int(self.pace[k]), str(self.section[k]), self.body_pos[k],
+                     self.body_rot[k], self.angles[k], self.feet_world[k], self.supp[k])
+
+    def slice(self, start: int, stop: int | None = None) -> Trajectory:
+        sl = slice(start, stop)
+        return Trajectory(self.pace[sl], self.section[sl], self.body_pos[sl],
+                          self.body_rot[sl], self.angles[sl], self.feet_world[sl],
+                          self.supp[sl],
+                          None if self.hip_act is None else self.hip_act[sl],
+                          None if self.knee_act is None else self.knee_act[sl])
+
+    @staticmethod
+    def concatenate(parts: list[Trajectory]) -> Trajectory:
+        def cat(name: str) -> np.ndarray:
+            return np.concatenate([getattr(p, name) for p in parts])
+
+        return Trajectory(cat("pace"), cat("section"), cat("body_pos"), cat("body_rot"),
+                          cat("angles"), cat("feet_world"), cat("supp"))
+
+    @property
+    def feet_local(self) -> np.ndarray:
+        """Foot centres in the local frame [m], (N, 6, 3)."""
+        return np.einsum("nji,nki->njk", self.feet_world - self.body_pos[:, None, :],
+                         self.body_rot.transpose(0, 2, 1))
+
+    def actuators(self, geo: RobotGeometry = PTINTO) -> tuple[np.ndarray, np.ndarray]:
+        """Hip (V2-K) and knee (S-T) actuator lengths from the angles [m], (N, 6) each."""
+        pts = leg_points_local(self.angles, geo)
+        return pts.hip_actuator, pts.knee_actuator
+
+
+# --- rotations -------------------------------------------------------------------------
+
+def quat_from_rot(rot: np.ndarray) -> np.ndarray:
+    """Unit quaternions (w, x, y, z) with w >= 0 from rotation matrices, (..., 4)."""
+    rot = np.asarray(rot, dtype=float)
+    m = rot.reshape(-1, 3, 3)
+    out = np.empty((len(m), 4))
+    for k, r in enumerate(m):
+        tr = np.trace(r)
+        if tr > 0:
+            s = 2.0 * np.sqrt(tr + 1.0)
+            q = [0.25 * s, (r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s,
+                 (r[1, 0] - r[0, 1]) / s]
+        else:
+            i = int(np.argmax(np.diag(r)))
+            j, kk = (i + 1) % 3, (i + 2) % 3
+            s = 2.0 * np.sqrt(1.0 + r[i, i] - r[j, j] - r[kk, kk])
+            q = [0.0] * 4
+            q[0] = (r[kk, j] - r[j, kk]) / s
+            q[1 + i] = 0.25 * s
+            q[1 + j] = (r[j, i] + r[i, j]) / s
+            q[1 + kk] = (r[kk, i] + r[i, kk]) / s
+        q = np.array(q)
+        q /= np.linalg.norm(q)
+        out[k] = q if q[0] >= 0 else -q
+    return out.reshape(rot.shape[:-2] + (4,))
+
+
+def rot_from_quat(q: np.ndarray) -> np.ndarray:
+    """Rotation matrices from quaternions (w, x, y, z), (..., 3, 3); normalises q."""
+    q = np.asarray(q, dtype=float)
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    r = np.stack([
+        1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
+        2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
+        2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y),
+    ], axis=-1)
+    return r.reshape(q.shape[:-1] + (3, 3))
+
+
+def rotation_angle(r: np.ndarray) -> np.ndarray:
+    """Angle of rotation matrices [rad], (...,)."""
+    tr = np.trace(np.asarray(r), axis1=-2, axis2=-1)
+    return np.arccos(np.clip((tr - 1.0) / 2.0, -1.0, 1.0))
+
+
+def axis_angle_rot(axis: np.ndarray, angle: float) -> np.ndarray:
+    """Rodrigues: the rotation by ``angle`` [rad] about the unit ``axis``."""
+    k = np.asarray(axis, dtype=float)
+    kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + np.sin(angle) * kx + (1 - np.cos(angle)) * kx @ kx
+
+
+# --- files -----------------------------------------------------------------------------
+
+def atomic_write_text(path: str | Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file and a rename."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", newline="") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def write_json(path: str | Path, data: dict) -> None:
+    atomic_write_text(path, json.dumps(data, indent=2, sort_keys=False) + "\n")
+
+
+def trajectory_csv_text(traj: Trajectory, geo: RobotGeometry = PTINTO) -> str:
+    """The trajectory in the CSV schema of PTINTO.md section 6."""
+    n = len(traj)
+    quat = quat_from_rot(traj.body_rot)
+    hip, knee = traj.actuators(geo)
+    deg = np.degrees(traj.angles)
+    lines = [",".join(COLUMNS)]
+    for k in range(n):
+        row = [str(int(traj.pace[k])), str(traj.section[k]), str(k),
+               f"{k / STEPS_PER_SECOND:.6g}"]
+        row += [f"{v:.10f}" for v in traj.body_pos[k]]
+        row += [f"{v:.12f}" for v in quat[k]]
+        for j in range(6):
+            row.append("1" if traj.supp[k, j] else "0")
+            row += [f"{v:.10f}" for v in traj.feet_world[k, j]]
+            row += [f"{v:.10f}" for v in deg[k, j]]
+            row += [f"{hip[k, j]:.10f}", f"{knee[k, j]:.10f}"]
+        lines.append(",".join(row))
+    return "\n".join(lines) + "\n"
+
+
+def write_csv(path: str | Path, traj: Trajectory, geo: RobotGeometry = PTINTO) -> None:
+    atomic_write_text(path, trajectory_csv_text(traj, geo))
+
+
+def read_csv(path: str | Path) -> Trajectory:
+    """Read a trajectory CSV; a missing file or a wrong header raises TrajectoryFormatError."""
+    path = Path(path)
+    if not path.is_file():
+        raise TrajectoryFormatError(f"{path}: trajectory file not found")
+    lines = path.read_text().splitlines()
+    if not lines:
+        raise TrajectoryFormatError(f"{path}: empty trajectory file")
+    header = [h.strip() for h in lines[0].split(",")]
+    if header != COLUMNS:
+        raise TrajectoryFormatError(f"{path}: line 1: header does not follow PTINTO.md "
+                                    "section 6")
+    rows = [ln.split(",") for ln in lines[1:] if ln.strip()]
+    if not rows:
+        raise TrajectoryFormatError(f"{path}: no states after the header")
+    for r, row in enumerate(rows, start=2):
+        if len(row) != len(COLUMNS):
+            raise TrajectoryFormatError(f"{path}: line {r}: {len(row)} fields, expected "
+                                        f"{len(COLUMNS)}")
+        if row[1] not in SECTIONS:
+            raise TrajectoryFormatError(f"{path}: line {r}: unknown section {row[1]!r}")
+    try:
+        num = np.array([[float(v) for i, v in enumerate(row) if i != 1] for row in rows])
+    except ValueError as exc:
+        raise TrajectoryFormatError(f"{path}: non-numeric field ({exc})") from None
+    # num drops the section column: pace, step, t, body(3), quat(4), then 6 x 9.
+    legs = num[:, 10:].reshape(-1, 6, 9)
+    return Trajectory(
+        pace=num[:, 0].astype(int),
+        section=np.array([row[1] for row in rows], dtype=object),
+        body_pos=num[:, 3:6],
+        body_rot=rot_from_quat(num[:, 6:10]),
+        angles=np.radians(legs[:, :, 4:7]),
+        feet_world=legs[:, :, 1:4],
+        supp=legs[:, :, 0] > 0.5,
+        hip_act=legs[:, :, 7],
+        knee_act=legs[:, :, 8],
+    )
+
+
+def read_quaternions(path: str | Path) -> np.ndarray:
+    """The raw (w, x, y, z) columns of a trajectory CSV, unnormalised, (N, 4)."""
+    lines = Path(path).read_text().splitlines()[1:]
+    return np.array([[float(v) for v in ln.split(",")[7:11]] for ln in lines if ln.strip()])

@@ -88,3 +88,26 @@ def export(result: RunResult, out_dir: str | Path, summary_record: dict) -> None
     out.mkdir(parents=True, exist_ok=True)
     write_csv(out / "trajectory.csv", result.trajectory)
     write_json(out / "summary.json", summary_record)
+
+
+def certify_and_export(result: RunResult, terrain, out_dir: str | Path) -> dict:
+    """Check ``result`` with the invariant checker, then export it.
+
+    A trajectory that passes is written as ``trajectory.csv``; one that fails is never
+    exported as a success: its summary says ``status: check_failed`` with the broken
+    invariants, and the states go to ``trajectory_rejected.csv`` for inspection.
+    """
+    from .checker import check_trajectory
+
+    report = check_trajectory(result.trajectory, terrain)
+    record = summary(result, report.min_margin_m, report.ok, report.problems)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    if report.ok:
+        export(result, out, record)
+    else:
+        record["planner_status"] = record["status"]
+        record["status"] = "check_failed"
+        write_csv(out / "trajectory_rejected.csv", result.trajectory)
+        write_json(out / "summary.json", record)
+    return record

@@ -109,6 +109,32 @@ class Terrain:
         return i * BLOCK, (i + 1) * BLOCK, j * BLOCK, (j + 1) * BLOCK, top
 
 
+def flat_top(terrain: Terrain, i: int, j: int) -> tuple[float, float, float, float, float]:
+    """(x0, x1, y0, y1, top) [m] of the flat rectangle of equal-height blocks around (i, j).
+
+    Adjacent blocks of the same height form one flat top (their shared side is no edge a
+    foot can slip off), so a landing keeps its margin from real edges only. The run is
+    grown along x in column j, then along y while the whole x-run keeps that height;
+    blocks outside the grid are the floor Z = 0.
+    """
+    def h(a: int, b: int) -> float:
+        return terrain.block_bounds(a, b)[4]
+
+    top = h(i, j)
+    rows, cols = terrain.heights_cm.shape
+    lo_i, hi_i = i, i
+    while lo_i - 1 >= -1 and h(lo_i - 1, j) == top:
+        lo_i -= 1
+    while hi_i + 1 <= rows and h(hi_i + 1, j) == top:
+        hi_i += 1
+    lo_j, hi_j = j, j
+    while lo_j - 1 >= -1 and all(h(a, lo_j - 1) == top for a in range(lo_i, hi_i + 1)):
+        lo_j -= 1
+    while hi_j + 1 <= cols and all(h(a, hi_j + 1) == top for a in range(lo_i, hi_i + 1)):
+        hi_j += 1
+    return lo_i * BLOCK, (hi_i + 1) * BLOCK, lo_j * BLOCK, (hi_j + 1) * BLOCK, top
+
+
 def paper_terrain() -> Terrain:
     rows = [(0,) * 10] * START_ROWS + list(PAPER_ROWS) + [(0,) * 10] * 4
     return Terrain(np.array(rows, dtype=int), "paper", (1.0, 2.5), 6.0)

@@ -1,0 +1,146 @@
+"""A small declarative NLP: named variables, parameters and constraint groups.
+
+Problems are declared once (symbolically, with CasADi SX) and built into one Ipopt
+``nlpsol``; every numeric datum that changes between solves (parameters, variable and
+constraint bounds, the initial guess) is passed at solve time, so a pace's problem is
+built once per run and re-solved warm-started. ``build`` returns an unsolved
+:class:`Problem`; :meth:`Problem.solve` returns a :class:`Solution` or raises
+:class:`~ptinto_opt.errors.NoSolutionFound`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from ..errors import NoSolutionFound
+
+
+@dataclass
+class _Group:
+    name: str
+    start: int
+    size: int
+
+
+@dataclass
+class NLPBuilder:
+    """Collects variables, parameters, constraints and the objective."""
+
+    _x: list = field(default_factory=list)
+    _p: list = field(default_factory=list)
+    _g: list = field(default_factory=list)
+    x_groups: dict = field(default_factory=dict)
+    p_groups: dict = field(default_factory=dict)
+    g_groups: dict = field(default_factory=dict)
+    _nx: int = 0
+    _np: int = 0
+    _ng: int = 0
+    objective: ca.SX = field(default_factory=lambda: ca.SX(0))
+
+    def variable(self, name: str, n: int) -> ca.SX:
+        v = ca.SX.sym(name, n)
+        self._x.append(v)
+        self.x_groups[name] = _Group(name, self._nx, n)
+        self._nx += n
+        return v
+
+    def parameter(self, name: str, n: int) -> ca.SX:
+        v = ca.SX.sym(name, n)
+        self._p.append(v)
+        self.p_groups[name] = _Group(name, self._np, n)
+        self._np += n
+        return v
+
+    def constrain(self, name: str, expr: ca.SX) -> None:
+        """Add a constraint group ``lb <= expr <= ub``; the bounds are set per solve."""
+        expr = ca.vec(expr)
+        if name in self.g_groups:
+            raise ValueError(f"constraint group {name!r} declared twice")
+        self._g.append(expr)
+        self.g_groups[name] = _Group(name, self._ng, expr.numel())
+        self._ng += expr.numel()
+
+    def minimize(self, expr: ca.SX) -> None:
+        self.objective = self.objective + expr
+
+    def build(self, max_iter: int = 300, tol: float = 1e-7) -> Problem:
+        nlp = {"x": ca.vertcat(*self._x), "p": ca.vertcat(*self._p),
+               "f": self.objective, "g": ca.vertcat(*self._g)}
+        opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
+                "ipopt.max_iter": max_iter, "ipopt.tol": tol,
+                "ipopt.constr_viol_tol": 1e-8, "ipopt.warm_start_init_point": "yes",
+                "ipopt.mu_init": 1e-2, "error_on_fail": False}
+        solver = ca.nlpsol("pace", "ipopt", nlp, opts)
+        return Problem(solver, dict(self.x_groups), dict(self.p_groups),
+                       dict(self.g_groups), self._nx, self._np, self._ng)
+
+
+@dataclass
+class Solution:
+    values: dict[str, np.ndarray]
+    x: np.ndarray
+    objective: float
+    iterations: int
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.values[name]
+
+
+@dataclass
+class Problem:
+    """A built, unsolved NLP with named slices; bounds default to unbounded."""
+
+    solver: ca.Function
+    x_groups: dict
+    p_groups: dict
+    g_groups: dict
+    nx: int
+    np_: int
+    ng: int
+
+    def __post_init__(self) -> None:
+        self.lbx = np.full(self.nx, -np.inf)
+        self.ubx = np.full(self.nx, np.inf)
+        self.lbg = np.full(self.ng, -np.inf)
+        self.ubg = np.full(self.ng, np.inf)
+        self.p = np.zeros(self.np_)
+        self.x0 = np.zeros(self.nx)
+
+    def _slice(self, groups: dict, name: str) -> slice:
+        g = groups[name]
+        return slice(g.start, g.start + g.size)
+
+    def set_param(self, name: str, value) -> None:
+        self.p[self._slice(self.p_groups, name)] = np.ravel(value)
+
+    def set_bounds(self, name: str, lb=-np.inf, ub=np.inf) -> None:
+        sl = self._slice(self.x_groups, name)
+        self.lbx[sl], self.ubx[sl] = np.ravel(lb) if np.ndim(lb) else lb, \
+            np.ravel(ub) if np.ndim(ub) else ub
+
+    def set_initial(self, name: str, value) -> None:
+        self.x0[self._slice(self.x_groups, name)] = np.ravel(value)
+
+    def bound_constraint(self, name: str, lb=-np.inf, ub=np.inf) -> None:
+        sl = self._slice(self.g_groups, name)
+        self.lbg[sl] = np.ravel(lb) if np.ndim(lb) else lb
+        self.ubg[sl] = np.ravel(ub) if np.ndim(ub) else ub
+
+    def solve(self, feas_tol: float = 1e-6) -> Solution:
+        """Solve from ``x0``; raise NoSolutionFound unless the result is feasible."""
+        x0 = np.clip(self.x0, self.lbx, self.ubx)
+        res = self.solver(x0=x0, p=self.p, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg,
+                          ubg=self.ubg)
+        stats = self.solver.stats()
+        x = np.array(res["x"]).ravel()
+        g = np.array(res["g"]).ravel()
+        viol = max(0.0, float(np.max(np.concatenate([self.lbg - g, g - self.ubg,
+                                                     [0.0]]))))
+        if not np.all(np.isfinite(x)) or viol > feas_tol:
+            raise NoSolutionFound(f"{stats.get('return_status', 'failed')} "
+                                  f"(constraint violation {viol:.2e})")
+        values = {n: x[self._slice(self.x_groups, n)] for n in self.x_groups}
+        return Solution(values, x, float(res["f"]), int(stats.get("iter_count", -1)))

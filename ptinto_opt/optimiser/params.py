@@ -1,0 +1,60 @@
+"""The optimiser's parameters: one documented record."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class PlannerParams:
+    """Every tunable number of the optimising planner (SI units).
+
+    Constraints:
+        angle_margin: safety margin kept from every Table I limit at the knots [rad].
+        stability_margin: static stability margin the CoM keeps inside the support
+            polygon through every section [m] (PTINTO: 5 cm).
+        knot_stability_extra: extra margin demanded at the knots, so that the dense
+            path between knots keeps ``stability_margin`` [m].
+        landing_edge_margin: distance kept between a landing footprint and its block's
+            edges [m] (default 3 cm).
+        clearance: height the swing foot keeps above the highest block its footprint
+            sweeps over [m].
+        min_lift: least lift of a swing foot above its lift-off block [m].
+        look_lift: lift assumed for the next pace's swing feet in the look-ahead [m].
+        samples: path samples per linear segment (raise, progress, lower, look-ahead)
+            at which the constraints are imposed (the knot at the end included).
+        max_reach_x: farthest a swing foot may land ahead of its lift-off point [m].
+
+    Objective weights (minimised: -progress + ...):
+        w_progress: weight of the body's advance over the pace [1/m].
+        w_lookahead: weight of the next pace's possible advance [1/m].
+        w_mid: weight of the squared distance of the end angles from mid-range,
+            normalised by the half-range.
+        w_travel: weight of the squared body and swing-foot travel [1/m^2].
+        w_lateral: weight of the body's squared drift from its start y [1/m^2].
+
+    Run:
+        max_paces: paces before the run ends as ``paces_exhausted``.
+        retries: attempts to certify a pace, each with a larger angle margin.
+        max_candidates: landing candidate sets tried per pace.
+        ipopt_max_iter: iteration cap of one solve.
+    """
+
+    angle_margin: float = 0.003  # ~0.17 deg
+    stability_margin: float = 0.05
+    knot_stability_extra: float = 0.005
+    landing_edge_margin: float = 0.03
+    clearance: float = 0.01
+    min_lift: float = 0.02
+    look_lift: float = 0.02
+    samples: int = 4
+    max_reach_x: float = 1.5
+    w_progress: float = 1.0
+    w_lookahead: float = 1.0
+    w_mid: float = 0.002
+    w_travel: float = 0.01
+    w_lateral: float = 1.0
+    max_paces: int = 40
+    retries: int = 3
+    max_candidates: int = 6
+    ipopt_max_iter: int = 300

@@ -1,0 +1,303 @@
+"""The pace planner: pace after pace from the start to the goal, certified.
+
+For each pace the swing tripod alternates ({1,3,5} first, like the baseline). The pace's
+NLP (:mod:`ptinto_opt.optimiser.formulation`) is first solved with free landings (a
+flat guess at the lift-off height) to find where each swing foot wants to go; the block
+under each such point, then blocks further back, are the landing candidates, each solved
+exactly (landing box on the block top, clearance over the exact swept blocks). The first
+candidate whose dense re-sampling passes the invariant checker is taken; a failed check
+is retried with larger angle margins. A pace that cannot be planned or certified ends the
+run as ``blocked`` with the reason; nothing here raises for a blocked terrain.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ..checker import STEP, check_trajectory
+from ..errors import NoSolutionFound
+from ..geometry import PTINTO, TRIPODS, rest_angles
+from ..ground import BLOCK, Terrain, check_start, flat_top, rest_feet_world
+from ..run import RunResult
+from ..trajectory import State, Trajectory
+from .densify import Knot, linear_segment, turn_segment
+from .formulation import PaceProblem, build_pace_problems
+from .nlp import Solution
+from .params import PlannerParams
+from .sections import set_limits
+
+_PROBLEMS: dict[PlannerParams, dict] = {}
+
+
+def pace_problems(params: PlannerParams) -> dict[tuple[int, ...], PaceProblem]:
+    """The two pace problems (one per swing tripod), built once per process and params."""
+    key = replace(params, max_paces=0, retries=0, max_candidates=0)
+    if key not in _PROBLEMS:
+        _PROBLEMS[key] = build_pace_problems(params)
+    return _PROBLEMS[key]
+
+
+@dataclass(frozen=True)
+class Landing:
+    """A landing candidate of one swing foot: its block and the box its centre may use."""
+
+    block: tuple[int, int]
+    box: tuple[float, float, float, float]  # x0, x1, y0, y1 [m]
+    top: float  # [m]
+    min_lift_z: float  # least world height of the swing foot over the sweep [m]
+
+
+@dataclass(frozen=True)
+class PacePlan:
+    states: list[State]
+    end: Knot
+    solution: Solution
+    advance: float
+    solves: int
+
+
+class PacePlanner:
+    """Plans one pace at a time on a terrain (keeps warm starts between paces)."""
+
+    def __init__(self, terrain: Terrain, params: PlannerParams = PlannerParams()):
+        self.terrain = terrain
+        self.params = params
+        self.problems = pace_problems(params)
+        self.warm: dict[tuple[int, ...], np.ndarray] = {}
+        self.solves = 0
+
+    # -- candidates ------------------------------------------------------------------
+    def landing(self, foot: np.ndarray, block: tuple[int, int]) -> Landing:
+        p, hw = self.params, PTINTO.foot_half_width
+        x0, x1, y0, y1, top = flat_top(self.terrain, *block)
+        m = p.landing_edge_margin + hw
+        box = (x0 + m, x1 - m, y0 + m, y1 - m)
+        sweep = self.terrain.max_height_in(min(foot[0], box[0]) - hw, box[1] + hw,
+                                           min(foot[1], box[2]) - hw,
+                                           max(foot[1], box[3]) + hw)
+        return Landing(block, box, top, max(foot[2] + p.min_lift, sweep + p.clearance))
+
+    def free_landing(self, foot: np.ndarray) -> Landing:
+        p, hw = self.params, PTINTO.foot_half_width
+        box = (foot[0] - 0.1, foot[0] + p.max_reach_x, foot[1] - 0.1, foot[1] + 0.1)
+        sweep = self.terrain.max_height_in(box[0] - hw, box[1] + hw, box[2] - hw, box[3] + hw)
+        return Landing((-1, -1), box, float(foot[2]),
+                       max(foot[2] + p.min_lift, sweep + p.clearance))
+
+    def candidates(self, feet: np.ndarray, swing: tuple[int, ...], free: np.ndarray
+                   ) -> list[list[Landing]]:
+        """Candidate landing sets, most forward first: the blocks under the free optimum,
+        then each foot one block back, then all feet k blocks back."""
+        base = []
+        for i, j in enumerate(swing):
+            bx = int(math.floor(free[2 * i] / BLOCK))
+            by = int(math.floor(free[2 * i + 1] / BLOCK))
+            base.append((bx, by))
+        lift_blocks = [int(math.floor(feet[j, 0] / BLOCK)) for j in swing]
+        sets: list[list[tuple[int, int]]] = [base]
+        for i in range(3):
+            alt = list(base)
+            alt[i] = (base[i][0] - 1, base[i][1])
+            sets.append(alt)
+        for k in range(1, 4):
+            sets.append([(b[0] - k, b[1]) for b in base])
+        out, seen = [], set()
+        for s in sets:
+            s = [(max(b[0], lb), b[1]) for b, lb in zip(s, lift_blocks, strict=True)]
+            cand = [self.landing(feet[j], b) for b, j in zip(s, swing, strict=True)]
+            key = tuple(ld.box for ld in cand)
+            if key not in seen:  # blocks of one flat top give the same candidate
+                seen.add(key)
+                out.append(cand)
+        return out[: self.params.max_candidates]
+
+    # -- one solve -------------------------------------------------------------------
+    def solve(self, pp: PaceProblem, start: Knot, landings: list[Landing],
+              angle_margin: float) -> Solution:
+        prob, p = pp.problem, self.params
+        prob.set_param("start/body", start.body)
+        prob.set_param("start/roll_pitch", [start.roll, start.pitch])
+        prob.set_param("start/feet", start.feet)  # (6, 3) row-major = leg-major columns
+        prob.set_param("land/top", [ld.top for ld in landings])
+        lo = np.array([[ld.box[0], ld.box[2]] for ld in landings]).ravel()
+        hi = np.array([[ld.box[1], ld.box[3]] for ld in landings]).ravel()
+        prob.set_bounds("progress/landing_xy", lo, hi)
+        prob.set_bounds("raise/lift_z", [ld.min_lift_z for ld in landings],
+                        [ld.min_lift_z + 0.6 for ld in landings])
+        set_limits(prob, pp.ctx, angle_margin, p.stability_margin + p.knot_stability_extra)
+        if pp.swing in self.warm:
+            prob.x0 = self.warm[pp.swing].copy()
+            self._shift_warm(prob, start)
+        else:
+            self._initial_guess(prob, start, landings, pp.swing)
+        prob.set_initial("progress/landing_xy", np.clip(prob.x0[_sl(prob, "progress/landing_xy")],
+                                                         lo, hi))
+        self.solves += 1
+        return prob.solve()
+
+    def _initial_guess(self, prob, start: Knot, landings, swing) -> None:
+        b = start.body
+        lift = [ld.min_lift_z + 0.02 for ld in landings]
+        land = [[0.5 * (ld.box[0] + ld.box[1]), 0.5 * (ld.box[2] + ld.box[3])]
+                for ld in landings]
+        land = [[min(max(start.feet[j, 0] + 0.3, ld.box[0]), ld.box[1]),
+                 min(max(start.feet[j, 1], ld.box[2]), ld.box[3])]
+                for ld, j in zip(landings, swing, strict=True)]
+        prob.set_initial("raise/body", b)
+        prob.set_initial("raise/lift_z", lift)
+        prob.set_initial("progress/body", b + [0.15, 0, 0])
+        prob.set_initial("progress/landing_xy", land)
+        prob.set_initial("lower/body", b + [0.15, 0, 0])
+        prob.set_initial("angles/roll_pitch", [start.roll, start.pitch])
+        prob.set_initial("height/dz", 0.0)
+        prob.set_initial("look/body", b + [0.15, 0, 0])
+        prob.set_initial("look/advance", 0.15)
+
+    def _shift_warm(self, prob, start: Knot) -> None:
+        """Move the previous same-tripod solution's body positions to the new start."""
+        body_prev = prob.x0[_sl(prob, "lower/body")]  # roughly where that pace ended
+        shift = start.body - body_prev
+        for name in ("raise/body", "progress/body", "lower/body", "look/body"):
+            sl = _sl(prob, name)
+            prob.x0[sl] = prob.x0[sl] + shift
+        sl = _sl(prob, "progress/landing_xy")
+        prob.x0[sl] = prob.x0[sl] + np.tile(shift[:2], 3)
+
+    # -- a pace ----------------------------------------------------------------------
+    def plan_pace(self, pace: int, start: Knot, start_state: State) -> PacePlan:
+        swing = TRIPODS[(pace - 1) % 2]
+        pp = self.problems[swing]
+        solves0 = self.solves
+        failures: list[str] = []
+        try:
+            free = self.solve(pp, start, [self.free_landing(start.feet[j]) for j in swing],
+                              self.params.angle_margin)
+            free_xy = free["progress/landing_xy"]
+            self.warm[swing] = free.x.copy()
+        except NoSolutionFound as exc:
+            failures.append(f"free landing: {exc}")
+            free_xy = np.array([[start.feet[j, 0] + 0.3, start.feet[j, 1]]
+                                for j in swing]).ravel()
+        for landings in self.candidates(start.feet, swing, free_xy):
+            margin = self.params.angle_margin
+            for _ in range(self.params.retries):
+                try:
+                    sol = self.solve(pp, start, landings, margin)
+                except NoSolutionFound as exc:
+                    failures.append(f"blocks {[ld.block for ld in landings]}: {exc}")
+                    break
+                states, end = self.densify(pace, pp, start, sol, landings)
+                report = check_trajectory(Trajectory.from_states([start_state] + states),
+                                          self.terrain, check_start=False)
+                if report.ok and report.min_margin_m >= self.params.stability_margin - 1e-9:
+                    self.warm[swing] = sol.x.copy()
+                    return PacePlan(states, end, sol, float(end.body[0] - start.body[0]),
+                                    self.solves - solves0)
+                failures.append(f"blocks {[ld.block for ld in landings]} failed the dense "
+                                f"check: {'; '.join(report.problems) or 'margin'}")
+                margin *= 3.0
+        legs = ", ".join(str(j + 1) for j in swing)
+        raise NoSolutionFound(f"no landing for swing legs {legs} could be planned and "
+                              f"certified ({len(failures)} attempts; last: "
+                              f"{failures[-1] if failures else 'none'})")
+
+    def densify(self, pace: int, pp: PaceProblem, start: Knot, sol: Solution,
+                landings: list[Landing]) -> tuple[list[State], Knot]:
+        swing, stance = pp.swing, pp.stance
+        feet = start.feet.copy()
+        lift = sol["raise/lift_z"]
+        land = sol["progress/landing_xy"].reshape(3, 2)
+        k1f = feet.copy()
+        for i, j in enumerate(swing):
+            k1f[j, 2] = lift[i]
+        k1 = Knot(sol["raise/body"], start.roll, start.pitch, k1f)
+        k2f = k1f.copy()
+        for i, j in enumerate(swing):
+            k2f[j, :2] = land[i]
+        k2 = Knot(sol["progress/body"], start.roll, start.pitch, k2f)
+        k3f = k2f.copy()
+        for i, j in enumerate(swing):
+            k3f[j, 2] = landings[i].top
+        k3 = Knot(sol["lower/body"], start.roll, start.pitch, k3f)
+        rp = sol["angles/roll_pitch"]
+        k4 = Knot(k3.body, float(rp[0]), float(rp[1]), k3f)
+        k5 = Knot(k3.body + float(sol["height/dz"][0]) * k4.rot[:, 2], k4.roll, k4.pitch, k3f)
+        s_swing = np.ones(6, dtype=bool)
+        s_swing[list(swing)] = False
+        all_down = np.ones(6, dtype=bool)
+        states = (linear_segment(pace, "raise", start, k1, s_swing)
+                  + linear_segment(pace, "progress", k1, k2, s_swing)
+                  + linear_segment(pace, "lower", k2, k3, s_swing, all_down)
+                  + turn_segment(pace, k3, k4)
+                  + linear_segment(pace, "height", k4, k5, all_down))
+        del stance
+        return states, k5
+
+
+def _sl(prob, name: str) -> slice:
+    g = prob.x_groups[name]
+    return slice(g.start, g.start + g.size)
+
+
+def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
+         goal_x: float | None = None, max_paces: int | None = None,
+         params: PlannerParams = PlannerParams(),
+         progress: Callable[[int], None] | None = None) -> RunResult:
+    """Plan from the start to the goal; never raises for a blocked terrain.
+
+    Returns a :class:`RunResult` with ``method: optimised`` whose trajectory is certified
+    pace by pace by the invariant checker.
+    """
+    t0 = time.perf_counter()
+    start_xy = terrain.start_xy if start_xy is None else start_xy
+    goal_x = terrain.goal_x if goal_x is None else goal_x
+    max_paces = params.max_paces if max_paces is None else max_paces
+    floor_z = check_start(terrain, start_xy)
+    feet = rest_feet_world(start_xy, floor_z)
+    body = np.array([start_xy[0], start_xy[1], floor_z + PTINTO.body_height])
+    first = State(1, "raise", body, np.eye(3), rest_angles(), feet, np.ones(6, dtype=bool))
+    states = [first]
+    knot = Knot(body, 0.0, 0.0, feet)
+    planner = PacePlanner(terrain, params)
+    build_time = time.perf_counter() - t0
+    status, reason = "paces_exhausted", f"the goal x >= {goal_x:g} m was not reached in " \
+        f"{max_paces} paces"
+    pace_times: list[float] = []
+    short = 0
+    paces = 0
+    for pace in range(1, max_paces + 1):
+        paces = pace
+        if progress:
+            progress(pace)
+        tp = time.perf_counter()
+        try:
+            result = planner.plan_pace(pace, knot, states[-1])
+        except NoSolutionFound as exc:
+            pace_times.append(time.perf_counter() - tp)
+            status = "blocked"
+            reason = (f"pace {pace} at body x = {knot.body[0]:.3f} m: {exc}")
+            break
+        pace_times.append(time.perf_counter() - tp)
+        states.extend(result.states)
+        knot = result.end
+        if knot.body[0] >= goal_x:
+            status, reason = "reached", f"body centre x = {knot.body[0]:.3f} m >= goal " \
+                f"{goal_x:g} m after {pace} paces"
+            break
+        short = short + 1 if result.advance < STEP else 0
+        if short >= 2:
+            status = "blocked"
+            reason = (f"pace {pace} at body x = {knot.body[0]:.3f} m: two consecutive paces "
+                      "advanced less than one Step")
+            break
+    traj = Trajectory.from_states(states)
+    return RunResult("optimised", terrain.name, status, reason, paces, traj,
+                     time.perf_counter() - t0, tuple(pace_times),
+                     {"solves": planner.solves, "build_time_s": round(build_time, 3),
+                      "median_pace_time_s": float(np.median(pace_times)) if pace_times
+                      else 0.0})

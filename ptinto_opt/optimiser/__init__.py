@@ -1,0 +1,1 @@
+"""The optimiser: CasADi kinematics of the loaded model, section problems, pace planner."""

@@ -1,7 +1,8 @@
 """One pace as one NLP: the five section stages chained, plus a one-pace look-ahead.
 
 Stages, in order: raise -> progress -> lower -> angles -> height, then the look-ahead:
-the next pace's raise (its swing feet, our stance tripod, lifted ``look_lift``) and
+the next pace's raise (its swing feet, our stance tripod, lifted ``look/lift``: enough to
+clear the blocks ahead of each of them, a parameter set from the terrain) and
 progress (the body advancing ``look/advance`` along its Lx on the feet that land in this
 pace). The objective counts the look-ahead's net advance from this pace's end. The look-ahead is what keeps a pace from ending where the next one cannot go on.
 
@@ -55,6 +56,7 @@ def build_pace_problem(swing: tuple[int, ...], params: PlannerParams,
     rp0 = nlp.parameter("start/roll_pitch", 2)
     feet0 = ca.reshape(nlp.parameter("start/feet", 18), 3, 6)
     top = nlp.parameter("land/top", 3)
+    w_mid = nlp.parameter("w/mid", 1)  # set per pace from the terrain's roughness
     start = Pose(body0, rp0[0], rp0[1], feet0)
     stance_tri = ca.horzcat(*[feet0[:, j] for j in stance])
 
@@ -70,10 +72,11 @@ def build_pace_problem(swing: tuple[int, ...], params: PlannerParams,
 
     # Look-ahead: the next pace lifts our stance feet and advances on the landed ones.
     look_body = nlp.variable("look/body", 3)
+    look_lift = nlp.parameter("look/lift", 3)
     cols = []
     for j in range(6):
         f = p5.feet[:, j]
-        cols.append(f + ca.vertcat(0, 0, params.look_lift) if j in stance else f)
+        cols.append(f + ca.vertcat(0, 0, look_lift[stance.index(j)]) if j in stance else f)
     lifted = ca.horzcat(*cols)
     q1 = linear_stage(ctx, "look_raise", p5, look_body, lifted, landed_tri)
     advance = nlp.variable("look/advance", 1)
@@ -88,7 +91,7 @@ def build_pace_problem(swing: tuple[int, ...], params: PlannerParams,
               + ca.sumsqr(p3.body - p2.body) + ca.sumsqr(lift - feet0[2, list(swing)].T))
     nlp.minimize(-params.w_progress * (p5.body[0] - body0[0])
                  - params.w_lookahead * (body_end[0] - p5.body[0])
-                 + params.w_mid * ca.sumsqr((end_angles - mid) / half)
+                 + w_mid * ca.sumsqr((end_angles - mid) / half)
                  + params.w_travel * travel
                  + params.w_lateral * ca.sumsqr(p5.body[1] - body0[1]))
     problem = nlp.build(max_iter=params.ipopt_max_iter)

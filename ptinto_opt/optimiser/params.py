@@ -20,7 +20,9 @@ class PlannerParams:
         clearance: height the swing foot keeps above the highest block its footprint
             sweeps over [m].
         min_lift: least lift of a swing foot above its lift-off block [m].
-        look_lift: lift assumed for the next pace's swing feet in the look-ahead [m].
+        look_lift: least lift of the next pace's swing feet in the look-ahead [m].
+        look_reach_x: how far ahead of each next-pace swing foot the look-ahead lift
+            clears the blocks [m].
         samples: path samples per linear segment (raise, progress, lower, look-ahead)
             at which the constraints are imposed (the knot at the end included).
         max_reach_x: farthest a swing foot may land ahead of its lift-off point [m].
@@ -29,7 +31,8 @@ class PlannerParams:
         w_progress: weight of the body's advance over the pace [1/m].
         w_lookahead: weight of the next pace's possible advance [1/m].
         w_mid: weight of the squared distance of the end angles from mid-range,
-            normalised by the half-range.
+            normalised by the half-range, where the ground ahead is flat.
+        w_mid_rough: the same where blocks of different heights lie within 2 m ahead.
         w_travel: weight of the squared body and swing-foot travel [1/m^2].
         w_lateral: weight of the body's squared drift from its start y [1/m^2].
 
@@ -47,14 +50,16 @@ class PlannerParams:
     clearance: float = 0.01
     min_lift: float = 0.02
     look_lift: float = 0.02
+    look_reach_x: float = 0.8
     samples: int = 4
     max_reach_x: float = 1.5
     w_progress: float = 1.0
     w_lookahead: float = 1.0
     w_mid: float = 0.002
+    w_mid_rough: float = 0.05
     w_travel: float = 0.01
     w_lateral: float = 1.0
     max_paces: int = 40
     retries: int = 3
-    max_candidates: int = 6
+    max_candidates: int = 12
     ipopt_max_iter: int = 300

@@ -89,10 +89,28 @@ class PacePlanner:
         return Landing((-1, -1), box, float(foot[2]),
                        max(foot[2] + p.min_lift, sweep + p.clearance))
 
+    def posture_weight(self, body: np.ndarray) -> float:
+        """Weight of mid-range angles for a pace starting at ``body``: small on flat
+        ground (long strides), larger where blocks of several heights lie ahead, so the
+        robot keeps the reach it will need there."""
+        p = self.params
+        h = [self.terrain.max_height_in(body[0] + dx, body[0] + dx, body[1] + dy,
+                                        body[1] + dy)
+             for dx in np.arange(-1.0, 2.01, 0.25) for dy in np.arange(-1.25, 1.26, 0.25)]
+        return p.w_mid if np.ptp(h) < 1e-9 else p.w_mid_rough
+
+    def look_lift(self, foot: np.ndarray) -> float:
+        """Lift the look-ahead demands of a foot that swings next pace [m]: enough to
+        clear the blocks within ``look_reach_x`` ahead of it."""
+        p, hw = self.params, PTINTO.foot_half_width
+        ahead = self.terrain.max_height_in(foot[0] - hw, foot[0] + p.look_reach_x,
+                                           foot[1] - hw, foot[1] + hw)
+        return max(p.look_lift, ahead + p.clearance - foot[2])
+
     def candidates(self, feet: np.ndarray, swing: tuple[int, ...], free: np.ndarray
                    ) -> list[list[Landing]]:
-        """Candidate landing sets, most forward first: the blocks under the free optimum,
-        then each foot one block back, then all feet k blocks back."""
+        """Candidate landing sets: the blocks under the free optimum first, then one foot
+        moved one block back, sideways or ahead (or two back), then all feet k back."""
         base = []
         for i, j in enumerate(swing):
             bx = int(math.floor(free[2 * i] / BLOCK))
@@ -100,10 +118,11 @@ class PacePlanner:
             base.append((bx, by))
         lift_blocks = [int(math.floor(feet[j, 0] / BLOCK)) for j in swing]
         sets: list[list[tuple[int, int]]] = [base]
-        for i in range(3):
-            alt = list(base)
-            alt[i] = (base[i][0] - 1, base[i][1])
-            sets.append(alt)
+        for di, dj in ((-1, 0), (0, -1), (0, 1), (1, 0), (-2, 0)):
+            for i in range(3):
+                alt = list(base)
+                alt[i] = (base[i][0] + di, base[i][1] + dj)
+                sets.append(alt)
         for k in range(1, 4):
             sets.append([(b[0] - k, b[1]) for b in base])
         out, seen = [], set()
@@ -118,18 +137,24 @@ class PacePlanner:
 
     # -- one solve -------------------------------------------------------------------
     def solve(self, pp: PaceProblem, start: Knot, landings: list[Landing],
-              angle_margin: float) -> Solution:
+              angle_margin: float, lookahead: bool = True) -> Solution:
         prob, p = pp.problem, self.params
         prob.set_param("start/body", start.body)
         prob.set_param("start/roll_pitch", [start.roll, start.pitch])
         prob.set_param("start/feet", start.feet)  # (6, 3) row-major = leg-major columns
         prob.set_param("land/top", [ld.top for ld in landings])
+        prob.set_param("look/lift", [self.look_lift(start.feet[j]) for j in pp.stance])
+        prob.set_param("w/mid", self.posture_weight(start.body))
         lo = np.array([[ld.box[0], ld.box[2]] for ld in landings]).ravel()
         hi = np.array([[ld.box[1], ld.box[3]] for ld in landings]).ravel()
         prob.set_bounds("progress/landing_xy", lo, hi)
         prob.set_bounds("raise/lift_z", [ld.min_lift_z for ld in landings],
                         [ld.min_lift_z + 0.6 for ld in landings])
         set_limits(prob, pp.ctx, angle_margin, p.stability_margin + p.knot_stability_extra)
+        if not lookahead:  # last resort: this pace alone (its own constraints all hold)
+            for name in prob.g_groups:
+                if name.startswith("look_"):
+                    prob.bound_constraint(name, -np.inf, np.inf)
         if pp.swing in self.warm:
             prob.x0 = self.warm[pp.swing].copy()
             self._shift_warm(prob, start)
@@ -183,11 +208,12 @@ class PacePlanner:
             failures.append(f"free landing: {exc}")
             free_xy = np.array([[start.feet[j, 0] + 0.3, start.feet[j, 1]]
                                 for j in swing]).ravel()
-        for landings in self.candidates(start.feet, swing, free_xy):
+        cands = self.candidates(start.feet, swing, free_xy)
+        for landings, lookahead in [(c, True) for c in cands] + [(c, False) for c in cands]:
             margin = self.params.angle_margin
             for _ in range(self.params.retries):
                 try:
-                    sol = self.solve(pp, start, landings, margin)
+                    sol = self.solve(pp, start, landings, margin, lookahead)
                 except NoSolutionFound as exc:
                     failures.append(f"blocks {[ld.block for ld in landings]}: {exc}")
                     break

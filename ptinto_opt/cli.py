@@ -121,13 +121,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--terrain", required=True)
     p.set_defaults(func=cmd_check)
 
-    for name, module in (("plan", "optimiser_cli"), ("compare", "optimiser_cli"),
-                         ("view", "viz_cli"), ("animate", "viz_cli"), ("run", "movement")):
-        try:
-            mod = __import__(f"ptinto_opt.{module}", fromlist=["register"])
-        except ImportError:
-            continue
-        mod.register(sub, name)
+    from . import optimiser_cli
+
+    optimiser_cli.register(sub, "plan")
+    optimiser_cli.register(sub, "compare")
     return parser
 
 

@@ -1,0 +1,44 @@
+"""Numbers that compare runs: strides, posture, motor travel, planning cost."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .geometry import PTINTO, RobotGeometry
+from .trajectory import Trajectory
+
+
+def mean_angle_offset_deg(traj: Trajectory, geo: RobotGeometry = PTINTO) -> float:
+    """Mean |angle - mid-range| over every row and all 18 angles [deg]."""
+    return float(np.degrees(np.abs(traj.angles - geo.mid_angles).mean()))
+
+
+def motor_travel(traj: Trajectory, geo: RobotGeometry = PTINTO) -> tuple[float, float]:
+    """Total travel of the 12 linear actuators [m] and of the 6 A1 motors [deg]."""
+    hip, knee = traj.actuators(geo)
+    linear = float(np.abs(np.diff(hip, axis=0)).sum() + np.abs(np.diff(knee, axis=0)).sum())
+    rotary = float(np.degrees(np.abs(np.diff(traj.angles[:, :, 0], axis=0)).sum()))
+    return linear, rotary
+
+
+def run_metrics(result, margins_min_m: float) -> dict:
+    """The comparison record of a :class:`~ptinto_opt.run.RunResult`."""
+    adv = result.pace_advances()
+    linear, rotary = motor_travel(result.trajectory)
+    dist = result.distance_m
+    times = np.asarray(result.pace_times_s) if result.pace_times_s else np.zeros(0)
+    return {
+        "method": result.method,
+        "status": result.status,
+        "paces": result.paces,
+        "distance_m": round(dist, 4),
+        "mean_stride_m": round(float(adv.mean()), 4) if len(adv) else 0.0,
+        "best_stride_m": round(float(adv.max()), 4) if len(adv) else 0.0,
+        "min_margin_m": round(margins_min_m, 4),
+        "mean_angle_offset_deg": round(mean_angle_offset_deg(result.trajectory), 3),
+        "actuator_travel_m": round(linear, 3),
+        "a1_travel_deg": round(rotary, 1),
+        "wall_time_s": round(result.wall_time_s, 3),
+        "median_pace_time_s": round(float(np.median(times)), 4) if len(times) else 0.0,
+        "time_per_m_s": round(result.wall_time_s / dist, 4) if dist > 1e-9 else float("inf"),
+    }

@@ -1,0 +1,81 @@
+"""The robot's world points at chosen rows of a trajectory, ready to draw.
+
+Points come from the recorded angles by direct geometry (:func:`leg_points_local`) and the
+recorded body pose: world = body_pos + B @ local (PTINTO.md section 2).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..geometry import PTINTO, RobotGeometry, leg_points_local
+from ..model import com_local
+from ..trajectory import STEPS_PER_SECOND, Trajectory
+
+
+@dataclass(frozen=True)
+class RobotFrame:
+    """World points of the robot in one recorded state [m].
+
+    Attributes:
+        row: row index in the trajectory (the ``step`` column).
+        pace, section: as recorded.
+        body_pos: body centre (3,).
+        body_top, body_bottom: the body prism's hexagon vertices at z = +-half height on the
+            six leg edges, legs 1..6 in order (counter-clockwise), (6, 3).
+        v1, v2, knee, s, t, foot: leg points, (6, 3).
+        supp: supported feet, (6,) bool.
+        com: centre of mass (3,).
+    """
+
+    row: int
+    pace: int
+    section: str
+    body_pos: np.ndarray
+    body_top: np.ndarray
+    body_bottom: np.ndarray
+    v1: np.ndarray
+    v2: np.ndarray
+    knee: np.ndarray
+    s: np.ndarray
+    t: np.ndarray
+    foot: np.ndarray
+    supp: np.ndarray
+    com: np.ndarray
+
+    @property
+    def t_s(self) -> float:
+        return self.row / STEPS_PER_SECOND
+
+    def all_points(self) -> np.ndarray:
+        """Every drawn point, (48, 3)."""
+        return np.concatenate([self.body_top, self.body_bottom, self.v1, self.v2,
+                               self.knee, self.s, self.t, self.foot])
+
+
+def _to_world(local: np.ndarray, pos: np.ndarray, rot: np.ndarray) -> np.ndarray:
+    """(n, k, 3) local points -> world, with pos (n, 3) and rot (n, 3, 3)."""
+    return np.einsum("nij,nkj->nki", rot, local) + pos[:, None, :]
+
+
+def robot_frames(traj: Trajectory, rows: np.ndarray | list[int],
+                 geo: RobotGeometry = PTINTO) -> list[RobotFrame]:
+    """The robot's world points at the given rows (vectorised over rows)."""
+    rows = np.asarray(rows, dtype=int)
+    pos, rot, ang = traj.body_pos[rows], traj.body_rot[rows], traj.angles[rows]
+    pts = leg_points_local(ang, geo)
+    n = len(rows)
+    top = np.broadcast_to(geo.v1_local * [1.0, 1.0, 0.0] + [0.0, 0.0, geo.body_half_height],
+                          (n, 6, 3))
+    bottom = top * [1.0, 1.0, -1.0]
+    world = {name: _to_world(np.broadcast_to(arr, (n, 6, 3)), pos, rot)
+             for name, arr in (("body_top", top), ("body_bottom", bottom), ("v1", pts.v1),
+                               ("v2", pts.v2), ("knee", pts.knee), ("s", pts.s),
+                               ("t", pts.t), ("foot", pts.foot))}
+    com = np.einsum("nij,nj->ni", rot, com_local(ang, geo)) + pos
+    return [RobotFrame(row=int(r), pace=int(traj.pace[r]), section=str(traj.section[r]),
+                       body_pos=pos[k], supp=np.asarray(traj.supp[r], dtype=bool),
+                       com=com[k], **{name: arr[k] for name, arr in world.items()})
+            for k, r in enumerate(rows)]

@@ -1,0 +1,166 @@
+"""Pictures (ptinto_opt.viz): every function writes a decodable, non-trivial image."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from ptinto_opt.errors import PtintoError
+from ptinto_opt.geometry import TRIPODS, angles_from_feet_local, feet_local, rest_angles
+from ptinto_opt.ground import load_terrain
+from ptinto_opt.trajectory import State, Trajectory
+from ptinto_opt.viz import (
+    plot_comparison,
+    render_animation,
+    render_views,
+    row_for_pace,
+    stability_margins,
+)
+from ptinto_opt.viz.animate import frame_rows
+from ptinto_opt.viz.compare import pace_strides
+
+START = np.array([1.0, 2.5, 1.1426])
+
+
+def _walk(paces: int = 2, lift_cm: int = 3, advance_cm: int = 3) -> Trajectory:
+    """A short tripod gait from the rest pose: raise, advance, lower (1 cm per row).
+
+    The body moves 1 cm per progress row; stance feet stay put in the world, swing feet
+    move 2 cm; angles come from the feet by inverse geometry, so the rows are consistent.
+    """
+    body, rot = START.copy(), np.eye(3)
+    feet = feet_local(rest_angles()) + body
+    supp = np.ones(6, dtype=bool)
+    states: list[State] = []
+
+    def record(pace: int, section: str) -> None:
+        angles = angles_from_feet_local((feet - body) @ rot)
+        states.append(State(pace, section, body.copy(), rot.copy(), angles, feet.copy(),
+                            supp.copy()))
+
+    record(1, "raise")
+    for pace in range(1, paces + 1):
+        swing = list(TRIPODS[(pace - 1) % 2])
+        supp[:] = True
+        supp[swing] = False
+        for _ in range(lift_cm):
+            feet[swing, 2] += 0.01
+            record(pace, "raise")
+        for _ in range(advance_cm):
+            body[0] += 0.01
+            feet[swing, 0] += 0.02
+            record(pace, "progress")
+        for _ in range(lift_cm):
+            feet[swing, 2] -= 0.01
+            record(pace, "lower")
+        supp[:] = True
+        states[-1] = State(pace, "lower", body.copy(), rot.copy(), states[-1].angles,
+                           feet.copy(), supp.copy())
+    return Trajectory.from_states(states)
+
+
+@pytest.fixture(scope="module")
+def terrain():
+    return load_terrain("paper")
+
+
+@pytest.fixture(scope="module")
+def traj():
+    return _walk()
+
+
+def _check_image(path: Path, min_w: int = 300, min_h: int = 200) -> Image.Image:
+    assert path.is_file() and path.stat().st_size > 0
+    im = Image.open(path)
+    im.load()
+    assert im.size[0] >= min_w and im.size[1] >= min_h
+    rgb = np.asarray(im.convert("RGB"))
+    assert rgb.std() > 5
+    assert len(np.unique(rgb.reshape(-1, 3), axis=0)) > 20
+    return im
+
+
+def _no_temp_files(directory: Path) -> None:
+    assert not [p.name for p in directory.iterdir() if p.name.startswith(".")]
+
+
+def test_synthetic_trajectory_is_consistent(traj):
+    assert len(traj) == 1 + 2 * 9
+    assert np.all(np.isfinite(traj.angles))
+    np.testing.assert_allclose(
+        np.einsum("nij,nkj->nki", traj.body_rot, feet_local(traj.angles))
+        + traj.body_pos[:, None, :], traj.feet_world, atol=1e-9)
+
+
+def test_row_for_pace(traj):
+    assert row_for_pace(traj, 1) == 9
+    assert row_for_pace(traj, 2) == len(traj) - 1
+    with pytest.raises(PtintoError, match="pace 7"):
+        row_for_pace(traj, 7)
+
+
+def test_render_views(traj, terrain, tmp_path):
+    for row in (0, 5, row_for_pace(traj, 2)):
+        out = tmp_path / f"views_{row}.png"
+        assert render_views(traj, terrain, row, out) == out
+        _check_image(out, 1000, 800)
+    _no_temp_files(tmp_path)
+    with pytest.raises(PtintoError, match="row 999"):
+        render_views(traj, terrain, 999, tmp_path / "bad.png")
+    assert not (tmp_path / "bad.png").exists()
+
+
+@pytest.mark.parametrize("view", ["side", "3d"])
+def test_render_animation_gif(traj, terrain, tmp_path, view):
+    out = tmp_path / f"walk_{view}.gif"
+    assert render_animation(traj, terrain, out, fps=5, view=view, max_frames=6,
+                            progress=False) == out
+    im = _check_image(out)
+    assert 1 < im.n_frames <= 6
+    im.seek(im.n_frames - 1)  # the last frame decodes too
+    _no_temp_files(tmp_path)
+
+
+def test_render_animation_errors(traj, terrain, tmp_path):
+    with pytest.raises(PtintoError, match="view"):
+        render_animation(traj, terrain, tmp_path / "a.gif", view="top", progress=False)
+    with pytest.raises(PtintoError, match="unsupported"):
+        render_animation(traj, terrain, tmp_path / "a.avi", progress=False)
+    from matplotlib import animation
+    if not animation.writers.is_available("ffmpeg"):
+        with pytest.raises(PtintoError, match="ffmpeg"):
+            render_animation(traj, terrain, tmp_path / "a.mp4", progress=False)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_frame_rows():
+    rows = frame_rows(1000, None, 300)
+    assert len(rows) <= 300 and rows[0] == 0 and rows[-1] == 999
+    assert np.all(np.diff(rows) > 0)
+    np.testing.assert_array_equal(frame_rows(10, 4, 300), [0, 4, 8, 9])
+    assert len(frame_rows(1000, 1, 50)) <= 50
+    np.testing.assert_array_equal(frame_rows(3, None, 300), [0, 1, 2])
+
+
+def test_pace_strides_and_margins(traj):
+    np.testing.assert_allclose(pace_strides(traj), [0.03, 0.03], atol=1e-12)
+    m = stability_margins(traj)
+    assert m.shape == (len(traj),)
+    # At rest the feet hexagon's nearest edge is the front (or rear) pair at x +-84 cm.
+    assert m[0] == pytest.approx(0.84, abs=0.01)
+    assert np.all(m > 0.2)
+
+
+def test_plot_comparison(traj, terrain, tmp_path):
+    other = _walk(paces=3, lift_cm=2, advance_cm=2)
+    paths = plot_comparison({"baseline": traj, "optimised": other}, terrain, tmp_path)
+    assert [p.name for p in paths] == ["compare_paths.png", "compare_strides.png",
+                                       "compare_margins.png", "compare_angles.png"]
+    for p in paths:
+        _check_image(p)
+    _no_temp_files(tmp_path)
+    with pytest.raises(PtintoError):
+        plot_comparison({}, terrain, tmp_path)

@@ -21,6 +21,7 @@ class PlannerParams:
             sweeps over [m].
         min_lift: least lift of a swing foot above its lift-off block [m].
         look_lift: least lift of the next pace's swing feet in the look-ahead [m].
+        max_look_lift: cap of that lift (beyond PTinto's reach anyway) [m].
         look_reach_x: how far ahead of each next-pace swing foot the look-ahead lift
             clears the blocks [m].
         samples: path samples per linear segment (raise, progress, lower, look-ahead)
@@ -51,6 +52,7 @@ class PlannerParams:
     min_lift: float = 0.02
     look_lift: float = 0.02
     look_reach_x: float = 0.8
+    max_look_lift: float = 0.3
     samples: int = 4
     max_reach_x: float = 1.5
     w_progress: float = 1.0

@@ -105,7 +105,9 @@ class PacePlanner:
         p, hw = self.params, PTINTO.foot_half_width
         ahead = self.terrain.max_height_in(foot[0] - hw, foot[0] + p.look_reach_x,
                                            foot[1] - hw, foot[1] + hw)
-        return max(p.look_lift, ahead + p.clearance - foot[2])
+        # Capped: a block no leg can clear is for the candidates to fail on, not a
+        # reason to make every plan before it infeasible.
+        return min(max(p.look_lift, ahead + p.clearance - foot[2]), p.max_look_lift)
 
     def candidates(self, feet: np.ndarray, swing: tuple[int, ...], free: np.ndarray
                    ) -> list[list[Landing]]:

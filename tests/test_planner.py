@@ -1,0 +1,69 @@
+"""The pace planner: reaches the goal, exports only certified plans, ends blocked honestly."""
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from ptinto_opt.checker import check_trajectory
+from ptinto_opt.errors import StartError
+from ptinto_opt.ground import Terrain, load_terrain, random_terrain
+from ptinto_opt.optimiser.params import PlannerParams
+from ptinto_opt.optimiser.planner import plan
+
+MARGIN = PlannerParams().stability_margin
+
+
+def _certified(result, terrain):
+    report = check_trajectory(result.trajectory, terrain)
+    assert report.ok, report.problems
+    assert report.min_margin_m >= MARGIN - 1e-9
+    return report
+
+
+def test_flat_is_reached_with_long_strides():
+    terrain = load_terrain("flat")
+    result = plan(terrain)
+    assert result.status == "reached"
+    assert result.trajectory.body_pos[-1, 0] >= terrain.goal_x
+    _certified(result, terrain)
+    steady = result.pace_advances()[1:-1]
+    assert steady.min() > 0.8  # the paper's method creeps a few cm per pace
+
+
+def test_paper_is_reached_in_fewer_paces_than_the_baseline_with_lift():
+    from ptinto_opt.baseline import walk_stepwise
+
+    terrain = load_terrain("paper")
+    result = plan(terrain)
+    assert result.status == "reached", result.reason
+    _certified(result, terrain)
+    base = walk_stepwise(terrain, lift=0.25)
+    assert base.status != "reached" or result.paces < base.paces
+
+
+@settings(max_examples=4, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 10_000))
+def test_every_plan_on_random_terrain_passes_the_checker(seed):
+    terrain = random_terrain(seed)
+    result = plan(terrain, max_paces=3)
+    assert result.status in ("reached", "blocked", "paces_exhausted")
+    _certified(result, terrain)
+
+
+def test_a_wall_too_high_to_climb_ends_blocked_not_in_an_exception():
+    h = np.zeros((14, 10), dtype=int)
+    h[5, :] = 60
+    terrain = Terrain(h, "wall", (1.0, 2.5), 6.0)
+    result = plan(terrain, max_paces=12)
+    assert result.status == "blocked"
+    assert "pace" in result.reason and "body x" in result.reason
+    assert result.trajectory.body_pos[:, 0].max() < 2.5  # never beyond the wall's face
+    _certified(result, terrain)
+
+
+def test_a_start_that_is_not_flat_is_rejected():
+    h = np.zeros((14, 10), dtype=int)
+    h[0, 6] = 10  # under the rest footprint of leg 3 (x 0.16 m, y 3.31 m)
+    with pytest.raises(StartError):
+        plan(Terrain(h, "bumpy", (1.0, 2.5), 6.0))

@@ -105,6 +105,38 @@ def cmd_check(args: argparse.Namespace) -> int:
     return 0 if report.ok else 1
 
 
+def cmd_view(args: argparse.Namespace) -> int:
+    from .ground import load_terrain
+    from .trajectory import read_csv
+    from .viz import render_views, row_for_pace
+
+    terrain = load_terrain(args.terrain)
+    traj = read_csv(args.trajectory)
+    if args.row is not None and args.pace is not None:
+        raise PtintoError("give --row or --pace, not both")
+    row = row_for_pace(traj, args.pace) if args.pace is not None else (
+        len(traj) - 1 if args.row is None else args.row)
+    out = render_views(traj, terrain, row, args.out)
+    print(f"wrote {out} (row {row} of {len(traj)})")
+    return 0
+
+
+def cmd_animate(args: argparse.Namespace) -> int:
+    from .ground import load_terrain
+    from .trajectory import read_csv
+    from .viz import render_animation
+
+    if args.fps < 1 or args.max_frames < 2 or (args.every is not None and args.every < 1):
+        raise PtintoError("--fps, --every must be >= 1 and --max-frames >= 2")
+    terrain = load_terrain(args.terrain)
+    traj = read_csv(args.trajectory)
+    out = render_animation(traj, terrain, args.out, fps=args.fps, every=args.every,
+                           view=args.view, max_frames=args.max_frames,
+                           progress=not args.quiet)
+    print(f"wrote {out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="ptinto-opt", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -120,6 +152,25 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("trajectory", type=Path)
     p.add_argument("--terrain", required=True)
     p.set_defaults(func=cmd_check)
+
+    p = sub.add_parser("view", help="front, side, top and 3-D views of one state (PNG)")
+    p.add_argument("trajectory", type=Path)
+    p.add_argument("--terrain", required=True)
+    p.add_argument("--out", required=True, type=Path, help="output PNG")
+    p.add_argument("--row", type=int, default=None, help="row (step) to draw; default last")
+    p.add_argument("--pace", type=int, default=None, help="draw the last row of this pace")
+    p.set_defaults(func=cmd_view)
+
+    p = sub.add_parser("animate", help="animate a whole run (GIF; mp4 with ffmpeg)")
+    p.add_argument("trajectory", type=Path)
+    p.add_argument("--terrain", required=True)
+    p.add_argument("--out", required=True, type=Path, help="output .gif or .mp4")
+    p.add_argument("--view", choices=("side", "3d"), default="side")
+    p.add_argument("--fps", type=int, default=10, help="frames per second")
+    p.add_argument("--every", type=int, default=None, help="draw every N-th row")
+    p.add_argument("--max-frames", type=int, default=300)
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_animate)
 
     from . import optimiser_cli
 

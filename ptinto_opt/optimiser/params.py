@@ -44,7 +44,7 @@ class PlannerParams:
         ipopt_max_iter: iteration cap of one solve.
     """
 
-    angle_margin: float = 0.003  # ~0.17 deg
+    angle_margin: float = 0.001  # ~0.06 deg
     stability_margin: float = 0.05
     knot_stability_extra: float = 0.005
     landing_edge_margin: float = 0.03

@@ -1,0 +1,123 @@
+"""Benchmark: the optimiser against the paper's method, literal and with lift = 25 cm.
+
+One run plans ``flat``, ``paper`` and 20 seeded random terrains (``random:1`` ..
+``random:20``) with the three methods, checks every trajectory with the invariant checker,
+and writes ``results/benchmark.csv`` and ``results/benchmark.md`` (the table the README
+quotes). All three methods run side by side in the same process, so their times compare.
+
+    python benchmarks/benchmark.py            # everything (a few minutes on 2 cores)
+    python benchmarks/benchmark.py --seeds 3  # a quicker look
+
+Planning time is the wall time of the planner's call (the optimiser's includes its
+dense re-sampling and per-pace certification; its one-time problem construction is paid
+by the first optimiser run of the process and reported separately as ``build_time_s``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from ptinto_opt.baseline import walk_stepwise
+from ptinto_opt.checker import check_trajectory
+from ptinto_opt.ground import load_terrain
+from ptinto_opt.metrics import run_metrics
+from ptinto_opt.optimiser.planner import pace_problems, plan
+from ptinto_opt.optimiser.params import PlannerParams
+from ptinto_opt.trajectory import atomic_write_text
+
+ROOT = Path(__file__).resolve().parent.parent
+COLUMNS = ("terrain", "method", "status", "checker_ok", "paces", "distance_m",
+           "mean_stride_m", "best_stride_m", "min_margin_m", "median_pace_time_s",
+           "wall_time_s", "time_per_m_s")
+METHODS = ("optimised", "baseline", "baseline_lift25")
+
+
+def run_one(terrain, method: str):
+    if method == "optimised":
+        return plan(terrain)
+    return walk_stepwise(terrain, lift=None if method == "baseline" else 0.25)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, default=20, help="random terrains random:1..N")
+    ap.add_argument("--out", type=Path, default=ROOT / "results")
+    args = ap.parse_args(argv)
+
+    t0 = time.perf_counter()
+    pace_problems(PlannerParams())
+    build_time = time.perf_counter() - t0
+    names = ["flat", "paper"] + [f"random:{s}" for s in range(1, args.seeds + 1)]
+    rows = []
+    for name in tqdm(names, desc="terrains", file=sys.stderr):
+        terrain = load_terrain(name)
+        for method in METHODS:
+            result = run_one(terrain, method)
+            report = check_trajectory(result.trajectory, terrain)
+            m = run_metrics(result, report.min_margin_m)
+            m.update(terrain=name, checker_ok=report.ok)
+            rows.append(m)
+    limit_path = ROOT / "results" / "kinematic_limit.json"
+    limit = None
+    if limit_path.exists():  # written by benchmarks/kinematic_limit.py (no angle margin)
+        limits = json.loads(limit_path.read_text())["limits"]
+        limit = next(lim["stride_m"] for lim in limits if lim["margin_rad"] == 0.0)
+
+    lines = [",".join(COLUMNS)] + [",".join(str(r[c]) for c in COLUMNS) for r in rows]
+    atomic_write_text(args.out / "benchmark.csv", "\n".join(lines) + "\n")
+    atomic_write_text(args.out / "benchmark.md", markdown(rows, names, limit, build_time))
+    print(markdown(rows, names, limit, build_time))
+    return 0
+
+
+def markdown(rows: list[dict], names: list[str], limit: float | None,
+             build_time: float) -> str:
+    def pick(method, terrain=None, pred=None):
+        return [r for r in rows if r["method"] == method
+                and (terrain is None or r["terrain"] == terrain) and (pred is None or pred(r))]
+
+    out = ["| terrain | method | status | paces | distance m | mean stride m | min margin cm "
+           "| median s/pace | s per m |", "|---|---|---|---|---|---|---|---|---|"]
+    for name in ("flat", "paper"):
+        for method in METHODS:
+            for r in pick(method, name):
+                out.append(f"| {name} | {method} | {r['status']} | {r['paces']} | "
+                           f"{r['distance_m']:.3f} | {r['mean_stride_m']:.3f} | "
+                           f"{100 * r['min_margin_m']:.1f} | {r['median_pace_time_s']:.4f} | "
+                           f"{r['time_per_m_s']:.4f} |")
+    randoms = [n for n in names if n.startswith("random:")]
+    out += ["", f"Random terrains ({len(randoms)} of them, {randoms[0]} .. {randoms[-1]}):" if randoms
+            else "", "", "| method | reached | checker ok | min margin cm | mean stride m "
+            "| median s/pace | s per m (median) |", "|---|---|---|---|---|---|---|"]
+    for method in METHODS:
+        rs = [r for r in pick(method) if r["terrain"] in randoms]
+        if not rs:
+            continue
+        reached = sum(r["status"] == "reached" for r in rs)
+        ok = sum(bool(r["checker_ok"]) for r in rs)
+        tpm = [r["time_per_m_s"] for r in rs if np.isfinite(r["time_per_m_s"])]
+        out.append(f"| {method} | {reached}/{len(rs)} | {ok}/{len(rs)} | "
+                   f"{100 * min(r['min_margin_m'] for r in rs):.1f} | "
+                   f"{np.mean([r['mean_stride_m'] for r in rs]):.3f} | "
+                   f"{np.median([r['median_pace_time_s'] for r in rs]):.4f} | "
+                   f"{np.median(tpm) if tpm else float('nan'):.4f} |")
+    if limit:
+        flat = pick("optimised", "flat")
+        if flat:
+            out += ["", f"Kinematic limit of the stride (benchmarks/kinematic_limit.py): "
+                    f"{limit:.3f} m; optimiser on flat: mean stride {flat[0]['mean_stride_m']:.3f}"
+                    f" m = {100 * flat[0]['mean_stride_m'] / limit:.1f}% of it."]
+    out += ["", f"One-time construction of the optimiser's two pace problems: {build_time:.2f} s "
+            "(not in the times above)."]
+    return "\n".join(out) + "\n"
+
+
+if __name__ == "__main__":
+    sys.exit(main())

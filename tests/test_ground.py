@@ -1,0 +1,290 @@
+"""The block ground of PTINTO.md section 3: Floor, built-in terrains, files, start rule."""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pytest
+
+from ptinto_opt.errors import StartError, TerrainError
+from ptinto_opt.geometry import PTINTO
+from ptinto_opt.ground import (
+    Terrain,
+    check_start,
+    flat_top,
+    load_terrain,
+    read_terrain_csv,
+    rest_feet_world,
+)
+
+HW = 0.02  # [m] half side of the 4 cm footprint (PTINTO.md section 1)
+
+# PTINTO.md section 3, the rows published in the paper (cm), first row nearest the start.
+PUBLISHED_ROWS = [
+    [5, 5, 0, 0, 0, 0, 0, 0, 0, 0],
+    [5, 10, 5, 0, 0, 0, 5, 5, 5, 5],
+    [10, 10, 10, 5, 5, 5, 5, 5, 5, 5],
+    [20, 20, 10, 10, 10, 10, 10, 10, 5, 5],
+    [10, 20, 20, 20, 10, 10, 10, 20, 10, 5],
+    [10, 10, 10, 10, 10, 20, 20, 20, 10, 5],
+]
+
+
+def grid(cells: dict[tuple[int, int], int], shape=(4, 4), name="hand") -> Terrain:
+    h = np.zeros(shape, dtype=int)
+    for (i, j), v in cells.items():
+        h[i, j] = v
+    return Terrain(h, name, (1.0, 1.0), 1.5)
+
+
+def write(tmp_path, name: str, text: str):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+# --- Floor -----------------------------------------------------------------------------
+
+def test_block_covers_its_lower_edges_but_not_its_upper_edges():
+    t = grid({(1, 1): 10})
+    # x in [0.5, 1.0), y in [0.5, 1.0) is block (1, 1).
+    assert t.height_at(0.5, 0.5) == pytest.approx(0.10)
+    assert t.height_at(0.75, 0.75) == pytest.approx(0.10)
+    assert t.height_at(np.nextafter(0.5, 0.0), 0.75) == 0.0  # block (0, 1)
+    assert t.height_at(0.75, np.nextafter(0.5, 0.0)) == 0.0  # block (1, 0)
+    assert t.height_at(1.0, 0.75) == 0.0  # x = 1.0 is block (2, 1)
+    assert t.height_at(0.75, 1.0) == 0.0
+
+
+def test_footprint_corner_exactly_on_a_block_edge_belongs_to_the_block_beyond():
+    t = grid({(1, 0): 10, (1, 1): 10, (1, 2): 10})
+    # Foot centred 2 cm before x = 0.5 m: its front corners are exactly on x = 0.5,
+    # which belongs to block i = 1.
+    assert 0.48 + HW == 0.5
+    assert t.floor(np.array([0.48, 0.75])) == pytest.approx(0.10)
+    # One ulp further back the footprint lies entirely on block i = 0.
+    assert t.floor(np.array([np.nextafter(0.48, 0.0), 0.75])) == 0.0
+    # A rear corner exactly on x = 0.5 from the other side: the whole footprint is on i = 1.
+    assert t.floor(np.array([0.52, 0.75])) == pytest.approx(0.10)
+
+
+def test_floor_of_a_footprint_straddling_blocks_is_the_highest_of_its_four_corners():
+    t = grid({(0, 0): 5, (0, 1): 15, (1, 0): 10, (1, 1): 0})
+    # Centre on the shared corner (0.5, 0.5): one footprint corner in each block.
+    assert t.floor(np.array([0.5, 0.5])) == pytest.approx(0.15)
+    # Only the two corners with y < 0.5 in blocks (0,0) and (1,0).
+    assert t.floor(np.array([0.5, 0.3])) == pytest.approx(0.10)
+    # A footprint wholly in block (1, 1).
+    assert t.floor(np.array([0.75, 0.75])) == 0.0
+
+
+@pytest.mark.parametrize("block", [(0, 0), (0, 1), (1, 0), (1, 1)])
+def test_each_footprint_corner_counts(block):
+    # Centre on the shared corner (0.5, 0.5): each footprint corner is in another block.
+    t = grid({block: 20})
+    assert t.floor(np.array([0.5, 0.5])) == pytest.approx(0.20)
+    # Moved 3 cm away from that block, the footprint no longer touches it.
+    away = np.array([0.5, 0.5]) + 0.03 * (1 - 2 * np.array(block))
+    assert t.floor(away) == 0.0
+
+
+def test_floor_ignores_the_foot_height_and_is_vectorised():
+    t = grid({(2, 3): 20})
+    feet = np.array([[[1.25, 1.75, 3.0], [0.25, 0.25, -1.0]],
+                     [[1.25, 1.47, 0.0], [1.52, 1.75, 0.2]]])
+    np.testing.assert_allclose(t.floor(feet), [[0.20, 0.0], [0.0, 0.0]])
+    assert t.floor(feet).shape == (2, 2)
+
+
+def test_floor_outside_the_grid_is_zero():
+    t = Terrain(np.full((3, 3), 20, dtype=int), "high", (0.75, 0.75), 1.0)
+    assert t.floor(np.array([0.75, 0.75])) == pytest.approx(0.20)
+    for xy in ([-1.0, 0.75], [0.75, -1.0], [2.0, 0.75], [0.75, 2.0], [10.0, 10.0]):
+        assert t.floor(np.array(xy)) == 0.0, xy
+    # Straddling the grid's edge: the inside corners count.
+    assert t.floor(np.array([1.5, 0.75])) == pytest.approx(0.20)
+    assert t.floor(np.array([1.52, 0.75])) == 0.0
+
+
+# --- built-in terrains -----------------------------------------------------------------
+
+def test_paper_terrain_is_four_zero_rows_the_published_rows_and_four_zero_rows():
+    t = load_terrain("paper")
+    assert t.heights_cm.shape == (14, 10)
+    expected = [[0] * 10] * 4 + PUBLISHED_ROWS + [[0] * 10] * 4
+    np.testing.assert_array_equal(t.heights_cm, np.array(expected))
+    assert t.start_xy == (1.0, 2.5)
+    assert t.goal_x == 6.0
+    np.testing.assert_allclose(t.heights, np.array(expected) / 100.0)
+
+
+def test_paper_start_is_flat_and_on_zero():
+    t = load_terrain("paper")
+    assert check_start(t, t.start_xy) == 0.0
+
+
+def test_flat_terrain_is_the_paper_grid_without_blocks():
+    t = load_terrain("flat")
+    assert t.heights_cm.shape == (14, 10)
+    assert not t.heights_cm.any()
+    assert (t.start_xy, t.goal_x) == (load_terrain("paper").start_xy, 6.0)
+
+
+def test_random_terrain_is_reproducible_from_its_seed():
+    a, b, c = load_terrain("random:7"), load_terrain("random:7"), load_terrain("random:8")
+    np.testing.assert_array_equal(a.heights_cm, b.heights_cm)
+    assert not np.array_equal(a.heights_cm, c.heights_cm)
+    assert a.name == "random:7"
+
+
+def test_random_terrain_heights_are_multiples_of_five_up_to_twenty_with_a_flat_start():
+    seen = set()
+    for seed in range(20):
+        t = load_terrain(f"random:{seed}")
+        assert t.heights_cm.shape == (14, 10)
+        assert set(np.unique(t.heights_cm)) <= {0, 5, 10, 15, 20}
+        assert not t.heights_cm[:4].any(), "the start area (first 4 rows) must be flat"
+        assert check_start(t, t.start_xy) == 0.0
+        seen |= set(np.unique(t.heights_cm[4:]).tolist())
+    assert seen == {0, 5, 10, 15, 20}
+
+
+def test_random_terrain_with_a_size():
+    t = load_terrain("random:3:20x12")
+    assert t.heights_cm.shape == (20, 12)
+    assert t.start_xy == (1.0, 3.0)  # x = 1 m, middle of the 6 m width
+    assert t.goal_x == pytest.approx(9.0)  # 1 m before the far end
+    assert check_start(t, t.start_xy) == 0.0
+
+
+@pytest.mark.parametrize("spec", ["random:", "random:x", "random:-1", "random:1:0x5",
+                                  "random:1:5", "random:1:2x2:3"])
+def test_malformed_random_specification_is_a_terrain_error(spec):
+    with pytest.raises(TerrainError, match=re.escape(spec)):
+        load_terrain(spec)
+
+
+# --- the start rule --------------------------------------------------------------------
+
+def test_rest_footprints_stand_where_the_rest_pose_puts_them():
+    feet = rest_feet_world((1.0, 2.5), 0.1)
+    np.testing.assert_allclose(feet[:, 2], 0.1, atol=1e-12)
+    np.testing.assert_allclose(feet[1, :2], [1.0, 2.5 + 1.165], atol=1e-6)
+
+
+def test_check_start_returns_the_common_height():
+    t = Terrain(np.full((14, 10), 10, dtype=int), "raised", (1.0, 2.5), 6.0)
+    assert check_start(t, t.start_xy) == pytest.approx(0.10)
+
+
+def test_check_start_rejects_a_start_whose_footprints_differ_naming_start_and_heights():
+    h = np.zeros((14, 10), dtype=int)
+    feet = rest_feet_world((1.0, 2.5), 0.0)
+    i, j = (int(v) for v in np.floor(feet[0, :2] / 0.5))  # the block under foot 1
+    h[i, j] = 5
+    t = Terrain(h, "bumpy", (1.0, 2.5), 6.0)
+    with pytest.raises(StartError) as exc:
+        check_start(t, t.start_xy)
+    msg = str(exc.value)
+    assert "bumpy" in msg
+    assert re.search(r"\b1(\.0)?\b.*\b2\.5\b", msg), msg  # the start (1 m, 2.5 m)
+    assert re.search(r"\b5\b\D+\b0\b\D+\b0\b\D+\b0\b\D+\b0\b\D+\b0\b", msg), msg
+
+
+def test_check_start_accepts_a_start_moved_onto_flat_ground():
+    t = load_terrain("paper")
+    with pytest.raises(StartError):
+        check_start(t, (2.5, 2.5))  # over the published rows
+    assert check_start(t, (1.0, 4.0)) == 0.0
+
+
+# --- flat tops -------------------------------------------------------------------------
+
+def test_flat_top_merges_equal_height_neighbours():
+    h = np.zeros((6, 6), dtype=int)
+    h[1:3, 2:5] = 10  # a 2 x 3 plateau
+    h[3, 2] = 15  # a higher block touching it
+    t = Terrain(h, "plateau", (0.0, 0.0), 1.0)
+    expected = (0.5, 1.5, 1.0, 2.5, pytest.approx(0.10))
+    for i in (1, 2):
+        for j in (2, 3, 4):
+            assert flat_top(t, i, j) == expected, (i, j)
+    assert flat_top(t, 3, 2) == (1.5, 2.0, 1.0, 1.5, pytest.approx(0.15))
+
+
+def test_flat_top_does_not_merge_different_heights_diagonally():
+    t = grid({(1, 1): 10, (2, 2): 10})
+    assert flat_top(t, 1, 1) == (0.5, 1.0, 0.5, 1.0, pytest.approx(0.10))
+
+
+def test_flat_top_of_a_grid_block_level_with_the_outside_floor_extends_beyond_the_grid():
+    t = grid({(1, 1): 5}, shape=(3, 3))
+    x0, x1, y0, y1, top = flat_top(t, 0, 0)
+    assert top == 0.0
+    assert x0 < 0.0 and y0 < 0.0  # merges with the floor Z = 0 outside the grid
+
+
+# --- terrain files ---------------------------------------------------------------------
+
+def test_a_well_formed_file_is_read_with_its_default_start(tmp_path):
+    p = write(tmp_path, "ok.csv", "0,0,0,0\n0,0,0,0\n0,0,0,0\n0,0,0,0\n0,5,10,0\n 20 ,0,0,0\n")
+    t = load_terrain(str(p))
+    np.testing.assert_array_equal(t.heights_cm[4:], [[0, 5, 10, 0], [20, 0, 0, 0]])
+    assert t.name == str(p)
+    assert t.start_xy == (1.0, 1.0)
+    assert t.goal_x == pytest.approx(2.0)
+
+
+def test_missing_file_names_the_file(tmp_path):
+    p = tmp_path / "nope.csv"
+    with pytest.raises(TerrainError, match=re.escape(str(p))):
+        load_terrain(str(p))
+
+
+def test_directory_is_not_a_terrain_file(tmp_path):
+    with pytest.raises(TerrainError, match=re.escape(str(tmp_path))):
+        read_terrain_csv(tmp_path)
+
+
+def test_empty_file_names_the_file(tmp_path):
+    p = write(tmp_path, "empty.csv", "")
+    with pytest.raises(TerrainError, match=re.escape(str(p)) + ".*empty"):
+        load_terrain(str(p))
+
+
+def test_blank_first_row_names_the_row(tmp_path):
+    p = write(tmp_path, "blank.csv", "\n0,0\n")
+    with pytest.raises(TerrainError, match=re.escape(str(p)) + r".*row 1\b"):
+        load_terrain(str(p))
+
+
+def test_ragged_rows_name_the_file_and_the_row(tmp_path):
+    p = write(tmp_path, "ragged.csv", "0,0,0\n0,0,0\n0,0\n")
+    with pytest.raises(TerrainError, match=re.escape(str(p)) + r".*row 3\b"):
+        load_terrain(str(p))
+
+
+@pytest.mark.parametrize("cell,word", [("1.5", "non-integer"), ("abc", "non-integer"),
+                                       ("", "non-integer"), ("nan", "NaN"), ("NaN", "NaN"),
+                                       ("-5", "negative")])
+def test_bad_heights_name_the_file_row_and_column(tmp_path, cell, word):
+    p = write(tmp_path, "bad.csv", f"0,0,0\n0,0,{cell}\n0,0,0\n")
+    with pytest.raises(TerrainError) as exc:
+        load_terrain(str(p))
+    msg = str(exc.value)
+    assert str(p) in msg
+    assert re.search(r"row 2\b", msg) and re.search(r"column 3\b", msg), msg
+    assert word in msg
+
+
+def test_a_file_whose_start_is_not_flat_is_rejected_naming_the_file(tmp_path):
+    rows = np.zeros((14, 10), dtype=int)
+    rows[0, 3] = 10  # under foot 4 (rear right) of the default start (1.0 m, 2.5 m)
+    text = "\n".join(",".join(str(v) for v in r) for r in rows) + "\n"
+    p = write(tmp_path, "notflat.csv", text)
+    t = load_terrain(str(p))
+    with pytest.raises(StartError) as exc:
+        check_start(t, t.start_xy, PTINTO)
+    msg = str(exc.value)
+    assert str(p) in msg and "10" in msg and "2.5" in msg

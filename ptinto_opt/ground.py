@@ -170,11 +170,12 @@ def read_terrain_csv(path: str | Path) -> Terrain:
     except (OSError, UnicodeDecodeError) as exc:
         raise TerrainError(f"{path}: cannot read terrain file ({exc})") from None
     rows: list[list[int]] = []
-    for r, line in enumerate(csv.reader(text.splitlines()), start=1):
+    lines = text.splitlines()
+    while lines and not lines[-1].strip():  # trailing blank lines, as editors leave them
+        lines.pop()
+    for r, line in enumerate(csv.reader(lines), start=1):
         if not line or all(not c.strip() for c in line):
-            if r == 1 or rows:
-                raise TerrainError(f"{path}: row {r}: empty row")
-            continue
+            raise TerrainError(f"{path}: row {r}: empty row")
         values = []
         for c, cell in enumerate(line, start=1):
             cell = cell.strip()

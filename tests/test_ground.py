@@ -288,3 +288,13 @@ def test_a_file_whose_start_is_not_flat_is_rejected_naming_the_file(tmp_path):
         check_start(t, t.start_xy, PTINTO)
     msg = str(exc.value)
     assert str(p) in msg and "10" in msg and "2.5" in msg
+
+
+def test_trailing_blank_lines_are_accepted_but_a_blank_row_inside_is_not(tmp_path):
+    rows = "\n".join(",".join(["0"] * 10) for _ in range(6))
+    ok = read_terrain_csv(write(tmp_path, "trailing.csv", rows + "\n\n\n"))
+    assert ok.heights_cm.shape == (6, 10)
+    lines = rows.split("\n")
+    bad = "\n".join(lines[:3] + [""] + lines[3:])
+    with pytest.raises(TerrainError, match="row 4: empty row"):
+        read_terrain_csv(write(tmp_path, "gap.csv", bad))

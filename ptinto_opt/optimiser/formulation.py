@@ -4,7 +4,8 @@ Stages, in order: raise -> progress -> lower -> angles -> height, then the look-
 the next pace's raise (its swing feet, our stance tripod, lifted ``look/lift``: enough to
 clear the blocks ahead of each of them, a parameter set from the terrain) and
 progress (the body advancing ``look/advance`` along its Lx on the feet that land in this
-pace). The objective counts the look-ahead's net advance from this pace's end. The look-ahead is what keeps a pace from ending where the next one cannot go on.
+pace). The objective counts the look-ahead's net advance from this pace's end. The
+look-ahead is what keeps a pace from ending where the next one cannot go on.
 
 Parameters per solve: the start pose (body, roll, pitch, the six feet), the landing block
 tops of the swing feet; bounds per solve: the landing boxes (block top shrunk by the edge

@@ -109,6 +109,7 @@ class Problem:
         self.p = np.zeros(self.np_)
         self.x0 = np.zeros(self.nx)
 
+
     def _slice(self, groups: dict, name: str) -> slice:
         g = groups[name]
         return slice(g.start, g.start + g.size)
@@ -132,8 +133,13 @@ class Problem:
     def solve(self, feas_tol: float = 1e-6) -> Solution:
         """Solve from ``x0``; raise NoSolutionFound unless the result is feasible."""
         x0 = np.clip(self.x0, self.lbx, self.ubx)
-        res = self.solver(x0=x0, p=self.p, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg,
-                          ubg=self.ubg)
+        if np.any(self.lbx > self.ubx) or np.any(self.lbg > self.ubg):
+            raise NoSolutionFound("empty bounds (a landing box smaller than the footprint)")
+        try:
+            res = self.solver(x0=x0, p=self.p, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg,
+                              ubg=self.ubg)
+        except RuntimeError as exc:  # casadi reports evaluation failures this way
+            raise NoSolutionFound(f"solver error: {str(exc).splitlines()[-1]}") from None
         stats = self.solver.stats()
         x = np.array(res["x"]).ravel()
         g = np.array(res["g"]).ravel()

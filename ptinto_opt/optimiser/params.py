@@ -27,6 +27,8 @@ class PlannerParams:
         samples: path samples per linear segment (raise, progress, lower, look-ahead)
             at which the constraints are imposed (the knot at the end included).
         max_reach_x: farthest a swing foot may land ahead of its lift-off point [m].
+        max_reach_y: sideways reach of the first, free-landing solve [m] (the candidate
+            solves then let the foot use its whole flat block top).
 
     Objective weights (minimised: -progress + ...):
         w_progress: weight of the body's advance over the pace [1/m].
@@ -55,6 +57,7 @@ class PlannerParams:
     max_look_lift: float = 0.3
     samples: int = 4
     max_reach_x: float = 1.5
+    max_reach_y: float = 0.1
     w_progress: float = 1.0
     w_lookahead: float = 1.0
     w_mid: float = 0.002

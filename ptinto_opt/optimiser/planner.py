@@ -32,6 +32,7 @@ from .params import PlannerParams
 from .sections import set_limits
 
 _PROBLEMS: dict[PlannerParams, dict] = {}
+DEFAULT_PARAMS = PlannerParams()
 
 
 def pace_problems(params: PlannerParams) -> dict[tuple[int, ...], PaceProblem]:
@@ -64,11 +65,11 @@ class PacePlan:
 class PacePlanner:
     """Plans one pace at a time on a terrain (keeps warm starts between paces)."""
 
-    def __init__(self, terrain: Terrain, params: PlannerParams = PlannerParams()):
+    def __init__(self, terrain: Terrain, params: PlannerParams = DEFAULT_PARAMS):
         self.terrain = terrain
         self.params = params
         self.problems = pace_problems(params)
-        self.warm: dict[tuple[int, ...], np.ndarray] = {}
+        self.warm: dict[tuple[int, ...], Solution] = {}
         self.solves = 0
 
     # -- candidates ------------------------------------------------------------------
@@ -82,9 +83,15 @@ class PacePlanner:
                                            max(foot[1], box[3]) + hw)
         return Landing(block, box, top, max(foot[2] + p.min_lift, sweep + p.clearance))
 
+    def reach_box(self, foot: np.ndarray) -> tuple[float, float, float, float]:
+        """Where a swing foot may land at all, from its lift-off point [m]."""
+        p = self.params
+        return (foot[0] - 0.1, foot[0] + p.max_reach_x, foot[1] - p.max_reach_y,
+                foot[1] + p.max_reach_y)
+
     def free_landing(self, foot: np.ndarray) -> Landing:
         p, hw = self.params, PTINTO.foot_half_width
-        box = (foot[0] - 0.1, foot[0] + p.max_reach_x, foot[1] - 0.1, foot[1] + 0.1)
+        box = self.reach_box(foot)
         sweep = self.terrain.max_height_in(box[0] - hw, box[1] + hw, box[2] - hw, box[3] + hw)
         return Landing((-1, -1), box, float(foot[2]),
                        max(foot[2] + p.min_lift, sweep + p.clearance))
@@ -114,7 +121,7 @@ class PacePlanner:
         """Candidate landing sets: the blocks under the free optimum first, then one foot
         moved one block back, sideways or ahead (or two back), then all feet k back."""
         base = []
-        for i, j in enumerate(swing):
+        for i in range(len(swing)):
             bx = int(math.floor(free[2 * i] / BLOCK))
             by = int(math.floor(free[2 * i + 1] / BLOCK))
             base.append((bx, by))
@@ -131,8 +138,9 @@ class PacePlanner:
         for s in sets:
             s = [(max(b[0], lb), b[1]) for b, lb in zip(s, lift_blocks, strict=True)]
             cand = [self.landing(feet[j], b) for b, j in zip(s, swing, strict=True)]
-            key = tuple(ld.box for ld in cand)
-            if key not in seen:  # blocks of one flat top give the same candidate
+            key = tuple(ld.box for ld in cand)  # blocks of one flat top: one candidate
+            if key not in seen and all(ld.box[0] < ld.box[1] and ld.box[2] < ld.box[3]
+                                       for ld in cand):
                 seen.add(key)
                 out.append(cand)
         return out[: self.params.max_candidates]
@@ -158,7 +166,7 @@ class PacePlanner:
                 if name.startswith("look_"):
                     prob.bound_constraint(name, -np.inf, np.inf)
         if pp.swing in self.warm:
-            prob.x0 = self.warm[pp.swing].copy()
+            prob.x0 = self.warm[pp.swing].x.copy()
             self._shift_warm(prob, start)
         else:
             self._initial_guess(prob, start, landings, pp.swing)
@@ -205,8 +213,9 @@ class PacePlanner:
             free = self.solve(pp, start, [self.free_landing(start.feet[j]) for j in swing],
                               self.params.angle_margin)
             free_xy = free["progress/landing_xy"]
-            self.warm[swing] = free.x.copy()
+            self.warm[swing] = free
         except NoSolutionFound as exc:
+            free = None
             failures.append(f"free landing: {exc}")
             free_xy = np.array([[start.feet[j, 0] + 0.3, start.feet[j, 1]]
                                 for j in swing]).ravel()
@@ -223,7 +232,7 @@ class PacePlanner:
                 report = check_trajectory(Trajectory.from_states([start_state] + states),
                                           self.terrain, check_start=False)
                 if report.ok and report.min_margin_m >= self.params.stability_margin - 1e-9:
-                    self.warm[swing] = sol.x.copy()
+                    self.warm[swing] = sol
                     return PacePlan(states, end, sol, float(end.body[0] - start.body[0]),
                                     self.solves - solves0)
                 failures.append(f"blocks {[ld.block for ld in landings]} failed the dense "
@@ -274,7 +283,7 @@ def _sl(prob, name: str) -> slice:
 
 def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
          goal_x: float | None = None, max_paces: int | None = None,
-         params: PlannerParams = PlannerParams(),
+         params: PlannerParams = DEFAULT_PARAMS,
          progress: Callable[[int], None] | None = None) -> RunResult:
     """Plan from the start to the goal; never raises for a blocked terrain.
 

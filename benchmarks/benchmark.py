@@ -28,8 +28,8 @@ from ptinto_opt.baseline import walk_stepwise
 from ptinto_opt.checker import check_trajectory
 from ptinto_opt.ground import load_terrain
 from ptinto_opt.metrics import run_metrics
-from ptinto_opt.optimiser.planner import pace_problems, plan
 from ptinto_opt.optimiser.params import PlannerParams
+from ptinto_opt.optimiser.planner import pace_problems, plan
 from ptinto_opt.trajectory import atomic_write_text
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -93,8 +93,9 @@ def markdown(rows: list[dict], names: list[str], limit: float | None,
                            f"{100 * r['min_margin_m']:.1f} | {r['median_pace_time_s']:.4f} | "
                            f"{r['time_per_m_s']:.4f} |")
     randoms = [n for n in names if n.startswith("random:")]
-    out += ["", f"Random terrains ({len(randoms)} of them, {randoms[0]} .. {randoms[-1]}):" if randoms
-            else "", "", "| method | reached | checker ok | min margin cm | mean stride m "
+    title = (f"Random terrains ({len(randoms)} of them, {randoms[0]} .. {randoms[-1]}):"
+             if randoms else "")
+    out += ["", title, "", "| method | reached | checker ok | min margin cm | mean stride m "
             "| median s/pace | s per m (median) |", "|---|---|---|---|---|---|---|"]
     for method in METHODS:
         rs = [r for r in pick(method) if r["terrain"] in randoms]

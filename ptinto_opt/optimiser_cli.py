@@ -92,7 +92,7 @@ def compare(args: argparse.Namespace, terrain, out: Path, quiet: bool = False
 def cmd_compare(args: argparse.Namespace) -> int:
     from .cli import _check_paces
     from .ground import load_terrain
-    from .trajectory import atomic_write_text
+    from .fileio import atomic_write_text
 
     _check_paces(args)
     terrain = load_terrain(args.terrain)

@@ -12,14 +12,13 @@ increments per second, so row k is at t = k / STEPS_PER_SECOND.
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from .errors import TrajectoryFormatError
+from .fileio import atomic_write_text
 from .geometry import LEG_NAMES, PTINTO, RobotGeometry, leg_points_local
 
 STEPS_PER_SECOND = 10.0  # nominal step-motor rate [1/s]
@@ -176,24 +175,6 @@ def axis_angle_rot(axis: np.ndarray, angle: float) -> np.ndarray:
 
 
 # --- files -----------------------------------------------------------------------------
-
-def atomic_write_text(path: str | Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file and a rename."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", newline="") as fh:
-            fh.write(text)
-        # mkstemp creates the file 0600; give it the mode an ordinary open() would.
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
 
 def write_json(path: str | Path, data: dict) -> None:
     atomic_write_text(path, json.dumps(data, indent=2, sort_keys=False) + "\n")

@@ -26,11 +26,11 @@ from tqdm import tqdm
 
 from ptinto_opt.baseline import walk_stepwise
 from ptinto_opt.checker import check_trajectory
+from ptinto_opt.fileio import atomic_write_text
 from ptinto_opt.ground import load_terrain
 from ptinto_opt.metrics import run_metrics
 from ptinto_opt.optimiser.params import PlannerParams
 from ptinto_opt.optimiser.planner import pace_problems, plan
-from ptinto_opt.trajectory import atomic_write_text
 
 ROOT = Path(__file__).resolve().parent.parent
 COLUMNS = ("terrain", "method", "status", "checker_ok", "paces", "distance_m",

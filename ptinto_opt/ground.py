@@ -115,7 +115,8 @@ def flat_top(terrain: Terrain, i: int, j: int) -> tuple[float, float, float, flo
     Adjacent blocks of the same height form one flat top (their shared side is no edge a
     foot can slip off), so a landing keeps its margin from real edges only. The run is
     grown along x in column j, then along y while the whole x-run keeps that height;
-    blocks outside the grid are the floor Z = 0.
+    outside the grid the floor is Z = 0, so a zero-height run that leaves the grid is
+    unbounded on that side (1 km).
     """
     def h(a: int, b: int) -> float:
         return terrain.block_bounds(a, b)[4]
@@ -132,7 +133,13 @@ def flat_top(terrain: Terrain, i: int, j: int) -> tuple[float, float, float, flo
         lo_j -= 1
     while hi_j + 1 <= cols and all(h(a, hi_j + 1) == top for a in range(lo_i, hi_i + 1)):
         hi_j += 1
-    return lo_i * BLOCK, (hi_i + 1) * BLOCK, lo_j * BLOCK, (hi_j + 1) * BLOCK, top
+    # Past the grid the floor is the endless plane Z = 0.
+    far = 1e3
+    x0 = -far if lo_i < 0 else lo_i * BLOCK
+    x1 = far if hi_i >= rows else (hi_i + 1) * BLOCK
+    y0 = -far if lo_j < 0 else lo_j * BLOCK
+    y1 = far if hi_j >= cols else (hi_j + 1) * BLOCK
+    return x0, x1, y0, y1, top
 
 
 def paper_terrain() -> Terrain:

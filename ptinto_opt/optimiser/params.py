@@ -51,8 +51,8 @@ class PlannerParams:
     knot_stability_extra: float = 0.005
     landing_edge_margin: float = 0.03
     clearance: float = 0.01
-    min_lift: float = 0.02
-    look_lift: float = 0.02
+    min_lift: float = 0.01
+    look_lift: float = 0.01
     look_reach_x: float = 0.8
     max_look_lift: float = 0.3
     samples: int = 4

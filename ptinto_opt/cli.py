@@ -176,6 +176,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     optimiser_cli.register(sub, "plan")
     optimiser_cli.register(sub, "compare")
+    from . import movement  # ptinto-opt run LIST
+    movement.register(sub)
     return parser
 
 

@@ -91,8 +91,8 @@ def compare(args: argparse.Namespace, terrain, out: Path, quiet: bool = False
 
 def cmd_compare(args: argparse.Namespace) -> int:
     from .cli import _check_paces
-    from .ground import load_terrain
     from .fileio import atomic_write_text
+    from .ground import load_terrain
 
     _check_paces(args)
     terrain = load_terrain(args.terrain)

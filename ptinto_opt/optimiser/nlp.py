@@ -71,7 +71,7 @@ class NLPBuilder:
                "f": self.objective, "g": ca.vertcat(*self._g)}
         opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
                 "ipopt.max_iter": max_iter, "ipopt.tol": tol,
-                "ipopt.constr_viol_tol": 1e-8, "ipopt.warm_start_init_point": "yes",
+                "ipopt.constr_viol_tol": 1e-8, "ipopt.mu_strategy": "adaptive",
                 "ipopt.mu_init": 1e-2, "error_on_fail": False}
         solver = ca.nlpsol("pace", "ipopt", nlp, opts)
         return Problem(solver, dict(self.x_groups), dict(self.p_groups),

@@ -19,8 +19,9 @@ class PlannerParams:
             edges [m] (default 3 cm).
         clearance: height the swing foot keeps above the highest block its footprint
             sweeps over [m].
-        min_lift: least lift of a swing foot above its lift-off block [m].
-        look_lift: least lift of the next pace's swing feet in the look-ahead [m].
+        min_lift: least lift of a swing foot above its lift-off block, also demanded
+            of the next pace's swing feet in the look-ahead, on flat ground [m].
+        min_lift_rough: the same where blocks of different heights lie ahead [m].
         max_look_lift: cap of that lift (beyond PTinto's reach anyway) [m].
         look_reach_x: how far ahead of each next-pace swing foot the look-ahead lift
             clears the blocks [m].
@@ -35,7 +36,7 @@ class PlannerParams:
         w_lookahead: weight of the next pace's possible advance [1/m].
         w_mid: weight of the squared distance of the end angles from mid-range,
             normalised by the half-range, where the ground ahead is flat.
-        w_mid_rough: the same where blocks of different heights lie within 2 m ahead.
+        w_mid_rough: the same where blocks of different heights lie ahead (within 2 m).
         w_travel: weight of the squared body and swing-foot travel [1/m^2].
         w_lateral: weight of the body's squared drift from its start y [1/m^2].
 
@@ -43,6 +44,8 @@ class PlannerParams:
         max_paces: paces before the run ends as ``paces_exhausted``.
         retries: attempts to certify a pace, each with a larger angle margin.
         max_candidates: landing candidate sets tried per pace.
+        predict_landing: on flat ground, take the landing blocks from the previous pace
+            of the same tripod instead of a first free-landing solve.
         ipopt_max_iter: iteration cap of one solve.
     """
 
@@ -52,7 +55,7 @@ class PlannerParams:
     landing_edge_margin: float = 0.03
     clearance: float = 0.01
     min_lift: float = 0.01
-    look_lift: float = 0.01
+    min_lift_rough: float = 0.02
     look_reach_x: float = 0.8
     max_look_lift: float = 0.3
     samples: int = 4
@@ -67,4 +70,5 @@ class PlannerParams:
     max_paces: int = 40
     retries: int = 3
     max_candidates: int = 12
+    predict_landing: bool = True
     ipopt_max_iter: int = 300

@@ -70,6 +70,7 @@ class PacePlanner:
         self.params = params
         self.problems = pace_problems(params)
         self.warm: dict[tuple[int, ...], Solution] = {}
+        self.rough = False  # set per pace by plan_pace
         self.solves = 0
 
     # -- candidates ------------------------------------------------------------------
@@ -81,7 +82,7 @@ class PacePlanner:
         sweep = self.terrain.max_height_in(min(foot[0], box[0]) - hw, box[1] + hw,
                                            min(foot[1], box[2]) - hw,
                                            max(foot[1], box[3]) + hw)
-        return Landing(block, box, top, max(foot[2] + p.min_lift, sweep + p.clearance))
+        return Landing(block, box, top, max(foot[2] + self.min_lift, sweep + p.clearance))
 
     def reach_box(self, foot: np.ndarray) -> tuple[float, float, float, float]:
         """Where a swing foot may land at all, from its lift-off point [m]."""
@@ -94,17 +95,22 @@ class PacePlanner:
         box = self.reach_box(foot)
         sweep = self.terrain.max_height_in(box[0] - hw, box[1] + hw, box[2] - hw, box[3] + hw)
         return Landing((-1, -1), box, float(foot[2]),
-                       max(foot[2] + p.min_lift, sweep + p.clearance))
+                       max(foot[2] + self.min_lift, sweep + p.clearance))
 
-    def posture_weight(self, body: np.ndarray) -> float:
-        """Weight of mid-range angles for a pace starting at ``body``: small on flat
-        ground (long strides), larger where blocks of several heights lie ahead, so the
-        robot keeps the reach it will need there."""
-        p = self.params
+    def rough_ahead(self, body: np.ndarray) -> bool:
+        """Whether blocks of different heights lie around and up to 2 m ahead of ``body``.
+
+        Rough ground ahead asks for more reserve: a larger weight on mid-range angles
+        (the robot keeps the reach it will need there) and a higher least swing lift.
+        """
         h = [self.terrain.max_height_in(body[0] + dx, body[0] + dx, body[1] + dy,
                                         body[1] + dy)
              for dx in np.arange(-1.0, 2.01, 0.25) for dy in np.arange(-1.25, 1.26, 0.25)]
-        return p.w_mid if np.ptp(h) < 1e-9 else p.w_mid_rough
+        return bool(np.ptp(h) > 1e-9)
+
+    @property
+    def min_lift(self) -> float:
+        return self.params.min_lift_rough if self.rough else self.params.min_lift
 
     def look_lift(self, foot: np.ndarray) -> float:
         """Lift the look-ahead demands of a foot that swings next pace [m]: enough to
@@ -114,7 +120,7 @@ class PacePlanner:
                                            foot[1] - hw, foot[1] + hw)
         # Capped: a block no leg can clear is for the candidates to fail on, not a
         # reason to make every plan before it infeasible.
-        return min(max(p.look_lift, ahead + p.clearance - foot[2]), p.max_look_lift)
+        return min(max(self.min_lift, ahead + p.clearance - foot[2]), p.max_look_lift)
 
     def candidates(self, feet: np.ndarray, swing: tuple[int, ...], free: np.ndarray
                    ) -> list[list[Landing]]:
@@ -154,7 +160,7 @@ class PacePlanner:
         prob.set_param("start/feet", start.feet)  # (6, 3) row-major = leg-major columns
         prob.set_param("land/top", [ld.top for ld in landings])
         prob.set_param("look/lift", [self.look_lift(start.feet[j]) for j in pp.stance])
-        prob.set_param("w/mid", self.posture_weight(start.body))
+        prob.set_param("w/mid", self.params.w_mid_rough if self.rough else self.params.w_mid)
         lo = np.array([[ld.box[0], ld.box[2]] for ld in landings]).ravel()
         hi = np.array([[ld.box[1], ld.box[3]] for ld in landings]).ravel()
         prob.set_bounds("progress/landing_xy", lo, hi)
@@ -209,16 +215,24 @@ class PacePlanner:
         pp = self.problems[swing]
         solves0 = self.solves
         failures: list[str] = []
-        try:
-            free = self.solve(pp, start, [self.free_landing(start.feet[j]) for j in swing],
-                              self.params.angle_margin)
-            free_xy = free["progress/landing_xy"]
-            self.warm[swing] = free
-        except NoSolutionFound as exc:
-            free = None
-            failures.append(f"free landing: {exc}")
-            free_xy = np.array([[start.feet[j, 0] + 0.3, start.feet[j, 1]]
-                                for j in swing]).ravel()
+        self.rough = self.rough_ahead(start.body)
+        if self.params.predict_landing and swing in self.warm and not self.rough:
+            # Flat ground ahead and a previous pace of this tripod: its landings, moved
+            # with the body, say where the feet go (one solve instead of two).
+            prob = pp.problem
+            prob.x0 = self.warm[swing].x.copy()
+            self._shift_warm(prob, start)
+            free_xy = prob.x0[_sl(prob, "progress/landing_xy")]
+        else:
+            try:
+                free = self.solve(pp, start, [self.free_landing(start.feet[j]) for j in swing],
+                                  self.params.angle_margin)
+                free_xy = free["progress/landing_xy"]
+                self.warm[swing] = free
+            except NoSolutionFound as exc:
+                failures.append(f"free landing: {exc}")
+                free_xy = np.array([[start.feet[j, 0] + 0.3, start.feet[j, 1]]
+                                    for j in swing]).ravel()
         cands = self.candidates(start.feet, swing, free_xy)
         for landings, lookahead in [(c, True) for c in cands] + [(c, False) for c in cands]:
             margin = self.params.angle_margin
@@ -245,7 +259,7 @@ class PacePlanner:
 
     def densify(self, pace: int, pp: PaceProblem, start: Knot, sol: Solution,
                 landings: list[Landing]) -> tuple[list[State], Knot]:
-        swing, stance = pp.swing, pp.stance
+        swing = pp.swing
         feet = start.feet.copy()
         lift = sol["raise/lift_z"]
         land = sol["progress/landing_xy"].reshape(3, 2)
@@ -272,7 +286,6 @@ class PacePlanner:
                   + linear_segment(pace, "lower", k2, k3, s_swing, all_down)
                   + turn_segment(pace, k3, k4)
                   + linear_segment(pace, "height", k4, k5, all_down))
-        del stance
         return states, k5
 
 

@@ -58,7 +58,7 @@ class PlannerParams:
     min_lift_rough: float = 0.02
     look_reach_x: float = 0.8
     max_look_lift: float = 0.3
-    samples: int = 4
+    samples: int = 2
     max_reach_x: float = 1.5
     max_reach_y: float = 0.1
     w_progress: float = 1.0

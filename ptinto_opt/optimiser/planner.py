@@ -69,8 +69,9 @@ class PacePlanner:
         self.terrain = terrain
         self.params = params
         self.problems = pace_problems(params)
-        self.warm: dict[tuple[int, ...], Solution] = {}
+        self.warm: dict[tuple[int, ...], Solution] = {}  # last solution of each tripod
         self.rough = False  # set per pace by plan_pace
+        self.pace_warm: Solution | None = None  # the current pace's latest solution
         self.solves = 0
 
     # -- candidates ------------------------------------------------------------------
@@ -171,15 +172,19 @@ class PacePlanner:
             for name in prob.g_groups:
                 if name.startswith("look_"):
                     prob.bound_constraint(name, -np.inf, np.inf)
-        if pp.swing in self.warm:
-            prob.x0 = self.warm[pp.swing].x.copy()
-            self._shift_warm(prob, start)
+        # Warm start from this pace's earlier solve (its free-landing solve, or the try
+        # before a retry); across paces a fresh interior guess converges faster than the
+        # previous pace's solution, whose active bounds an interior-point method dislikes.
+        if self.pace_warm is not None:
+            prob.x0 = self.pace_warm.x.copy()
         else:
             self._initial_guess(prob, start, landings, pp.swing)
         prob.set_initial("progress/landing_xy", np.clip(prob.x0[_sl(prob, "progress/landing_xy")],
                                                          lo, hi))
         self.solves += 1
-        return prob.solve()
+        sol = prob.solve()
+        self.pace_warm = sol
+        return sol
 
     def _initial_guess(self, prob, start: Knot, landings, swing) -> None:
         b = start.body
@@ -199,15 +204,12 @@ class PacePlanner:
         prob.set_initial("look/body", b + [0.15, 0, 0])
         prob.set_initial("look/advance", 0.15)
 
-    def _shift_warm(self, prob, start: Knot) -> None:
-        """Move the previous same-tripod solution's body positions to the new start."""
-        body_prev = prob.x0[_sl(prob, "lower/body")]  # roughly where that pace ended
-        shift = start.body - body_prev
-        for name in ("raise/body", "progress/body", "lower/body", "look/body"):
-            sl = _sl(prob, name)
-            prob.x0[sl] = prob.x0[sl] + shift
-        sl = _sl(prob, "progress/landing_xy")
-        prob.x0[sl] = prob.x0[sl] + np.tile(shift[:2], 3)
+    def predicted_landing(self, swing: tuple[int, ...], start: Knot) -> np.ndarray:
+        """Landings of the previous pace of this tripod, moved with the body [m], (6,):
+        on flat ground the gait repeats, so they say where the feet go now."""
+        prev = self.warm[swing]
+        shift = start.body[:2] - prev["lower/body"][:2]  # roughly where that pace ended
+        return prev["progress/landing_xy"] + np.tile(shift, 3)
 
     # -- a pace ----------------------------------------------------------------------
     def plan_pace(self, pace: int, start: Knot, start_state: State) -> PacePlan:
@@ -216,13 +218,9 @@ class PacePlanner:
         solves0 = self.solves
         failures: list[str] = []
         self.rough = self.rough_ahead(start.body)
+        self.pace_warm = None
         if self.params.predict_landing and swing in self.warm and not self.rough:
-            # Flat ground ahead and a previous pace of this tripod: its landings, moved
-            # with the body, say where the feet go (one solve instead of two).
-            prob = pp.problem
-            prob.x0 = self.warm[swing].x.copy()
-            self._shift_warm(prob, start)
-            free_xy = prob.x0[_sl(prob, "progress/landing_xy")]
+            free_xy = self.predicted_landing(swing, start)  # one solve instead of two
         else:
             try:
                 free = self.solve(pp, start, [self.free_landing(start.feet[j]) for j in swing],

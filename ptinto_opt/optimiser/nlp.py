@@ -66,7 +66,7 @@ class NLPBuilder:
     def minimize(self, expr: ca.SX) -> None:
         self.objective = self.objective + expr
 
-    def build(self, max_iter: int = 300, tol: float = 1e-7) -> Problem:
+    def build(self, max_iter: int = 300, tol: float = 1e-5) -> Problem:
         nlp = {"x": ca.vertcat(*self._x), "p": ca.vertcat(*self._p),
                "f": self.objective, "g": ca.vertcat(*self._g)}
         opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",

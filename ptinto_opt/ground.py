@@ -21,6 +21,7 @@ from __future__ import annotations
 import csv
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -57,10 +58,18 @@ class Terrain:
     start_xy: tuple[float, float]
     goal_x: float
 
-    @property
+    @cached_property
     def heights(self) -> np.ndarray:
         """Block heights [m], shape (rows, cols)."""
         return self.heights_cm.astype(float) * 0.01
+
+    @cached_property
+    def _padded(self) -> np.ndarray:
+        """Heights [m] with a ring of zeros around them: outside the grid Z = 0."""
+        rows, cols = self.heights_cm.shape
+        padded = np.zeros((rows + 2, cols + 2))
+        padded[1:-1, 1:-1] = self.heights
+        return padded
 
     @property
     def size(self) -> tuple[float, float]:
@@ -69,13 +78,10 @@ class Terrain:
 
     def height_at(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Ground height at points (x, y) [m]; 0 outside the grid."""
-        x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
-        i = np.floor(x / BLOCK).astype(int)
-        j = np.floor(y / BLOCK).astype(int)
         rows, cols = self.heights_cm.shape
-        inside = (i >= 0) & (i < rows) & (j >= 0) & (j < cols)
-        h = self.heights[np.clip(i, 0, rows - 1), np.clip(j, 0, cols - 1)]
-        return np.where(inside, h, 0.0)
+        i = np.clip(np.floor(np.asarray(x, dtype=float) / BLOCK).astype(int) + 1, 0, rows + 1)
+        j = np.clip(np.floor(np.asarray(y, dtype=float) / BLOCK).astype(int) + 1, 0, cols + 1)
+        return self._padded[i, j]
 
     def floor(self, foot_xy: np.ndarray, half_width: float = PTINTO.foot_half_width
               ) -> np.ndarray:

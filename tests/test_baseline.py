@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from ptinto_opt.baseline import DEFAULT_MAX_PACES, DEG_STEP, STEP, walk_stepwise
-from ptinto_opt.baseline.stepwise import Walker, _Floor
+from ptinto_opt.baseline.stepwise import Walker
 from ptinto_opt.checker import check_trajectory
 from ptinto_opt.errors import StartError
 from ptinto_opt.geometry import PTINTO, admissible, angles_from_feet_local, rest_angles
@@ -281,13 +281,3 @@ def test_non_flat_start_raises_start_error():
     terrain = terrain_with({(3, 6): 5})  # under leg 1's rest footprint
     with pytest.raises(StartError):
         walk_stepwise(terrain)
-
-
-def test_fast_floor_equals_terrain_floor():
-    rng = np.random.default_rng(0)
-    for name in ("paper", "random:3", "random:7:5x3"):
-        terrain = load_terrain(name)
-        pts = rng.uniform(-1.0, 8.0, size=(5000, 3))
-        pts[:2000, 0] = np.round(pts[:2000, 0] * 2) / 2 + rng.choice([-0.02, 0.0, 0.02], 2000)
-        assert np.array_equal(_Floor(terrain, PTINTO.foot_half_width)(pts),
-                              terrain.floor(pts))

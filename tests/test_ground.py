@@ -298,3 +298,22 @@ def test_trailing_blank_lines_are_accepted_but_a_blank_row_inside_is_not(tmp_pat
     bad = "\n".join(lines[:3] + [""] + lines[3:])
     with pytest.raises(TerrainError, match="row 4: empty row"):
         read_terrain_csv(write(tmp_path, "gap.csv", bad))
+
+
+def test_floor_equals_a_point_by_point_reading_of_the_spec():
+    import math
+
+    rng = np.random.default_rng(0)
+    for name in ("paper", "random:3", "random:7:5x3"):
+        terrain = load_terrain(name)
+        rows, cols = terrain.heights_cm.shape
+        pts = rng.uniform(-1.0, 8.0, size=(3000, 2))
+        pts[:1000, 0] = np.round(pts[:1000, 0] * 2) / 2 + rng.choice([-0.02, 0.0, 0.02], 1000)
+
+        def ground(x, y, h=terrain.heights_cm, rows=rows, cols=cols):
+            i, j = math.floor(x / 0.5), math.floor(y / 0.5)
+            return h[i, j] / 100 if (0 <= i < rows and 0 <= j < cols) else 0.0
+
+        expected = [max(ground(x + sx * 0.02, y + sy * 0.02) for sx in (-1, 1)
+                        for sy in (-1, 1)) for x, y in pts]
+        np.testing.assert_allclose(terrain.floor(pts), expected, atol=1e-15)

@@ -45,7 +45,7 @@ from ..geometry import (
     angles_from_feet_local,
     rest_angles,
 )
-from ..ground import BLOCK, Terrain, check_start, rest_feet_world
+from ..ground import Terrain, check_start, rest_feet_world
 from ..run import RunResult
 from ..trajectory import Trajectory, quat_from_rot
 
@@ -82,36 +82,6 @@ def _rodrigues(axis: np.ndarray, phis: np.ndarray) -> np.ndarray:
     return np.eye(3) + s * k + c * (k @ k)
 
 
-class _Floor:
-    """``Terrain.floor`` (PTINTO.md section 3) with the lookups prepared once.
-
-    The same arithmetic as :meth:`Terrain.floor` (so the same floats), without rebuilding
-    the height array at every call: the grid is padded with a ring of zeros and
-    out-of-grid indices are clipped onto that ring (outside the grid the floor is Z = 0).
-    """
-
-    def __init__(self, terrain: Terrain, half_width: float) -> None:
-        rows, cols = terrain.heights_cm.shape
-        self.padded = np.zeros((rows + 2, cols + 2))
-        self.padded[1:-1, 1:-1] = terrain.heights
-        self.hw = half_width
-        self.rows, self.cols = rows, cols
-
-    def __call__(self, pts: np.ndarray) -> np.ndarray:
-        """Floor under foot centres ``pts`` (..., >= 2) [m], shape (...)."""
-        x, y = pts[..., 0], pts[..., 1]
-        best = None
-        for sx in (-1, 1):
-            i = np.clip(np.floor((x + sx * self.hw) / BLOCK).astype(int) + 1, 0,
-                        self.rows + 1)
-            for sy in (-1, 1):
-                j = np.clip(np.floor((y + sy * self.hw) / BLOCK).astype(int) + 1, 0,
-                            self.cols + 1)
-                h = self.padded[i, j]
-                best = h if best is None else np.maximum(best, h)
-        return best
-
-
 class Walker:
     """The robot's current state, its recorded rows, and the five sections as methods.
 
@@ -124,7 +94,7 @@ class Walker:
                  floor_z: float) -> None:
         self.terrain = terrain
         self.geo = geo
-        self.floor = _Floor(terrain, geo.foot_half_width)
+        self.floor = terrain.floor
         self.pace = 1
         # Rest pose (PTINTO.md section 2): B = I, body H above the floor, angles (0,75,75).
         self.pos = np.array([start_xy[0], start_xy[1], floor_z + geo.body_height])

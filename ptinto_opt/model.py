@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from .geometry import LEG_NAMES, PTINTO, RobotGeometry
+from .geometry import LEG_NAMES, PTINTO, RobotGeometry, leg_points_local
 from .urdf import URDF_PATH, build_urdf
 
 FRAME_KINDS = ("v2", "knee", "s", "t", "foot")
@@ -79,8 +79,6 @@ def com_local(angles: np.ndarray, geo: RobotGeometry = PTINTO) -> np.ndarray:
     Closed form of what :meth:`RobotModel.com_world` computes (uniform femur and tibia,
     body mass at the centre); vectorised for the planners and the checker.
     """
-    from .geometry import leg_points_local
-
     pts = leg_points_local(angles, geo)
     legs = geo.femur_mass * 0.5 * (pts.v1 + pts.knee) + geo.tibia_mass * 0.5 * (
         pts.knee + pts.foot)

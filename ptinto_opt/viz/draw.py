@@ -34,6 +34,7 @@ COLORS = {
     "cross": "black",
     "com": "#e6007e",
     "support": "#008b8b",
+    "floor_mark": "#3b2a10",
 }
 LEG_PARTS = (  # (colour key, start point, end point, label, line width)
     ("femur", "v1", "knee", "femur V1-K", 2.4),
@@ -81,7 +82,9 @@ def legend_handles() -> list:
           Patch(facecolor=COLORS["support"], alpha=0.25, edgecolor=COLORS["support"],
                 ls="--", label="support polygon"),
           Line2D([], [], ls="none", marker="*", ms=12, color=COLORS["com"], mec="black",
-                 label="centre of mass")]
+                 label="centre of mass"),
+          Line2D([], [], color=COLORS["floor_mark"], lw=2.2,
+                 label="block top under each foot (front/side)")]
     return h
 
 
@@ -231,6 +234,21 @@ def draw_terrain_silhouette(ax, terrain: Terrain, plane: str, extent: tuple[floa
     ax.add_collection(coll)
     ax.axhline(0.0, color="#6b4a1f", lw=0.8, zorder=1)
     return coll
+
+
+def draw_foot_floors(ax, terrain: Terrain, feet: np.ndarray, plane: str) -> None:
+    """Under each foot, the top of the block it is over, as a dark line across that block.
+
+    A silhouette shows the tallest block across the view; these lines show which top each
+    foot actually stands on (or swings above), so a foot on a low block in front of a tall
+    one does not look sunk into it.
+    """
+    k = 0 if plane == "side" else 1
+    for foot in np.atleast_2d(feet):
+        z = float(terrain.floor(foot[:2]))
+        a0 = np.floor(foot[k] / BLOCK) * BLOCK
+        ax.plot([a0, a0 + BLOCK], [z, z], color=COLORS["floor_mark"], lw=2.2,
+                solid_capstyle="butt", zorder=3)
 
 
 def draw_height_map(ax, terrain: Terrain, norm: Normalize):

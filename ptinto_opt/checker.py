@@ -12,13 +12,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .geometry import DEG, PTINTO, TRIPODS, RobotGeometry, leg_points_local
+from .geometry import DEG, DEG_STEP, PTINTO, STEP, TRIPODS, RobotGeometry, leg_points_local
 from .ground import Terrain
 from .model import com_local
 from .trajectory import Trajectory
 
-STEP = 0.01  # [m] the paper's Step
-DEG_STEP = DEG  # [rad] the paper's Deg
 ANGLE_TOL = 1e-9 * DEG  # [rad] invariant 1
 POS_TOL = 1e-4  # [m] invariants 2-4 (0.1 mm)
 MOVE_TOL = 1e-6  # invariant 6 [m] and [rad]

@@ -17,6 +17,8 @@ import numpy as np
 
 CM = 0.01  # [m] one centimetre
 DEG = np.pi / 180.0  # [rad] one degree
+STEP = 0.01  # [m] the paper's Step: one elementary linear move of the step motors
+DEG_STEP = DEG  # [rad] the paper's Deg: one elementary turn
 
 LEG_NAMES = ("1", "2", "3", "4", "5", "6")
 TRIPODS = ((0, 2, 4), (1, 3, 5))  # {1,3,5} and {2,4,6}, 0-based

@@ -404,8 +404,8 @@ class _Runner:
 
     # -- the optimiser -------------------------------------------------------------------
     def _optimiser_pace(self, cmd: Command) -> tuple[str, str] | None:
-        from .checker import STEP
         from .errors import NoSolutionFound
+        from .geometry import STEP
         from .optimiser.planner import PacePlanner
         from .trajectory import Trajectory
 

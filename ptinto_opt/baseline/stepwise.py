@@ -38,7 +38,9 @@ from collections.abc import Callable
 import numpy as np
 
 from ..geometry import (
+    DEG_STEP,
     PTINTO,
+    STEP,
     TRIPODS,
     RobotGeometry,
     admissible,
@@ -48,9 +50,6 @@ from ..geometry import (
 from ..ground import Terrain, check_start, rest_feet_world
 from ..run import RunResult
 from ..trajectory import Trajectory, quat_from_rot
-
-STEP = 0.01  # [m] the paper's Step: 1 cm per elementary linear move
-DEG_STEP = math.radians(1.0)  # [rad] the paper's Deg: 1 deg per elementary turn
 
 # The literal method stretches the stance legs to the end of their range in the raise and
 # then creeps forward by a few cm per pace (4 cm on flat ground, 1-3 cm on rough ground),

@@ -15,8 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ..checker import DEG_STEP, STEP
-from ..geometry import angles_from_feet_local
+from ..geometry import DEG_STEP, STEP, angles_from_feet_local
 from ..trajectory import State, rotation_angle
 
 SAFETY = 0.98  # fraction of Step / Deg an increment may use

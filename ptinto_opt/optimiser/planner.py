@@ -19,9 +19,9 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..checker import STEP, check_trajectory
+from ..checker import check_trajectory
 from ..errors import NoSolutionFound
-from ..geometry import PTINTO, TRIPODS, rest_angles
+from ..geometry import PTINTO, STEP, TRIPODS, rest_angles
 from ..ground import BLOCK, Terrain, check_start, flat_top, rest_feet_world
 from ..run import RunResult
 from ..trajectory import State, Trajectory

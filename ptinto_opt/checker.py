@@ -154,6 +154,15 @@ def check_trajectory(traj: Trajectory, terrain: Terrain, geo: RobotGeometry = PT
     ang = traj.angles
     rot = traj.body_rot
 
+    # Every comparison below is false for NaN: non-finite numbers are a violation first.
+    finite = (np.isfinite(ang).all(axis=(1, 2)) & np.isfinite(rot).all(axis=(1, 2))
+              & np.isfinite(traj.body_pos).all(axis=1)
+              & np.isfinite(traj.feet_world).all(axis=(1, 2)))
+    for extra in (traj.hip_act, traj.knee_act, traj.quat_norm):
+        if extra is not None:
+            finite &= np.isfinite(extra.reshape(n, -1)).all(axis=1)
+    flag(2, ~finite, "non-finite angles, pose, feet or actuator lengths")
+
     # 0. rest row
     if check_start:
         rest_err = max(np.abs(ang[0] - np.asarray(geo.rest_angles)).max(),
@@ -164,7 +173,10 @@ def check_trajectory(traj: Trajectory, terrain: Terrain, geo: RobotGeometry = PT
     # 7. rigid body, planar legs
     ortho = np.abs(np.einsum("nki,nkj->nij", rot, rot) - np.eye(3)).max(axis=(1, 2))
     det = np.linalg.det(rot)
-    flag(7, (ortho > 1e-6) | (det < 0), "B not orthonormal with det +1")
+    flag(7, ~((ortho <= 1e-6) & (det > 0)), "B not orthonormal with det +1")
+    if traj.quat_norm is not None:
+        flag(7, ~(np.abs(traj.quat_norm - 1.0) <= 1e-6), "body quaternion is not a unit "
+             f"quaternion (norm up to {np.nanmax(traj.quat_norm):.6g})")
     pts = leg_points_local(ang, geo)
     feet_l = traj.feet_local
     psi = np.asarray(geo.edge_azimuths) + geo.a1_sign * ang[..., 0]

@@ -7,6 +7,7 @@ becomes one line on stderr and exit code 2; ``check`` exits 1 when an invariant 
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -19,13 +20,25 @@ class _Parser(argparse.ArgumentParser):
         raise PtintoError(f"{self.prog}: {message} (see --help)")
 
 
+def finite_float(text: str) -> float:
+    """An argparse type: a finite number (no nan, no inf)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"not a finite number: {text!r}")
+    return value
+
+
 def _add_run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--terrain", required=True,
                    help="paper | flat | random:SEED | FILE.csv (block heights in integer cm)")
     p.add_argument("--paces", type=int, default=None, help="maximum number of paces")
-    p.add_argument("--goal-x-m", type=float, default=None, help="goal: body centre x >= X [m]")
-    p.add_argument("--start-x-m", type=float, default=None, help="start body centre x [m]")
-    p.add_argument("--start-y-m", type=float, default=None, help="start body centre y [m]")
+    p.add_argument("--goal-x-m", type=finite_float, default=None,
+                   help="goal: body centre x >= X [m]")
+    p.add_argument("--start-x-m", type=finite_float, default=None, help="start body centre x [m]")
+    p.add_argument("--start-y-m", type=finite_float, default=None, help="start body centre y [m]")
     p.add_argument("--out", required=True, type=Path, help="output directory")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
 
@@ -39,8 +52,11 @@ def _start(args: argparse.Namespace, terrain) -> tuple[float, float]:
 
 
 def _check_paces(args: argparse.Namespace) -> None:
+    """Validate what a run's arguments can say before any planning starts."""
     if args.paces is not None and args.paces < 1:
         raise PtintoError(f"--paces must be at least 1, got {args.paces}")
+    if args.out.exists() and not args.out.is_dir():
+        raise PtintoError(f"--out {args.out}: exists and is not a directory")
 
 
 def _progress(quiet: bool, label: str) -> Callable[[int], None] | None:
@@ -85,7 +101,7 @@ def cmd_baseline(args: argparse.Namespace) -> int:
         raise PtintoError(f"--lift-cm must be positive, got {args.lift_cm}")
     record = run_baseline(args, terrain, lift, args.out, args.quiet)
     _print_summary(record)
-    print(f"  wrote {args.out / 'trajectory.csv'} and {args.out / 'summary.json'}")
+    print(f"  wrote {' and '.join(record['files'])}")
     return 0 if record["status"] != "check_failed" else 1
 
 
@@ -143,7 +159,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("baseline", help="walk with the paper's stepwise method")
     _add_run_options(p)
-    p.add_argument("--lift-cm", type=float, default=None,
+    p.add_argument("--lift-cm", type=finite_float, default=None,
                    help="documented deviation: end the raise once every swing foot is this "
                         "high [cm] (default: the paper's literal raise to the range limits)")
     p.set_defaults(func=cmd_baseline)
@@ -187,6 +203,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(args.func(args))
     except PtintoError as exc:
         print(f"ptinto-opt: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # an output path that cannot be written, a full disk, ...
+        where = f": {exc.filename}" if exc.filename else ""
+        print(f"ptinto-opt: error: {exc.strerror or exc}{where}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("ptinto-opt: interrupted", file=sys.stderr)

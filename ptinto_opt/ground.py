@@ -19,7 +19,7 @@ A file or random terrain starts at x = 1.0 m and the middle of its width, with t
 from __future__ import annotations
 
 import csv
-import math
+import re
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -30,7 +30,21 @@ from .errors import StartError, TerrainError
 from .geometry import PTINTO, RobotGeometry, feet_local, rest_angles
 
 BLOCK = 0.5  # [m] block side
+EDGE_DECIMALS = 9  # coordinates / BLOCK are rounded to this many decimals before flooring
+
+
+def block_index(coord):
+    """Index of the block holding ``coord`` [m] along one axis (x in [0.5 i, 0.5 i + 0.5)).
+
+    ``coord / BLOCK`` is rounded to :data:`EDGE_DECIMALS` decimals first, so a point on a
+    block edge up to float noise (say 1.9799999999999311 + 0.02) counts as on the edge, and
+    belongs to the block that starts there, as it does once written to a CSV and read back.
+    """
+    return np.floor(np.round(np.asarray(coord, dtype=float) / BLOCK, EDGE_DECIMALS)
+                    ).astype(int)
 START_ROWS = 4  # rows of the flat start area in built-in and random terrains
+MAX_HEIGHT_CM = 100_000  # a terrain file's sanity bound on a block height [cm]
+_INTEGER = re.compile(r"[+-]?[0-9]+")
 
 PAPER_ROWS = (
     (5, 5, 0, 0, 0, 0, 0, 0, 0, 0),
@@ -79,8 +93,8 @@ class Terrain:
     def height_at(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Ground height at points (x, y) [m]; 0 outside the grid."""
         rows, cols = self.heights_cm.shape
-        i = np.clip(np.floor(np.asarray(x, dtype=float) / BLOCK).astype(int) + 1, 0, rows + 1)
-        j = np.clip(np.floor(np.asarray(y, dtype=float) / BLOCK).astype(int) + 1, 0, cols + 1)
+        i = np.clip(block_index(x) + 1, 0, rows + 1)
+        j = np.clip(block_index(y) + 1, 0, cols + 1)
         return self._padded[i, j]
 
     def floor(self, foot_xy: np.ndarray, half_width: float = PTINTO.foot_half_width
@@ -99,8 +113,8 @@ class Terrain:
     def max_height_in(self, x0: float, x1: float, y0: float, y1: float) -> float:
         """Highest ground over the closed rectangle [x0, x1] x [y0, y1] [m]."""
         rows, cols = self.heights_cm.shape
-        i0, i1 = int(math.floor(x0 / BLOCK)), int(math.floor(x1 / BLOCK))
-        j0, j1 = int(math.floor(y0 / BLOCK)), int(math.floor(y1 / BLOCK))
+        i0, i1 = int(block_index(x0)), int(block_index(x1))
+        j0, j1 = int(block_index(y0)), int(block_index(y1))
         best = 0.0 if (i0 < 0 or j0 < 0 or i1 >= rows or j1 >= cols) else -np.inf
         ii0, ii1 = max(i0, 0), min(i1, rows - 1)
         jj0, jj1 = max(j0, 0), min(j1, cols - 1)
@@ -192,15 +206,17 @@ def read_terrain_csv(path: str | Path) -> Terrain:
         values = []
         for c, cell in enumerate(line, start=1):
             cell = cell.strip()
-            try:
-                v = int(cell)
-            except ValueError:
+            if not _INTEGER.fullmatch(cell):  # int() would also take "1_0" and "١٠"
                 kind = "NaN" if cell.lower() in ("nan", "+nan", "-nan") else "non-integer"
                 raise TerrainError(
                     f"{path}: row {r}, column {c}: {kind} height {cell!r} "
-                    "(heights are non-negative integers in cm)") from None
+                    "(heights are non-negative integers in cm)")
+            v = int(cell)
             if v < 0:
                 raise TerrainError(f"{path}: row {r}, column {c}: negative height {v} cm")
+            if v > MAX_HEIGHT_CM:
+                raise TerrainError(f"{path}: row {r}, column {c}: height {v} cm is beyond "
+                                   f"{MAX_HEIGHT_CM} cm")
             values.append(v)
         if rows and len(values) != len(rows[0]):
             raise TerrainError(f"{path}: row {r}: {len(values)} columns, expected "

@@ -6,8 +6,6 @@ import argparse
 import sys
 from pathlib import Path
 
-from .errors import PtintoError
-
 COMPARE_COLUMNS = ("method", "status", "paces", "distance_m", "mean_stride_m",
                    "best_stride_m", "min_margin_m", "mean_angle_offset_deg",
                    "actuator_travel_m", "a1_travel_deg", "wall_time_s", "median_pace_time_s",
@@ -34,7 +32,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
     terrain = load_terrain(args.terrain)
     _, record = run_optimiser(args, terrain, args.out, args.quiet)
     _print_summary(record)
-    print(f"  wrote {args.out / 'trajectory.csv'} and {args.out / 'summary.json'}")
+    print(f"  wrote {' and '.join(record['files'])}")
     return 0 if record["status"] != "check_failed" else 1
 
 
@@ -65,26 +63,22 @@ def compare(args: argparse.Namespace, terrain, out: Path, quiet: bool = False
             ) -> tuple[list[dict], list]:
     """Run the optimiser, the literal baseline and the baseline with lift = 25 cm."""
     from .baseline import walk_stepwise
-    from .checker import check_trajectory
     from .cli import _start
     from .metrics import run_metrics
     from .run import certify_and_export
 
-    runs = []
     start = _start(args, terrain)
-    result, _ = run_optimiser(args, terrain, out / "optimised", quiet)
-    runs.append(result)
+    result, record = run_optimiser(args, terrain, out / "optimised", quiet)
+    runs, records = [result], [record]
     for lift in (None, 0.25):
         kwargs = {} if args.paces is None else {"max_paces": args.paces}
         r = walk_stepwise(terrain, start_xy=start, goal_x=args.goal_x_m, lift=lift, **kwargs)
-        certify_and_export(r, terrain, out / r.method)
+        records.append(certify_and_export(r, terrain, out / r.method))
         runs.append(r)
     rows = []
-    for r in runs:
-        report = check_trajectory(r.trajectory, terrain)
-        row = run_metrics(r, report.min_margin_m)
-        if not report.ok:
-            row["status"] = "check_failed"
+    for r, rec in zip(runs, records, strict=True):
+        row = run_metrics(r, rec["min_stability_margin_m"])
+        row["status"] = rec["status"]  # check_failed where the checker refused it
         rows.append(row)
     return rows, runs
 
@@ -102,16 +96,13 @@ def cmd_compare(args: argparse.Namespace) -> int:
     atomic_write_text(args.out / "comparison.csv", "\n".join(csv_lines) + "\n")
     table = format_table(rows)
     atomic_write_text(args.out / "comparison.txt", table + "\n")
-    pictures = []
-    try:
-        from .viz.compare import plot_comparison
-    except ImportError as exc:  # pragma: no cover - matplotlib is a dependency
-        raise PtintoError(f"cannot draw the comparison plots: {exc}") from None
+    from .viz.compare import plot_comparison
+
     pictures = plot_comparison({r.method: r.trajectory for r in runs}, terrain, args.out)
     print(f"comparison on {terrain.name}:")
     print(table)
     print(f"wrote {args.out / 'comparison.csv'}, " + ", ".join(str(p) for p in pictures))
-    return 0
+    return 1 if any(r["status"] == "check_failed" for r in rows) else 0
 
 
 def register(sub, name: str) -> None:

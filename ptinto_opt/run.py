@@ -7,9 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .trajectory import Trajectory, write_csv, write_json
-
-STATUSES = ("reached", "blocked", "paces_exhausted")
+from .fileio import atomic_write_text
+from .trajectory import Trajectory, parse_csv_text, trajectory_csv_text, write_json
 
 
 @dataclass(frozen=True)
@@ -19,7 +18,8 @@ class RunResult:
     Attributes:
         method: ``baseline``, ``baseline_lift25`` style names or ``optimised``.
         terrain: the terrain's name.
-        status: one of :data:`STATUSES`.
+        status: ``reached``, ``blocked`` or ``paces_exhausted`` (movement lists also
+            ``completed``); an export that fails the checker becomes ``check_failed``.
         reason: a sentence saying why the run ended (where and why when blocked).
         paces: paces begun.
         trajectory: every recorded state.
@@ -82,32 +82,30 @@ def summary(result: RunResult, min_margin_m: float, check_ok: bool,
     }
 
 
-def export(result: RunResult, out_dir: str | Path, summary_record: dict) -> None:
-    """Write ``trajectory.csv`` and ``summary.json`` into ``out_dir`` (atomically)."""
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    write_csv(out / "trajectory.csv", result.trajectory)
-    write_json(out / "summary.json", summary_record)
-
-
 def certify_and_export(result: RunResult, terrain, out_dir: str | Path) -> dict:
-    """Check ``result`` with the invariant checker, then export it.
+    """Check what will be written with the invariant checker, then export it.
 
-    A trajectory that passes is written as ``trajectory.csv``; one that fails is never
-    exported as a success: its summary says ``status: check_failed`` with the broken
-    invariants, and the states go to ``trajectory_rejected.csv`` for inspection.
+    The checker reads the CSV text exactly as it is written (10 decimals), so the file on
+    disk is what was certified. A trajectory that passes is written as ``trajectory.csv``;
+    one that fails is never exported as a success: its summary says ``status:
+    check_failed`` with the broken invariants, and the states go to
+    ``trajectory_rejected.csv`` for inspection. The file of the other outcome left by an
+    earlier run in ``out_dir`` is removed. The record's ``files`` lists what was written.
     """
     from .checker import check_trajectory
 
-    report = check_trajectory(result.trajectory, terrain)
+    text = trajectory_csv_text(result.trajectory)
+    report = check_trajectory(parse_csv_text(text, "the exported trajectory"), terrain)
     record = summary(result, report.min_margin_m, report.ok, report.problems)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    if report.ok:
-        export(result, out, record)
-    else:
+    name, stale = (("trajectory.csv", "trajectory_rejected.csv") if report.ok
+                   else ("trajectory_rejected.csv", "trajectory.csv"))
+    if not report.ok:
         record["planner_status"] = record["status"]
         record["status"] = "check_failed"
-        write_csv(out / "trajectory_rejected.csv", result.trajectory)
-        write_json(out / "summary.json", record)
+    record["files"] = [str(out / name), str(out / "summary.json")]
+    atomic_write_text(out / name, text)
+    write_json(out / "summary.json", record)
+    (out / stale).unlink(missing_ok=True)
     return record

@@ -53,11 +53,6 @@ class State:
     feet_world: np.ndarray
     supp: np.ndarray
 
-    @property
-    def feet_local(self) -> np.ndarray:
-        """Foot centres in the local frame [m], (6, 3)."""
-        return (self.feet_world - self.body_pos) @ self.body_rot
-
 
 @dataclass
 class Trajectory:
@@ -72,6 +67,7 @@ class Trajectory:
     supp: np.ndarray  # (N, 6) bool
     hip_act: np.ndarray | None = field(default=None)  # (N, 6) as read from a file
     knee_act: np.ndarray | None = field(default=None)
+    quat_norm: np.ndarray | None = field(default=None)  # (N,) as read from a file
 
     @classmethod
     def from_states(cls, states: list[State]) -> Trajectory:
@@ -98,7 +94,8 @@ class Trajectory:
                           self.body_rot[sl], self.angles[sl], self.feet_world[sl],
                           self.supp[sl],
                           None if self.hip_act is None else self.hip_act[sl],
-                          None if self.knee_act is None else self.knee_act[sl])
+                          None if self.knee_act is None else self.knee_act[sl],
+                          None if self.quat_norm is None else self.quat_norm[sl])
 
     @staticmethod
     def concatenate(parts: list[Trajectory]) -> Trajectory:
@@ -189,7 +186,7 @@ def trajectory_csv_text(traj: Trajectory, geo: RobotGeometry = PTINTO) -> str:
     lines = [",".join(COLUMNS)]
     for k in range(n):
         row = [str(int(traj.pace[k])), str(traj.section[k]), str(k),
-               f"{k / STEPS_PER_SECOND:.6g}"]
+               f"{k / STEPS_PER_SECOND:.1f}"]
         row += [f"{v:.10f}" for v in traj.body_pos[k]]
         row += [f"{v:.12f}" for v in quat[k]]
         for j in range(6):
@@ -206,46 +203,78 @@ def write_csv(path: str | Path, traj: Trajectory, geo: RobotGeometry = PTINTO) -
 
 
 def read_csv(path: str | Path) -> Trajectory:
-    """Read a trajectory CSV; a missing file or a wrong header raises TrajectoryFormatError."""
+    """Read a trajectory CSV; anything off the schema raises TrajectoryFormatError."""
     path = Path(path)
     if not path.is_file():
         raise TrajectoryFormatError(f"{path}: trajectory file not found")
-    lines = path.read_text().splitlines()
+    try:
+        text = path.read_text()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise TrajectoryFormatError(f"{path}: cannot read trajectory file ({exc})") from None
+    return parse_csv_text(text, str(path))
+
+
+def parse_csv_text(text: str, source: str = "<trajectory>") -> Trajectory:
+    """Parse the CSV of PTINTO.md section 6 (what :func:`trajectory_csv_text` writes).
+
+    Checks the header, the field count, that every number is finite, ``pace`` an integer
+    >= 1 that never decreases, ``section`` one of :data:`SECTIONS`, ``step`` the row index,
+    ``t_s`` non-negative and non-decreasing, and each ``supp_j`` 0 or 1. The quaternions'
+    norms are kept (``quat_norm``) so the checker can flag non-unit ones.
+    """
+    lines = text.splitlines()
     if not lines:
-        raise TrajectoryFormatError(f"{path}: empty trajectory file")
+        raise TrajectoryFormatError(f"{source}: empty trajectory file")
     header = [h.strip() for h in lines[0].split(",")]
     if header != COLUMNS:
-        raise TrajectoryFormatError(f"{path}: line 1: header does not follow PTINTO.md "
+        raise TrajectoryFormatError(f"{source}: line 1: header does not follow PTINTO.md "
                                     "section 6")
-    rows = [ln.split(",") for ln in lines[1:] if ln.strip()]
+    rows = [(r, ln.split(",")) for r, ln in enumerate(lines[1:], start=2) if ln.strip()]
     if not rows:
-        raise TrajectoryFormatError(f"{path}: no states after the header")
-    for r, row in enumerate(rows, start=2):
+        raise TrajectoryFormatError(f"{source}: no states after the header")
+    numeric = [c for c in range(len(COLUMNS)) if c != 1]
+    values = np.empty((len(rows), len(numeric)))
+    for k, (r, row) in enumerate(rows):
         if len(row) != len(COLUMNS):
-            raise TrajectoryFormatError(f"{path}: line {r}: {len(row)} fields, expected "
+            raise TrajectoryFormatError(f"{source}: line {r}: {len(row)} fields, expected "
                                         f"{len(COLUMNS)}")
         if row[1] not in SECTIONS:
-            raise TrajectoryFormatError(f"{path}: line {r}: unknown section {row[1]!r}")
-    try:
-        num = np.array([[float(v) for i, v in enumerate(row) if i != 1] for row in rows])
-    except ValueError as exc:
-        raise TrajectoryFormatError(f"{path}: non-numeric field ({exc})") from None
-    # num drops the section column: pace, step, t, body(3), quat(4), then 6 x 9.
-    legs = num[:, 10:].reshape(-1, 6, 9)
+            raise TrajectoryFormatError(f"{source}: line {r}: unknown section {row[1]!r}")
+        for n, c in enumerate(numeric):
+            try:
+                v = float(row[c])
+            except ValueError:
+                v = np.nan
+            if not np.isfinite(v):
+                raise TrajectoryFormatError(f"{source}: line {r}, column {c + 1} "
+                                            f"({COLUMNS[c]}): {row[c]!r} is not a finite "
+                                            "number")
+            values[k, n] = v
+    line_of = np.array([r for r, _ in rows])
+    # values drops the section column: pace, step, t, body(3), quat(4), then 6 x 9.
+    pace, step, t = values[:, 0], values[:, 1], values[:, 2]
+    legs = values[:, 10:].reshape(-1, 6, 9)
+    problems = [
+        (pace != np.round(pace)) | (pace < 1), np.diff(pace, prepend=pace[0]) < 0,
+        step != np.arange(len(rows)), (t < 0) | (np.diff(t, prepend=t[0]) < 0),
+        np.any((legs[:, :, 0] != 0) & (legs[:, :, 0] != 1), axis=1),
+    ]
+    what = ["pace is not an integer >= 1", "pace decreases", "step is not the row index",
+            "t_s is negative or decreases", "a supp_j is neither 0 nor 1"]
+    for bad, message in zip(problems, what, strict=True):
+        if np.any(bad):
+            raise TrajectoryFormatError(f"{source}: line {line_of[np.argmax(bad)]}: "
+                                        f"{message}")
+    quat = values[:, 6:10]
     return Trajectory(
-        pace=num[:, 0].astype(int),
-        section=np.array([row[1] for row in rows], dtype=object),
-        body_pos=num[:, 3:6],
-        body_rot=rot_from_quat(num[:, 6:10]),
+        pace=pace.astype(int),
+        section=np.array([row[1] for _, row in rows], dtype=object),
+        body_pos=values[:, 3:6],
+        body_rot=rot_from_quat(quat),
         angles=np.radians(legs[:, :, 4:7]),
         feet_world=legs[:, :, 1:4],
         supp=legs[:, :, 0] > 0.5,
         hip_act=legs[:, :, 7],
         knee_act=legs[:, :, 8],
+        quat_norm=np.linalg.norm(quat, axis=1),
     )
-
-
-def read_quaternions(path: str | Path) -> np.ndarray:
-    """The raw (w, x, y, z) columns of a trajectory CSV, unnormalised, (N, 4)."""
-    lines = Path(path).read_text().splitlines()[1:]
-    return np.array([[float(v) for v in ln.split(",")[7:11]] for ln in lines if ln.strip()])

@@ -37,6 +37,8 @@ BAD_TERRAINS = [
     ("non_integer", "0,0,0\n0,2.5,0\n", [r"row 2\b", r"column 2\b"]),
     ("negative", "0,0,0\n0,0,0\n-10,0,0\n", [r"row 3\b", r"column 1\b"]),
     ("nan", "0,nan,0\n", [r"row 1\b", r"column 2\b"]),
+    ("underscore_digits", "0,1_0,0\n", [r"row 1\b", r"column 2\b"]),
+    ("absurd_height", "0,0,99999999999999999999\n", [r"row 1\b", r"column 3\b"]),
     ("start_not_flat", _not_flat(), [r"start", r"\b5\b"]),
 ]
 
@@ -253,3 +255,69 @@ def test_check_of_a_malformed_csv_is_exit_2(baseline_dir, tmp_path, capsys):
     assert code == 2
     line = _assert_one_error_line(capsys.readouterr().err)
     assert str(bad) in line and "line 4" in line
+
+
+@pytest.mark.parametrize("option, value", [("--lift-cm", "nan"), ("--lift-cm", "inf"),
+                                           ("--start-x-m", "nan"), ("--goal-x-m", "inf")])
+def test_non_finite_numbers_are_one_error_line(tmp_path, capsys, option, value):
+    out = tmp_path / "out"
+    args = ["baseline", "--terrain", "flat", "--paces", "1", "--out", str(out), option, value]
+    if option == "--start-x-m":
+        args += ["--start-y-m", "2.5"]
+    assert main(args) == 2
+    _assert_one_error_line(capsys.readouterr().err)
+    _assert_nothing_written(out)
+
+
+def test_an_output_directory_that_is_a_file_is_one_error_line(tmp_path, capsys):
+    out = tmp_path / "taken"
+    out.write_text("not a directory")
+    assert main(["baseline", "--terrain", "flat", "--paces", "1", "--out", str(out)]) == 2
+    _assert_one_error_line(capsys.readouterr().err)
+    assert out.read_text() == "not a directory"
+
+
+def _traj_with(tmp_path, baseline_dir, edit) -> Path:
+    lines = (baseline_dir / "trajectory.csv").read_text().splitlines()
+    rows = [ln.split(",") for ln in lines[1:]]
+    edit(rows)
+    p = tmp_path / "edited.csv"
+    p.write_text("\n".join([lines[0]] + [",".join(r) for r in rows]) + "\n")
+    return p
+
+
+@pytest.mark.parametrize("column, value, message", [
+    ("foot_1_x_m", "nan", r"line 3, column \d+ \(foot_1_x_m\)"),
+    ("body_x_m", "inf", r"line 3, column 5 \(body_x_m\)"),
+    ("step", "7", r"line 3: step"),
+    ("pace", "1.5", r"line 3: pace"),
+    ("supp_2", "0.7", r"line 3: a supp_j"),
+])
+def test_check_refuses_a_file_off_the_schema_in_one_line(tmp_path, capsys, baseline_dir,
+                                                         column, value, message):
+    c = COLUMNS.index(column)
+
+    def edit(rows):
+        rows[1][c] = value
+
+    p = _traj_with(tmp_path, baseline_dir, edit)
+    assert main(["check", str(p), "--terrain", "flat"]) == 2
+    assert re.search(message, _assert_one_error_line(capsys.readouterr().err))
+
+
+def test_check_flags_a_quaternion_that_is_not_unit(tmp_path, capsys, baseline_dir):
+    c = COLUMNS.index("body_qw")
+
+    def edit(rows):
+        rows[2][c] = "2.0"
+
+    p = _traj_with(tmp_path, baseline_dir, edit)
+    assert main(["check", str(p), "--terrain", "flat"]) == 1
+    assert re.search(r"invariant 7 .*row 2\b.*unit quaternion", capsys.readouterr().out)
+
+
+def test_check_refuses_a_binary_file_in_one_line(tmp_path, capsys):
+    p = tmp_path / "binary.csv"
+    p.write_bytes(b"\xff\xfe\x00\x81" * 100)
+    assert main(["check", str(p), "--terrain", "flat"]) == 2
+    _assert_one_error_line(capsys.readouterr().err)

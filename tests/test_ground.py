@@ -51,8 +51,8 @@ def test_block_covers_its_lower_edges_but_not_its_upper_edges():
     # x in [0.5, 1.0), y in [0.5, 1.0) is block (1, 1).
     assert t.height_at(0.5, 0.5) == pytest.approx(0.10)
     assert t.height_at(0.75, 0.75) == pytest.approx(0.10)
-    assert t.height_at(np.nextafter(0.5, 0.0), 0.75) == 0.0  # block (0, 1)
-    assert t.height_at(0.75, np.nextafter(0.5, 0.0)) == 0.0  # block (1, 0)
+    assert t.height_at(0.5 - 1e-6, 0.75) == 0.0  # block (0, 1)
+    assert t.height_at(0.75, 0.5 - 1e-6) == 0.0  # block (1, 0)
     assert t.height_at(1.0, 0.75) == 0.0  # x = 1.0 is block (2, 1)
     assert t.height_at(0.75, 1.0) == 0.0
 
@@ -63,8 +63,8 @@ def test_footprint_corner_exactly_on_a_block_edge_belongs_to_the_block_beyond():
     # which belongs to block i = 1.
     assert 0.48 + HW == 0.5
     assert t.floor(np.array([0.48, 0.75])) == pytest.approx(0.10)
-    # One ulp further back the footprint lies entirely on block i = 0.
-    assert t.floor(np.array([np.nextafter(0.48, 0.0), 0.75])) == 0.0
+    # A micrometre further back the footprint lies entirely on block i = 0.
+    assert t.floor(np.array([0.48 - 1e-6, 0.75])) == 0.0
     # A rear corner exactly on x = 0.5 from the other side: the whole footprint is on i = 1.
     assert t.floor(np.array([0.52, 0.75])) == pytest.approx(0.10)
 
@@ -290,6 +290,16 @@ def test_a_file_whose_start_is_not_flat_is_rejected_naming_the_file(tmp_path):
     assert str(p) in msg and "10" in msg and "2.5" in msg
 
 
+def test_float_noise_at_an_edge_reads_as_the_edge_like_the_csv_does():
+    """A corner within float noise of an edge belongs to the block that starts there, so
+    the floor in memory equals the floor of the same foot written to a CSV (10 decimals)
+    and read back."""
+    t = grid({(4, 1): 15}, shape=(6, 4))
+    x_noise = 1.9799999999999311  # a foot x seen in a baseline run
+    x_csv = float(f"{x_noise:.10f}")
+    assert t.floor(np.array([x_noise, 0.75])) == t.floor(np.array([x_csv, 0.75])) == 0.15
+
+
 def test_trailing_blank_lines_are_accepted_but_a_blank_row_inside_is_not(tmp_path):
     rows = "\n".join(",".join(["0"] * 10) for _ in range(6))
     ok = read_terrain_csv(write(tmp_path, "trailing.csv", rows + "\n\n\n"))
@@ -311,7 +321,8 @@ def test_floor_equals_a_point_by_point_reading_of_the_spec():
         pts[:1000, 0] = np.round(pts[:1000, 0] * 2) / 2 + rng.choice([-0.02, 0.0, 0.02], 1000)
 
         def ground(x, y, h=terrain.heights_cm, rows=rows, cols=cols):
-            i, j = math.floor(x / 0.5), math.floor(y / 0.5)
+            # edges resolved at 1e-9 block (see ground.block_index)
+            i, j = math.floor(round(x / 0.5, 9)), math.floor(round(y / 0.5, 9))
             return h[i, j] / 100 if (0 <= i < rows and 0 <= j < cols) else 0.0
 
         expected = [max(ground(x + sx * 0.02, y + sy * 0.02) for sx in (-1, 1)

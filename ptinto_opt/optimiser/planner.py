@@ -12,7 +12,6 @@ run as ``blocked`` with the reason; nothing here raises for a blocked terrain.
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
@@ -22,7 +21,7 @@ import numpy as np
 from ..checker import check_trajectory
 from ..errors import NoSolutionFound
 from ..geometry import PTINTO, STEP, TRIPODS, rest_angles
-from ..ground import BLOCK, Terrain, check_start, flat_top, rest_feet_world
+from ..ground import Terrain, block_index, check_start, flat_top, rest_feet_world
 from ..run import RunResult
 from ..trajectory import State, Trajectory
 from .densify import Knot, linear_segment, turn_segment
@@ -129,10 +128,9 @@ class PacePlanner:
         moved one block back, sideways or ahead (or two back), then all feet k back."""
         base = []
         for i in range(len(swing)):
-            bx = int(math.floor(free[2 * i] / BLOCK))
-            by = int(math.floor(free[2 * i + 1] / BLOCK))
+            bx, by = (int(v) for v in block_index(free[2 * i:2 * i + 2]))
             base.append((bx, by))
-        lift_blocks = [int(math.floor(feet[j, 0] / BLOCK)) for j in swing]
+        lift_blocks = [int(block_index(feet[j, 0])) for j in swing]
         sets: list[list[tuple[int, int]]] = [base]
         for di, dj in ((-1, 0), (0, -1), (0, 1), (1, 0), (-2, 0)):
             for i in range(3):

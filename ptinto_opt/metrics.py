@@ -8,6 +8,22 @@ from .geometry import PTINTO, RobotGeometry
 from .trajectory import Trajectory
 
 
+def pace_advances(traj: Trajectory) -> np.ndarray:
+    """Body x advance of each pace p = 1..max [m]: x at the last row of pace p minus x at the
+    last row of pace p - 1 (the first row for p = 1); 0 for a pace without rows."""
+    x = traj.body_pos[:, 0]
+    prev = x[0]
+    out = []
+    for p in range(1, int(np.max(traj.pace)) + 1):
+        idx = np.nonzero(traj.pace == p)[0]
+        if len(idx) == 0:
+            out.append(0.0)
+            continue
+        out.append(float(x[idx[-1]] - prev))
+        prev = x[idx[-1]]
+    return np.array(out)
+
+
 def mean_angle_offset_deg(traj: Trajectory, geo: RobotGeometry = PTINTO) -> float:
     """Mean |angle - mid-range| over every row and all 18 angles [deg]."""
     return float(np.degrees(np.abs(traj.angles - geo.mid_angles).mean()))
@@ -23,7 +39,7 @@ def motor_travel(traj: Trajectory, geo: RobotGeometry = PTINTO) -> tuple[float, 
 
 def run_metrics(result, margins_min_m: float) -> dict:
     """The comparison record of a :class:`~ptinto_opt.run.RunResult`."""
-    adv = result.pace_advances()
+    adv = pace_advances(result.trajectory)
     linear, rotary = motor_travel(result.trajectory)
     dist = result.distance_m
     times = np.asarray(result.pace_times_s) if result.pace_times_s else np.zeros(0)

@@ -11,6 +11,7 @@ from PIL import Image
 from ptinto_opt.errors import PtintoError
 from ptinto_opt.geometry import TRIPODS, angles_from_feet_local, feet_local, rest_angles
 from ptinto_opt.ground import load_terrain
+from ptinto_opt.metrics import pace_advances
 from ptinto_opt.trajectory import State, Trajectory
 from ptinto_opt.viz import (
     plot_comparison,
@@ -20,7 +21,6 @@ from ptinto_opt.viz import (
     stability_margins,
 )
 from ptinto_opt.viz.animate import frame_rows
-from ptinto_opt.viz.compare import pace_strides
 
 START = np.array([1.0, 2.5, 1.1426])
 
@@ -145,8 +145,8 @@ def test_frame_rows():
     np.testing.assert_array_equal(frame_rows(3, None, 300), [0, 1, 2])
 
 
-def test_pace_strides_and_margins(traj):
-    np.testing.assert_allclose(pace_strides(traj), [0.03, 0.03], atol=1e-12)
+def test_pace_advances_and_margins(traj):
+    np.testing.assert_allclose(pace_advances(traj), [0.03, 0.03], atol=1e-12)
     m = stability_margins(traj)
     assert m.shape == (len(traj),)
     # At rest the feet hexagon's nearest edge is the front (or rear) pair at x +-84 cm.

@@ -22,6 +22,7 @@ import numpy as np  # noqa: E402
 from ..errors import PtintoError  # noqa: E402
 from ..geometry import PTINTO  # noqa: E402
 from ..ground import BLOCK, Terrain  # noqa: E402
+from ..metrics import pace_advances  # noqa: E402
 from ..trajectory import STEPS_PER_SECOND, Trajectory  # noqa: E402
 from .draw import TERRAIN_CMAP, draw_height_map, height_norm  # noqa: E402
 from .output import save_figure  # noqa: E402
@@ -29,22 +30,6 @@ from .stability import stability_margins  # noqa: E402
 
 ANGLE_NAMES = ("A1", "A2", "A3")
 ANGLE_MEANINGS = ("leg-plane rotation", "femur from the edge", "knee interior angle")
-
-
-def pace_strides(traj: Trajectory) -> np.ndarray:
-    """Body x advance of each pace p = 1..max [m]: x at the last row of pace p minus x at the
-    last row of pace p - 1 (the first row for p = 1); 0 for a pace without rows."""
-    x = traj.body_pos[:, 0]
-    prev = x[0]
-    out = []
-    for p in range(1, int(np.max(traj.pace)) + 1):
-        idx = np.nonzero(traj.pace == p)[0]
-        if len(idx) == 0:
-            out.append(0.0)
-            continue
-        out.append(float(x[idx[-1]] - prev))
-        prev = x[idx[-1]]
-    return np.array(out)
 
 
 def _colours(names: list[str]) -> dict[str, tuple]:
@@ -115,7 +100,7 @@ def _plot_paths(runs, terrain, colours, out: Path) -> Path:
 
 
 def _plot_strides(runs, colours, out: Path) -> Path:
-    strides = {name: 100.0 * pace_strides(t) for name, t in runs.items()}
+    strides = {name: 100.0 * pace_advances(t) for name, t in runs.items()}
     n_paces = max(len(s) for s in strides.values())
     bars = n_paces <= 30  # beyond that, grouped bars get too thin: one line per method
     width = 0.8 / len(runs)

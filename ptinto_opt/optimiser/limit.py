@@ -45,7 +45,14 @@ from dataclasses import asdict, dataclass, field
 import casadi as ca
 import numpy as np
 
-from ..geometry import PTINTO, RobotGeometry, angles_from_feet_local, feet_local, rest_angles
+from ..geometry import (
+    PTINTO,
+    RobotGeometry,
+    admissible,
+    angles_from_feet_local,
+    feet_local,
+    rest_angles,
+)
 from ..model import RobotModel, default_model
 from .symbolic import SymbolicKinematics
 
@@ -118,10 +125,7 @@ def leg_angles_on_line(j: int, x: np.ndarray, y: float, h: float,
 def leg_ok_on_line(j: int, x: np.ndarray, y: float, h: float, geo: RobotGeometry = PTINTO,
                    margin: float = 0.0) -> np.ndarray:
     """Whether leg ``j``'s foot at local (x, y, -h) is admissible (Table I less ``margin``)."""
-    a = leg_angles_on_line(j, x, y, h, geo)
-    lo = np.asarray(geo.angle_min) + margin - 1e-12
-    hi = np.asarray(geo.angle_max) - margin + 1e-12
-    return np.all((a >= lo) & (a <= hi), axis=-1)
+    return admissible(leg_angles_on_line(j, x, y, h, geo), geo, margin)
 
 
 def leg_runs_on_line(j: int, y: float, h: float, geo: RobotGeometry = PTINTO,
@@ -187,8 +191,6 @@ def max_leg_range(j: int, h: float, geo: RobotGeometry = PTINTO, margin: float =
     reach = geo.femur + geo.tibia
     x0 = geo.v1_local[j, 0]
     xs = np.arange(x0 - reach, x0 + reach + x_step, x_step)
-    lo = np.asarray(geo.angle_min) + margin - 1e-12
-    hi = np.asarray(geo.angle_max) - margin + 1e-12
     best, best_y = 0.0, float(y_centre)
     chunk = max(1, 200_000 // xs.size)
     for c in range(0, ys.size, chunk):
@@ -199,7 +201,7 @@ def max_leg_range(j: int, h: float, geo: RobotGeometry = PTINTO, margin: float =
         feet[..., j, 1] = yc[:, None]
         feet[..., j, 2] = -h
         a = angles_from_feet_local(feet, geo)[..., j, :]
-        ok = np.all((a >= lo) & (a <= hi), axis=-1).astype(np.int8)
+        ok = admissible(a, geo, margin).astype(np.int8)
         d = np.diff(np.pad(ok, ((0, 0), (1, 1))), axis=1)
         for r in range(yc.size):
             starts = np.flatnonzero(d[r] == 1)

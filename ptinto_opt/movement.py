@@ -446,7 +446,7 @@ class _Runner:
         pace = self.last_pace = self.last_pace + 1
         w = self._walker(pace)
         lift = None if cmd.lift_cm is None else cmd.lift_cm / 100.0
-        stop = _one_pace(w, pace, TRIPODS[(pace - 1) % 2], lift, self.impasse)
+        stop = _one_pace(w, TRIPODS[(pace - 1) % 2], lift, self.impasse)
         self.counts["baseline_paces"] += 1
         self._append(self._walker_rows(), pace, t)
         return None if stop is None else ("blocked", f"{stop} ({cmd.where})")

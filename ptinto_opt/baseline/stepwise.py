@@ -444,7 +444,7 @@ def walk_stepwise(terrain: Terrain, start_xy: tuple[float, float] | None = None,
         paces = pace
         walker.pace = pace
         swing = TRIPODS[(pace - 1) % 2]  # first pace: {1,3,5} raised
-        stop = _one_pace(walker, pace, swing, lift, impasse)
+        stop = _one_pace(walker, swing, lift, impasse)
         pace_times.append(time.perf_counter() - t_pace)
         if progress is not None:
             progress(pace)
@@ -475,12 +475,13 @@ def walk_stepwise(terrain: Terrain, start_xy: tuple[float, float] | None = None,
     )
 
 
-def _one_pace(walker: Walker, pace: int, swing: tuple[int, ...], lift: float | None,
+def _one_pace(walker: Walker, swing: tuple[int, ...], lift: float | None,
               impasse: list[tuple[int, int]]) -> str | None:
-    """The five sections of one pace; returns the blocked reason or None."""
+    """The five sections of pace ``walker.pace``; returns the blocked reason or None."""
+    pace = walker.pace
     walker.raise_feet(swing, lift)
     steps, leg, cause = walker.progress(swing)
-    if cause == "block" and steps * STEP < STEP - 1e-12:
+    if cause == "block" and steps == 0:
         impasse.append((pace, int(leg)))
     else:
         impasse.clear()

@@ -439,20 +439,20 @@ class _Runner:
 
     # -- the paper's method --------------------------------------------------------------
     def _baseline_pace(self, cmd: Baseline) -> tuple[str, str] | None:
-        from .baseline.stepwise import _one_pace
+        from .baseline.stepwise import one_pace
         from .geometry import TRIPODS
 
         t = time.perf_counter()
         pace = self.last_pace = self.last_pace + 1
         w = self._walker(pace)
         lift = None if cmd.lift_cm is None else cmd.lift_cm / 100.0
-        stop = _one_pace(w, TRIPODS[(pace - 1) % 2], lift, self.impasse)
+        stop = one_pace(w, TRIPODS[(pace - 1) % 2], lift, self.impasse)
         self.counts["baseline_paces"] += 1
         self._append(self._walker_rows(), pace, t)
         return None if stop is None else ("blocked", f"{stop} ({cmd.where})")
 
     def _section(self, cmd: Command) -> tuple[str, str] | None:
-        from .baseline.stepwise import _floor_of
+        from .baseline.stepwise import lower_blocked_reason
         from .geometry import TRIPODS
 
         t = time.perf_counter()
@@ -469,13 +469,7 @@ class _Runner:
         elif isinstance(cmd, Lower):
             _, leg = w.lower(swing)
             if leg is not None:
-                a = [math.degrees(v) for v in w.angles[leg]]
-                stop = ("blocked",
-                        f"blocked at pace {pace}, section lower ({cmd.where}), leg {leg + 1}, "
-                        f"body x = {w.pos[0]:.3f} m: the lifted leg exhausted its range "
-                        f"(angles {a[0]:.1f}, {a[1]:.1f}, {a[2]:.1f} deg) without reaching "
-                        f"the ground, its foot still {w.feet[leg, 2] - _floor_of(w, leg):.3f}"
-                        " m above the floor")
+                stop = ("blocked", lower_blocked_reason(w, leg, cmd.where))
         elif isinstance(cmd, Angles):
             # The plane of the tripod that swung last: the next stance tripod.
             w.adapt_angles(TRIPODS[(self.last_pace + 1) % 2])

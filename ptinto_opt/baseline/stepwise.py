@@ -444,7 +444,7 @@ def walk_stepwise(terrain: Terrain, start_xy: tuple[float, float] | None = None,
         paces = pace
         walker.pace = pace
         swing = TRIPODS[(pace - 1) % 2]  # first pace: {1,3,5} raised
-        stop = _one_pace(walker, swing, lift, impasse)
+        stop = one_pace(walker, swing, lift, impasse)
         pace_times.append(time.perf_counter() - t_pace)
         if progress is not None:
             progress(pace)
@@ -475,9 +475,13 @@ def walk_stepwise(terrain: Terrain, start_xy: tuple[float, float] | None = None,
     )
 
 
-def _one_pace(walker: Walker, swing: tuple[int, ...], lift: float | None,
-              impasse: list[tuple[int, int]]) -> str | None:
-    """The five sections of pace ``walker.pace``; returns the blocked reason or None."""
+def one_pace(walker: Walker, swing: tuple[int, ...], lift: float | None,
+             impasse: list[tuple[int, int]]) -> str | None:
+    """The five sections of pace ``walker.pace``; returns the blocked reason or None.
+
+    ``impasse`` carries (pace, leg) of the consecutive paces whose progress hit a block
+    before a single Step; two in a row end the run.
+    """
     pace = walker.pace
     walker.raise_feet(swing, lift)
     steps, leg, cause = walker.progress(swing)
@@ -493,16 +497,21 @@ def _one_pace(walker: Walker, swing: tuple[int, ...], lift: float | None,
                 f"pace {p0}: two consecutive paces without progress")
     _, blocked = walker.lower(swing)
     if blocked is not None:
-        a = np.degrees(walker.angles[blocked])
-        return (f"blocked at pace {pace}, section lower, leg {blocked + 1}, body x = "
-                f"{walker.pos[0]:.3f} m: the lifted leg exhausted its range (angles "
-                f"{a[0]:.1f}, {a[1]:.1f}, {a[2]:.1f} deg) without reaching the ground, "
-                f"its foot still {walker.feet[blocked, 2] - _floor_of(walker, blocked):.3f}"
-                " m above the floor")
+        return lower_blocked_reason(walker, blocked)
     walker.adapt_angles(swing)  # the tripod that just swung leans in the next pace
     walker.relocate_height()
     return None
 
 
-def _floor_of(walker: Walker, leg: int) -> float:
-    return float(walker.floor(walker.feet[leg]))
+def lower_blocked_reason(walker: Walker, leg: int, where: str | None = None) -> str:
+    """Why the lower of pace ``walker.pace`` stopped: lifted ``leg`` (0-based) out of range.
+
+    ``where`` (e.g. a movement list's line) is put in brackets after the section's name.
+    """
+    section = "section lower" if where is None else f"section lower ({where})"
+    a = np.degrees(walker.angles[leg])
+    above = walker.feet[leg, 2] - float(walker.floor(walker.feet[leg]))
+    return (f"blocked at pace {walker.pace}, {section}, leg {leg + 1}, body x = "
+            f"{walker.pos[0]:.3f} m: the lifted leg exhausted its range (angles "
+            f"{a[0]:.1f}, {a[1]:.1f}, {a[2]:.1f} deg) without reaching the ground, "
+            f"its foot still {above:.3f} m above the floor")

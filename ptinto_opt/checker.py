@@ -8,7 +8,7 @@ CSV's ``step``).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -60,7 +60,6 @@ class CheckReport:
     min_margin_m: float
     margin_row: int
     rows: int
-    margins: np.ndarray = field(repr=False, default_factory=lambda: np.zeros(0))
 
     @property
     def ok(self) -> bool:
@@ -256,5 +255,4 @@ def check_trajectory(traj: Trajectory, terrain: Terrain, geo: RobotGeometry = PT
 
     margins = stability_margins(traj, geo)
     k = int(np.argmin(margins))
-    return CheckReport(tuple(sorted(v, key=lambda x: x.invariant)), float(margins[k]), k, n,
-                       margins)
+    return CheckReport(tuple(sorted(v, key=lambda x: x.invariant)), float(margins[k]), k, n)

@@ -98,6 +98,11 @@ class RobotGeometry:
         return 0.5 * (np.asarray(self.angle_min) + np.asarray(self.angle_max))
 
     @property
+    def half_range(self) -> np.ndarray:
+        """Half the Table I range of (A1, A2, A3) [rad], shape (3,)."""
+        return 0.5 * (np.asarray(self.angle_max) - np.asarray(self.angle_min))
+
+    @property
     def total_mass(self) -> float:
         return self.body_mass + 6 * (self.femur_mass + self.tibia_mass)
 

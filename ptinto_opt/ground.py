@@ -85,11 +85,6 @@ class Terrain:
         padded[1:-1, 1:-1] = self.heights
         return padded
 
-    @property
-    def size(self) -> tuple[float, float]:
-        """Extent of the grid along x and y [m]."""
-        return self.heights_cm.shape[0] * BLOCK, self.heights_cm.shape[1] * BLOCK
-
     def height_at(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Ground height at points (x, y) [m]; 0 outside the grid."""
         rows, cols = self.heights_cm.shape

@@ -46,18 +46,9 @@ class RunResult:
 
     def pace_advances(self) -> np.ndarray:
         """Body x advance of each pace [m]."""
-        t = self.trajectory
-        out = []
-        start_x = t.body_pos[0, 0]
-        for p in range(1, int(t.pace.max()) + 1):
-            idx = np.nonzero(t.pace == p)[0]
-            if len(idx) == 0:
-                out.append(0.0)
-                continue
-            end_x = t.body_pos[idx[-1], 0]
-            out.append(float(end_x - start_x))
-            start_x = end_x
-        return np.array(out)
+        from .metrics import pace_advances
+
+        return pace_advances(self.trajectory)
 
 
 def summary(result: RunResult, min_margin_m: float, check_ok: bool,

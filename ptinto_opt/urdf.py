@@ -16,6 +16,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from .fileio import atomic_write_text
 from .geometry import LEG_NAMES, PTINTO, RobotGeometry
 
 URDF_PATH = Path(__file__).resolve().parent.parent / "models" / "ptinto.urdf"
@@ -114,8 +115,7 @@ def build_urdf(geo: RobotGeometry = PTINTO) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     out = Path(argv[0]) if argv else URDF_PATH
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(build_urdf())
+    atomic_write_text(out, build_urdf())
     print(f"wrote {out}")
     return 0
 

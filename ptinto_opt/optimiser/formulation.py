@@ -19,9 +19,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import casadi as ca
-import numpy as np
 
-from ..geometry import PTINTO, TRIPODS
+from ..geometry import TRIPODS
 from .legik import LegInverse
 from .nlp import NLPBuilder, Problem
 from .params import PlannerParams
@@ -32,6 +31,7 @@ from .sections import (
     height_stage,
     linear_stage,
     lower_stage,
+    mid_range_cost,
     progress_stage,
     raise_stage,
 )
@@ -86,13 +86,11 @@ def build_pace_problem(swing: tuple[int, ...], params: PlannerParams,
                          else lifted[:, j] for j in range(6)])
     linear_stage(ctx, "look_progress", q1, body_end, moved, landed_tri)
 
-    mid = np.tile(PTINTO.mid_angles, 6)
-    half = np.tile(0.5 * (np.asarray(PTINTO.angle_max) - np.asarray(PTINTO.angle_min)), 6)
     travel = (ca.sumsqr(p1.body - body0) + ca.sumsqr(p2.body - p1.body)
               + ca.sumsqr(p3.body - p2.body) + ca.sumsqr(lift - feet0[2, list(swing)].T))
     nlp.minimize(-params.w_progress * (p5.body[0] - body0[0])
                  - params.w_lookahead * (body_end[0] - p5.body[0])
-                 + w_mid * ca.sumsqr((end_angles - mid) / half)
+                 + w_mid * mid_range_cost(end_angles)
                  + params.w_travel * travel
                  + params.w_lateral * ca.sumsqr(p5.body[1] - body0[1]))
     problem = nlp.build(max_iter=params.ipopt_max_iter)

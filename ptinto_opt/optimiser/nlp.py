@@ -114,6 +114,10 @@ class Problem:
         g = groups[name]
         return slice(g.start, g.start + g.size)
 
+    def x_slice(self, name: str) -> slice:
+        """Where the variable group ``name`` sits in x."""
+        return self._slice(self.x_groups, name)
+
     def set_param(self, name: str, value) -> None:
         self.p[self._slice(self.p_groups, name)] = np.ravel(value)
 

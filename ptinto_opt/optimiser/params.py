@@ -72,3 +72,7 @@ class PlannerParams:
     max_candidates: int = 12
     predict_landing: bool = True
     ipopt_max_iter: int = 300
+
+    def __post_init__(self) -> None:
+        if self.samples < 1:
+            raise ValueError(f"samples must be at least 1, got {self.samples}")

@@ -54,11 +54,11 @@ class Landing:
 
 @dataclass(frozen=True)
 class PacePlan:
+    """A certified pace: its dense states, its end pose and the body's advance [m]."""
+
     states: list[State]
     end: Knot
-    solution: Solution
     advance: float
-    solves: int
 
 
 class PacePlanner:
@@ -177,8 +177,8 @@ class PacePlanner:
             prob.x0 = self.pace_warm.x.copy()
         else:
             self._initial_guess(prob, start, landings, pp.swing)
-        prob.set_initial("progress/landing_xy", np.clip(prob.x0[_sl(prob, "progress/landing_xy")],
-                                                         lo, hi))
+        prob.set_initial("progress/landing_xy",
+                         np.clip(prob.x0[prob.x_slice("progress/landing_xy")], lo, hi))
         self.solves += 1
         sol = prob.solve()
         self.pace_warm = sol
@@ -187,8 +187,6 @@ class PacePlanner:
     def _initial_guess(self, prob, start: Knot, landings, swing) -> None:
         b = start.body
         lift = [ld.min_lift_z + 0.02 for ld in landings]
-        land = [[0.5 * (ld.box[0] + ld.box[1]), 0.5 * (ld.box[2] + ld.box[3])]
-                for ld in landings]
         land = [[min(max(start.feet[j, 0] + 0.3, ld.box[0]), ld.box[1]),
                  min(max(start.feet[j, 1], ld.box[2]), ld.box[3])]
                 for ld, j in zip(landings, swing, strict=True)]
@@ -213,7 +211,6 @@ class PacePlanner:
     def plan_pace(self, pace: int, start: Knot, start_state: State) -> PacePlan:
         swing = TRIPODS[(pace - 1) % 2]
         pp = self.problems[swing]
-        solves0 = self.solves
         failures: list[str] = []
         self.rough = self.rough_ahead(start.body)
         self.pace_warm = None
@@ -243,8 +240,7 @@ class PacePlanner:
                                           self.terrain, check_start=False)
                 if report.ok and report.min_margin_m >= self.params.stability_margin - 1e-9:
                     self.warm[swing] = sol
-                    return PacePlan(states, end, sol, float(end.body[0] - start.body[0]),
-                                    self.solves - solves0)
+                    return PacePlan(states, end, float(end.body[0] - start.body[0]))
                 failures.append(f"blocks {[ld.block for ld in landings]} failed the dense "
                                 f"check: {'; '.join(report.problems) or 'margin'}")
                 margin *= 3.0
@@ -283,11 +279,6 @@ class PacePlanner:
                   + turn_segment(pace, k3, k4)
                   + linear_segment(pace, "height", k4, k5, all_down))
         return states, k5
-
-
-def _sl(prob, name: str) -> slice:
-    g = prob.x_groups[name]
-    return slice(g.start, g.start + g.size)
 
 
 def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,

@@ -59,7 +59,8 @@ class StageContext:
         self.samples = samples
         self.angle_groups: list[str] = []
         self.stability_groups: list[str] = []
-        self.mid_terms: list[ca.SX] = []
+        # The 18 angles at the latest constrained sample: after a stage, its end angles.
+        self.last_angles: ca.SX | None = None
 
     def angles(self, pose: Pose, rot: ca.SX | None = None) -> ca.SX:
         """The 18 angles (leg-major) of ``pose`` from the closed-form inverse geometry."""
@@ -75,12 +76,20 @@ class StageContext:
         """
         rot = pose.rot if rot is None else rot
         ang = self.angles(pose, rot)
+        self.last_angles = ang
         self.nlp.constrain(f"{name}/angles", ang)
         self.angle_groups.append(f"{name}/angles")
         com = pose.body + ca.mtimes(rot, self.kin.com_local(ang))
         self.nlp.constrain(f"{name}/stability", triangle_margins(com[:2], support[:2, :]))
         self.stability_groups.append(f"{name}/stability")
         return ang
+
+
+def mid_range_cost(angles: ca.SX, geo=PTINTO) -> ca.SX:
+    """Sum of squared distances of the 18 angles from mid-range, in half-ranges."""
+    mid = np.tile(geo.mid_angles, 6)
+    half = np.tile(geo.half_range, 6)
+    return ca.sumsqr((angles - mid) / half)
 
 
 def triangle_margins(point: ca.SX, tri: ca.SX) -> ca.SX:
@@ -109,8 +118,7 @@ def linear_stage(ctx: StageContext, name: str, start: Pose, body_end: ca.SX,
         t = k / ctx.samples
         sample = Pose(_lerp(start.body, body_end, t), start.roll, start.pitch,
                       _lerp(start.feet, feet_end, t))
-        ang = ctx.constrain_pose(f"{name}/{k}", sample, support, rot)
-    ctx.last_angles = ang
+        ctx.constrain_pose(f"{name}/{k}", sample, support, rot)
     return end
 
 
@@ -168,12 +176,12 @@ def angles_stage(ctx: StageContext, name: str, start: Pose, support: ca.SX
     Variables: ``{name}/roll_pitch`` (2) [rad].
     """
     rp = ctx.nlp.variable(f"{name}/roll_pitch", 2)
-    for k in range(1, ctx.samples // 2 + 1):
-        t = k / (ctx.samples // 2)
+    n = max(1, ctx.samples // 2)
+    for k in range(1, n + 1):
+        t = k / n
         sample = Pose(start.body, _lerp(start.roll, rp[0], t), _lerp(start.pitch, rp[1], t),
                       start.feet)
-        ang = ctx.constrain_pose(f"{name}/{k}", sample, support)
-    ctx.last_angles = ang
+        ctx.constrain_pose(f"{name}/{k}", sample, support)
     return Pose(start.body, rp[0], rp[1], start.feet), rp
 
 
@@ -185,11 +193,11 @@ def height_stage(ctx: StageContext, name: str, start: Pose, support: ca.SX
     """
     dz = ctx.nlp.variable(f"{name}/dz", 1)
     body_end = start.body + dz * start.rot[:, 2]
-    for k in range(1, ctx.samples // 2 + 1):
-        t = k / (ctx.samples // 2)
+    n = max(1, ctx.samples // 2)
+    for k in range(1, n + 1):
+        t = k / n
         sample = Pose(_lerp(start.body, body_end, t), start.roll, start.pitch, start.feet)
-        ang = ctx.constrain_pose(f"{name}/{k}", sample, support)
-    ctx.last_angles = ang
+        ctx.constrain_pose(f"{name}/{k}", sample, support)
     return Pose(body_end, start.roll, start.pitch, start.feet), dz
 
 
@@ -237,8 +245,6 @@ def build_section_problem(kind: str, swing: tuple[int, ...], samples: int = 4,
     stance = tuple(j for j in range(6) if j not in swing)
     support = ca.horzcat(*[feet0[:, j] for j in (stance if kind != "angles" and
                                                    kind != "height" else swing)])
-    mid = np.tile(PTINTO.mid_angles, 6)
-    half = np.tile(0.5 * (np.asarray(PTINTO.angle_max) - np.asarray(PTINTO.angle_min)), 6)
     if kind == "raise":
         end, body, lift = raise_stage(ctx, "raise", start, swing, support)
         nlp.minimize(ca.sumsqr(body - body0) - 0.01 * ca.sum1(lift))
@@ -254,7 +260,7 @@ def build_section_problem(kind: str, swing: tuple[int, ...], samples: int = 4,
             end, _ = angles_stage(ctx, "angles", start, support)
         else:
             end, _ = height_stage(ctx, "height", start, support)
-        nlp.minimize(ca.sumsqr((ctx.last_angles - mid) / half))
+        nlp.minimize(mid_range_cost(ctx.last_angles))
     problem = nlp.build()
     set_limits(problem, ctx, 0.0, PlannerParams().stability_margin)
     return SectionProblem(kind, problem, ctx, tuple(swing))

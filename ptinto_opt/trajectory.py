@@ -164,11 +164,13 @@ def rotation_angle(r: np.ndarray) -> np.ndarray:
     return np.arccos(np.clip((tr - 1.0) / 2.0, -1.0, 1.0))
 
 
-def axis_angle_rot(axis: np.ndarray, angle: float) -> np.ndarray:
-    """Rodrigues: the rotation by ``angle`` [rad] about the unit ``axis``."""
+def axis_angle_rot(axis: np.ndarray, angle) -> np.ndarray:
+    """Rodrigues: the rotation by ``angle`` [rad] about the unit ``axis``, (3, 3); for an
+    array of angles, one rotation each, (..., 3, 3)."""
     k = np.asarray(axis, dtype=float)
     kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-    return np.eye(3) + np.sin(angle) * kx + (1 - np.cos(angle)) * kx @ kx
+    angle = np.asarray(angle, dtype=float)[..., None, None]
+    return np.eye(3) + np.sin(angle) * kx + (1 - np.cos(angle)) * (kx @ kx)
 
 
 # --- files -----------------------------------------------------------------------------

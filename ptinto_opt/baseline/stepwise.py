@@ -49,7 +49,7 @@ from ..geometry import (
 )
 from ..ground import Terrain, check_start, rest_feet_world
 from ..run import RunResult
-from ..trajectory import Trajectory, quat_from_rot
+from ..trajectory import Trajectory, axis_angle_rot, quat_from_rot
 
 # The literal method stretches the stance legs to the end of their range in the raise and
 # then creeps forward by a few cm per pace (4 cm on flat ground, 1-3 cm on rough ground),
@@ -70,15 +70,6 @@ def _first(mask: np.ndarray) -> int:
     """Index of the first True of a 1-d mask, or its length when there is none."""
     idx = np.flatnonzero(mask)
     return int(idx[0]) if len(idx) else len(mask)
-
-
-def _rodrigues(axis: np.ndarray, phis: np.ndarray) -> np.ndarray:
-    """Rotations by each angle of ``phis`` about the unit ``axis``, shape (n, 3, 3)."""
-    k = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]],
-                  [-axis[1], axis[0], 0.0]])
-    s = np.sin(phis)[:, None, None]
-    c = (1.0 - np.cos(phis))[:, None, None]
-    return np.eye(3) + s * k + c * (k @ k)
 
 
 class Walker:
@@ -373,7 +364,7 @@ class Walker:
         phis = theta * np.arange(1.0, n + 1.0) / n
         # eqs. (22)-(23): Q = (cos(phi/2), sin(phi/2) E) turns the basis about E; taken
         # from the section's start each time (no accumulated rounding): B_k = B R(E, phi_k).
-        rot = self.rot @ _rodrigues(axis, phis)
+        rot = self.rot @ axis_angle_rot(axis, phis)
         # eqs. (24)-(25): the feet turn by -phi about E in the local frame, i.e. they stay
         # fixed in the world: f = (F - Ol) B_k.
         f = (self.feet - self.pos)[None] @ rot

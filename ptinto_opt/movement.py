@@ -54,7 +54,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import ClassVar
 
-from .errors import MovementListError
+from .errors import MovementListError, PtintoError
 
 # --- commands ------------------------------------------------------------------------
 
@@ -487,6 +487,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     from .ground import load_terrain
     from .run import certify_and_export
 
+    if args.out.exists() and not args.out.is_dir():
+        raise PtintoError(f"--out {args.out}: exists and is not a directory")
     path: Path = args.list
     if not path.is_file():
         raise MovementListError(f"{path}: movement list not found")
@@ -502,7 +504,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(file=sys.stderr)
     record = certify_and_export(result, terrain, args.out)
     _print_summary(record)
-    print(f"  wrote {args.out / 'trajectory.csv'} and {args.out / 'summary.json'}")
+    print(f"  wrote {' and '.join(record['files'])}")
     return 0 if record["status"] != "check_failed" else 1
 
 
@@ -513,8 +515,12 @@ def register(sub) -> None:
                    help="movement list file (one command a line)")
     p.add_argument("--terrain", required=True,
                    help="paper | flat | random:SEED | FILE.csv (block heights in integer cm)")
-    p.add_argument("--start-x-m", type=float, default=None, help="start body centre x [m]")
-    p.add_argument("--start-y-m", type=float, default=None, help="start body centre y [m]")
+    from .cli import finite_float
+
+    p.add_argument("--start-x-m", type=finite_float, default=None,
+                   help="start body centre x [m]")
+    p.add_argument("--start-y-m", type=finite_float, default=None,
+                   help="start body centre y [m]")
     p.add_argument("--out", required=True, type=Path, help="output directory")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.set_defaults(func=cmd_run)

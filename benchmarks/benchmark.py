@@ -29,8 +29,7 @@ from ptinto_opt.checker import check_trajectory
 from ptinto_opt.fileio import atomic_write_text
 from ptinto_opt.ground import load_terrain
 from ptinto_opt.metrics import run_metrics
-from ptinto_opt.optimiser.params import PlannerParams
-from ptinto_opt.optimiser.planner import pace_problems, plan
+from ptinto_opt.optimiser.planner import PacePlanner, plan
 
 ROOT = Path(__file__).resolve().parent.parent
 COLUMNS = ("terrain", "method", "status", "checker_ok", "paces", "distance_m",
@@ -52,7 +51,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
 
     t0 = time.perf_counter()
-    pace_problems(PlannerParams())
+    PacePlanner(load_terrain("flat"))  # builds every pace problem the planner uses, once
     build_time = time.perf_counter() - t0
     names = ["flat", "paper"] + [f"random:{s}" for s in range(1, args.seeds + 1)]
     rows = []
@@ -115,7 +114,7 @@ def markdown(rows: list[dict], names: list[str], limit: float | None,
             out += ["", f"Kinematic limit of the stride (benchmarks/kinematic_limit.py): "
                     f"{limit:.3f} m; optimiser on flat: mean stride {flat[0]['mean_stride_m']:.3f}"
                     f" m = {100 * flat[0]['mean_stride_m'] / limit:.1f}% of it."]
-    out += ["", f"One-time construction of the optimiser's two pace problems: {build_time:.2f} s "
+    out += ["", f"One-time construction of the optimiser's pace problems: {build_time:.2f} s "
             "(not in the times above)."]
     return "\n".join(out) + "\n"
 

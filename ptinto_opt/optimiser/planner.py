@@ -68,6 +68,9 @@ class PacePlanner:
         self.terrain = terrain
         self.params = params
         self.problems = pace_problems(params)
+        # Knots-only twins of the pace problems, for the free-landing solve that only
+        # chooses the landing blocks (same variables, so its solution warm-starts the next).
+        self.coarse = pace_problems(replace(params, samples=1))
         self.warm: dict[tuple[int, ...], Solution] = {}  # last solution of each tripod
         self.rough = False  # set per pace by plan_pace
         self.pace_warm: Solution | None = None  # the current pace's latest solution
@@ -218,7 +221,8 @@ class PacePlanner:
             free_xy = self.predicted_landing(swing, start)  # one solve instead of two
         else:
             try:
-                free = self.solve(pp, start, [self.free_landing(start.feet[j]) for j in swing],
+                free = self.solve(self.coarse[swing], start,
+                                  [self.free_landing(start.feet[j]) for j in swing],
                                   self.params.angle_margin)
                 free_xy = free["progress/landing_xy"]
                 self.warm[swing] = free

@@ -233,9 +233,16 @@ class PacePlanner:
         cands = self.candidates(start.feet, swing, free_xy)
         for landings, lookahead in [(c, True) for c in cands] + [(c, False) for c in cands]:
             margin = self.params.angle_margin
-            for _ in range(self.params.retries):
+            # On flat ground a knots-only solve first (its dense check tells whether the
+            # path between the knots holds too); then the sampled problem, with growing angle
+            # margins. On rough ground the knots-only plans lead into more dead ends.
+            first = [] if self.rough else [self.coarse[swing]]
+            attempts = first + [pp] * self.params.retries
+            for k, problem in enumerate(attempts):
+                if k > len(first):
+                    margin *= 3.0
                 try:
-                    sol = self.solve(pp, start, landings, margin, lookahead)
+                    sol = self.solve(problem, start, landings, margin, lookahead)
                 except NoSolutionFound as exc:
                     failures.append(f"blocks {[ld.block for ld in landings]}: {exc}")
                     break
@@ -247,7 +254,6 @@ class PacePlanner:
                     return PacePlan(states, end, float(end.body[0] - start.body[0]))
                 failures.append(f"blocks {[ld.block for ld in landings]} failed the dense "
                                 f"check: {'; '.join(report.problems) or 'margin'}")
-                margin *= 3.0
         legs = ", ".join(str(j + 1) for j in swing)
         raise NoSolutionFound(f"no landing for swing legs {legs} could be planned and "
                               f"certified ({len(failures)} attempts; last: "

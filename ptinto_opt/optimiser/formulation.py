@@ -94,9 +94,9 @@ def build_pace_problem(swing: tuple[int, ...], params: PlannerParams,
                  + params.w_travel * travel
                  + params.w_lateral * ca.sumsqr(p5.body[1] - body0[1]))
     problem = nlp.build(max_iter=params.ipopt_max_iter)
-    problem.set_bounds("look/advance", 0.0, 1.5)
-    problem.set_bounds("angles/roll_pitch", -0.35, 0.35)
-    problem.set_bounds("height/dz", -0.5, 0.5)
+    problem.set_bounds("look/advance", 0.0, params.max_look_advance)
+    problem.set_bounds("angles/roll_pitch", -params.max_tilt, params.max_tilt)
+    problem.set_bounds("height/dz", -params.max_height_move, params.max_height_move)
     return PaceProblem(tuple(swing), stance, problem, ctx)
 
 

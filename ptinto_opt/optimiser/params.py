@@ -28,6 +28,13 @@ class PlannerParams:
         samples: path samples per linear segment (raise, progress, lower, look-ahead)
             at which the constraints are imposed (the knot at the end included).
         max_reach_x: farthest a swing foot may land ahead of its lift-off point [m].
+        max_reach_back: how far behind its lift-off point a swing foot may land [m].
+        max_swing_rise: the most a swing foot may rise above its least height [m].
+        max_tilt: bound of the body's roll and pitch after the angles section [rad].
+        max_height_move: bound of the height section's move along Lz [m].
+        max_look_advance: bound of the look-ahead's advance [m].
+        guess_advance: body advance of the initial guess of a pace [m] (the swing feet's
+            guess lands twice as far ahead).
         max_reach_y: sideways reach of the first, free-landing solve [m] (the candidate
             solves then let the foot use its whole flat block top).
 
@@ -61,6 +68,12 @@ class PlannerParams:
     samples: int = 2
     max_reach_x: float = 1.5
     max_reach_y: float = 0.1
+    max_reach_back: float = 0.1
+    max_swing_rise: float = 0.6
+    max_tilt: float = 0.35
+    max_height_move: float = 0.5
+    max_look_advance: float = 1.5
+    guess_advance: float = 0.15
     w_progress: float = 1.0
     w_lookahead: float = 1.0
     w_mid: float = 0.002

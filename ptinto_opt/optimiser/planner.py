@@ -90,7 +90,7 @@ class PacePlanner:
     def reach_box(self, foot: np.ndarray) -> tuple[float, float, float, float]:
         """Where a swing foot may land at all, from its lift-off point [m]."""
         p = self.params
-        return (foot[0] - 0.1, foot[0] + p.max_reach_x, foot[1] - p.max_reach_y,
+        return (foot[0] - p.max_reach_back, foot[0] + p.max_reach_x, foot[1] - p.max_reach_y,
                 foot[1] + p.max_reach_y)
 
     def free_landing(self, foot: np.ndarray) -> Landing:
@@ -167,7 +167,7 @@ class PacePlanner:
         hi = np.array([[ld.box[1], ld.box[3]] for ld in landings]).ravel()
         prob.set_bounds("progress/landing_xy", lo, hi)
         prob.set_bounds("raise/lift_z", [ld.min_lift_z for ld in landings],
-                        [ld.min_lift_z + 0.6 for ld in landings])
+                        [ld.min_lift_z + p.max_swing_rise for ld in landings])
         set_limits(prob, pp.ctx, angle_margin, p.stability_margin + p.knot_stability_extra)
         if not lookahead:  # last resort: this pace alone (its own constraints all hold)
             for name in prob.g_groups:
@@ -188,20 +188,20 @@ class PacePlanner:
         return sol
 
     def _initial_guess(self, prob, start: Knot, landings, swing) -> None:
-        b = start.body
-        lift = [ld.min_lift_z + 0.02 for ld in landings]
-        land = [[min(max(start.feet[j, 0] + 0.3, ld.box[0]), ld.box[1]),
+        b, d = start.body, self.params.guess_advance
+        lift = [ld.min_lift_z + 0.02 for ld in landings]  # inside the bound, not on it
+        land = [[min(max(start.feet[j, 0] + 2 * d, ld.box[0]), ld.box[1]),
                  min(max(start.feet[j, 1], ld.box[2]), ld.box[3])]
                 for ld, j in zip(landings, swing, strict=True)]
         prob.set_initial("raise/body", b)
         prob.set_initial("raise/lift_z", lift)
-        prob.set_initial("progress/body", b + [0.15, 0, 0])
+        prob.set_initial("progress/body", b + [d, 0, 0])
         prob.set_initial("progress/landing_xy", land)
-        prob.set_initial("lower/body", b + [0.15, 0, 0])
+        prob.set_initial("lower/body", b + [d, 0, 0])
         prob.set_initial("angles/roll_pitch", [start.roll, start.pitch])
         prob.set_initial("height/dz", 0.0)
-        prob.set_initial("look/body", b + [0.15, 0, 0])
-        prob.set_initial("look/advance", 0.15)
+        prob.set_initial("look/body", b + [d, 0, 0])
+        prob.set_initial("look/advance", d)
 
     def predicted_landing(self, swing: tuple[int, ...], start: Knot) -> np.ndarray:
         """Landings of the previous pace of this tripod, moved with the body [m], (6,):
@@ -228,7 +228,8 @@ class PacePlanner:
                 self.warm[swing] = free
             except NoSolutionFound as exc:
                 failures.append(f"free landing: {exc}")
-                free_xy = np.array([[start.feet[j, 0] + 0.3, start.feet[j, 1]]
+                free_xy = np.array([[start.feet[j, 0] + 2 * self.params.guess_advance,
+                                     start.feet[j, 1]]
                                     for j in swing]).ravel()
         cands = self.candidates(start.feet, swing, free_xy)
         for landings, lookahead in [(c, True) for c in cands] + [(c, False) for c in cands]:

@@ -8,9 +8,10 @@ pace). The objective counts the look-ahead's net advance from this pace's end. T
 look-ahead is what keeps a pace from ending where the next one cannot go on.
 
 Parameters per solve: the start pose (body, roll, pitch, the six feet), the landing block
-tops of the swing feet; bounds per solve: the landing boxes (block top shrunk by the edge
-margin and the footprint), the least swing heights (clearance over the swept blocks), the
-angle and stability margins. The problem is built once per swing tripod and re-solved
+tops of the swing feet, the look-ahead lifts, the posture weight; bounds per solve: the
+landing boxes (block top shrunk by the edge margin and the footprint), the least swing
+heights (clearance over the swept blocks), the angle and stability margins, the tilt,
+height-move and look-ahead bounds. The problem is built once per swing tripod and re-solved
 warm-started for every pace and landing candidate.
 """
 
@@ -94,9 +95,6 @@ def build_pace_problem(swing: tuple[int, ...], params: PlannerParams,
                  + params.w_travel * travel
                  + params.w_lateral * ca.sumsqr(p5.body[1] - body0[1]))
     problem = nlp.build(max_iter=params.ipopt_max_iter)
-    problem.set_bounds("look/advance", 0.0, params.max_look_advance)
-    problem.set_bounds("angles/roll_pitch", -params.max_tilt, params.max_tilt)
-    problem.set_bounds("height/dz", -params.max_height_move, params.max_height_move)
     return PaceProblem(tuple(swing), stance, problem, ctx)
 
 

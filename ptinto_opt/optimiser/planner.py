@@ -30,13 +30,17 @@ from .nlp import Solution
 from .params import PlannerParams
 from .sections import set_limits
 
-_PROBLEMS: dict[PlannerParams, dict] = {}
+_PROBLEMS: dict[tuple, dict] = {}
 DEFAULT_PARAMS = PlannerParams()
 
 
 def pace_problems(params: PlannerParams) -> dict[tuple[int, ...], PaceProblem]:
-    """The two pace problems (one per swing tripod), built once per process and params."""
-    key = replace(params, max_paces=0, retries=0, max_candidates=0)
+    """The two pace problems (one per swing tripod), built once per process.
+
+    Only the fields that shape the problems (samples, objective weights, iteration cap)
+    key the cache; every other number is set per solve."""
+    key = (params.samples, params.w_progress, params.w_lookahead, params.w_travel,
+           params.w_lateral, params.ipopt_max_iter)
     if key not in _PROBLEMS:
         _PROBLEMS[key] = build_pace_problems(params)
     return _PROBLEMS[key]
@@ -169,6 +173,9 @@ class PacePlanner:
         prob.set_bounds("raise/lift_z", [ld.min_lift_z for ld in landings],
                         [ld.min_lift_z + p.max_swing_rise for ld in landings])
         set_limits(prob, pp.ctx, angle_margin, p.stability_margin + p.knot_stability_extra)
+        prob.set_bounds("look/advance", 0.0, p.max_look_advance)
+        prob.set_bounds("angles/roll_pitch", -p.max_tilt, p.max_tilt)
+        prob.set_bounds("height/dz", -p.max_height_move, p.max_height_move)
         if not lookahead:  # last resort: this pace alone (its own constraints all hold)
             for name in prob.g_groups:
                 if name.startswith("look_"):

@@ -51,12 +51,17 @@ def _start(args: argparse.Namespace, terrain) -> tuple[float, float]:
     return (args.start_x_m, args.start_y_m)
 
 
+def _check_out(out: Path) -> None:
+    """An output directory must be one, or not exist yet (checked before any planning)."""
+    if out.exists() and not out.is_dir():
+        raise PtintoError(f"--out {out}: exists and is not a directory")
+
+
 def _check_paces(args: argparse.Namespace) -> None:
     """Validate what a run's arguments can say before any planning starts."""
     if args.paces is not None and args.paces < 1:
         raise PtintoError(f"--paces must be at least 1, got {args.paces}")
-    if args.out.exists() and not args.out.is_dir():
-        raise PtintoError(f"--out {args.out}: exists and is not a directory")
+    _check_out(args.out)
 
 
 def _progress(quiet: bool, label: str) -> Callable[[int], None] | None:

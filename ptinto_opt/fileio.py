@@ -8,6 +8,8 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+from .errors import PtintoError
+
 
 @contextmanager
 def atomic_path(out: str | Path) -> Iterator[Path]:
@@ -38,3 +40,19 @@ def atomic_write_text(path: str | Path, text: str) -> None:
     """Write ``text`` to ``path`` atomically."""
     with atomic_path(path) as tmp, open(tmp, "w", newline="") as fh:
         fh.write(text)
+
+
+def read_text_file(path: str | Path, what: str, error: type[PtintoError]) -> str:
+    """The text of the input file ``path``, or ``error`` with one line naming it.
+
+    ``what`` names the kind of file in the messages ("terrain file", "movement list").
+    """
+    path = Path(path)
+    if not path.exists():
+        raise error(f"{path}: {what} not found")
+    if path.is_dir():
+        raise error(f"{path}: is a directory, not a {what}")
+    try:
+        return path.read_text()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise error(f"{path}: cannot read {what} ({exc})") from None

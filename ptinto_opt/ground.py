@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import StartError, TerrainError
+from .fileio import read_text_file
 from .geometry import PTINTO, RobotGeometry, feet_local, rest_angles
 
 BLOCK = 0.5  # [m] block side
@@ -183,14 +184,7 @@ def _with_default_start(h: np.ndarray, name: str) -> Terrain:
 def read_terrain_csv(path: str | Path) -> Terrain:
     """Read a terrain CSV (no header, integer cm); errors name file, row and column."""
     path = Path(path)
-    if not path.exists():
-        raise TerrainError(f"{path}: terrain file not found")
-    if path.is_dir():
-        raise TerrainError(f"{path}: is a directory, not a terrain file")
-    try:
-        text = path.read_text()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise TerrainError(f"{path}: cannot read terrain file ({exc})") from None
+    text = read_text_file(path, "terrain file", TerrainError)
     rows: list[list[int]] = []
     lines = text.splitlines()
     while lines and not lines[-1].strip():  # trailing blank lines, as editors leave them

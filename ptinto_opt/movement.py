@@ -54,7 +54,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import ClassVar
 
-from .errors import MovementListError, PtintoError
+from .errors import MovementListError
 
 # --- commands ------------------------------------------------------------------------
 
@@ -483,19 +483,14 @@ class _Runner:
 # --- command line --------------------------------------------------------------------
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from .cli import _print_summary, _progress, _start
+    from .cli import _check_out, _print_summary, _progress, _start
+    from .fileio import read_text_file
     from .ground import load_terrain
     from .run import certify_and_export
 
-    if args.out.exists() and not args.out.is_dir():
-        raise PtintoError(f"--out {args.out}: exists and is not a directory")
+    _check_out(args.out)
     path: Path = args.list
-    if not path.is_file():
-        raise MovementListError(f"{path}: movement list not found")
-    try:
-        text = path.read_text()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise MovementListError(f"{path}: cannot read the movement list ({exc})") from None
+    text = read_text_file(path, "movement list", MovementListError)
     commands = parse_movements(text, str(path))
     terrain = load_terrain(args.terrain)
     result = run_movements(commands, terrain, _start(args, terrain),

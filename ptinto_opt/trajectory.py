@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import TrajectoryFormatError
-from .fileio import atomic_write_text
+from .fileio import atomic_write_text, read_text_file
 from .geometry import LEG_NAMES, PTINTO, RobotGeometry, leg_points_local
 
 STEPS_PER_SECOND = 10.0  # nominal step-motor rate [1/s]
@@ -206,13 +206,7 @@ def write_csv(path: str | Path, traj: Trajectory, geo: RobotGeometry = PTINTO) -
 
 def read_csv(path: str | Path) -> Trajectory:
     """Read a trajectory CSV; anything off the schema raises TrajectoryFormatError."""
-    path = Path(path)
-    if not path.is_file():
-        raise TrajectoryFormatError(f"{path}: trajectory file not found")
-    try:
-        text = path.read_text()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise TrajectoryFormatError(f"{path}: cannot read trajectory file ({exc})") from None
+    text = read_text_file(path, "trajectory file", TrajectoryFormatError)
     return parse_csv_text(text, str(path))
 
 

@@ -14,7 +14,7 @@ import numpy as np
 
 from .geometry import DEG, DEG_STEP, PTINTO, STEP, TRIPODS, RobotGeometry, leg_points_local
 from .ground import Terrain
-from .model import com_local
+from .model import com_from_points, com_local
 from .trajectory import Trajectory
 
 ANGLE_TOL = 1e-9 * DEG  # [rad] invariant 1
@@ -115,9 +115,14 @@ def support_margin(com_xy: np.ndarray, feet_xy: np.ndarray) -> float:
     return float(np.min(np.einsum("ij,ij->i", com_xy - a, normal)))
 
 
-def stability_margins(traj: Trajectory, geo: RobotGeometry = PTINTO) -> np.ndarray:
-    """Static stability margin of every row [m], (N,): CoM from the URDF masses."""
-    com_w = traj.body_pos + np.einsum("nij,nj->ni", traj.body_rot, com_local(traj.angles, geo))
+def stability_margins(traj: Trajectory, geo: RobotGeometry = PTINTO,
+                      com: np.ndarray | None = None) -> np.ndarray:
+    """Static stability margin of every row [m], (N,): CoM from the URDF masses.
+
+    ``com``: the local centre of mass of every row, (N, 3), when the caller has it.
+    """
+    com = com_local(traj.angles, geo) if com is None else com
+    com_w = traj.body_pos + np.einsum("nij,nj->ni", traj.body_rot, com)
     out = np.empty(len(traj))
     last_key, edges = None, None
     for k in range(len(traj)):
@@ -253,6 +258,6 @@ def check_trajectory(traj: Trajectory, terrain: Terrain, geo: RobotGeometry = PT
         flag(6, np.any(too_far, axis=1), f"a foot moved up to {df.max():.6f} m in the local "
              "frame in one state", offset=1)
 
-    margins = stability_margins(traj, geo)
+    margins = stability_margins(traj, geo, com_from_points(pts, geo))
     k = int(np.argmin(margins))
     return CheckReport(tuple(sorted(v, key=lambda x: x.invariant)), float(margins[k]), k, n)

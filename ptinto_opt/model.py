@@ -79,7 +79,11 @@ def com_local(angles: np.ndarray, geo: RobotGeometry = PTINTO) -> np.ndarray:
     Closed form of what :meth:`RobotModel.com_world` computes (uniform femur and tibia,
     body mass at the centre); vectorised for the planners and the checker.
     """
-    pts = leg_points_local(angles, geo)
+    return com_from_points(leg_points_local(angles, geo), geo)
+
+
+def com_from_points(pts, geo: RobotGeometry = PTINTO) -> np.ndarray:
+    """Centre of mass in the local frame from already computed leg points, (..., 3) [m]."""
     legs = geo.femur_mass * 0.5 * (pts.v1 + pts.knee) + geo.tibia_mass * 0.5 * (
         pts.knee + pts.foot)
     return legs.sum(axis=-2) / geo.total_mass

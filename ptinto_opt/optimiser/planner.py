@@ -110,9 +110,8 @@ class PacePlanner:
         Rough ground ahead asks for more reserve: a larger weight on mid-range angles
         (the robot keeps the reach it will need there) and a higher least swing lift.
         """
-        h = [self.terrain.max_height_in(body[0] + dx, body[0] + dx, body[1] + dy,
-                                        body[1] + dy)
-             for dx in np.arange(-1.0, 2.01, 0.25) for dy in np.arange(-1.25, 1.26, 0.25)]
+        dx, dy = np.meshgrid(np.arange(-1.0, 2.01, 0.25), np.arange(-1.25, 1.26, 0.25))
+        h = self.terrain.height_at(body[0] + dx, body[1] + dy)
         return bool(np.ptp(h) > 1e-9)
 
     @property

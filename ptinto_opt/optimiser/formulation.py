@@ -94,7 +94,9 @@ def build_pace_problem(swing: tuple[int, ...], params: PlannerParams,
                  + w_mid * mid_range_cost(end_angles)
                  + params.w_travel * travel
                  + params.w_lateral * ca.sumsqr(p5.body[1] - body0[1]))
-    problem = nlp.build(max_iter=params.ipopt_max_iter)
+    fast = (f"pace_{''.join(str(j) for j in swing)}_s{params.samples}"
+            if params.solver == "ipm" else None)
+    problem = nlp.build(max_iter=params.ipopt_max_iter, fast_name=fast)
     return PaceProblem(tuple(swing), stance, problem, ctx)
 
 

@@ -16,6 +16,8 @@ import casadi as ca
 import numpy as np
 
 from ..errors import NoSolutionFound
+from .evals import DenseEvals
+from .ipm import DenseIPM
 
 
 @dataclass
@@ -66,16 +68,22 @@ class NLPBuilder:
     def minimize(self, expr: ca.SX) -> None:
         self.objective = self.objective + expr
 
-    def build(self, max_iter: int = 300, tol: float = 1e-5) -> Problem:
-        nlp = {"x": ca.vertcat(*self._x), "p": ca.vertcat(*self._p),
-               "f": self.objective, "g": ca.vertcat(*self._g)}
+    def build(self, max_iter: int = 300, tol: float = 1e-5,
+              fast_name: str | None = None) -> Problem:
+        """The unsolved problem; ``fast_name`` (a C identifier naming its compiled
+        evaluations) enables the dense interior-point first try."""
+        x, p = ca.vertcat(*self._x), ca.vertcat(*self._p)
+        g = ca.vertcat(*self._g)
+        nlp = {"x": x, "p": p, "f": self.objective, "g": g}
         opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
                 "ipopt.max_iter": max_iter, "ipopt.tol": tol,
                 "ipopt.constr_viol_tol": 1e-8, "ipopt.mu_strategy": "adaptive",
                 "ipopt.mu_init": 1e-2, "error_on_fail": False}
-        solver = ca.nlpsol("pace", "ipopt", nlp, opts)
-        return Problem(solver, dict(self.x_groups), dict(self.p_groups),
-                       dict(self.g_groups), self._nx, self._np, self._ng)
+        ipm = None
+        if fast_name is not None:
+            ipm = DenseIPM(DenseEvals(fast_name, x, p, self.objective, g))
+        return Problem(nlp, opts, dict(self.x_groups), dict(self.p_groups),
+                       dict(self.g_groups), self._nx, self._np, self._ng, ipm)
 
 
 @dataclass
@@ -84,6 +92,7 @@ class Solution:
     x: np.ndarray
     objective: float
     iterations: int
+    solver: str = "ipopt"  # which solver found it: "ipopt" or "ipm"
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.values[name]
@@ -93,13 +102,15 @@ class Solution:
 class Problem:
     """A built, unsolved NLP with named slices; bounds default to unbounded."""
 
-    solver: ca.Function
+    nlp: dict
+    ipopt_options: dict
     x_groups: dict
     p_groups: dict
     g_groups: dict
     nx: int
     np_: int
     ng: int
+    ipm: DenseIPM | None = None
 
     def __post_init__(self) -> None:
         self.lbx = np.full(self.nx, -np.inf)
@@ -108,7 +119,15 @@ class Problem:
         self.ubg = np.full(self.ng, np.inf)
         self.p = np.zeros(self.np_)
         self.x0 = np.zeros(self.nx)
+        self._ipopt: ca.Function | None = None
+        self.fallbacks = 0  # fast tries that Ipopt had to take over
 
+    @property
+    def solver(self) -> ca.Function:
+        """The Ipopt solver, built on first use (the fast path may never need it)."""
+        if self._ipopt is None:
+            self._ipopt = ca.nlpsol("pace", "ipopt", self.nlp, self.ipopt_options)
+        return self._ipopt
 
     def _slice(self, groups: dict, name: str) -> slice:
         g = groups[name]
@@ -139,6 +158,11 @@ class Problem:
         x0 = np.clip(self.x0, self.lbx, self.ubx)
         if np.any(self.lbx > self.ubx) or np.any(self.lbg > self.ubg):
             raise NoSolutionFound("empty bounds (a landing box smaller than the footprint)")
+        if self.ipm is not None:
+            r = self.ipm.solve(x0, self.p, self.lbx, self.ubx, self.lbg, self.ubg)
+            if r.success and self._violation(r.g) <= feas_tol and np.all(np.isfinite(r.x)):
+                return self._solution(r.x, r.f, r.iterations, "ipm")
+            self.fallbacks += 1
         try:
             res = self.solver(x0=x0, p=self.p, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg,
                               ubg=self.ubg)
@@ -146,11 +170,15 @@ class Problem:
             raise NoSolutionFound(f"solver error: {str(exc).splitlines()[-1]}") from None
         stats = self.solver.stats()
         x = np.array(res["x"]).ravel()
-        g = np.array(res["g"]).ravel()
-        viol = max(0.0, float(np.max(np.concatenate([self.lbg - g, g - self.ubg,
-                                                     [0.0]]))))
+        viol = self._violation(np.array(res["g"]).ravel())
         if not np.all(np.isfinite(x)) or viol > feas_tol:
             raise NoSolutionFound(f"{stats.get('return_status', 'failed')} "
                                   f"(constraint violation {viol:.2e})")
+        return self._solution(x, float(res["f"]), int(stats.get("iter_count", -1)), "ipopt")
+
+    def _violation(self, g: np.ndarray) -> float:
+        return max(0.0, float(np.max(np.concatenate([self.lbg - g, g - self.ubg, [0.0]]))))
+
+    def _solution(self, x: np.ndarray, f: float, iterations: int, solver: str) -> Solution:
         values = {n: x[self._slice(self.x_groups, n)] for n in self.x_groups}
-        return Solution(values, x, float(res["f"]), int(stats.get("iter_count", -1)))
+        return Solution(values, x, f, iterations, solver)

@@ -53,7 +53,10 @@ class PlannerParams:
         max_candidates: landing candidate sets tried per pace.
         predict_landing: on flat ground, take the landing blocks from the previous pace
             of the same tripod instead of a first free-landing solve.
-        ipopt_max_iter: iteration cap of one solve.
+        ipopt_max_iter: iteration cap of one Ipopt solve.
+        solver: ``"ipm"``: each solve first tries the dense interior-point method on
+            compiled evaluations (:mod:`ptinto_opt.optimiser.ipm`), Ipopt taking over
+            when it does not converge; ``"ipopt"``: Ipopt alone.
     """
 
     angle_margin: float = 0.001  # ~0.06 deg
@@ -85,7 +88,10 @@ class PlannerParams:
     max_candidates: int = 12
     predict_landing: bool = True
     ipopt_max_iter: int = 300
+    solver: str = "ipm"
 
     def __post_init__(self) -> None:
         if self.samples < 1:
             raise ValueError(f"samples must be at least 1, got {self.samples}")
+        if self.solver not in ("ipm", "ipopt"):
+            raise ValueError(f"solver must be 'ipm' or 'ipopt', got {self.solver!r}")

@@ -13,7 +13,8 @@ run as ``blocked`` with the reason; nothing here raises for a blocked terrain.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from itertools import chain
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -40,7 +41,7 @@ def pace_problems(params: PlannerParams) -> dict[tuple[int, ...], PaceProblem]:
     Only the fields that shape the problems (samples, objective weights, iteration cap)
     key the cache; every other number is set per solve."""
     key = (params.samples, params.w_progress, params.w_lookahead, params.w_travel,
-           params.w_lateral, params.ipopt_max_iter)
+           params.w_lateral, params.ipopt_max_iter, params.solver)
     if key not in _PROBLEMS:
         _PROBLEMS[key] = build_pace_problems(params)
     return _PROBLEMS[key]
@@ -78,12 +79,16 @@ class PacePlanner:
         self.warm: dict[tuple[int, ...], Solution] = {}  # last solution of each tripod
         self.rough = False  # set per pace by plan_pace
         self.pace_warm: Solution | None = None  # the current pace's latest solution
+        self._tops: dict[tuple[int, int], tuple[float, ...]] = {}  # flat_top per block
         self.solves = 0
+        self.fallbacks = 0  # solves the fast interior-point method handed to Ipopt
 
     # -- candidates ------------------------------------------------------------------
     def landing(self, foot: np.ndarray, block: tuple[int, int]) -> Landing:
         p, hw = self.params, PTINTO.foot_half_width
-        x0, x1, y0, y1, top = flat_top(self.terrain, *block)
+        if block not in self._tops:
+            self._tops[block] = flat_top(self.terrain, *block)
+        x0, x1, y0, y1, top = self._tops[block]
         m = p.landing_edge_margin + hw
         box = (x0 + m, x1 - m, y0 + m, y1 - m)
         sweep = self.terrain.max_height_in(min(foot[0], box[0]) - hw, box[1] + hw,
@@ -129,9 +134,11 @@ class PacePlanner:
         return min(max(self.min_lift, ahead + p.clearance - foot[2]), p.max_look_lift)
 
     def candidates(self, feet: np.ndarray, swing: tuple[int, ...], free: np.ndarray
-                   ) -> list[list[Landing]]:
+                   ) -> Iterator[list[Landing]]:
         """Candidate landing sets: the blocks under the free optimum first, then one foot
-        moved one block back, sideways or ahead (or two back), then all feet k back."""
+        moved one block back, sideways or ahead (or two back), then all feet k back.
+
+        Lazy: a pace usually takes the first set, so the others are never looked at."""
         base = []
         for i in range(len(swing)):
             bx, by = (int(v) for v in block_index(free[2 * i:2 * i + 2]))
@@ -145,16 +152,17 @@ class PacePlanner:
                 sets.append(alt)
         for k in range(1, 4):
             sets.append([(b[0] - k, b[1]) for b in base])
-        out, seen = [], set()
+        seen: set = set()
         for s in sets:
+            if len(seen) >= self.params.max_candidates:
+                return
             s = [(max(b[0], lb), b[1]) for b, lb in zip(s, lift_blocks, strict=True)]
             cand = [self.landing(feet[j], b) for b, j in zip(s, swing, strict=True)]
             key = tuple(ld.box for ld in cand)  # blocks of one flat top: one candidate
             if key not in seen and all(ld.box[0] < ld.box[1] and ld.box[2] < ld.box[3]
                                        for ld in cand):
                 seen.add(key)
-                out.append(cand)
-        return out[: self.params.max_candidates]
+                yield cand
 
     # -- one solve -------------------------------------------------------------------
     def solve(self, pp: PaceProblem, start: Knot, landings: list[Landing],
@@ -189,7 +197,11 @@ class PacePlanner:
         prob.set_initial("progress/landing_xy",
                          np.clip(prob.x0[prob.x_slice("progress/landing_xy")], lo, hi))
         self.solves += 1
-        sol = prob.solve()
+        before = prob.fallbacks
+        try:
+            sol = prob.solve()
+        finally:
+            self.fallbacks += prob.fallbacks - before
         self.pace_warm = sol
         return sol
 
@@ -237,8 +249,12 @@ class PacePlanner:
                 free_xy = np.array([[start.feet[j, 0] + 2 * self.params.guess_advance,
                                      start.feet[j, 1]]
                                     for j in swing]).ravel()
-        cands = self.candidates(start.feet, swing, free_xy)
-        for landings, lookahead in [(c, True) for c in cands] + [(c, False) for c in cands]:
+        tried: list[list[Landing]] = []
+        for landings, lookahead in chain(
+                ((c, True) for c in self.candidates(start.feet, swing, free_xy)),
+                ((c, False) for c in tried)):
+            if lookahead:
+                tried.append(landings)
             margin = self.params.angle_margin
             # On flat ground a knots-only solve first (its dense check tells whether the
             # path between the knots holds too); then the sampled problem, with growing angle
@@ -352,6 +368,7 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
     traj = Trajectory.from_states(states)
     return RunResult("optimised", terrain.name, status, reason, paces, traj,
                      time.perf_counter() - t0, tuple(pace_times),
-                     {"solves": planner.solves, "build_time_s": round(build_time, 3),
+                     {"solves": planner.solves, "ipopt_fallbacks": planner.fallbacks,
+                      "build_time_s": round(build_time, 3),
                       "median_pace_time_s": float(np.median(pace_times)) if pace_times
                       else 0.0})

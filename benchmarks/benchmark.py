@@ -29,39 +29,51 @@ from ptinto_opt.checker import check_trajectory
 from ptinto_opt.fileio import atomic_write_text
 from ptinto_opt.ground import load_terrain
 from ptinto_opt.metrics import run_metrics
-from ptinto_opt.optimiser.planner import PacePlanner, plan
+from ptinto_opt.optimiser.planner import plan, prepare
 
 ROOT = Path(__file__).resolve().parent.parent
 COLUMNS = ("terrain", "method", "status", "checker_ok", "paces", "distance_m",
            "mean_stride_m", "best_stride_m", "min_margin_m", "median_pace_time_s",
-           "wall_time_s", "time_per_m_s")
+           "wall_time_s", "time_per_m_s", "solves", "fallbacks")
 METHODS = ("optimised", "baseline", "baseline_lift25")
 
 
-def run_one(terrain, method: str):
-    if method == "optimised":
-        return plan(terrain)
-    return walk_stepwise(terrain, lift=None if method == "baseline" else 0.25)
+def run_one(terrain, method: str, repeats: int = 1):
+    """The run of median planning time among ``repeats`` identical runs (the plans are
+    deterministic; only the machine's noise differs)."""
+    runs = []
+    for _ in range(repeats):
+        if method == "optimised":
+            runs.append(plan(terrain))
+        else:
+            runs.append(walk_stepwise(terrain, lift=None if method == "baseline" else 0.25))
+    return sorted(runs, key=lambda r: r.wall_time_s)[len(runs) // 2]
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=20, help="random terrains random:1..N")
     ap.add_argument("--out", type=Path, default=ROOT / "results")
+    ap.add_argument("--repeats", type=int, default=3,
+                    help="runs per terrain and method; the median time is kept")
     args = ap.parse_args(argv)
 
     t0 = time.perf_counter()
-    PacePlanner(load_terrain("flat"))  # builds every pace problem the planner uses, once
+    # Builds every pace problem the planner uses, once, and compiles (or loads) their
+    # evaluations: a one-time cost per process (per machine for the compilation).
+    compiled = prepare()
     build_time = time.perf_counter() - t0
     names = ["flat", "paper"] + [f"random:{s}" for s in range(1, args.seeds + 1)]
     rows = []
     for name in tqdm(names, desc="terrains", file=sys.stderr):
         terrain = load_terrain(name)
         for method in METHODS:
-            result = run_one(terrain, method)
+            result = run_one(terrain, method, args.repeats)
             report = check_trajectory(result.trajectory, terrain)
             m = run_metrics(result, report.min_margin_m)
-            m.update(terrain=name, checker_ok=report.ok)
+            m.update(terrain=name, checker_ok=report.ok,
+                     fallbacks=result.extra.get("ipopt_fallbacks", ""),
+                     solves=result.extra.get("solves", ""))
             rows.append(m)
     limit_path = ROOT / "results" / "kinematic_limit.json"
     limit = None
@@ -71,13 +83,14 @@ def main(argv: list[str] | None = None) -> int:
 
     lines = [",".join(COLUMNS)] + [",".join(str(r[c]) for c in COLUMNS) for r in rows]
     atomic_write_text(args.out / "benchmark.csv", "\n".join(lines) + "\n")
-    atomic_write_text(args.out / "benchmark.md", markdown(rows, names, limit, build_time))
-    print(markdown(rows, names, limit, build_time))
+    atomic_write_text(args.out / "benchmark.md", markdown(rows, names, limit, build_time,
+                                                                compiled, args.repeats))
+    print(markdown(rows, names, limit, build_time, compiled, args.repeats))
     return 0
 
 
 def markdown(rows: list[dict], names: list[str], limit: float | None,
-             build_time: float) -> str:
+             build_time: float, compiled: bool = True, repeats: int = 1) -> str:
     def pick(method, terrain=None, pred=None):
         return [r for r in rows if r["method"] == method
                 and (terrain is None or r["terrain"] == terrain) and (pred is None or pred(r))]
@@ -114,8 +127,37 @@ def markdown(rows: list[dict], names: list[str], limit: float | None,
             out += ["", f"Kinematic limit of the stride (benchmarks/kinematic_limit.py): "
                     f"{limit:.3f} m; optimiser on flat: mean stride {flat[0]['mean_stride_m']:.3f}"
                     f" m = {100 * flat[0]['mean_stride_m'] / limit:.1f}% of it."]
-    out += ["", f"One-time construction of the optimiser's pace problems: {build_time:.2f} s "
-            "(not in the times above)."]
+    out += ["", "Planning time per metre, optimiser vs the faster baseline on the same "
+            "terrain (target: not more):", ""]
+    faster = 0
+    for name in names:
+        opt = pick("optimised", name)
+        base = [r["time_per_m_s"] for m in METHODS[1:] for r in pick(m, name)
+                if np.isfinite(r["time_per_m_s"])]
+        if not opt or not base:
+            continue
+        ok = opt[0]["time_per_m_s"] <= min(base)
+        faster += ok
+        if name in ("flat", "paper"):
+            out.append(f"- {name}: {opt[0]['time_per_m_s']:.4f} vs {min(base):.4f} s/m: "
+                       f"{'met' if ok else 'not met'} "
+                       f"(ratio {opt[0]['time_per_m_s'] / min(base):.2f})")
+    n_rand = len(randoms)
+    if n_rand:
+        opt_r = [r["time_per_m_s"] for r in pick("optimised") if r["terrain"] in randoms]
+        base_r = [min(r["time_per_m_s"] for m in METHODS[1:] for r in pick(m, t))
+                  for t in randoms]
+        out.append(f"- random: median {np.median(opt_r):.4f} vs {np.median(base_r):.4f} s/m; "
+                   f"the optimiser is at least as fast on "
+                   f"{faster} of {len(names)} terrains in all")
+    fb = [r for r in pick("optimised")]
+    out += ["", f"Optimiser solves: {sum(r['solves'] for r in fb)}, of which "
+            f"{sum(r['fallbacks'] for r in fb)} were handed from the dense interior-point "
+            f"method to Ipopt. Evaluations {'compiled' if compiled else 'interpreted'}; "
+            f"times are the median of {repeats} runs.",
+            "", f"One-time construction of the optimiser's pace problems: {build_time:.2f} s "
+            "(not in the times above; includes compiling their evaluations on the first "
+            "run on a machine)."]
     return "\n".join(out) + "\n"
 
 

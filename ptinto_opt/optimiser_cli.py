@@ -14,9 +14,15 @@ COMPARE_COLUMNS = ("method", "status", "paces", "distance_m", "mean_stride_m",
 
 def run_optimiser(args: argparse.Namespace, terrain, out: Path, quiet: bool) -> tuple:
     from .cli import _progress, _start
-    from .optimiser.planner import plan
+    from .optimiser.planner import plan, prepare
     from .run import certify_and_export
 
+    def note() -> None:
+        if not quiet:
+            print("ptinto-opt: compiling the optimiser's evaluations for this machine "
+                  "(once, about a minute)", file=sys.stderr)
+
+    prepare(on_compile=note)
     result = plan(terrain, start_xy=_start(args, terrain), goal_x=args.goal_x_m,
                   max_paces=args.paces, progress=_progress(quiet, "optimiser"))
     if not quiet:

@@ -101,6 +101,11 @@ class DenseEvals:
             self._calls = [_Call(fn) for fn in funcs]
         return self._calls
 
+    @property
+    def compiling(self) -> bool:
+        """Whether a compilation of these evaluations is still running."""
+        return self._pending is not None and not self._pending.done()
+
     def wait(self) -> bool:
         """Block until the evaluations are loaded; whether they are compiled."""
         self._ready()

@@ -47,6 +47,21 @@ def pace_problems(params: PlannerParams) -> dict[tuple[int, ...], PaceProblem]:
     return _PROBLEMS[key]
 
 
+def prepare(params: PlannerParams = DEFAULT_PARAMS,
+            on_compile: Callable[[], None] | None = None) -> bool:
+    """Build every pace problem the planner uses and wait for their compiled evaluations
+    (the first run on a machine compiles them, ~1 min; later runs load them from the
+    cache). Calls ``on_compile`` first when something must be compiled. Returns whether
+    the evaluations are compiled."""
+    probs = [pp.problem for ps in (pace_problems(params),
+                                   pace_problems(replace(params, samples=1)))
+             for pp in ps.values()]
+    fast = [p.ipm.evals for p in probs if p.ipm is not None]
+    if on_compile is not None and any(ev.compiling for ev in fast):
+        on_compile()
+    return all([ev.wait() for ev in fast]) and bool(fast)
+
+
 @dataclass(frozen=True)
 class Landing:
     """A landing candidate of one swing foot: its block and the box its centre may use."""

@@ -1,0 +1,92 @@
+"""The dense interior-point method: known answers, honest failures, Ipopt agreement."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from ptinto_opt.ground import load_terrain
+from ptinto_opt.optimiser import ipm as ipm_module
+from ptinto_opt.optimiser.evals import DenseEvals
+from ptinto_opt.optimiser.ipm import DenseIPM, IPMResult
+from ptinto_opt.optimiser.nlp import NLPBuilder
+from ptinto_opt.optimiser.planner import DEFAULT_PARAMS, plan
+
+INF = np.inf
+
+
+def disc_problem():
+    """min (x - a)^2 + (y - b)^2 over the unit disc, y <= 0.9: the answer is the
+    projection of (a, b) onto the disc when it lies outside."""
+    x = ca.SX.sym("x", 2)
+    p = ca.SX.sym("p", 2)
+    f = ca.sumsqr(x - p)
+    g = ca.vertcat(ca.sumsqr(x), x[1])
+    return DenseIPM(DenseEvals("disc", x, p, f, g, compile=False))
+
+
+def test_projection_onto_the_disc_is_found():
+    solver = disc_problem()
+    r = solver.solve(np.zeros(2), np.array([2.0, 1.0]), np.full(2, -INF), np.full(2, INF),
+                     np.array([-INF, -INF]), np.array([1.0, 0.9]))
+    assert r.success, r.status
+    np.testing.assert_allclose(r.x, np.array([2.0, 1.0]) / np.sqrt(5.0), atol=1e-5)
+    assert r.iterations < 30
+
+
+def test_active_variable_bound_is_respected():
+    solver = disc_problem()
+    r = solver.solve(np.zeros(2), np.array([2.0, 1.0]), np.array([-INF, -INF]),
+                     np.array([0.5, INF]), np.array([-INF, -INF]), np.array([1.0, 0.9]))
+    assert r.success, r.status
+    np.testing.assert_allclose(r.x, [0.5, np.sqrt(0.75)], atol=1e-5)
+
+
+def test_an_infeasible_problem_is_reported_not_solved():
+    solver = disc_problem()
+    # x^2 + y^2 <= 1 and y >= 2 cannot both hold.
+    r = solver.solve(np.zeros(2), np.zeros(2), np.full(2, -INF), np.full(2, INF),
+                     np.array([-INF, 2.0]), np.array([1.0, INF]))
+    assert not r.success
+    assert r.status
+
+
+def test_equality_constraints_are_left_to_ipopt():
+    solver = disc_problem()
+    r = solver.solve(np.zeros(2), np.zeros(2), np.full(2, -INF), np.full(2, INF),
+                     np.array([1.0, -INF]), np.array([1.0, 0.9]))
+    assert not r.success and "equality" in r.status
+
+
+def test_problem_falls_back_to_ipopt_when_the_fast_try_fails(monkeypatch, tmp_path):
+    monkeypatch.setenv("PTINTO_OPT_COMPILE", "0")
+    nlp = NLPBuilder()
+    x = nlp.variable("x", 2)
+    nlp.constrain("disc", ca.sumsqr(x))
+    nlp.minimize(ca.sumsqr(x - ca.DM([2.0, 1.0])))
+    prob = nlp.build(fast_name="fallback_case")
+    prob.bound_constraint("disc", -INF, 1.0)
+    assert prob.solve().solver == "ipm" and prob.fallbacks == 0
+
+    def fail(self, *args):
+        return IPMResult(np.zeros(2), np.nan, np.zeros(1), 0, False, "forced failure")
+
+    monkeypatch.setattr(ipm_module.DenseIPM, "solve", fail)
+    sol = prob.solve()
+    assert sol.solver == "ipopt" and prob.fallbacks == 1
+    np.testing.assert_allclose(sol["x"], np.array([2.0, 1.0]) / np.sqrt(5.0), atol=1e-5)
+
+
+@pytest.mark.parametrize("terrain", ["flat", "paper"])
+def test_fast_planner_matches_the_ipopt_planner(terrain):
+    t = load_terrain(terrain)
+    fast = plan(t, max_paces=3)
+    slow = plan(t, max_paces=3, params=replace(DEFAULT_PARAMS, solver="ipopt"))
+    assert fast.extra["ipopt_fallbacks"] < fast.extra["solves"]
+    # Both solve the same problems to Ipopt's tolerance: the same paces, within 5 mm.
+    assert fast.paces == slow.paces
+    np.testing.assert_allclose(fast.trajectory.body_pos[-1], slow.trajectory.body_pos[-1],
+                               atol=5e-3)

@@ -79,49 +79,71 @@ class DenseIPM:
             return IPMResult(x, np.nan, np.full(len(lbg), np.nan), 0, False,
                              "equality or empty bounds (not handled)")
         ng = len(lbg)
-        eye = np.eye(nx)
-        # c(x) = [g - lbg; ubg - g; x - lbx; ubx - x] >= 0 and its Jacobian A.
-        bx = np.concatenate([eye[xl], -eye[xu]])
+        # The inequalities c(x) = [g - lbg; ubg - g; x - lbx; ubx - x] >= 0, in four
+        # blocks; their Jacobian A = [J; -J; I; -I] (rows picked) is never formed.
+        cuts = np.cumsum([0, len(gl), len(gu), len(xl), len(xu)])
+        m = int(cuts[-1])
+        lo_g, hi_g, lo_x, hi_x = lbg[gl], ubg[gu], lbx[xl], ubx[xu]
 
         def cons(g, xv):
-            return np.concatenate([g[gl] - lbg[gl], ubg[gu] - g[gu], xv[xl] - lbx[xl],
-                                   ubx[xu] - xv[xu]])
+            return np.concatenate([g[gl] - lo_g, hi_g - g[gu], xv[xl] - lo_x, hi_x - xv[xu]])
 
-        def jac(jg):
-            return np.concatenate([jg[gl], -jg[gu], bx])
+        def to_g(v):
+            """A^T-style scatter of a vector over the inequalities onto (g, x)."""
+            wg = np.zeros(ng)
+            wg[gl] = v[cuts[0]:cuts[1]]
+            wg[gu] -= v[cuts[1]:cuts[2]]
+            wx = np.zeros(nx)
+            wx[xl] = v[cuts[2]:cuts[3]]
+            wx[xu] -= v[cuts[3]:]
+            return wg, wx
 
-        m = len(gl) + len(gu) + len(xl) + len(xu)
-        ngl = len(gl)
+        def at(jg, v):  # A^T v
+            wg, wx = to_g(v)
+            return jg.T @ wg + wx
+
+        def a_dot(jg, d):  # A d
+            jd = jg @ d
+            return np.concatenate([jd[gl], -jd[gu], d[xl], -d[xu]])
+
         f, g, gf, jg = ev.fg_jac(x, p)
-        if not (np.isfinite(f) and np.all(np.isfinite(g))):
+        if not (np.isfinite(f) and np.all(np.isfinite(g)) and np.all(np.isfinite(jg))
+                and np.all(np.isfinite(gf))):
             return IPMResult(x, f, g, 0, False, "non-finite start")
         c = cons(g, x)
         s = np.maximum(c, o.mu_init)
         z = np.ones(m)
         delta = 0.0  # Hessian regularisation of the last iteration
         for it in range(o.max_iter):
-            a = jac(jg)
-            rd = gf - a.T @ z
+            rd = gf - at(jg, z)
             rp = c - s
             mu = float(s @ z) / m
             sd = max(100.0, float(np.sum(np.abs(z))) / m) / 100.0
             if (np.max(np.abs(rd)) <= o.tol * sd and np.max(np.abs(rp)) <= o.feas_tol
                     and mu <= o.tol * sd):
                 return IPMResult(x, f, g, it, True, "converged")
-            lam = np.zeros(ng)
-            np.subtract.at(lam, gl, z[:ngl])
-            np.add.at(lam, gu, z[ngl:ngl + len(gu)])
-            h = ev.hess(x, p, lam)
+            lam, _ = to_g(z)  # multipliers of g in the Lagrangian f + lam.g
+            h = ev.hess(x, p, -lam)
+            if not np.all(np.isfinite(h)):
+                return IPMResult(x, f, g, it, False, "non-finite Hessian")
             sig = z / s
-            kkt = h + (a.T * sig) @ a
-            chol, delta = self._factor(kkt, delta)
-            if chol is None:
+            # A^T diag(sig) A: the two rows of a two-sided g constraint add up.
+            sg = np.zeros(ng)
+            sg[gl] = sig[cuts[0]:cuts[1]]
+            sg[gu] += sig[cuts[1]:cuts[2]]
+            sx = np.zeros(nx)
+            sx[xl] = sig[cuts[2]:cuts[3]]
+            sx[xu] += sig[cuts[3]:]
+            kkt = h + jg.T @ (sg[:, None] * jg)
+            kkt[np.diag_indices(nx)] += sx
+            inv, delta = self._factor(kkt, delta)
+            if inv is None:
                 return IPMResult(x, f, g, it, False, "singular Newton system")
 
-            def direction(rc, chol=chol, a=a, rd=rd, rp=rp, sig=sig):
-                rhs = -rd - a.T @ (sig * rp + rc / s)
-                dx = _cho_solve(chol, rhs)
-                dz = -sig * (rp + a @ dx) - rc / s
+            def direction(rc, inv=inv, jg=jg, rd=rd, rp=rp, sig=sig):
+                rhs = -rd - at(jg, sig * rp + rc / s)
+                dx = inv.T @ (inv @ rhs)
+                dz = -sig * (rp + a_dot(jg, dx)) - rc / s
                 ds = -(rc + s * dz) / z
                 return dx, ds, dz
 
@@ -159,22 +181,27 @@ class DenseIPM:
                             break
                 ap *= 0.5
             else:
-                return IPMResult(x, f, g, it, False, "line search failed")
+                return IPMResult(x, f, g, it, False, f"line search failed (dual "
+                                 f"{np.max(np.abs(rd)) / sd:.1e}, primal "
+                                 f"{np.max(np.abs(rp)):.1e}, complementarity {mu:.1e})")
             x, s = xt, st
             z = z + ad * dz
             # Keep the multipliers within a band of the barrier's (Ipopt's kappa_sigma).
             mu_n = max(float(s @ z) / m, 1e-14)
             z = np.clip(z, mu_n / (1e10 * s), 1e10 * mu_n / s)
             f, g, gf, jg = ev.fg_jac(x, p)
+            if not (np.all(np.isfinite(gf)) and np.all(np.isfinite(jg))):
+                return IPMResult(x, f, g, it, False, "non-finite derivatives")
             c = cons(g, x)
         return IPMResult(x, f, g, o.max_iter, False, "iteration limit")
 
     @staticmethod
     def _factor(kkt: np.ndarray, last: float) -> tuple[np.ndarray | None, float]:
-        """Cholesky factor of kkt + delta I, with the least delta found (Ipopt's rule:
-        none first, then from a third of the last one, growing eightfold)."""
+        """Inverse L^-1 of the Cholesky factor of kkt + delta I (so that solves are two
+        products), with the least delta found (Ipopt's rule: none first, then from a
+        third of the last one, growing eightfold)."""
         try:
-            return np.linalg.cholesky(kkt), 0.0
+            return np.linalg.inv(np.linalg.cholesky(kkt)), 0.0
         except np.linalg.LinAlgError:
             pass
         scale = max(1.0, float(np.max(np.abs(np.diag(kkt)))))
@@ -182,12 +209,7 @@ class DenseIPM:
         n = kkt.shape[0]
         for _ in range(30):
             try:
-                return np.linalg.cholesky(kkt + delta * np.eye(n)), delta
+                return np.linalg.inv(np.linalg.cholesky(kkt + delta * np.eye(n))), delta
             except np.linalg.LinAlgError:
                 delta *= 8.0
         return None, delta
-
-
-def _cho_solve(l_: np.ndarray, b: np.ndarray) -> np.ndarray:
-    y = np.linalg.solve(l_, b)  # small dense triangular systems: solve is fast enough
-    return np.linalg.solve(l_.T, y)

@@ -181,7 +181,8 @@ class PacePlanner:
 
     # -- one solve -------------------------------------------------------------------
     def solve(self, pp: PaceProblem, start: Knot, landings: list[Landing],
-              angle_margin: float, lookahead: bool = True) -> Solution:
+              angle_margin: float, lookahead: bool = True, fallback: bool = True
+              ) -> Solution:
         prob, p = pp.problem, self.params
         prob.set_param("start/body", start.body)
         prob.set_param("start/roll_pitch", [start.roll, start.pitch])
@@ -214,7 +215,7 @@ class PacePlanner:
         self.solves += 1
         before = prob.fallbacks
         try:
-            sol = prob.solve()
+            sol = prob.solve(fallback=fallback)
         finally:
             self.fallbacks += prob.fallbacks - before
         self.pace_warm = sol
@@ -254,9 +255,11 @@ class PacePlanner:
             free_xy = self.predicted_landing(swing, start)  # one solve instead of two
         else:
             try:
+                # Only a hint for the candidates: not worth Ipopt's time when the fast
+                # solver fails (a free-landing problem it cannot solve is mostly infeasible).
                 free = self.solve(self.coarse[swing], start,
                                   [self.free_landing(start.feet[j]) for j in swing],
-                                  self.params.angle_margin)
+                                  self.params.angle_margin, fallback=False)
                 free_xy = free["progress/landing_xy"]
                 self.warm[swing] = free
             except NoSolutionFound as exc:
@@ -265,37 +268,59 @@ class PacePlanner:
                                      start.feet[j, 1]]
                                     for j in swing]).ravel()
         tried: list[list[Landing]] = []
+        unsolved: list[tuple[list[Landing], bool]] = []
         for landings, lookahead in chain(
                 ((c, True) for c in self.candidates(start.feet, swing, free_xy)),
                 ((c, False) for c in tried)):
             if lookahead:
                 tried.append(landings)
-            margin = self.params.angle_margin
-            # On flat ground a knots-only solve first (its dense check tells whether the
-            # path between the knots holds too); then the sampled problem, with growing angle
-            # margins. On rough ground the knots-only plans lead into more dead ends.
-            first = [] if self.rough else [self.coarse[swing]]
-            attempts = first + [pp] * self.params.retries
-            for k, problem in enumerate(attempts):
-                if k > len(first):
-                    margin *= 3.0
-                try:
-                    sol = self.solve(problem, start, landings, margin, lookahead)
-                except NoSolutionFound as exc:
-                    failures.append(f"blocks {[ld.block for ld in landings]}: {exc}")
-                    break
-                states, end = self.densify(pace, pp, start, sol, landings)
-                report = check_trajectory(Trajectory.from_states([start_state] + states),
-                                          self.terrain, check_start=False)
-                if report.ok and report.min_margin_m >= self.params.stability_margin - 1e-9:
-                    self.warm[swing] = sol
-                    return PacePlan(states, end, float(end.body[0] - start.body[0]))
-                failures.append(f"blocks {[ld.block for ld in landings]} failed the dense "
-                                f"check: {'; '.join(report.problems) or 'margin'}")
+            # The fast solver alone first: most candidates it cannot solve are infeasible,
+            # and Ipopt takes long to prove that.
+            out = self.try_landings(pace, pp, start, start_state, landings, lookahead,
+                                    failures, fallback=False)
+            if isinstance(out, PacePlan):
+                return out
+            if out and pp.problem.ipm is not None:
+                unsolved.append((landings, lookahead))
+        # Last resort: Ipopt on the candidates the fast solver gave up on.
+        for landings, lookahead in unsolved:
+            out = self.try_landings(pace, pp, start, start_state, landings, lookahead,
+                                    failures, fallback=True)
+            if isinstance(out, PacePlan):
+                return out
         legs = ", ".join(str(j + 1) for j in swing)
         raise NoSolutionFound(f"no landing for swing legs {legs} could be planned and "
                               f"certified ({len(failures)} attempts; last: "
                               f"{failures[-1] if failures else 'none'})")
+
+    def try_landings(self, pace: int, pp: PaceProblem, start: Knot, start_state: State,
+                     landings: list[Landing], lookahead: bool, failures: list[str],
+                     fallback: bool) -> PacePlan | bool:
+        """Plan and certify the pace with one landing candidate: the certified plan, or
+        whether it failed in a solver (True) rather than in the dense check (False)."""
+        margin = self.params.angle_margin
+        # On flat ground a knots-only solve first (its dense check tells whether the
+        # path between the knots holds too); then the sampled problem, with growing angle
+        # margins. On rough ground the knots-only plans lead into more dead ends.
+        first = [] if self.rough else [self.coarse[pp.swing]]
+        attempts = first + [pp] * self.params.retries
+        for k, problem in enumerate(attempts):
+            if k > len(first):
+                margin *= 3.0
+            try:
+                sol = self.solve(problem, start, landings, margin, lookahead, fallback)
+            except NoSolutionFound as exc:
+                failures.append(f"blocks {[ld.block for ld in landings]}: {exc}")
+                return True
+            states, end = self.densify(pace, pp, start, sol, landings)
+            report = check_trajectory(Trajectory.from_states([start_state] + states),
+                                      self.terrain, check_start=False)
+            if report.ok and report.min_margin_m >= self.params.stability_margin - 1e-9:
+                self.warm[pp.swing] = sol
+                return PacePlan(states, end, float(end.body[0] - start.body[0]))
+            failures.append(f"blocks {[ld.block for ld in landings]} failed the dense "
+                            f"check: {'; '.join(report.problems) or 'margin'}")
+        return False
 
     def densify(self, pace: int, pp: PaceProblem, start: Knot, sol: Solution,
                 landings: list[Landing]) -> tuple[list[State], Knot]:

@@ -49,7 +49,11 @@ class Pose:
 
 
 class StageContext:
-    """What every stage needs: the NLP being declared, kinematics, sample count."""
+    """What every stage needs: the NLP being declared, kinematics, sample count.
+
+    Every path sample is constrained through one function of the pose,
+    :attr:`sample_function` (its angles and stability margins).
+    """
 
     def __init__(self, nlp: NLPBuilder, kin: SymbolicKinematics, ik: LegInverse,
                  samples: int):
@@ -61,28 +65,34 @@ class StageContext:
         self.stability_groups: list[str] = []
         # The 18 angles at the latest constrained sample: after a stage, its end angles.
         self.last_angles: ca.SX | None = None
+        self.sample_function = _sample_function(kin, ik)
 
-    def angles(self, pose: Pose, rot: ca.SX | None = None) -> ca.SX:
-        """The 18 angles (leg-major) of ``pose`` from the closed-form inverse geometry."""
-        rot = pose.rot if rot is None else rot
-        local = ca.mtimes(rot.T, pose.feet - ca.repmat(pose.body, 1, 6))
-        return ca.vertcat(*[self.ik.angles(j, local[:, j]) for j in range(6)])
-
-    def constrain_pose(self, name: str, pose: Pose, support: ca.SX,
-                       rot: ca.SX | None = None) -> ca.SX:
+    def constrain_pose(self, name: str, pose: Pose, support: ca.SX) -> ca.SX:
         """Angle-range and stability constraints of one path sample; returns its angles.
 
         ``support`` is the 3x3 world positions (columns) of the supporting tripod.
         """
-        rot = pose.rot if rot is None else rot
-        ang = self.angles(pose, rot)
+        ang, margins = self.sample_function(pose.body, ca.vertcat(pose.roll, pose.pitch),
+                                            pose.feet, support[:2, :])
         self.last_angles = ang
         self.nlp.constrain(f"{name}/angles", ang)
         self.angle_groups.append(f"{name}/angles")
-        com = pose.body + ca.mtimes(rot, self.kin.com_local(ang))
-        self.nlp.constrain(f"{name}/stability", triangle_margins(com[:2], support[:2, :]))
+        self.nlp.constrain(f"{name}/stability", margins)
         self.stability_groups.append(f"{name}/stability")
         return ang
+
+
+def _sample_function(kin: SymbolicKinematics, ik: LegInverse) -> ca.Function:
+    """(body [m] (3), roll-pitch [rad] (2), feet 3x6 world [m], support 2x3 world [m]) ->
+    (18 angles [rad], 3 stability margins [m]) of one pose."""
+    body, rp = ca.SX.sym("body", 3), ca.SX.sym("rp", 2)
+    feet, support = ca.SX.sym("feet", 3, 6), ca.SX.sym("support", 2, 3)
+    rot = rot_rpy(rp[0], rp[1], 0.0)
+    local = ca.mtimes(rot.T, feet - ca.repmat(body, 1, 6))
+    ang = ca.vertcat(*[ik.angles(j, local[:, j]) for j in range(6)])
+    com = body + ca.mtimes(rot, kin.com_local(ang))
+    return ca.Function("pose_sample", [body, rp, feet, support],
+                       [ang, triangle_margins(com[:2], support)])
 
 
 def mid_range_cost(angles: ca.SX, geo=PTINTO) -> ca.SX:
@@ -113,12 +123,11 @@ def linear_stage(ctx: StageContext, name: str, start: Pose, body_end: ca.SX,
                  feet_end: ca.SX, support: ca.SX) -> Pose:
     """Straight-line body and feet from ``start`` to the end; orientation kept."""
     end = Pose(body_end, start.roll, start.pitch, feet_end)
-    rot = start.rot
     for k in range(1, ctx.samples + 1):
         t = k / ctx.samples
         sample = Pose(_lerp(start.body, body_end, t), start.roll, start.pitch,
                       _lerp(start.feet, feet_end, t))
-        ctx.constrain_pose(f"{name}/{k}", sample, support, rot)
+        ctx.constrain_pose(f"{name}/{k}", sample, support)
     return end
 
 

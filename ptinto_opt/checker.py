@@ -123,17 +123,20 @@ def stability_margins(traj: Trajectory, geo: RobotGeometry = PTINTO,
     """
     com = com_local(traj.angles, geo) if com is None else com
     com_w = traj.body_pos + np.einsum("nij,nj->ni", traj.body_rot, com)
-    out = np.empty(len(traj))
-    last_key, edges = None, None
-    for k in range(len(traj)):
-        feet_xy = traj.feet_world[k][traj.supp[k], :2]
-        key = feet_xy.tobytes()
-        if key != last_key:  # supported feet are fixed within a section: reuse the hull
-            last_key, edges = key, _hull_edges(feet_xy)
+    n = len(traj)
+    out = np.empty(n)
+    # Supported feet are fixed within a section: one hull per run of equal supports.
+    feet_xy = np.where(traj.supp[..., None], traj.feet_world[..., :2], np.inf)
+    change = np.ones(n, dtype=bool)
+    change[1:] = np.any(feet_xy[1:] != feet_xy[:-1], axis=(1, 2))
+    starts = np.flatnonzero(change)
+    for a, b in zip(starts, np.append(starts[1:], n), strict=True):
+        edges = _hull_edges(traj.feet_world[a][traj.supp[a], :2])
         if edges is None:
-            out[k] = -np.inf
+            out[a:b] = -np.inf
         else:
-            out[k] = np.min(np.einsum("ij,ij->i", com_w[k, :2] - edges[0], edges[1]))
+            d = np.einsum("kij,ij->ki", com_w[a:b, None, :2] - edges[0][None], edges[1])
+            out[a:b] = d.min(axis=1)
     return out
 
 

@@ -37,7 +37,7 @@ class IPMOptions:
     feas_tol: float = 1e-8
     max_iter: int = 60
     tau_min: float = 0.99
-    mu_init: float = 1e-2
+    mu_init: float = 1e-1
     max_backtracks: int = 12
 
 
@@ -67,6 +67,12 @@ class DenseIPM:
         self.opt = options
 
     def solve(self, x0, p, lbx, ubx, lbg, ubg) -> IPMResult:
+        """Solve from ``x0`` with parameters ``p`` and the bounds (numpy vectors)."""
+        # Diverging iterates overflow on their way to an honest failure: no warnings.
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            return self._solve(x0, p, lbx, ubx, lbg, ubg)
+
+    def _solve(self, x0, p, lbx, ubx, lbg, ubg) -> IPMResult:
         o, ev = self.opt, self.evals
         x = np.asarray(x0, dtype=float).copy()
         p = np.asarray(p, dtype=float)

@@ -29,7 +29,7 @@ def test_values_and_derivatives_match_casadi_and_finite_differences(compiled, tm
     ref = ca.Function("ref", [x, p], [f, g])
     for _ in range(5):
         xv, pv, lam = rng.normal(size=3), rng.normal(size=2), rng.normal(size=3)
-        fv, gv, gf, jg = ev.fg_jac(xv, pv)
+        fv, gv, gf, jg, hl = ev.derivatives(xv, pv, lam)
         fr, gr = ref(xv, pv)
         assert fv == pytest.approx(float(fr), abs=1e-12)
         np.testing.assert_allclose(gv, np.ravel(gr), atol=1e-12)
@@ -43,10 +43,11 @@ def test_values_and_derivatives_match_casadi_and_finite_differences(compiled, tm
             assert gf[k] == pytest.approx((fp - fm) / (2 * eps), abs=1e-6)
             np.testing.assert_allclose(jg[:, k], (gp - gm) / (2 * eps), atol=1e-6)
             # Hessian of the Lagrangian f + lam.g: central differences of its gradient.
-            gfp = ev.fg_jac(xv + dx, pv)
-            gfm = ev.fg_jac(xv - dx, pv)
+            gfp = ev.derivatives(xv + dx, pv, lam)
+            gfm = ev.derivatives(xv - dx, pv, lam)
             col = ((gfp[2] + gfp[3].T @ lam) - (gfm[2] + gfm[3].T @ lam)) / (2 * eps)
-            np.testing.assert_allclose(ev.hess(xv, pv, lam)[:, k], col, atol=1e-5)
+            np.testing.assert_allclose(hl[:, k], col, atol=1e-5)
+        np.testing.assert_allclose(hl, hl.T, atol=1e-12)
 
 
 def test_library_is_compiled_once_and_then_loaded_from_the_cache(tmp_path, monkeypatch):

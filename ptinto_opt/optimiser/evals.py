@@ -1,7 +1,8 @@
 """Dense function evaluations of an NLP for :mod:`ptinto_opt.optimiser.ipm`, compiled once.
 
-From the problem's CasADi expressions this builds three functions (values and dense
-first derivatives; values only, for line searches; the dense Hessian of the Lagrangian)
+From the problem's CasADi expressions this builds two functions (values, dense first
+derivatives and the dense Hessian of the Lagrangian in one pass; values only, for line
+searches)
 and, where a C compiler is available, generates their C code and compiles it into a
 shared library cached on disk: CasADi's interpreted SX evaluations are ~4x slower and
 were half the time of a solve. The cache is keyed by a hash of the generated code, so a
@@ -25,7 +26,7 @@ import casadi as ca
 import numpy as np
 
 # Bumped whenever the derived functions below change, so old libraries are not loaded.
-_DERIVATION = "dense-evals-1"
+_DERIVATION = "dense-evals-2"
 _POOL = ThreadPoolExecutor(max_workers=max(1, os.cpu_count() or 1))  # compiler runs
 
 
@@ -64,14 +65,14 @@ class _Call:
 
 
 class DenseEvals:
-    """``fg_jac(x, p) -> (f, g, grad f, dg/dx)``, ``fg(x, p) -> (f, g)`` and
-    ``hess(x, p, lam) -> d2(f + lam.g)/dx2`` as numpy arrays (dense)."""
+    """``derivatives(x, p, lam) -> (f, g, grad f, dg/dx, d2(f + lam.g)/dx2)`` and
+    ``fg(x, p) -> (f, g)`` as numpy arrays (dense)."""
 
     def __init__(self, name: str, x: ca.SX, p: ca.SX, f: ca.SX, g: ca.SX,
                  compile: bool | None = None):
         fg = ca.Function(f"{name}_fg", [x, p], [f, g], {"cse": True})
         self.compiled = False
-        self._names = [f"{name}_{k}" for k in ("fgj", "fg", "hess")]
+        self._names = [f"{name}_{k}" for k in ("all", "fg")]
         self._lib: Path | None = None
         self._pending: Future | None = None
         self._funcs: list[ca.Function] | None = None
@@ -111,27 +112,24 @@ class DenseEvals:
         self._ready()
         return self.compiled
 
-    def fg_jac(self, x: np.ndarray, p: np.ndarray):
-        f, g, gf, j = self._ready()[0](x, p)
-        return float(f[0, 0]), g.ravel(), gf.ravel(), j
+    def derivatives(self, x: np.ndarray, p: np.ndarray, lam: np.ndarray):
+        f, g, gf, j, h = self._ready()[0](x, p, lam)
+        return float(f[0, 0]), g.ravel(), gf.ravel(), j, h
 
     def fg(self, x: np.ndarray, p: np.ndarray):
         f, g = self._ready()[1](x, p)
         return float(f[0, 0]), g.ravel()
 
-    def hess(self, x: np.ndarray, p: np.ndarray, lam: np.ndarray) -> np.ndarray:
-        return self._ready()[2](x, p, lam)[0]
-
 
 def _derived(name: str, x, p, f, g, fg: ca.Function) -> list[ca.Function]:
     lam = ca.SX.sym("lam", g.numel())
-    opts = {"cse": True}
+    # One function for everything an iteration needs: the Hessian's passes share the
+    # values' and the Jacobian's subexpressions.
     return [
-        ca.Function(f"{name}_fgj", [x, p], [f, g, ca.densify(ca.gradient(f, x)),
-                                            ca.densify(ca.jacobian(g, x))], opts),
+        ca.Function(f"{name}_all", [x, p, lam],
+                    [f, g, ca.densify(ca.gradient(f, x)), ca.densify(ca.jacobian(g, x)),
+                     ca.densify(ca.hessian(f + ca.dot(lam, g), x)[0])], {"cse": True}),
         fg,
-        ca.Function(f"{name}_hess", [x, p, lam],
-                    [ca.densify(ca.hessian(f + ca.dot(lam, g), x)[0])], opts),
     ]
 
 

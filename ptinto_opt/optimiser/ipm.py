@@ -51,6 +51,10 @@ class IPMResult:
     status: str
 
 
+def _finite(*arrays) -> bool:
+    return all(bool(np.all(np.isfinite(a))) for a in arrays)
+
+
 def _max_step(v: np.ndarray, dv: np.ndarray, tau: float) -> float:
     """Largest alpha in (0, 1] with v + alpha dv >= (1 - tau) v (v > 0)."""
     neg = dv < 0
@@ -76,80 +80,55 @@ class DenseIPM:
         o, ev = self.opt, self.evals
         x = np.asarray(x0, dtype=float).copy()
         p = np.asarray(p, dtype=float)
-        nx = x.size
-        gl = np.flatnonzero(np.isfinite(lbg))
-        gu = np.flatnonzero(np.isfinite(ubg))
-        xl = np.flatnonzero(np.isfinite(lbx))
-        xu = np.flatnonzero(np.isfinite(ubx))
-        if np.any(lbg[gl] >= ubg[gl]) or np.any(lbx[xl] >= ubx[xl]):
-            return IPMResult(x, np.nan, np.full(len(lbg), np.nan), 0, False,
+        nx, ng = x.size, len(lbg)
+        lo, hi = np.concatenate([lbg, lbx]), np.concatenate([ubg, ubx])
+        if np.any(lo >= hi):
+            return IPMResult(x, np.nan, np.full(ng, np.nan), 0, False,
                              "equality or empty bounds (not handled)")
-        ng = len(lbg)
-        # The inequalities c(x) = [g - lbg; ubg - g; x - lbx; ubx - x] >= 0, in four
-        # blocks; their Jacobian A = [J; -J; I; -I] (rows picked) is never formed.
-        cuts = np.cumsum([0, len(gl), len(gu), len(xl), len(xu)])
-        m = int(cuts[-1])
-        lo_g, hi_g, lo_x, hi_x = lbg[gl], ubg[gu], lbx[xl], ubx[xu]
+        # Every finite bound of y = (g(x), x) is one inequality c_i = sign_i y[idx_i] +
+        # off_i >= 0 (sign +1, off -lo for a lower bound; -1, +hi for an upper one). Its
+        # Jacobian A = sign * dy/dx[idx] is never formed: products go through idx.
+        low, up = np.flatnonzero(np.isfinite(lo)), np.flatnonzero(np.isfinite(hi))
+        idx = np.concatenate([low, up])
+        sign = np.concatenate([np.ones(len(low)), -np.ones(len(up))])
+        off = np.concatenate([-lo[low], hi[up]])
+        m, ny = len(idx), ng + nx
+        eye = np.eye(nx)
 
         def cons(g, xv):
-            return np.concatenate([g[gl] - lo_g, hi_g - g[gu], xv[xl] - lo_x, hi_x - xv[xu]])
+            return sign * np.concatenate([g, xv])[idx] + off
 
-        def to_g(v):
-            """A^T-style scatter of a vector over the inequalities onto (g, x)."""
-            wg = np.zeros(ng)
-            wg[gl] = v[cuts[0]:cuts[1]]
-            wg[gu] -= v[cuts[1]:cuts[2]]
-            wx = np.zeros(nx)
-            wx[xl] = v[cuts[2]:cuts[3]]
-            wx[xu] -= v[cuts[3]:]
-            return wg, wx
+        def scatter(v):  # sum of v_i over the rows of each y component
+            return np.bincount(idx, weights=v, minlength=ny)
 
-        def at(jg, v):  # A^T v
-            wg, wx = to_g(v)
-            return jg.T @ wg + wx
-
-        def a_dot(jg, d):  # A d
-            jd = jg @ d
-            return np.concatenate([jd[gl], -jd[gu], d[xl], -d[xu]])
-
-        f, g, gf, jg = ev.fg_jac(x, p)
-        if not (np.isfinite(f) and np.all(np.isfinite(g)) and np.all(np.isfinite(jg))
-                and np.all(np.isfinite(gf))):
+        z = np.ones(m)
+        wz = scatter(sign * z)  # A^T z = jy^T wz; the Lagrangian f - z.c has -wz[:ng]
+        f, g, gf, jg, h = ev.derivatives(x, p, -wz[:ng])
+        if not _finite(f, g, gf, jg, h):
             return IPMResult(x, f, g, 0, False, "non-finite start")
         c = cons(g, x)
         s = np.maximum(c, o.mu_init)
-        z = np.ones(m)
         delta = 0.0  # Hessian regularisation of the last iteration
         for it in range(o.max_iter):
-            rd = gf - at(jg, z)
+            jy = np.concatenate([jg, eye])
+            rd = gf - jy.T @ wz
             rp = c - s
             mu = float(s @ z) / m
-            sd = max(100.0, float(np.sum(np.abs(z))) / m) / 100.0
+            sd = max(100.0, float(np.sum(z)) / m) / 100.0
             if (np.max(np.abs(rd)) <= o.tol * sd and np.max(np.abs(rp)) <= o.feas_tol
                     and mu <= o.tol * sd):
                 return IPMResult(x, f, g, it, True, "converged")
-            lam, _ = to_g(z)  # multipliers of g in the Lagrangian f + lam.g
-            h = ev.hess(x, p, -lam)
-            if not np.all(np.isfinite(h)):
-                return IPMResult(x, f, g, it, False, "non-finite Hessian")
             sig = z / s
-            # A^T diag(sig) A: the two rows of a two-sided g constraint add up.
-            sg = np.zeros(ng)
-            sg[gl] = sig[cuts[0]:cuts[1]]
-            sg[gu] += sig[cuts[1]:cuts[2]]
-            sx = np.zeros(nx)
-            sx[xl] = sig[cuts[2]:cuts[3]]
-            sx[xu] += sig[cuts[3]:]
-            kkt = h + jg.T @ (sg[:, None] * jg)
-            kkt[np.diag_indices(nx)] += sx
+            # A^T diag(sig) A = jy^T diag(w) jy (sign^2 = 1).
+            kkt = h + jy.T @ (scatter(sig)[:, None] * jy)
             inv, delta = self._factor(kkt, delta)
             if inv is None:
                 return IPMResult(x, f, g, it, False, "singular Newton system")
 
-            def direction(rc, inv=inv, jg=jg, rd=rd, rp=rp, sig=sig):
-                rhs = -rd - at(jg, sig * rp + rc / s)
+            def direction(rc, inv=inv, jy=jy, rd=rd, rp=rp, sig=sig):
+                rhs = -rd - jy.T @ scatter(sign * (sig * rp + rc / s))
                 dx = inv.T @ (inv @ rhs)
-                dz = -sig * (rp + a_dot(jg, dx)) - rc / s
+                dz = -sig * (rp + sign * (jy @ dx)[idx]) - rc / s
                 ds = -(rc + s * dz) / z
                 return dx, ds, dz
 
@@ -195,8 +174,9 @@ class DenseIPM:
             # Keep the multipliers within a band of the barrier's (Ipopt's kappa_sigma).
             mu_n = max(float(s @ z) / m, 1e-14)
             z = np.clip(z, mu_n / (1e10 * s), 1e10 * mu_n / s)
-            f, g, gf, jg = ev.fg_jac(x, p)
-            if not (np.all(np.isfinite(gf)) and np.all(np.isfinite(jg))):
+            wz = scatter(sign * z)
+            f, g, gf, jg, h = ev.derivatives(x, p, -wz[:ng])
+            if not _finite(f, g, gf, jg, h):
                 return IPMResult(x, f, g, it, False, "non-finite derivatives")
             c = cons(g, x)
         return IPMResult(x, f, g, o.max_iter, False, "iteration limit")

@@ -52,15 +52,14 @@ class IPMResult:
 
 
 def _finite(*arrays) -> bool:
-    return all(bool(np.all(np.isfinite(a))) for a in arrays)
+    # One sum per array: NaN or inf anywhere makes the total non-finite.
+    return bool(np.isfinite(sum(float(np.sum(a)) for a in arrays)))
 
 
 def _max_step(v: np.ndarray, dv: np.ndarray, tau: float) -> float:
     """Largest alpha in (0, 1] with v + alpha dv >= (1 - tau) v (v > 0)."""
-    neg = dv < 0
-    if not np.any(neg):
-        return 1.0
-    return float(min(1.0, np.min(-tau * v[neg] / dv[neg])))
+    worst = float(np.min(dv / v))
+    return 1.0 if worst >= -tau else -tau / worst
 
 
 class DenseIPM:

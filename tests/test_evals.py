@@ -18,13 +18,16 @@ def small_nlp():
     return x, p, f, g
 
 
+HAVE_CC = evals._compiler() is not None  # the CI machine has gcc (the test below needs it)
+
+
 @pytest.mark.parametrize("compiled", [False, True])
 def test_values_and_derivatives_match_casadi_and_finite_differences(compiled, tmp_path,
                                                                       monkeypatch):
     monkeypatch.setenv("PTINTO_OPT_CACHE", str(tmp_path))
     x, p, f, g = small_nlp()
     ev = DenseEvals("small", x, p, f, g, compile=compiled)
-    assert ev.wait() is compiled
+    assert ev.wait() is (compiled and HAVE_CC)
     rng = np.random.default_rng(3)
     ref = ca.Function("ref", [x, p], [f, g])
     for _ in range(5):

@@ -9,8 +9,11 @@ quotes). All three methods run side by side in the same process, so their times 
     python benchmarks/benchmark.py --seeds 3  # a quicker look
 
 Planning time is the wall time of the planner's call (the optimiser's includes its
-dense re-sampling and per-pace certification; its one-time problem construction is paid
-by the first optimiser run of the process and reported separately as ``build_time_s``).
+dense re-sampling and per-pace certification; its one-time problem construction, and the
+compilation of their evaluations on a machine's first run, is done before any timing and
+reported separately). Each terrain is planned ``--repeats`` times by each method, the
+methods taking turns, and the run of median time is kept: the machine's noise is of the
+order of the differences measured.
 """
 
 from __future__ import annotations
@@ -38,24 +41,30 @@ COLUMNS = ("terrain", "method", "status", "checker_ok", "paces", "distance_m",
 METHODS = ("optimised", "baseline", "baseline_lift25")
 
 
-def run_one(terrain, method: str, repeats: int = 1):
-    """The run of median planning time among ``repeats`` identical runs (the plans are
-    deterministic; only the machine's noise differs)."""
-    runs = []
+def run_one(terrain, method: str):
+    if method == "optimised":
+        return plan(terrain)
+    return walk_stepwise(terrain, lift=None if method == "baseline" else 0.25)
+
+
+def run_interleaved(terrain, repeats: int) -> dict[str, object]:
+    """Each method's run of median planning time among ``repeats`` runs, the methods
+    taking turns (so that the machine's slow spells fall on all of them alike; the plans
+    themselves are deterministic)."""
+    runs: dict[str, list] = {m: [] for m in METHODS}
     for _ in range(repeats):
-        if method == "optimised":
-            runs.append(plan(terrain))
-        else:
-            runs.append(walk_stepwise(terrain, lift=None if method == "baseline" else 0.25))
-    return sorted(runs, key=lambda r: r.wall_time_s)[len(runs) // 2]
+        for method in METHODS:
+            runs[method].append(run_one(terrain, method))
+    return {m: sorted(rs, key=lambda r: r.wall_time_s)[len(rs) // 2]
+            for m, rs in runs.items()}
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=20, help="random terrains random:1..N")
     ap.add_argument("--out", type=Path, default=ROOT / "results")
-    ap.add_argument("--repeats", type=int, default=3,
-                    help="runs per terrain and method; the median time is kept")
+    ap.add_argument("--repeats", type=int, default=5,
+                    help="runs per terrain and method, interleaved; the median is kept")
     args = ap.parse_args(argv)
 
     t0 = time.perf_counter()
@@ -67,8 +76,9 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     for name in tqdm(names, desc="terrains", file=sys.stderr):
         terrain = load_terrain(name)
+        results = run_interleaved(terrain, args.repeats)
         for method in METHODS:
-            result = run_one(terrain, method, args.repeats)
+            result = results[method]
             report = check_trajectory(result.trajectory, terrain)
             m = run_metrics(result, report.min_margin_m)
             m.update(terrain=name, checker_ok=report.ok,
@@ -154,7 +164,7 @@ def markdown(rows: list[dict], names: list[str], limit: float | None,
     out += ["", f"Optimiser solves: {sum(r['solves'] for r in fb)}, of which "
             f"{sum(r['fallbacks'] for r in fb)} were handed from the dense interior-point "
             f"method to Ipopt. Evaluations {'compiled' if compiled else 'interpreted'}; "
-            f"times are the median of {repeats} runs.",
+            f"times are the median of {repeats} runs per method, the methods taking turns.",
             "", f"One-time construction of the optimiser's pace problems: {build_time:.2f} s "
             "(not in the times above; includes compiling their evaluations on the first "
             "run on a machine)."]

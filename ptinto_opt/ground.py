@@ -134,21 +134,15 @@ def flat_top(terrain: Terrain, i: int, j: int) -> tuple[float, float, float, flo
     outside the grid the floor is Z = 0, so a zero-height run that leaves the grid is
     unbounded on that side (1 km).
     """
-    def h(a: int, b: int) -> float:
-        return terrain.block_bounds(a, b)[4]
-
-    top = h(i, j)
     rows, cols = terrain.heights_cm.shape
-    lo_i, hi_i = i, i
-    while lo_i - 1 >= -1 and h(lo_i - 1, j) == top:
-        lo_i -= 1
-    while hi_i + 1 <= rows and h(hi_i + 1, j) == top:
-        hi_i += 1
-    lo_j, hi_j = j, j
-    while lo_j - 1 >= -1 and all(h(a, lo_j - 1) == top for a in range(lo_i, hi_i + 1)):
-        lo_j -= 1
-    while hi_j + 1 <= cols and all(h(a, hi_j + 1) == top for a in range(lo_i, hi_i + 1)):
-        hi_j += 1
+    # Zeros around the grid, enough of them to hold (i, j); a run reaches one block past
+    # the grid (then the floor is endless) or stops at (i, j) if that lies further out.
+    pi, pj = max(1, -i, i - rows + 1), max(1, -j, j - cols + 1)
+    padded = terrain._padded if pi == pj == 1 else np.pad(terrain.heights, ((pi, pi), (pj, pj)))
+    lo_i, hi_i, lo_j, hi_j, top = _flat_run(padded, i + pi, j + pj,
+                                            (min(i, -1) + pi, max(i, rows) + pi),
+                                            (min(j, -1) + pj, max(j, cols) + pj))
+    lo_i, hi_i, lo_j, hi_j = lo_i - pi, hi_i - pi, lo_j - pj, hi_j - pj
     # Past the grid the floor is the endless plane Z = 0.
     far = 1e3
     x0 = -far if lo_i < 0 else lo_i * BLOCK
@@ -156,6 +150,28 @@ def flat_top(terrain: Terrain, i: int, j: int) -> tuple[float, float, float, flo
     y0 = -far if lo_j < 0 else lo_j * BLOCK
     y1 = far if hi_j >= cols else (hi_j + 1) * BLOCK
     return x0, x1, y0, y1, top
+
+
+def _run(mask: np.ndarray, k: int) -> tuple[int, int]:
+    """The run of True in ``mask`` (1-D) around index ``k`` (which is True)."""
+    breaks = np.flatnonzero(~mask)
+    below, above = breaks[breaks < k], breaks[breaks > k]
+    return (int(below[-1]) + 1 if below.size else 0,
+            int(above[0]) - 1 if above.size else mask.size - 1)
+
+
+def _flat_run(padded: np.ndarray, i: int, j: int, rows: tuple[int, int],
+              cols: tuple[int, int]) -> tuple[int, int, int, int, float]:
+    """Rows and columns (indices of ``padded``, within the ranges ``rows`` and ``cols``)
+    of the flat top around (i, j): grown along the rows in column j first, then along the
+    columns while the whole row run is level."""
+    top = padded[i, j]
+    r0, r1 = rows
+    c0, c1 = cols
+    lo_i, hi_i = _run(padded[r0:r1 + 1, j] == top, i - r0)
+    lo_i, hi_i = lo_i + r0, hi_i + r0
+    lo_j, hi_j = _run(np.all(padded[lo_i:hi_i + 1, c0:c1 + 1] == top, axis=0), j - c0)
+    return lo_i, hi_i, lo_j + c0, hi_j + c0, float(top)
 
 
 def paper_terrain() -> Terrain:

@@ -328,3 +328,34 @@ def test_floor_equals_a_point_by_point_reading_of_the_spec():
         expected = [max(ground(x + sx * 0.02, y + sy * 0.02) for sx in (-1, 1)
                         for sy in (-1, 1)) for x, y in pts]
         np.testing.assert_allclose(terrain.floor(pts), expected, atol=1e-15)
+
+
+def _flat_top_by_walking(terrain, i, j):
+    """Reference: grow the run block by block (the definition in flat_top's docstring)."""
+    def h(a, b):
+        return terrain.block_bounds(a, b)[4]
+
+    top, (rows, cols) = h(i, j), terrain.heights_cm.shape
+    lo_i = hi_i = i
+    while lo_i - 1 >= -1 and h(lo_i - 1, j) == top:
+        lo_i -= 1
+    while hi_i + 1 <= rows and h(hi_i + 1, j) == top:
+        hi_i += 1
+    lo_j = hi_j = j
+    while lo_j - 1 >= -1 and all(h(a, lo_j - 1) == top for a in range(lo_i, hi_i + 1)):
+        lo_j -= 1
+    while hi_j + 1 <= cols and all(h(a, hi_j + 1) == top for a in range(lo_i, hi_i + 1)):
+        hi_j += 1
+    far = 1e3
+    return (-far if lo_i < 0 else lo_i * 0.5, far if hi_i >= rows else (hi_i + 1) * 0.5,
+            -far if lo_j < 0 else lo_j * 0.5, far if hi_j >= cols else (hi_j + 1) * 0.5, top)
+
+
+def test_flat_top_equals_growing_the_run_block_by_block_inside_and_outside_the_grid():
+    from ptinto_opt.ground import random_terrain
+
+    for t in [load_terrain("paper")] + [random_terrain(s, 6, 5) for s in range(15)]:
+        rows, cols = t.heights_cm.shape
+        for i in range(-3, rows + 3):
+            for j in range(-3, cols + 3):
+                np.testing.assert_allclose(flat_top(t, i, j), _flat_top_by_walking(t, i, j))

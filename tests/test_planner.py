@@ -67,3 +67,50 @@ def test_a_start_that_is_not_flat_is_rejected():
     h[0, 6] = 10  # under the rest footprint of leg 3 (x 0.16 m, y 3.31 m)
     with pytest.raises(StartError):
         plan(Terrain(h, "bumpy", (1.0, 2.5), 6.0))
+
+
+def test_a_dead_end_is_left_by_replanning_the_previous_pace_with_another_landing(
+        monkeypatch):
+    """Pace 3 is made to fail until pace 2 has been re-planned without the landing it
+    first took: the run goes back one pace and then on to the goal."""
+    from ptinto_opt.errors import NoSolutionFound
+    from ptinto_opt.optimiser import planner as planner_module
+
+    calls = []
+    original = planner_module.PacePlanner.plan_pace
+
+    def plan_pace(self, pace, start, state, exclude=frozenset()):
+        calls.append((pace, bool(exclude), self.ipopt_only))
+        if pace == 3 and not any(p == 2 and ex for p, ex, _ in calls):
+            raise NoSolutionFound("made to fail")
+        return original(self, pace, start, state, exclude)
+
+    monkeypatch.setattr(planner_module.PacePlanner, "plan_pace", plan_pace)
+    terrain = load_terrain("flat")
+    result = plan(terrain)
+    assert result.status == "reached"
+    assert (2, True, False) in calls  # pace 2 again, its first landing excluded
+    assert calls.index((2, True, False)) > calls.index((3, False, False))
+    _certified(result, terrain)
+
+
+def test_a_pace_that_barely_advances_is_planned_again_with_ipopt_alone(monkeypatch):
+    from dataclasses import replace as dc_replace
+
+    from ptinto_opt.optimiser import planner as planner_module
+
+    seen = []
+    original = planner_module.PacePlanner.plan_pace
+
+    def plan_pace(self, pace, start, state, exclude=frozenset()):
+        out = original(self, pace, start, state, exclude)
+        seen.append((pace, self.ipopt_only))
+        if pace == 2 and not self.ipopt_only:
+            return dc_replace(out, advance=0.0)  # pretend the fast plan stalled
+        return out
+
+    monkeypatch.setattr(planner_module.PacePlanner, "plan_pace", plan_pace)
+    terrain = load_terrain("flat")
+    result = plan(terrain, max_paces=3)
+    assert (2, True) in seen and (3, False) in seen
+    _certified(result, terrain)

@@ -124,7 +124,7 @@ class DenseIPM:
             if inv is None:
                 return IPMResult(x, f, g, it, False, "singular Newton system")
 
-            def direction(rc, inv=inv, jy=jy, rd=rd, rp=rp, sig=sig):
+            def direction(rc, inv=inv, jy=jy, rd=rd, rp=rp, sig=sig, s=s, z=z):
                 rhs = -rd - jy.T @ scatter(sign * (sig * rp + rc / s))
                 dx = inv.T @ (inv @ rhs)
                 dz = -sig * (rp + sign * (jy @ dx)[idx]) - rc / s

@@ -153,16 +153,18 @@ class Problem:
         self.lbg[sl] = np.ravel(lb) if np.ndim(lb) else lb
         self.ubg[sl] = np.ravel(ub) if np.ndim(ub) else ub
 
-    def solve(self, feas_tol: float = 1e-6, fallback: bool = True) -> Solution:
+    def solve(self, feas_tol: float = 1e-6, fallback: bool = True, fast: bool = True
+              ) -> Solution:
         """Solve from ``x0``; raise NoSolutionFound unless the result is feasible.
 
         With the fast first try, ``fallback=False`` raises when it fails instead of
-        handing the problem to Ipopt (for callers that have other options to try first).
+        handing the problem to Ipopt (for callers that have other options to try first);
+        ``fast=False`` skips it (Ipopt alone).
         """
         x0 = np.clip(self.x0, self.lbx, self.ubx)
         if np.any(self.lbx > self.ubx) or np.any(self.lbg > self.ubg):
             raise NoSolutionFound("empty bounds (a landing box smaller than the footprint)")
-        if self.ipm is not None:
+        if self.ipm is not None and fast:
             r = self.ipm.solve(x0, self.p, self.lbx, self.ubx, self.lbg, self.ubg)
             if r.success and self._violation(r.g) <= feas_tol and np.all(np.isfinite(r.x)):
                 return self._solution(r.x, r.f, r.iterations, "ipm")

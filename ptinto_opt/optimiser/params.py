@@ -51,6 +51,8 @@ class PlannerParams:
         max_paces: paces before the run ends as ``paces_exhausted``.
         retries: attempts to certify a pace, each with a larger angle margin.
         max_candidates: landing candidate sets tried per pace.
+        retry_advance: a pace planned by the fast solver that advances less than this
+            [m], or that fails, is planned again with Ipopt alone (the better is kept).
         predict_landing: on flat ground, take the landing blocks from the previous pace
             of the same tripod instead of a first free-landing solve.
         ipopt_max_iter: iteration cap of one Ipopt solve.
@@ -86,8 +88,9 @@ class PlannerParams:
     max_paces: int = 40
     retries: int = 3
     max_candidates: int = 12
+    retry_advance: float = 0.01
     predict_landing: bool = True
-    ipopt_max_iter: int = 300
+    ipopt_max_iter: int = 100
     solver: str = "ipm"
 
     def __post_init__(self) -> None:

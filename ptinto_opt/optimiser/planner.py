@@ -13,9 +13,9 @@ run as ``blocked`` with the reason; nothing here raises for a blocked terrain.
 from __future__ import annotations
 
 import time
-from itertools import chain
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, replace
+from itertools import chain
 
 import numpy as np
 
@@ -79,6 +79,7 @@ class PacePlan:
     states: list[State]
     end: Knot
     advance: float
+    landing: tuple = ()  # the landing boxes taken (what a re-plan may exclude)
 
 
 class PacePlanner:
@@ -93,6 +94,7 @@ class PacePlanner:
         self.coarse = pace_problems(replace(params, samples=1))
         self.warm: dict[tuple[int, ...], Solution] = {}  # last solution of each tripod
         self.rough = False  # set per pace by plan_pace
+        self.ipopt_only = False  # set by plan() to re-plan a pace with Ipopt alone
         self.pace_warm: Solution | None = None  # the current pace's latest solution
         self._tops: dict[tuple[int, int], tuple[float, ...]] = {}  # flat_top per block
         self.solves = 0
@@ -215,7 +217,7 @@ class PacePlanner:
         self.solves += 1
         before = prob.fallbacks
         try:
-            sol = prob.solve(fallback=fallback)
+            sol = prob.solve(fallback=fallback or self.ipopt_only, fast=not self.ipopt_only)
         finally:
             self.fallbacks += prob.fallbacks - before
         self.pace_warm = sol
@@ -245,7 +247,10 @@ class PacePlanner:
         return prev["progress/landing_xy"] + np.tile(shift, 3)
 
     # -- a pace ----------------------------------------------------------------------
-    def plan_pace(self, pace: int, start: Knot, start_state: State) -> PacePlan:
+    def plan_pace(self, pace: int, start: Knot, start_state: State,
+                  exclude: frozenset = frozenset()) -> PacePlan:
+        """Plan and certify one pace; ``exclude``: landings (as in
+        :attr:`PacePlan.landing`) not to take again."""
         swing = TRIPODS[(pace - 1) % 2]
         pp = self.problems[swing]
         failures: list[str] = []
@@ -268,24 +273,18 @@ class PacePlanner:
                                      start.feet[j, 1]]
                                     for j in swing]).ravel()
         tried: list[list[Landing]] = []
-        unsolved: list[tuple[list[Landing], bool]] = []
         for landings, lookahead in chain(
                 ((c, True) for c in self.candidates(start.feet, swing, free_xy)),
                 ((c, False) for c in tried)):
+            if tuple(ld.box for ld in landings) in exclude:
+                continue
             if lookahead:
                 tried.append(landings)
-            # The fast solver alone first: most candidates it cannot solve are infeasible,
-            # and Ipopt takes long to prove that.
+            # With the fast solver, a candidate it cannot solve is dropped (most are
+            # infeasible, and Ipopt takes long to prove it); plan() re-plans a pace that
+            # fails that way with Ipopt alone.
             out = self.try_landings(pace, pp, start, start_state, landings, lookahead,
                                     failures, fallback=False)
-            if isinstance(out, PacePlan):
-                return out
-            if out and pp.problem.ipm is not None:
-                unsolved.append((landings, lookahead))
-        # Last resort: Ipopt on the candidates the fast solver gave up on.
-        for landings, lookahead in unsolved:
-            out = self.try_landings(pace, pp, start, start_state, landings, lookahead,
-                                    failures, fallback=True)
             if isinstance(out, PacePlan):
                 return out
         legs = ", ".join(str(j + 1) for j in swing)
@@ -297,7 +296,8 @@ class PacePlanner:
                      landings: list[Landing], lookahead: bool, failures: list[str],
                      fallback: bool) -> PacePlan | bool:
         """Plan and certify the pace with one landing candidate: the certified plan, or
-        whether it failed in a solver (True) rather than in the dense check (False)."""
+        whether it failed in a solver (True) rather than in the dense check (False).
+        ``fallback``: whether Ipopt takes over a solve the fast solver gives up on."""
         margin = self.params.angle_margin
         # On flat ground a knots-only solve first (its dense check tells whether the
         # path between the knots holds too); then the sampled problem, with growing angle
@@ -317,7 +317,8 @@ class PacePlanner:
                                       self.terrain, check_start=False)
             if report.ok and report.min_margin_m >= self.params.stability_margin - 1e-9:
                 self.warm[pp.swing] = sol
-                return PacePlan(states, end, float(end.body[0] - start.body[0]))
+                return PacePlan(states, end, float(end.body[0] - start.body[0]),
+                                tuple(ld.box for ld in landings))
             failures.append(f"blocks {[ld.block for ld in landings]} failed the dense "
                             f"check: {'; '.join(report.problems) or 'margin'}")
         return False
@@ -354,6 +355,53 @@ class PacePlanner:
         return states, k5
 
 
+def _plan_pace(planner: PacePlanner, pace: int, knot: Knot, state: State,
+               exclude: frozenset = frozenset(), ipopt_on_failure: bool = True) -> PacePlan:
+    """A pace from the fast solver; re-planned with Ipopt alone where that barely advances
+    or (``ipopt_on_failure``) fails: the two solvers' optima differ slightly, and the fast
+    path gives up on candidates sooner. A dead end costs the run, the second try only that
+    pace's time (seconds, though, where Ipopt has many infeasible candidates to refute)."""
+    if not any(pp.problem.ipm is not None for pp in planner.problems.values()):
+        return planner.plan_pace(pace, knot, state, exclude)
+    try:
+        first = planner.plan_pace(pace, knot, state, exclude)
+        if first.advance >= planner.params.retry_advance:
+            return first
+    except NoSolutionFound:
+        if not ipopt_on_failure:
+            raise
+        first = None
+    planner.ipopt_only = True
+    try:
+        second = planner.plan_pace(pace, knot, state, exclude)
+    except NoSolutionFound:
+        if first is None:
+            raise
+        return first
+    finally:
+        planner.ipopt_only = False
+    return second if first is None or second.advance > first.advance else first
+
+
+def _replan_previous(planner: PacePlanner, done: list, states: list[State],
+                     backtracked: set[int], pace: int) -> PacePlan | None:
+    """Re-plan pace ``pace - 1`` without the landing it took (once per pace); on success
+    its new states replace the old ones in ``states`` (and in ``done``)."""
+    if pace < 2 or pace - 1 in backtracked or not done:
+        return None
+    backtracked.add(pace - 1)
+    start, n_before, old = done[-1]
+    try:
+        redo = _plan_pace(planner, pace - 1, start, states[n_before - 1],
+                          frozenset({old.landing}), ipopt_on_failure=False)
+    except NoSolutionFound:
+        return None
+    del states[n_before:]
+    states.extend(redo.states)
+    done[-1] = (start, n_before, redo)
+    return redo
+
+
 def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
          goal_x: float | None = None, max_paces: int | None = None,
          params: PlannerParams = DEFAULT_PARAMS,
@@ -380,19 +428,39 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
     pace_times: list[float] = []
     short = 0
     paces = 0
-    for pace in range(1, max_paces + 1):
-        paces = pace
+    done: list[tuple[Knot, int, PacePlan]] = []  # per pace: start knot, states before, plan
+    backtracked: set[int] = set()
+    carry = 0.0  # time of a failed try, counted with the next pace planned
+    pace = 1
+    while pace <= max_paces:
+        paces = max(paces, pace)
         if progress:
             progress(pace)
         tp = time.perf_counter()
+        # Where the fast solver finds no way on: first one pace back (the previous pace
+        # with another landing may leave this one a way: the look-ahead only approximates
+        # the next pace), then Ipopt alone on this pace.
+        ipopt_now = pace == 1 or pace - 1 in backtracked
         try:
-            result = planner.plan_pace(pace, knot, states[-1])
+            result = _plan_pace(planner, pace, knot, states[-1], ipopt_on_failure=ipopt_now)
         except NoSolutionFound as exc:
-            pace_times.append(time.perf_counter() - tp)
-            status = "blocked"
-            reason = (f"pace {pace} at body x = {knot.body[0]:.3f} m: {exc}")
-            break
-        pace_times.append(time.perf_counter() - tp)
+            redo = _replan_previous(planner, done, states, backtracked, pace)
+            if redo is not None:
+                knot = redo.end
+                carry += time.perf_counter() - tp  # counted with the pace that follows
+                continue
+            try:
+                if ipopt_now:
+                    raise
+                result = _plan_pace(planner, pace, knot, states[-1])
+            except NoSolutionFound:
+                pace_times.append(time.perf_counter() - tp + carry)
+                status = "blocked"
+                reason = (f"pace {pace} at body x = {knot.body[0]:.3f} m: {exc}")
+                break
+        pace_times.append(time.perf_counter() - tp + carry)
+        carry = 0.0
+        done.append((knot, len(states), result))
         states.extend(result.states)
         knot = result.end
         if knot.body[0] >= goal_x:
@@ -405,6 +473,7 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
             reason = (f"pace {pace} at body x = {knot.body[0]:.3f} m: two consecutive paces "
                       "advanced less than one Step")
             break
+        pace += 1
     traj = Trajectory.from_states(states)
     return RunResult("optimised", terrain.name, status, reason, paces, traj,
                      time.perf_counter() - t0, tuple(pace_times),

@@ -37,7 +37,7 @@ from ptinto_opt.optimiser.planner import plan, prepare
 ROOT = Path(__file__).resolve().parent.parent
 COLUMNS = ("terrain", "method", "status", "checker_ok", "paces", "distance_m",
            "mean_stride_m", "best_stride_m", "min_margin_m", "median_pace_time_s",
-           "wall_time_s", "time_per_m_s", "solves", "fallbacks")
+           "wall_time_s", "time_per_m_s", "solves", "ipopt_solves")
 METHODS = ("optimised", "baseline", "baseline_lift25")
 
 
@@ -82,7 +82,7 @@ def main(argv: list[str] | None = None) -> int:
             report = check_trajectory(result.trajectory, terrain)
             m = run_metrics(result, report.min_margin_m)
             m.update(terrain=name, checker_ok=report.ok,
-                     fallbacks=result.extra.get("ipopt_fallbacks", ""),
+                     ipopt_solves=result.extra.get("ipopt_solves", ""),
                      solves=result.extra.get("solves", ""))
             rows.append(m)
     limit_path = ROOT / "results" / "kinematic_limit.json"
@@ -162,8 +162,8 @@ def markdown(rows: list[dict], names: list[str], limit: float | None,
                    f"{faster} of {len(names)} terrains in all")
     fb = [r for r in pick("optimised")]
     out += ["", f"Optimiser solves: {sum(r['solves'] for r in fb)}, of which "
-            f"{sum(r['fallbacks'] for r in fb)} were handed from the dense interior-point "
-            f"method to Ipopt. Evaluations {'compiled' if compiled else 'interpreted'}; "
+            f"{sum(r['ipopt_solves'] for r in fb)} by Ipopt (the rest by the dense "
+            f"interior-point method). Evaluations {'compiled' if compiled else 'interpreted'}; "
             f"times are the median of {repeats} runs per method, the methods taking turns.",
             "", f"One-time construction of the optimiser's pace problems: {build_time:.2f} s "
             "(not in the times above; includes compiling their evaluations on the first "

@@ -85,7 +85,8 @@ def test_fast_planner_matches_the_ipopt_planner(terrain):
     t = load_terrain(terrain)
     fast = plan(t, max_paces=3)
     slow = plan(t, max_paces=3, params=replace(DEFAULT_PARAMS, solver="ipopt"))
-    assert fast.extra["ipopt_fallbacks"] < fast.extra["solves"]
+    assert fast.extra["ipopt_solves"] < fast.extra["solves"]
+    assert slow.extra["ipopt_solves"] == slow.extra["solves"]
     # Both solve the same problems to Ipopt's tolerance: the same paces, within 5 mm.
     assert fast.paces == slow.paces
     np.testing.assert_allclose(fast.trajectory.body_pos[-1], slow.trajectory.body_pos[-1],

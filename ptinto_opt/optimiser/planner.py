@@ -98,7 +98,7 @@ class PacePlanner:
         self.pace_warm: Solution | None = None  # the current pace's latest solution
         self._tops: dict[tuple[int, int], tuple[float, ...]] = {}  # flat_top per block
         self.solves = 0
-        self.fallbacks = 0  # solves the fast interior-point method handed to Ipopt
+        self.ipopt_solves = 0  # solves Ipopt did (taken over, or a pace re-planned by it)
 
     # -- candidates ------------------------------------------------------------------
     def landing(self, foot: np.ndarray, block: tuple[int, int]) -> Landing:
@@ -219,7 +219,8 @@ class PacePlanner:
         try:
             sol = prob.solve(fallback=fallback or self.ipopt_only, fast=not self.ipopt_only)
         finally:
-            self.fallbacks += prob.fallbacks - before
+            self.ipopt_solves += prob.fallbacks - before + (
+                self.ipopt_only or prob.ipm is None)
         self.pace_warm = sol
         return sol
 
@@ -477,7 +478,7 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
     traj = Trajectory.from_states(states)
     return RunResult("optimised", terrain.name, status, reason, paces, traj,
                      time.perf_counter() - t0, tuple(pace_times),
-                     {"solves": planner.solves, "ipopt_fallbacks": planner.fallbacks,
+                     {"solves": planner.solves, "ipopt_solves": planner.ipopt_solves,
                       "build_time_s": round(build_time, 3),
                       "median_pace_time_s": float(np.median(pace_times)) if pace_times
                       else 0.0})

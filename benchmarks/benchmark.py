@@ -139,7 +139,7 @@ def markdown(rows: list[dict], names: list[str], limit: float | None,
                     f" m = {100 * flat[0]['mean_stride_m'] / limit:.1f}% of it."]
     out += ["", "Planning time per metre, optimiser vs the faster baseline on the same "
             "terrain (target: not more):", ""]
-    faster = 0
+    faster = 0  # random terrains where the optimiser is at least as fast
     for name in names:
         opt = pick("optimised", name)
         base = [r["time_per_m_s"] for m in METHODS[1:] for r in pick(m, name)
@@ -147,19 +147,19 @@ def markdown(rows: list[dict], names: list[str], limit: float | None,
         if not opt or not base:
             continue
         ok = opt[0]["time_per_m_s"] <= min(base)
-        faster += ok
+        faster += ok and name in randoms
         if name in ("flat", "paper"):
             out.append(f"- {name}: {opt[0]['time_per_m_s']:.4f} vs {min(base):.4f} s/m: "
                        f"{'met' if ok else 'not met'} "
                        f"(ratio {opt[0]['time_per_m_s'] / min(base):.2f})")
     n_rand = len(randoms)
-    if n_rand:
+    if n_rand:  # per terrain, against the faster baseline there
         opt_r = [r["time_per_m_s"] for r in pick("optimised") if r["terrain"] in randoms]
         base_r = [min(r["time_per_m_s"] for m in METHODS[1:] for r in pick(m, t))
                   for t in randoms]
         out.append(f"- random: median {np.median(opt_r):.4f} vs {np.median(base_r):.4f} s/m; "
-                   f"the optimiser is at least as fast on "
-                   f"{faster} of {len(names)} terrains in all")
+                   f"the optimiser is at least as fast on {faster} of {n_rand} (ratio of "
+                   f"the medians {np.median(opt_r) / np.median(base_r):.2f})")
     fb = [r for r in pick("optimised")]
     out += ["", f"Optimiser solves: {sum(r['solves'] for r in fb)}, of which "
             f"{sum(r['ipopt_solves'] for r in fb)} by Ipopt (the rest by the dense "

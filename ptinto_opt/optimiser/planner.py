@@ -6,8 +6,12 @@ flat guess at the lift-off height) to find where each swing foot wants to go; th
 under each such point, then blocks further back, are the landing candidates, each solved
 exactly (landing box on the block top, clearance over the exact swept blocks). The first
 candidate whose dense re-sampling passes the invariant checker is taken; a failed check
-is retried with larger angle margins. A pace that cannot be planned or certified ends the
-run as ``blocked`` with the reason; nothing here raises for a blocked terrain.
+is retried with larger angle margins. Solves go to the dense interior-point method first
+(:mod:`ptinto_opt.optimiser.ipm`); a pace it cannot plan, or that barely advances, is
+planned again with Ipopt alone, and a pace with no way on first sends the run one pace
+back, to re-plan the previous pace with another landing. A pace that still cannot be
+planned or certified ends the run as ``blocked`` with the reason; nothing here raises for
+a blocked terrain.
 """
 
 from __future__ import annotations

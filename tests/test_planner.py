@@ -114,3 +114,15 @@ def test_a_pace_that_barely_advances_is_planned_again_with_ipopt_alone(monkeypat
     result = plan(terrain, max_paces=3)
     assert (2, True) in seen and (3, False) in seen
     _certified(result, terrain)
+
+
+def test_prepare_loads_compiled_evaluations_for_every_pace_problem():
+    from ptinto_opt.optimiser.evals import _compiler
+    from ptinto_opt.optimiser.planner import DEFAULT_PARAMS, pace_problems, prepare
+
+    assert prepare() is (_compiler() is not None)
+    notes = []
+    prepare(on_compile=lambda: notes.append(1))
+    assert notes == []  # nothing left to compile the second time
+    for pp in pace_problems(DEFAULT_PARAMS).values():
+        assert pp.problem.ipm is not None and pp.problem.ipm.evals.wait() is prepare()

@@ -5,8 +5,9 @@ A pace problem has ~25 variables and ~250 inequality constraints. Ipopt solves i
 factorisation, adaptive barrier updates) on top of the function evaluations. With this
 few variables the Newton system condenses to a dense 25 x 25 matrix, so a textbook
 method (Nocedal & Wright, ch. 19: slacks, Mehrotra predictor-corrector for the barrier
-parameter, fraction-to-the-boundary rule, l1 merit line search, Hessian regularised
-until its Cholesky factor exists) costs a fraction of that per iteration.
+parameter, fraction-to-the-boundary rule, a filter-type line search after Waechter &
+Biegler, Hessian regularised until its Cholesky factor exists) costs a fraction of that
+per iteration.
 
 It solves ``min f(x)  s.t.  lbg <= g(x) <= ubg,  lbx <= x <= ubx`` (no equalities:
 the planner has none) and reports failure instead of guessing: callers fall back to
@@ -31,6 +32,9 @@ class IPMOptions:
     feas_tol: primal infeasibility at convergence [same units as g].
     max_iter: iterations before giving up.
     tau_min: least fraction-to-the-boundary factor.
+    mu_init: least initial slack, and so the initial barrier parameter (multipliers start
+        at 1).
+    max_backtracks: step halvings a line search may take before the solve fails.
     """
 
     tol: float = 1e-5
@@ -43,6 +47,8 @@ class IPMOptions:
 
 @dataclass(frozen=True)
 class IPMResult:
+    """The last iterate (``x``, objective ``f``, constraints ``g``) and how it ended."""
+
     x: np.ndarray
     f: float
     g: np.ndarray

@@ -35,7 +35,7 @@ def test_values_and_derivatives_match_casadi_and_finite_differences(compiled, tm
         fv, gv, gf, jg, hl = ev.derivatives(xv, pv, lam)
         fr, gr = ref(xv, pv)
         assert fv == pytest.approx(float(fr), abs=1e-12)
-        np.testing.assert_allclose(gv, np.ravel(gr), atol=1e-12)
+        np.testing.assert_allclose(gv, gr.full().ravel(), atol=1e-12)
         assert ev.fg(xv, pv)[0] == pytest.approx(fv, abs=1e-12)
         eps = 1e-6
         for k in range(3):

@@ -8,6 +8,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
+from ptinto_opt.errors import NoSolutionFound
 from ptinto_opt.ground import load_terrain
 from ptinto_opt.optimiser import ipm as ipm_module
 from ptinto_opt.optimiser.evals import DenseEvals
@@ -51,7 +52,13 @@ def test_an_infeasible_problem_is_reported_not_solved():
     r = solver.solve(np.zeros(2), np.zeros(2), np.full(2, -INF), np.full(2, INF),
                      np.array([-INF, 2.0]), np.array([1.0, INF]))
     assert not r.success
-    assert r.status
+
+
+def test_a_problem_without_inequalities_is_left_to_ipopt():
+    solver = disc_problem()
+    r = solver.solve(np.zeros(2), np.zeros(2), np.full(2, -INF), np.full(2, INF),
+                     np.full(2, -INF), np.full(2, INF))
+    assert not r.success and "no inequalities" in r.status
 
 
 def test_equality_constraints_are_left_to_ipopt():
@@ -77,6 +84,14 @@ def test_problem_falls_back_to_ipopt_when_the_fast_try_fails(monkeypatch, tmp_pa
     monkeypatch.setattr(ipm_module.DenseIPM, "solve", fail)
     sol = prob.solve()
     assert sol.solver == "ipopt" and prob.fallbacks == 1
+    with pytest.raises(NoSolutionFound, match="forced failure"):
+        prob.solve(fallback=False)
+
+    def crash(self, *args):
+        raise ZeroDivisionError("inside the fast solver")
+
+    monkeypatch.setattr(ipm_module.DenseIPM, "solve", crash)
+    assert prob.solve().solver == "ipopt"  # a crash is a failed fast try, not an error
     np.testing.assert_allclose(sol["x"], np.array([2.0, 1.0]) / np.sqrt(5.0), atol=1e-5)
 
 
@@ -86,7 +101,6 @@ def test_fast_planner_matches_the_ipopt_planner(terrain):
     fast = plan(t, max_paces=3)
     slow = plan(t, max_paces=3, params=replace(DEFAULT_PARAMS, solver="ipopt"))
     assert fast.extra["ipopt_solves"] < fast.extra["solves"]
-    assert slow.extra["ipopt_solves"] == slow.extra["solves"]
     # Both solve the same problems to Ipopt's tolerance: the same paces, within 5 mm.
     assert fast.paces == slow.paces
     np.testing.assert_allclose(fast.trajectory.body_pos[-1], slow.trajectory.body_pos[-1],

@@ -71,26 +71,34 @@ def test_a_start_that_is_not_flat_is_rejected():
 
 def test_a_dead_end_is_left_by_replanning_the_previous_pace_with_another_landing(
         monkeypatch):
-    """Pace 3 is made to fail until pace 2 has been re-planned without the landing it
-    first took: the run goes back one pace and then on to the goal."""
+    """On `paper`, pace 3 is made to fail until pace 2 has been re-planned without the
+    landing it first took: the run goes back one pace, keeps the re-planned pace 2 (its
+    states replace the first ones) and goes on to the goal."""
     from ptinto_opt.errors import NoSolutionFound
     from ptinto_opt.optimiser import planner as planner_module
 
-    calls = []
+    calls, redone = [], []
     original = planner_module.PacePlanner.plan_pace
 
     def plan_pace(self, pace, start, state, exclude=frozenset()):
         calls.append((pace, bool(exclude), self.ipopt_only))
-        if pace == 3 and not any(p == 2 and ex for p, ex, _ in calls):
+        if pace == 3 and not redone:
             raise NoSolutionFound("made to fail")
-        return original(self, pace, start, state, exclude)
+        out = original(self, pace, start, state, exclude)
+        if pace == 2 and exclude:
+            redone.append(out)
+        return out
 
     monkeypatch.setattr(planner_module.PacePlanner, "plan_pace", plan_pace)
-    terrain = load_terrain("flat")
+    terrain = load_terrain("paper")
     result = plan(terrain)
     assert result.status == "reached"
-    assert (2, True, False) in calls  # pace 2 again, its first landing excluded
-    assert calls.index((2, True, False)) > calls.index((3, False, False))
+    assert redone and calls.index((2, True, False)) > calls.index((3, False, False))
+    # No Ipopt-alone re-plan was needed: the way on came from going back.
+    assert not any(ipopt for _, _, ipopt in calls)
+    rows = result.trajectory.pace == 2
+    np.testing.assert_allclose(result.trajectory.body_pos[rows],
+                               [st.body_pos for st in redone[0].states])
     _certified(result, terrain)
 
 
@@ -116,13 +124,15 @@ def test_a_pace_that_barely_advances_is_planned_again_with_ipopt_alone(monkeypat
     _certified(result, terrain)
 
 
-def test_prepare_loads_compiled_evaluations_for_every_pace_problem():
-    from ptinto_opt.optimiser.evals import _compiler
+def test_prepare_loads_compiled_evaluations_for_every_pace_problem(monkeypatch):
+    from ptinto_opt.optimiser import evals as evals_module
     from ptinto_opt.optimiser.planner import DEFAULT_PARAMS, pace_problems, prepare
 
-    assert prepare() is (_compiler() is not None)
-    notes = []
-    prepare(on_compile=lambda: notes.append(1))
-    assert notes == []  # nothing left to compile the second time
+    assert prepare() is (evals_module._compiler() is not None)
     for pp in pace_problems(DEFAULT_PARAMS).values():
         assert pp.problem.ipm is not None and pp.problem.ipm.evals.wait() is prepare()
+    # The caller hears about a compilation still running (as the CLI then says).
+    monkeypatch.setattr(evals_module.DenseEvals, "compiling", property(lambda self: True))
+    notes = []
+    prepare(on_compile=lambda: notes.append(1))
+    assert notes == [1]

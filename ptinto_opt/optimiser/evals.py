@@ -2,21 +2,25 @@
 
 From the problem's CasADi expressions this builds two functions (values, dense first
 derivatives and the dense Hessian of the Lagrangian in one pass; values only, for line
-searches)
-and, where a C compiler is available, generates their C code and compiles it into a
-shared library cached on disk: CasADi's interpreted SX evaluations are ~4x slower and
-were half the time of a solve. The cache is keyed by a hash of the generated code, so a
-change of the problem can never load a stale library; it lives in ``$PTINTO_OPT_CACHE``
-(default ``~/.cache/ptinto-opt``). ``PTINTO_OPT_COMPILE=0`` keeps the interpreted
-functions (same numbers, slower); so does a missing or failing compiler, with one warning.
+searches) and, where a C compiler is available, generates their C code and compiles it
+into a shared library cached on disk: with CasADi's interpreted SX evaluations a solve
+takes 2-3 times as long. The cache is keyed by a hash of the serialised values function
+(which determines the derived ones), a tag of this module's derivation, the CasADi
+version, the platform and the compiler, so a changed problem never loads a stale
+library; it lives in ``$PTINTO_OPT_CACHE`` (default ``~/.cache/ptinto-opt``).
+``PTINTO_OPT_COMPILE=0`` keeps the interpreted functions of the same problems; so does a
+missing compiler, a failed compilation or a library that cannot be loaded, each with a
+warning.
 """
 
 from __future__ import annotations
 
 import hashlib
 import os
+import platform
 import shutil
 import subprocess
+import sys
 import tempfile
 import warnings
 from concurrent.futures import Future, ThreadPoolExecutor
@@ -28,6 +32,7 @@ import numpy as np
 # Bumped whenever the derived functions below change, so old libraries are not loaded.
 _DERIVATION = "dense-evals-2"
 _POOL = ThreadPoolExecutor(max_workers=max(1, os.cpu_count() or 1))  # compiler runs
+_PENDING: dict[Path, Future] = {}  # compilations in flight, per library
 
 
 def cache_dir() -> Path:
@@ -71,34 +76,56 @@ class DenseEvals:
     def __init__(self, name: str, x: ca.SX, p: ca.SX, f: ca.SX, g: ca.SX,
                  compile: bool | None = None):
         fg = ca.Function(f"{name}_fg", [x, p], [f, g], {"cse": True})
+        self._symbols = (name, x, p, f, g, fg)
         self.compiled = False
         self._names = [f"{name}_{k}" for k in ("all", "fg")]
         self._lib: Path | None = None
         self._pending: Future | None = None
         self._funcs: list[ca.Function] | None = None
         self._calls: list[_Call] | None = None
-        if compile_enabled() if compile is None else compile:
-            # The values function determines the derived ones: its serialisation keys
-            # the cache, so a cached library loads without differentiating anything.
-            digest = hashlib.sha256(fg.serialize().encode() + _DERIVATION.encode()
-                                    + ca.__version__.encode()).hexdigest()[:20]
-            self._lib = cache_dir() / f"{name}-{digest}.so"
-            if not self._lib.exists():
-                self._funcs = _derived(name, x, p, f, g, fg)
-                # Compiled in the background: the problems built next compile alongside.
-                self._pending = _POOL.submit(_compile, self._funcs, self._lib)
-        else:
+        if not (compile_enabled() if compile is None else compile):
+            return
+        cc = _compiler()
+        if cc is None:
+            warnings.warn("no C compiler found: the optimiser uses interpreted evaluations "
+                          "(slower)", stacklevel=2)
+            return
+        # The values function determines the derived ones: its serialisation (with what
+        # else shapes the library) keys the cache, so a cached library loads without
+        # differentiating anything.
+        key = "|".join([fg.serialize(), _DERIVATION, ca.__version__, sys.platform,
+                        platform.machine(), cc])
+        self._lib = cache_dir() / f"{name}-{hashlib.sha256(key.encode()).hexdigest()[:20]}.so"
+        if self._lib.exists():
+            return
+        self._pending = _PENDING.get(self._lib)
+        if self._pending is None:
             self._funcs = _derived(name, x, p, f, g, fg)
+            try:  # C generated here: CasADi's symbolics are not safe across threads
+                source = _generate(self._funcs, self._lib)
+            except Exception as exc:  # any failure here: interpreted evaluations instead
+                warnings.warn(f"generating the optimiser's C code failed ({exc}); using "
+                              "interpreted evaluations (slower)", stacklevel=2)
+                self._lib = None
+                return
+            # Only gcc runs in the background: the problems built next compile alongside.
+            self._pending = _PENDING[self._lib] = _POOL.submit(_compile, cc, source,
+                                                               self._lib)
 
     def _ready(self) -> list[_Call]:
         if self._calls is None:
             if self._pending is not None:
                 self._pending.result()
+            funcs = None
             if self._lib is not None and self._lib.exists():
-                funcs = [ca.external(n, str(self._lib)) for n in self._names]
-                self.compiled = True
-            else:  # compilation failed (warned): interpreted evaluations
-                funcs = self._funcs
+                try:
+                    funcs = [ca.external(n, str(self._lib)) for n in self._names]
+                    self.compiled = True
+                except RuntimeError as exc:  # a damaged or foreign library in the cache
+                    warnings.warn(f"cannot load {self._lib} ({str(exc).splitlines()[-1]}); "
+                                  "using interpreted evaluations (slower)", stacklevel=3)
+            if funcs is None:
+                funcs = self._funcs or _derived(*self._symbols)
             self._calls = [_Call(fn) for fn in funcs]
         return self._calls
 
@@ -138,24 +165,31 @@ def _compiler() -> str | None:
     return cc if cc and shutil.which(cc) else shutil.which("gcc") or shutil.which("cc")
 
 
-def _compile(funcs: list[ca.Function], lib: Path) -> None:
-    """Generate C for ``funcs`` and compile it to ``lib`` (a warning when it cannot)."""
-    cc = _compiler()
-    if cc is None:
-        warnings.warn("no C compiler found: the optimiser uses interpreted evaluations "
-                      "(slower)", stacklevel=4)
-        return
-    with tempfile.TemporaryDirectory() as tmp:
+def _generate(funcs: list[ca.Function], lib: Path) -> Path:
+    """The C source of ``funcs``, in a fresh directory next to ``lib``."""
+    lib.parent.mkdir(parents=True, exist_ok=True)
+    tmp = tempfile.mkdtemp(prefix=lib.stem + ".", dir=lib.parent)
+    try:
         cg = ca.CodeGenerator("evals.c", {"with_header": False})
         for fn in funcs:
             cg.add(fn)
         cg.generate(tmp + os.sep)
-        try:
-            lib.parent.mkdir(parents=True, exist_ok=True)
-            part = lib.with_suffix(f".{os.getpid()}.part")
-            subprocess.run([cc, "-O1", "-shared", "-fPIC", os.path.join(tmp, "evals.c"),
-                            "-o", str(part)], check=True, capture_output=True, timeout=900)
-            os.replace(part, lib)  # atomic: a concurrent process sees all or nothing
-        except (OSError, subprocess.SubprocessError) as exc:
-            warnings.warn(f"compiling the optimiser's evaluations failed ({exc}); using "
-                          "interpreted evaluations (slower)", stacklevel=4)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return Path(tmp) / "evals.c"
+
+
+def _compile(cc: str, source: Path, lib: Path) -> None:
+    """Compile ``source`` to ``lib`` through a temporary file renamed into place (so a
+    concurrent process sees all or nothing); a warning when it fails."""
+    part = source.parent / "evals.so.part"
+    try:
+        subprocess.run([cc, "-O1", "-shared", "-fPIC", str(source), "-o", str(part)],
+                       check=True, capture_output=True, timeout=900)
+        os.replace(part, lib)
+    except (OSError, subprocess.SubprocessError) as exc:
+        warnings.warn(f"compiling the optimiser's evaluations failed ({exc}); using "
+                      "interpreted evaluations (slower)", stacklevel=2)
+    finally:
+        shutil.rmtree(source.parent, ignore_errors=True)

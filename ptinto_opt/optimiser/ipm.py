@@ -5,13 +5,13 @@ A pace problem has ~25 variables and ~250 inequality constraints. Ipopt solves i
 factorisation, adaptive barrier updates) on top of the function evaluations. With this
 few variables the Newton system condenses to a dense 25 x 25 matrix, so a textbook
 method (Nocedal & Wright, ch. 19: slacks, Mehrotra predictor-corrector for the barrier
-parameter, fraction-to-the-boundary rule, a filter-type line search after Waechter &
-Biegler, Hessian regularised until its Cholesky factor exists) costs a fraction of that
-per iteration.
+parameter, fraction-to-the-boundary rule, a backtracking line search with Waechter &
+Biegler's filter conditions against the current iterate (no filter is stored), Hessian
+regularised until its Cholesky factor exists) costs a fraction of that per iteration.
 
 It solves ``min f(x)  s.t.  lbg <= g(x) <= ubg,  lbx <= x <= ubx`` (no equalities:
-the planner has none) and reports failure instead of guessing: callers fall back to
-Ipopt. Evaluations come from :mod:`ptinto_opt.optimiser.evals` (compiled when a C
+the planner has none) and reports failure instead of guessing: callers try something
+else (another candidate, or Ipopt). Evaluations come from :mod:`ptinto_opt.optimiser.evals` (compiled when a C
 compiler is available).
 """
 
@@ -28,12 +28,13 @@ from .evals import DenseEvals
 class IPMOptions:
     """Tolerances and limits of :class:`DenseIPM`.
 
-    tol: dual infeasibility (scaled like Ipopt's) and complementarity at convergence.
+    tol: dual infeasibility and largest complementarity product at convergence (both
+        scaled like Ipopt's).
     feas_tol: primal infeasibility at convergence [same units as g].
     max_iter: iterations before giving up.
     tau_min: least fraction-to-the-boundary factor.
-    mu_init: least initial slack, and so the initial barrier parameter (multipliers start
-        at 1).
+    mu_init: least initial slack (multipliers start at 1, so the first barrier parameter
+        is the mean slack).
     max_backtracks: step halvings a line search may take before the solve fails.
     """
 
@@ -98,6 +99,8 @@ class DenseIPM:
         sign = np.concatenate([np.ones(len(low)), -np.ones(len(up))])
         off = np.concatenate([-lo[low], hi[up]])
         m, ny = len(idx), ng + nx
+        if m == 0:
+            return IPMResult(x, np.nan, np.full(ng, np.nan), 0, False, "no inequalities")
         eye = np.eye(nx)
 
         def cons(g, xv):
@@ -114,15 +117,17 @@ class DenseIPM:
         c = cons(g, x)
         s = np.maximum(c, o.mu_init)
         delta = 0.0  # Hessian regularisation of the last iteration
-        for it in range(o.max_iter):
+        for it in range(o.max_iter + 1):
             jy = np.concatenate([jg, eye])
             rd = gf - jy.T @ wz
             rp = c - s
             mu = float(s @ z) / m
             sd = max(100.0, float(np.sum(z)) / m) / 100.0
             if (np.max(np.abs(rd)) <= o.tol * sd and np.max(np.abs(rp)) <= o.feas_tol
-                    and mu <= o.tol * sd):
+                    and float(np.max(s * z)) <= o.tol * sd):
                 return IPMResult(x, f, g, it, True, "converged")
+            if it == o.max_iter:
+                break
             sig = z / s
             # A^T diag(sig) A = jy^T diag(w) jy (sign^2 = 1).
             kkt = h + jy.T @ (scatter(sig)[:, None] * jy)
@@ -148,7 +153,7 @@ class DenseIPM:
             dx, ds, dz = direction(s * z - mu_t + ds * dz)
             tau = max(o.tau_min, 1.0 - mu)
             ap, ad = _max_step(s, ds, tau), _max_step(z, dz, tau)
-            # Filter-type acceptance (Waechter & Biegler) against the current point: a
+            # Filter conditions (Waechter & Biegler) against the current point only: a
             # trial point must reduce the infeasibility theta or the barrier objective
             # phi; close to feasibility a descent direction must give Armijo decrease.
             theta0 = float(np.sum(np.abs(rp)))
@@ -177,8 +182,7 @@ class DenseIPM:
             x, s = xt, st
             z = z + ad * dz
             # Keep the multipliers within a band of the barrier's (Ipopt's kappa_sigma).
-            mu_n = max(float(s @ z) / m, 1e-14)
-            z = np.clip(z, mu_n / (1e10 * s), 1e10 * mu_n / s)
+            z = np.clip(z, mu_t / (1e10 * s), 1e10 * mu_t / s)
             wz = scatter(sign * z)
             f, g, gf, jg, h = ev.derivatives(x, p, -wz[:ng])
             if not _finite(f, g, gf, jg, h):

@@ -165,11 +165,17 @@ class Problem:
         if np.any(self.lbx > self.ubx) or np.any(self.lbg > self.ubg):
             raise NoSolutionFound("empty bounds (a landing box smaller than the footprint)")
         if self.ipm is not None and fast:
-            r = self.ipm.solve(x0, self.p, self.lbx, self.ubx, self.lbg, self.ubg)
-            if r.success and self._violation(r.g) <= feas_tol and np.all(np.isfinite(r.x)):
+            try:
+                r = self.ipm.solve(x0, self.p, self.lbx, self.ubx, self.lbg, self.ubg)
+                ok = (r.success and self._violation(r.g) <= feas_tol
+                      and bool(np.all(np.isfinite(r.x))))
+                status = r.status
+            except Exception as exc:  # noqa: BLE001 - a failed fast try, whatever broke
+                ok, status = False, f"{type(exc).__name__}: {exc}"
+            if ok:
                 return self._solution(r.x, r.f, r.iterations, "ipm")
             if not fallback:
-                raise NoSolutionFound(f"interior point: {r.status}")
+                raise NoSolutionFound(f"interior point: {status}")
             self.fallbacks += 1
         try:
             res = self.solver(x0=x0, p=self.p, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg,

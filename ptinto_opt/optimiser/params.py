@@ -56,9 +56,10 @@ class PlannerParams:
         predict_landing: on flat ground, take the landing blocks from the previous pace
             of the same tripod instead of a first free-landing solve.
         ipopt_max_iter: iteration cap of one Ipopt solve.
-        solver: ``"ipm"``: each solve first tries the dense interior-point method on
-            compiled evaluations (:mod:`ptinto_opt.optimiser.ipm`), Ipopt taking over
-            when it does not converge; ``"ipopt"``: Ipopt alone.
+        solver: ``"ipm"``: solves go to the dense interior-point method on compiled
+            evaluations (:mod:`ptinto_opt.optimiser.ipm`); a pace it cannot plan, or
+            that advances less than ``retry_advance``, is planned again with Ipopt
+            alone. ``"ipopt"``: Ipopt for every solve.
     """
 
     angle_margin: float = 0.001  # ~0.06 deg

@@ -98,7 +98,7 @@ class PacePlanner:
         self.coarse = pace_problems(replace(params, samples=1))
         self.warm: dict[tuple[int, ...], Solution] = {}  # last solution of each tripod
         self.rough = False  # set per pace by plan_pace
-        self.ipopt_only = False  # set by plan() to re-plan a pace with Ipopt alone
+        self.ipopt_only = False  # set while _plan_pace re-plans a pace with Ipopt alone
         self.pace_warm: Solution | None = None  # the current pace's latest solution
         self._tops: dict[tuple[int, int], tuple[float, ...]] = {}  # flat_top per block
         self.solves = 0
@@ -187,8 +187,10 @@ class PacePlanner:
 
     # -- one solve -------------------------------------------------------------------
     def solve(self, pp: PaceProblem, start: Knot, landings: list[Landing],
-              angle_margin: float, lookahead: bool = True, fallback: bool = True
-              ) -> Solution:
+              angle_margin: float, lookahead: bool = True) -> Solution:
+        """One solve: the fast solver alone (a candidate it cannot solve is dropped: most
+        are infeasible, and Ipopt takes long to prove it), or Ipopt alone while
+        :attr:`ipopt_only` is set."""
         prob, p = pp.problem, self.params
         prob.set_param("start/body", start.body)
         prob.set_param("start/roll_pitch", [start.roll, start.pitch])
@@ -219,12 +221,8 @@ class PacePlanner:
         prob.set_initial("progress/landing_xy",
                          np.clip(prob.x0[prob.x_slice("progress/landing_xy")], lo, hi))
         self.solves += 1
-        before = prob.fallbacks
-        try:
-            sol = prob.solve(fallback=fallback or self.ipopt_only, fast=not self.ipopt_only)
-        finally:
-            self.ipopt_solves += prob.fallbacks - before + (
-                self.ipopt_only or prob.ipm is None)
+        self.ipopt_solves += self.ipopt_only or prob.ipm is None
+        sol = prob.solve(fallback=self.ipopt_only, fast=not self.ipopt_only)
         self.pace_warm = sol
         return sol
 
@@ -265,11 +263,9 @@ class PacePlanner:
             free_xy = self.predicted_landing(swing, start)  # one solve instead of two
         else:
             try:
-                # Only a hint for the candidates: not worth Ipopt's time when the fast
-                # solver fails (a free-landing problem it cannot solve is mostly infeasible).
                 free = self.solve(self.coarse[swing], start,
                                   [self.free_landing(start.feet[j]) for j in swing],
-                                  self.params.angle_margin, fallback=False)
+                                  self.params.angle_margin)
                 free_xy = free["progress/landing_xy"]
                 self.warm[swing] = free
             except NoSolutionFound as exc:
@@ -285,11 +281,8 @@ class PacePlanner:
                 continue
             if lookahead:
                 tried.append(landings)
-            # With the fast solver, a candidate it cannot solve is dropped (most are
-            # infeasible, and Ipopt takes long to prove it); plan() re-plans a pace that
-            # fails that way with Ipopt alone.
             out = self.try_landings(pace, pp, start, start_state, landings, lookahead,
-                                    failures, fallback=False)
+                                    failures)
             if isinstance(out, PacePlan):
                 return out
         legs = ", ".join(str(j + 1) for j in swing)
@@ -298,11 +291,10 @@ class PacePlanner:
                               f"{failures[-1] if failures else 'none'})")
 
     def try_landings(self, pace: int, pp: PaceProblem, start: Knot, start_state: State,
-                     landings: list[Landing], lookahead: bool, failures: list[str],
-                     fallback: bool) -> PacePlan | bool:
+                     landings: list[Landing], lookahead: bool, failures: list[str]
+                     ) -> PacePlan | bool:
         """Plan and certify the pace with one landing candidate: the certified plan, or
-        whether it failed in a solver (True) rather than in the dense check (False).
-        ``fallback``: whether Ipopt takes over a solve the fast solver gives up on."""
+        whether it failed in a solver (True) rather than in the dense check (False)."""
         margin = self.params.angle_margin
         # On flat ground a knots-only solve first (its dense check tells whether the
         # path between the knots holds too); then the sampled problem, with growing angle
@@ -313,7 +305,7 @@ class PacePlanner:
             if k > len(first):
                 margin *= 3.0
             try:
-                sol = self.solve(problem, start, landings, margin, lookahead, fallback)
+                sol = self.solve(problem, start, landings, margin, lookahead)
             except NoSolutionFound as exc:
                 failures.append(f"blocks {[ld.block for ld in landings]}: {exc}")
                 return True
@@ -376,35 +368,47 @@ def _plan_pace(planner: PacePlanner, pace: int, knot: Knot, state: State,
         if not ipopt_on_failure:
             raise
         first = None
+    warm = dict(planner.warm)  # what the first plan left, should it be kept
     planner.ipopt_only = True
     try:
         second = planner.plan_pace(pace, knot, state, exclude)
     except NoSolutionFound:
         if first is None:
             raise
-        return first
+        second = None
     finally:
         planner.ipopt_only = False
-    return second if first is None or second.advance > first.advance else first
+    if second is None or (first is not None and second.advance <= first.advance):
+        planner.warm = warm
+        return first
+    return second
 
 
-def _replan_previous(planner: PacePlanner, done: list, states: list[State],
-                     backtracked: set[int], pace: int) -> PacePlan | None:
-    """Re-plan pace ``pace - 1`` without the landing it took (once per pace); on success
-    its new states replace the old ones in ``states`` (and in ``done``)."""
-    if pace < 2 or pace - 1 in backtracked or not done:
-        return None
-    backtracked.add(pace - 1)
-    start, n_before, old = done[-1]
-    try:
-        redo = _plan_pace(planner, pace - 1, start, states[n_before - 1],
-                          frozenset({old.landing}), ipopt_on_failure=False)
-    except NoSolutionFound:
-        return None
-    del states[n_before:]
-    states.extend(redo.states)
-    done[-1] = (start, n_before, redo)
-    return redo
+def _way_on(planner: PacePlanner, pace: int, knot: Knot, states: list[State],
+            done: list) -> PacePlan:
+    """A pace after the fast solver found no way on from ``knot``.
+
+    First one pace back: the previous pace without the landing it took may leave this one
+    a way (the look-ahead only approximates the next pace); if both plan, the previous
+    pace's states are replaced in ``states`` and ``done``. Otherwise Ipopt alone on this
+    pace from where it starts. Raises NoSolutionFound when neither works.
+    """
+    if done:
+        start, n_before, old = done[-1]
+        warm = dict(planner.warm)
+        try:
+            redo = _plan_pace(planner, pace - 1, start, states[n_before - 1],
+                              frozenset({old.landing}), ipopt_on_failure=False)
+            nxt = _plan_pace(planner, pace, redo.end, redo.states[-1],
+                             ipopt_on_failure=False)
+        except NoSolutionFound:
+            planner.warm = warm  # the failed tries' solutions are no hints
+        else:
+            del states[n_before:]
+            states.extend(redo.states)
+            done[-1] = (start, n_before, redo)
+            return nxt
+    return _plan_pace(planner, pace, knot, states[-1])
 
 
 def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
@@ -434,37 +438,25 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
     short = 0
     paces = 0
     done: list[tuple[Knot, int, PacePlan]] = []  # per pace: start knot, states before, plan
-    backtracked: set[int] = set()
-    carry = 0.0  # time of a failed try, counted with the next pace planned
-    pace = 1
-    while pace <= max_paces:
-        paces = max(paces, pace)
+    for pace in range(1, max_paces + 1):
+        paces = pace
         if progress:
             progress(pace)
         tp = time.perf_counter()
-        # Where the fast solver finds no way on: first one pace back (the previous pace
-        # with another landing may leave this one a way: the look-ahead only approximates
-        # the next pace), then Ipopt alone on this pace.
-        ipopt_now = pace == 1 or pace - 1 in backtracked
         try:
-            result = _plan_pace(planner, pace, knot, states[-1], ipopt_on_failure=ipopt_now)
-        except NoSolutionFound as exc:
-            redo = _replan_previous(planner, done, states, backtracked, pace)
-            if redo is not None:
-                knot = redo.end
-                carry += time.perf_counter() - tp  # counted with the pace that follows
-                continue
             try:
-                if ipopt_now:
-                    raise
-                result = _plan_pace(planner, pace, knot, states[-1])
+                result = _plan_pace(planner, pace, knot, states[-1], ipopt_on_failure=False)
             except NoSolutionFound:
-                pace_times.append(time.perf_counter() - tp + carry)
-                status = "blocked"
-                reason = (f"pace {pace} at body x = {knot.body[0]:.3f} m: {exc}")
-                break
-        pace_times.append(time.perf_counter() - tp + carry)
-        carry = 0.0
+                result = _way_on(planner, pace, knot, states, done)
+        except NoSolutionFound as exc:
+            pace_times.append(time.perf_counter() - tp)
+            status = "blocked"
+            reason = (f"pace {pace} at body x = {knot.body[0]:.3f} m: {exc}")
+            break
+        pace_times.append(time.perf_counter() - tp)
+        if done and done[-1][2].end is not knot:  # _way_on re-planned the previous pace
+            knot = done[-1][2].end
+            short = 1 if done[-1][2].advance < STEP else 0
         done.append((knot, len(states), result))
         states.extend(result.states)
         knot = result.end
@@ -478,7 +470,6 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
             reason = (f"pace {pace} at body x = {knot.body[0]:.3f} m: two consecutive paces "
                       "advanced less than one Step")
             break
-        pace += 1
     traj = Trajectory.from_states(states)
     return RunResult("optimised", terrain.name, status, reason, paces, traj,
                      time.perf_counter() - t0, tuple(pace_times),

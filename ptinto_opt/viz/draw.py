@@ -134,19 +134,19 @@ class Robot2D:
         self.fill.set_xy(hull if len(hull) >= 3 else np.zeros((3, 2)))
         self.edges.set_data(*self._xy(body_edges(frame)))
         for key, a, b, _, _ in LEG_PARTS:
-            self.parts[key].set_data(*self._xy(_segments(getattr(frame, a),
-                                                         getattr(frame, b))))
-        self.feet.set_data(*self._xy(frame.foot))
-        self.crosses.set_data(*self._xy(frame.foot[frame.supp]))
+            self.parts[key].set_data(*self._xy(_segments(getattr(frame.legs, a),
+                                                         getattr(frame.legs, b))))
+        self.feet.set_data(*self._xy(frame.legs.foot))
+        self.crosses.set_data(*self._xy(frame.legs.foot[frame.supp]))
         if self.support is not None:
-            hull = support_hull(frame.foot[frame.supp][:, :2])
+            hull = support_hull(frame.legs.foot[frame.supp][:, :2])
             self.support.set_xy(hull if len(hull) >= 3 else np.zeros((3, 2)))
             self.com.set_data([frame.com[0]], [frame.com[1]])
         if self.labels:
             # Put each number just outside its foot, away from the body centre.
             c = frame.body_pos[self.ij]
             for k, txt in enumerate(self.labels):
-                p = frame.foot[k, self.ij]
+                p = frame.legs.foot[k, self.ij]
                 d = p - c
                 txt.set_position(p + 0.17 * d / max(np.linalg.norm(d), 1e-9))
         return self.artists()
@@ -158,7 +158,7 @@ class Robot2D:
         return out + self.labels
 
     def margin_text(self, frame: RobotFrame) -> str:
-        m = support_margin(frame.com[:2], frame.foot[frame.supp][:, :2])
+        m = support_margin(frame.com[:2], frame.legs.foot[frame.supp][:, :2])
         return (f"stability margin {100 * m:+.1f} cm" if np.isfinite(m)
                 else "no support polygon (fewer than 3 supported feet)")
 
@@ -188,9 +188,10 @@ class Robot3D:
         self.body.set_verts(faces)
         self.edges.set_data_3d(*body_edges(frame).T)
         for key, a, b, _, _ in LEG_PARTS:
-            self.parts[key].set_data_3d(*_segments(getattr(frame, a), getattr(frame, b)).T)
-        self.feet.set_data_3d(*frame.foot.T)
-        self.crosses.set_data_3d(*frame.foot[frame.supp].T)
+            self.parts[key].set_data_3d(
+                *_segments(getattr(frame.legs, a), getattr(frame.legs, b)).T)
+        self.feet.set_data_3d(*frame.legs.foot.T)
+        self.crosses.set_data_3d(*frame.legs.foot[frame.supp].T)
         self.com.set_data_3d([frame.com[0]], [frame.com[1]], [frame.com[2]])
         return self.artists()
 

@@ -6,12 +6,12 @@ recorded body pose: world = body_pos + B @ local (PTINTO.md section 2).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
-from ..geometry import PTINTO, RobotGeometry, leg_points_local
-from ..model import com_local
+from ..geometry import PTINTO, LegPoints, RobotGeometry, leg_points_local
+from ..model import com_from_points
 from ..trajectory import STEPS_PER_SECOND, Trajectory
 
 
@@ -25,7 +25,7 @@ class RobotFrame:
         body_pos: body centre (3,).
         body_top, body_bottom: the body prism's hexagon vertices at z = +-half height on the
             six leg edges, legs 1..6 in order (counter-clockwise), (6, 3).
-        v1, v2, knee, s, t, foot: leg points, (6, 3).
+        legs: the leg points V1, V2, knee, S, T and foot, in the world, each (6, 3).
         supp: supported feet, (6,) bool.
         com: centre of mass (3,).
     """
@@ -36,12 +36,7 @@ class RobotFrame:
     body_pos: np.ndarray
     body_top: np.ndarray
     body_bottom: np.ndarray
-    v1: np.ndarray
-    v2: np.ndarray
-    knee: np.ndarray
-    s: np.ndarray
-    t: np.ndarray
-    foot: np.ndarray
+    legs: LegPoints
     supp: np.ndarray
     com: np.ndarray
 
@@ -51,8 +46,8 @@ class RobotFrame:
 
     def all_points(self) -> np.ndarray:
         """Every drawn point, (48, 3)."""
-        return np.concatenate([self.body_top, self.body_bottom, self.v1, self.v2,
-                               self.knee, self.s, self.t, self.foot])
+        return np.concatenate([self.body_top, self.body_bottom]
+                              + [getattr(self.legs, f.name) for f in fields(LegPoints)])
 
 
 def _to_world(local: np.ndarray, pos: np.ndarray, rot: np.ndarray) -> np.ndarray:
@@ -70,12 +65,11 @@ def robot_frames(traj: Trajectory, rows: np.ndarray | list[int],
     top = np.broadcast_to(geo.v1_local * [1.0, 1.0, 0.0] + [0.0, 0.0, geo.body_half_height],
                           (n, 6, 3))
     bottom = top * [1.0, 1.0, -1.0]
-    world = {name: _to_world(np.broadcast_to(arr, (n, 6, 3)), pos, rot)
-             for name, arr in (("body_top", top), ("body_bottom", bottom), ("v1", pts.v1),
-                               ("v2", pts.v2), ("knee", pts.knee), ("s", pts.s),
-                               ("t", pts.t), ("foot", pts.foot))}
-    com = np.einsum("nij,nj->ni", rot, com_local(ang, geo)) + pos
+    body_top, body_bottom = (_to_world(arr, pos, rot) for arr in (top, bottom))
+    legs = {f.name: _to_world(getattr(pts, f.name), pos, rot) for f in fields(LegPoints)}
+    com = np.einsum("nij,nj->ni", rot, com_from_points(pts, geo)) + pos
     return [RobotFrame(row=int(r), pace=int(traj.pace[r]), section=str(traj.section[r]),
-                       body_pos=pos[k], supp=np.asarray(traj.supp[r], dtype=bool),
-                       com=com[k], **{name: arr[k] for name, arr in world.items()})
+                       body_pos=pos[k], body_top=body_top[k], body_bottom=body_bottom[k],
+                       legs=LegPoints(**{name: arr[k] for name, arr in legs.items()}),
+                       supp=np.asarray(traj.supp[r], dtype=bool), com=com[k])
             for k, r in enumerate(rows)]

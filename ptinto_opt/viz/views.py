@@ -81,7 +81,7 @@ def render_views(traj: Trajectory, terrain: Terrain, row: int, out: Path) -> Pat
         ax_3d = fig.add_subplot(gs[1, 1], projection="3d")
 
         draw_terrain_silhouette(ax_front, terrain, "front", ylim, x_band, norm)
-        draw_foot_floors(ax_front, terrain, frame.foot, "front")
+        draw_foot_floors(ax_front, terrain, frame.legs.foot, "front")
         Robot2D(ax_front, "front").update(frame)
         ax_front.set_xlim(ylim[1], ylim[0])  # looking along +x: +y is on the left
         ax_front.set_ylim(*zlim)
@@ -90,7 +90,7 @@ def render_views(traj: Trajectory, terrain: Terrain, row: int, out: Path) -> Pat
         ax_front.set_ylabel("z [m]")
 
         draw_terrain_silhouette(ax_side, terrain, "side", xlim, y_band, norm)
-        draw_foot_floors(ax_side, terrain, frame.foot, "side")
+        draw_foot_floors(ax_side, terrain, frame.legs.foot, "side")
         Robot2D(ax_side, "side").update(frame)
         ax_side.set_xlim(*xlim)
         ax_side.set_ylim(*zlim)

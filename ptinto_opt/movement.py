@@ -407,7 +407,6 @@ class _Runner:
         from .errors import NoSolutionFound
         from .geometry import STEP
         from .optimiser.planner import PacePlanner
-        from .trajectory import Trajectory
 
         t = time.perf_counter()
         pace = self.last_pace = self.last_pace + 1
@@ -429,7 +428,7 @@ class _Runner:
             return ("blocked", f"pace {pace} at body x = {knot.body[0]:.3f} m "
                                f"({cmd.where}): {exc}")
         self.counts["optimiser_paces"] += 1
-        self._append(Trajectory.from_states(plan.states), pace, t)
+        self._append(plan.traj, pace, t)
         self.short = self.short + 1 if plan.advance < STEP else 0
         if self.short >= 2:
             return ("blocked", f"pace {pace} at body x = {plan.end.body[0]:.3f} m "

@@ -98,7 +98,7 @@ def test_a_dead_end_is_left_by_replanning_the_previous_pace_with_another_landing
     assert not any(ipopt for _, _, ipopt in calls)
     rows = result.trajectory.pace == 2
     np.testing.assert_allclose(result.trajectory.body_pos[rows],
-                               [st.body_pos for st in redone[0].states])
+                               redone[0].traj.body_pos)
     _certified(result, terrain)
 
 

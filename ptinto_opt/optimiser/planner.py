@@ -78,9 +78,9 @@ class Landing:
 
 @dataclass(frozen=True)
 class PacePlan:
-    """A certified pace: its dense states, its end pose and the body's advance [m]."""
+    """A certified pace: its dense rows, its end pose and the body's advance [m]."""
 
-    states: list[State]
+    traj: Trajectory
     end: Knot
     advance: float
     landing: tuple = ()  # the landing boxes taken (what a re-plan may exclude)
@@ -309,19 +309,20 @@ class PacePlanner:
             except NoSolutionFound as exc:
                 failures.append(f"blocks {[ld.block for ld in landings]}: {exc}")
                 return True
-            states, end = self.densify(pace, pp, start, sol, landings)
-            report = check_trajectory(Trajectory.from_states([start_state] + states),
-                                      self.terrain, check_start=False)
+            rows, end = self.densify(pace, pp, start, sol, landings)
+            report = check_trajectory(
+                Trajectory.concatenate([Trajectory.from_states([start_state]), rows]),
+                self.terrain, check_start=False)
             if report.ok and report.min_margin_m >= self.params.stability_margin - 1e-9:
                 self.warm[pp.swing] = sol
-                return PacePlan(states, end, float(end.body[0] - start.body[0]),
+                return PacePlan(rows, end, float(end.body[0] - start.body[0]),
                                 tuple(ld.box for ld in landings))
             failures.append(f"blocks {[ld.block for ld in landings]} failed the dense "
                             f"check: {'; '.join(report.problems) or 'margin'}")
         return False
 
     def densify(self, pace: int, pp: PaceProblem, start: Knot, sol: Solution,
-                landings: list[Landing]) -> tuple[list[State], Knot]:
+                landings: list[Landing]) -> tuple[Trajectory, Knot]:
         swing = pp.swing
         feet = start.feet.copy()
         lift = sol["raise/lift_z"]
@@ -344,12 +345,13 @@ class PacePlanner:
         s_swing = np.ones(6, dtype=bool)
         s_swing[list(swing)] = False
         all_down = np.ones(6, dtype=bool)
-        states = (linear_segment(pace, "raise", start, k1, s_swing)
-                  + linear_segment(pace, "progress", k1, k2, s_swing)
-                  + linear_segment(pace, "lower", k2, k3, s_swing, all_down)
-                  + turn_segment(pace, k3, k4)
-                  + linear_segment(pace, "height", k4, k5, all_down))
-        return states, k5
+        rows = Trajectory.concatenate([linear_segment(pace, "raise", start, k1, s_swing),
+                                       linear_segment(pace, "progress", k1, k2, s_swing),
+                                       linear_segment(pace, "lower", k2, k3, s_swing,
+                                                      all_down),
+                                       turn_segment(pace, k3, k4),
+                                       linear_segment(pace, "height", k4, k5, all_down)])
+        return rows, k5
 
 
 def _plan_pace(planner: PacePlanner, pace: int, knot: Knot, state: State,
@@ -384,31 +386,36 @@ def _plan_pace(planner: PacePlanner, pace: int, knot: Knot, state: State,
     return second
 
 
-def _way_on(planner: PacePlanner, pace: int, knot: Knot, states: list[State],
+def _way_on(planner: PacePlanner, pace: int, knot: Knot, parts: list[Trajectory],
             done: list) -> PacePlan:
     """A pace after the fast solver found no way on from ``knot``.
 
     First one pace back: the previous pace without the landing it took may leave this one
     a way (the look-ahead only approximates the next pace); if both plan, the previous
-    pace's states are replaced in ``states`` and ``done``. Otherwise Ipopt alone on this
+    pace's rows are replaced in ``parts`` and ``done``. Otherwise Ipopt alone on this
     pace from where it starts. Raises NoSolutionFound when neither works.
     """
     if done:
-        start, n_before, old = done[-1]
+        start, i, old = done[-1]
         warm = dict(planner.warm)
         try:
-            redo = _plan_pace(planner, pace - 1, start, states[n_before - 1],
+            redo = _plan_pace(planner, pace - 1, start, _last(parts[:i]),
                               frozenset({old.landing}), ipopt_on_failure=False)
-            nxt = _plan_pace(planner, pace, redo.end, redo.states[-1],
+            nxt = _plan_pace(planner, pace, redo.end, _last([redo.traj]),
                              ipopt_on_failure=False)
         except NoSolutionFound:
             planner.warm = warm  # the failed tries' solutions are no hints
         else:
-            del states[n_before:]
-            states.extend(redo.states)
-            done[-1] = (start, n_before, redo)
+            parts[i:] = [redo.traj]
+            done[-1] = (start, i, redo)
             return nxt
-    return _plan_pace(planner, pace, knot, states[-1])
+    return _plan_pace(planner, pace, knot, _last(parts))
+
+
+def _last(parts: list[Trajectory]) -> State:
+    """The last row of the last non-empty part."""
+    traj = next(p for p in reversed(parts) if len(p))
+    return traj.state(len(traj) - 1)
 
 
 def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
@@ -428,7 +435,7 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
     feet = rest_feet_world(start_xy, floor_z)
     body = np.array([start_xy[0], start_xy[1], floor_z + PTINTO.body_height])
     first = State(1, "raise", body, np.eye(3), rest_angles(), feet, np.ones(6, dtype=bool))
-    states = [first]
+    parts = [Trajectory.from_states([first])]  # the rest pose, then one part per pace
     knot = Knot(body, 0.0, 0.0, feet)
     planner = PacePlanner(terrain, params)
     build_time = time.perf_counter() - t0
@@ -437,7 +444,7 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
     pace_times: list[float] = []
     short = 0
     paces = 0
-    done: list[tuple[Knot, int, PacePlan]] = []  # per pace: start knot, states before, plan
+    done: list[tuple[Knot, int, PacePlan]] = []  # per pace: start knot, its part, plan
     for pace in range(1, max_paces + 1):
         paces = pace
         if progress:
@@ -445,9 +452,10 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
         tp = time.perf_counter()
         try:
             try:
-                result = _plan_pace(planner, pace, knot, states[-1], ipopt_on_failure=False)
+                result = _plan_pace(planner, pace, knot, _last(parts),
+                                    ipopt_on_failure=False)
             except NoSolutionFound:
-                result = _way_on(planner, pace, knot, states, done)
+                result = _way_on(planner, pace, knot, parts, done)
         except NoSolutionFound as exc:
             pace_times.append(time.perf_counter() - tp)
             status = "blocked"
@@ -457,8 +465,8 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
         if done and done[-1][2].end is not knot:  # _way_on re-planned the previous pace
             knot = done[-1][2].end
             short = 1 if done[-1][2].advance < STEP else 0
-        done.append((knot, len(states), result))
-        states.extend(result.states)
+        done.append((knot, len(parts), result))
+        parts.append(result.traj)
         knot = result.end
         if knot.body[0] >= goal_x:
             status, reason = "reached", f"body centre x = {knot.body[0]:.3f} m >= goal " \
@@ -470,7 +478,7 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
             reason = (f"pace {pace} at body x = {knot.body[0]:.3f} m: two consecutive paces "
                       "advanced less than one Step")
             break
-    traj = Trajectory.from_states(states)
+    traj = Trajectory.concatenate(parts)
     return RunResult("optimised", terrain.name, status, reason, paces, traj,
                      time.perf_counter() - t0, tuple(pace_times),
                      {"solves": planner.solves, "ipopt_solves": planner.ipopt_solves,

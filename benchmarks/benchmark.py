@@ -27,34 +27,25 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from ptinto_opt.baseline import walk_stepwise
 from ptinto_opt.checker import check_trajectory
 from ptinto_opt.fileio import atomic_write_text
 from ptinto_opt.ground import load_terrain
+from ptinto_opt.methods import COMPARED, run_method
 from ptinto_opt.metrics import run_metrics
-from ptinto_opt.optimiser.planner import plan, prepare
+from ptinto_opt.optimiser.planner import prepare
 
 ROOT = Path(__file__).resolve().parent.parent
 COLUMNS = ("terrain", "method", "status", "checker_ok", "paces", "distance_m",
            "mean_stride_m", "best_stride_m", "min_margin_m", "median_pace_time_s",
            "wall_time_s", "time_per_m_s", "solves", "ipopt_solves")
-METHODS = ("optimised", "baseline", "baseline_lift25")
-
-
-def run_one(terrain, method: str):
-    if method == "optimised":
-        return plan(terrain)
-    return walk_stepwise(terrain, lift=None if method == "baseline" else 0.25)
-
-
 def run_interleaved(terrain, repeats: int) -> dict[str, object]:
     """Each method's run of median planning time among ``repeats`` runs, the methods
     taking turns (so that the machine's slow spells fall on all of them alike; the plans
     themselves are deterministic)."""
-    runs: dict[str, list] = {m: [] for m in METHODS}
+    runs: dict[str, list] = {m: [] for m in COMPARED}
     for _ in range(repeats):
-        for method in METHODS:
-            runs[method].append(run_one(terrain, method))
+        for method in COMPARED:
+            runs[method].append(run_method(method, terrain))
     return {m: sorted(rs, key=lambda r: r.wall_time_s)[len(rs) // 2]
             for m, rs in runs.items()}
 
@@ -77,7 +68,7 @@ def main(argv: list[str] | None = None) -> int:
     for name in tqdm(names, desc="terrains", file=sys.stderr):
         terrain = load_terrain(name)
         results = run_interleaved(terrain, args.repeats)
-        for method in METHODS:
+        for method in COMPARED:
             result = results[method]
             report = check_trajectory(result.trajectory, terrain)
             m = run_metrics(result, report.min_margin_m)
@@ -108,7 +99,7 @@ def markdown(rows: list[dict], names: list[str], limit: float | None,
     out = ["| terrain | method | status | paces | distance m | mean stride m | min margin cm "
            "| median s/pace | s per m |", "|---|---|---|---|---|---|---|---|---|"]
     for name in ("flat", "paper"):
-        for method in METHODS:
+        for method in COMPARED:
             for r in pick(method, name):
                 out.append(f"| {name} | {method} | {r['status']} | {r['paces']} | "
                            f"{r['distance_m']:.3f} | {r['mean_stride_m']:.3f} | "
@@ -119,7 +110,7 @@ def markdown(rows: list[dict], names: list[str], limit: float | None,
              if randoms else "")
     out += ["", title, "", "| method | reached | checker ok | min margin cm | mean stride m "
             "| median s/pace | s per m (median) |", "|---|---|---|---|---|---|---|"]
-    for method in METHODS:
+    for method in COMPARED:
         rs = [r for r in pick(method) if r["terrain"] in randoms]
         if not rs:
             continue
@@ -142,7 +133,7 @@ def markdown(rows: list[dict], names: list[str], limit: float | None,
     faster = 0  # random terrains where the optimiser is at least as fast
     for name in names:
         opt = pick("optimised", name)
-        base = [r["time_per_m_s"] for m in METHODS[1:] for r in pick(m, name)
+        base = [r["time_per_m_s"] for m in COMPARED[1:] for r in pick(m, name)
                 if np.isfinite(r["time_per_m_s"])]
         if not opt or not base:
             continue
@@ -155,7 +146,7 @@ def markdown(rows: list[dict], names: list[str], limit: float | None,
     n_rand = len(randoms)
     if n_rand:  # per terrain, against the faster baseline there
         opt_r = [r["time_per_m_s"] for r in pick("optimised") if r["terrain"] in randoms]
-        base_r = [min(r["time_per_m_s"] for m in METHODS[1:] for r in pick(m, t))
+        base_r = [min(r["time_per_m_s"] for m in COMPARED[1:] for r in pick(m, t))
                   for t in randoms]
         out.append(f"- random: median {np.median(opt_r):.4f} vs {np.median(base_r):.4f} s/m; "
                    f"the optimiser is at least as fast on {faster} of {n_rand} (ratio of "

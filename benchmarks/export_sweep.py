@@ -18,24 +18,17 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from ptinto_opt.baseline import walk_stepwise
 from ptinto_opt.checker import check_trajectory
 from ptinto_opt.ground import load_terrain
-from ptinto_opt.optimiser.planner import plan
+from ptinto_opt.methods import COMPARED, run_method
 from ptinto_opt.run import certify_and_export
 from ptinto_opt.trajectory import read_csv
-
-PLANNERS = {
-    "optimised": plan,
-    "baseline": lambda t: walk_stepwise(t),
-    "baseline_lift25": lambda t: walk_stepwise(t, lift=0.25),
-}
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=60, help="random terrains random:1..N")
-    ap.add_argument("--methods", default=",".join(PLANNERS))
+    ap.add_argument("--methods", default=",".join(COMPARED))
     args = ap.parse_args(argv)
     methods = args.methods.split(",")
     statuses: dict[str, Counter] = {m: Counter() for m in methods}
@@ -43,7 +36,7 @@ def main(argv: list[str] | None = None) -> int:
     for seed in tqdm(range(1, args.seeds + 1), desc="terrains", file=sys.stderr):
         terrain = load_terrain(f"random:{seed}")
         for method in methods:
-            result = PLANNERS[method](terrain)
+            result = run_method(method, terrain)
             with tempfile.TemporaryDirectory() as d:
                 record = certify_and_export(result, terrain, d)
                 name = "trajectory.csv" if record["checker_ok"] else "trajectory_rejected.csv"

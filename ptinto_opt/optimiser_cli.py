@@ -68,17 +68,17 @@ def format_table(rows: list[dict]) -> str:
 def compare(args: argparse.Namespace, terrain, out: Path, quiet: bool = False
             ) -> tuple[list[dict], list]:
     """Run the optimiser, the literal baseline and the baseline with lift = 25 cm."""
-    from .baseline import walk_stepwise
     from .cli import _start
+    from .methods import COMPARED, run_method
     from .metrics import run_metrics
     from .run import certify_and_export
 
     start = _start(args, terrain)
     result, record = run_optimiser(args, terrain, out / "optimised", quiet)
     runs, records = [result], [record]
-    for lift in (None, 0.25):
-        kwargs = {} if args.paces is None else {"max_paces": args.paces}
-        r = walk_stepwise(terrain, start_xy=start, goal_x=args.goal_x_m, lift=lift, **kwargs)
+    kwargs = {} if args.paces is None else {"max_paces": args.paces}
+    for method in COMPARED[1:]:  # the optimiser ran above, with its progress and notes
+        r = run_method(method, terrain, start_xy=start, goal_x=args.goal_x_m, **kwargs)
         records.append(certify_and_export(r, terrain, out / r.method))
         runs.append(r)
     rows = []

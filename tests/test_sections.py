@@ -31,8 +31,7 @@ def _angles(ctx, sol, problem):
     """The section's end angles at the solution [rad], (6, 3)."""
     import casadi as ca
 
-    f = ca.Function("a", [ca.vertcat(*ctx.nlp._x), ca.vertcat(*ctx.nlp._p)],
-                    [ctx.last_angles])
+    f = ca.Function("a", [problem.nlp["x"], problem.nlp["p"]], [ctx.last_angles])
     return np.array(f(sol.x, problem.p)).reshape(6, 3)
 
 

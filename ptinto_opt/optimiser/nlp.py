@@ -21,49 +21,42 @@ from .ipm import DenseIPM
 
 
 @dataclass
-class _Group:
-    name: str
-    start: int
-    size: int
+class _Stack:
+    """Named blocks stacked into one vector: their expressions and where each sits."""
+
+    exprs: list = field(default_factory=list)
+    slices: dict[str, slice] = field(default_factory=dict)
+
+    def push(self, name: str, expr: ca.SX) -> ca.SX:
+        if name in self.slices:
+            raise ValueError(f"{name!r} declared twice")
+        start = len(self)
+        self.exprs.append(expr)
+        self.slices[name] = slice(start, start + expr.numel())
+        return expr
+
+    def __len__(self) -> int:
+        return sum(e.numel() for e in self.exprs)
 
 
 @dataclass
 class NLPBuilder:
     """Collects variables, parameters, constraints and the objective."""
 
-    _x: list = field(default_factory=list)
-    _p: list = field(default_factory=list)
-    _g: list = field(default_factory=list)
-    x_groups: dict = field(default_factory=dict)
-    p_groups: dict = field(default_factory=dict)
-    g_groups: dict = field(default_factory=dict)
-    _nx: int = 0
-    _np: int = 0
-    _ng: int = 0
+    x: _Stack = field(default_factory=_Stack)
+    p: _Stack = field(default_factory=_Stack)
+    g: _Stack = field(default_factory=_Stack)
     objective: ca.SX = field(default_factory=lambda: ca.SX(0))
 
     def variable(self, name: str, n: int) -> ca.SX:
-        v = ca.SX.sym(name, n)
-        self._x.append(v)
-        self.x_groups[name] = _Group(name, self._nx, n)
-        self._nx += n
-        return v
+        return self.x.push(name, ca.SX.sym(name, n))
 
     def parameter(self, name: str, n: int) -> ca.SX:
-        v = ca.SX.sym(name, n)
-        self._p.append(v)
-        self.p_groups[name] = _Group(name, self._np, n)
-        self._np += n
-        return v
+        return self.p.push(name, ca.SX.sym(name, n))
 
     def constrain(self, name: str, expr: ca.SX) -> None:
         """Add a constraint group ``lb <= expr <= ub``; the bounds are set per solve."""
-        expr = ca.vec(expr)
-        if name in self.g_groups:
-            raise ValueError(f"constraint group {name!r} declared twice")
-        self._g.append(expr)
-        self.g_groups[name] = _Group(name, self._ng, expr.numel())
-        self._ng += expr.numel()
+        self.g.push(name, ca.vec(expr))
 
     def minimize(self, expr: ca.SX) -> None:
         self.objective = self.objective + expr
@@ -72,8 +65,8 @@ class NLPBuilder:
               fast_name: str | None = None) -> Problem:
         """The unsolved problem; ``fast_name`` (a C identifier naming its compiled
         evaluations) enables the dense interior-point first try."""
-        x, p = ca.vertcat(*self._x), ca.vertcat(*self._p)
-        g = ca.vertcat(*self._g)
+        x, p = ca.vertcat(*self.x.exprs), ca.vertcat(*self.p.exprs)
+        g = ca.vertcat(*self.g.exprs)
         nlp = {"x": x, "p": p, "f": self.objective, "g": g}
         opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
                 "ipopt.max_iter": max_iter, "ipopt.tol": tol,
@@ -82,8 +75,8 @@ class NLPBuilder:
         ipm = None
         if fast_name is not None:
             ipm = DenseIPM(DenseEvals(fast_name, x, p, self.objective, g))
-        return Problem(nlp, opts, dict(self.x_groups), dict(self.p_groups),
-                       dict(self.g_groups), self._nx, self._np, self._ng, ipm)
+        return Problem(nlp, opts, dict(self.x.slices), dict(self.p.slices),
+                       dict(self.g.slices), ipm)
 
 
 @dataclass
@@ -104,21 +97,19 @@ class Problem:
 
     nlp: dict
     ipopt_options: dict
-    x_groups: dict
-    p_groups: dict
-    g_groups: dict
-    nx: int
-    np_: int
-    ng: int
+    x_groups: dict[str, slice]  # where each named block sits in x, p and g
+    p_groups: dict[str, slice]
+    g_groups: dict[str, slice]
     ipm: DenseIPM | None = None
 
     def __post_init__(self) -> None:
-        self.lbx = np.full(self.nx, -np.inf)
-        self.ubx = np.full(self.nx, np.inf)
-        self.lbg = np.full(self.ng, -np.inf)
-        self.ubg = np.full(self.ng, np.inf)
-        self.p = np.zeros(self.np_)
-        self.x0 = np.zeros(self.nx)
+        nx, ng = self.nlp["x"].numel(), self.nlp["g"].numel()
+        self.lbx = np.full(nx, -np.inf)
+        self.ubx = np.full(nx, np.inf)
+        self.lbg = np.full(ng, -np.inf)
+        self.ubg = np.full(ng, np.inf)
+        self.p = np.zeros(self.nlp["p"].numel())
+        self.x0 = np.zeros(nx)
         self._ipopt: ca.Function | None = None
         self.fallbacks = 0  # fast tries that Ipopt had to take over
 
@@ -129,29 +120,23 @@ class Problem:
             self._ipopt = ca.nlpsol("pace", "ipopt", self.nlp, self.ipopt_options)
         return self._ipopt
 
-    def _slice(self, groups: dict, name: str) -> slice:
-        g = groups[name]
-        return slice(g.start, g.start + g.size)
-
     def x_slice(self, name: str) -> slice:
         """Where the variable group ``name`` sits in x."""
-        return self._slice(self.x_groups, name)
+        return self.x_groups[name]
 
     def set_param(self, name: str, value) -> None:
-        self.p[self._slice(self.p_groups, name)] = np.ravel(value)
+        self.p[self.p_groups[name]] = np.ravel(value)
 
     def set_bounds(self, name: str, lb=-np.inf, ub=np.inf) -> None:
-        sl = self._slice(self.x_groups, name)
-        self.lbx[sl], self.ubx[sl] = np.ravel(lb) if np.ndim(lb) else lb, \
-            np.ravel(ub) if np.ndim(ub) else ub
+        sl = self.x_groups[name]
+        self.lbx[sl], self.ubx[sl] = np.ravel(lb), np.ravel(ub)
 
     def set_initial(self, name: str, value) -> None:
-        self.x0[self._slice(self.x_groups, name)] = np.ravel(value)
+        self.x0[self.x_groups[name]] = np.ravel(value)
 
     def bound_constraint(self, name: str, lb=-np.inf, ub=np.inf) -> None:
-        sl = self._slice(self.g_groups, name)
-        self.lbg[sl] = np.ravel(lb) if np.ndim(lb) else lb
-        self.ubg[sl] = np.ravel(ub) if np.ndim(ub) else ub
+        sl = self.g_groups[name]
+        self.lbg[sl], self.ubg[sl] = np.ravel(lb), np.ravel(ub)
 
     def solve(self, feas_tol: float = 1e-6, fallback: bool = True, fast: bool = True
               ) -> Solution:
@@ -194,5 +179,5 @@ class Problem:
         return max(0.0, float(np.max(np.concatenate([self.lbg - g, g - self.ubg, [0.0]]))))
 
     def _solution(self, x: np.ndarray, f: float, iterations: int, solver: str) -> Solution:
-        values = {n: x[self._slice(self.x_groups, n)] for n in self.x_groups}
+        values = {n: x[sl] for n, sl in self.x_groups.items()}
         return Solution(values, x, f, iterations, solver)

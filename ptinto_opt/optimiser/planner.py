@@ -36,6 +36,8 @@ from .params import PlannerParams
 from .sections import set_limits
 
 _PROBLEMS: dict[tuple, dict] = {}
+# Where rough_ahead looks, relative to the body: 1 m behind to 2 m ahead, +-1.25 m [m].
+_AHEAD = np.meshgrid(np.arange(-1.0, 2.01, 0.25), np.arange(-1.25, 1.26, 0.25))
 DEFAULT_PARAMS = PlannerParams()
 
 
@@ -136,8 +138,7 @@ class PacePlanner:
         Rough ground ahead asks for more reserve: a larger weight on mid-range angles
         (the robot keeps the reach it will need there) and a higher least swing lift.
         """
-        dx, dy = np.meshgrid(np.arange(-1.0, 2.01, 0.25), np.arange(-1.25, 1.26, 0.25))
-        h = self.terrain.height_at(body[0] + dx, body[1] + dy)
+        h = self.terrain.height_at(body[0] + _AHEAD[0], body[1] + _AHEAD[1])
         return bool(np.ptp(h) > 1e-9)
 
     @property
@@ -360,7 +361,7 @@ def _plan_pace(planner: PacePlanner, pace: int, knot: Knot, state: State,
     or (``ipopt_on_failure``) fails: the two solvers' optima differ slightly, and the fast
     path gives up on candidates sooner. A dead end costs the run, the second try only that
     pace's time (seconds, though, where Ipopt has many infeasible candidates to refute)."""
-    if not any(pp.problem.ipm is not None for pp in planner.problems.values()):
+    if planner.params.solver != "ipm":
         return planner.plan_pace(pace, knot, state, exclude)
     try:
         first = planner.plan_pace(pace, knot, state, exclude)

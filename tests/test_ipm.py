@@ -46,6 +46,31 @@ def test_active_variable_bound_is_respected():
     np.testing.assert_allclose(r.x, [0.5, np.sqrt(0.75)], atol=1e-5)
 
 
+def test_a_warm_start_from_a_nearby_optimum_converges_faster_to_the_same_answer():
+    solver = disc_problem()
+    bounds = (np.full(2, -INF), np.full(2, INF), np.array([-INF, -INF]), np.array([1.0, 0.9]))
+    first = solver.solve(np.zeros(2), np.array([2.0, 1.0]), *bounds)
+    assert first.success and first.lam is not None
+    # The disc constraint holds at the optimum: its multiplier is non-zero, with CasADi's
+    # sign (positive at an upper bound).
+    assert first.lam[0] > 0.1
+    target = np.array([2.0, 1.1])
+    cold = solver.solve(np.zeros(2), target, *bounds)
+    warm = solver.solve(first.x, target, *bounds, lam0=first.lam)
+    assert cold.success and warm.success
+    np.testing.assert_allclose(warm.x, target / np.linalg.norm(target), atol=1e-5)
+    np.testing.assert_allclose(warm.x, cold.x, atol=1e-5)
+    assert warm.iterations < cold.iterations
+
+
+def test_multipliers_of_the_wrong_size_mean_a_cold_start():
+    solver = disc_problem()
+    bounds = (np.full(2, -INF), np.full(2, INF), np.array([-INF, -INF]), np.array([1.0, 0.9]))
+    cold = solver.solve(np.zeros(2), np.array([2.0, 1.0]), *bounds)
+    other = solver.solve(np.zeros(2), np.array([2.0, 1.0]), *bounds, lam0=np.ones(3))
+    assert other.success and other.iterations == cold.iterations
+
+
 def test_an_infeasible_problem_is_reported_not_solved():
     solver = disc_problem()
     # x^2 + y^2 <= 1 and y >= 2 cannot both hold.

@@ -1,5 +1,7 @@
 """The pace planner: reaches the goal, exports only certified plans, ends blocked honestly."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -9,7 +11,7 @@ from ptinto_opt.checker import check_trajectory
 from ptinto_opt.errors import StartError
 from ptinto_opt.ground import Terrain, load_terrain, random_terrain
 from ptinto_opt.optimiser.params import PlannerParams
-from ptinto_opt.optimiser.planner import plan
+from ptinto_opt.optimiser.planner import DEFAULT_PARAMS, plan
 
 MARGIN = PlannerParams().stability_margin
 
@@ -136,3 +138,14 @@ def test_prepare_loads_compiled_evaluations_for_every_pace_problem(monkeypatch):
     notes = []
     prepare(on_compile=lambda: notes.append(1))
     assert notes == [1]
+
+
+def test_steady_paces_on_flat_ground_start_from_the_previous_pace_moved():
+    t = load_terrain("flat")
+    warm = plan(t)
+    cold = plan(t, params=replace(DEFAULT_PARAMS, warm_across_tol=-1.0))
+    assert warm.extra["warm_across"] >= 2 and cold.extra["warm_across"] == 0
+    # The same problems solved from another start: the same plan, to the solver's tolerance.
+    assert warm.status == cold.status == "reached" and warm.paces == cold.paces
+    np.testing.assert_allclose(warm.trajectory.body_pos[-1], cold.trajectory.body_pos[-1],
+                               atol=2e-3)

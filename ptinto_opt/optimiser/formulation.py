@@ -20,6 +20,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import casadi as ca
+import numpy as np
 
 from ..geometry import TRIPODS
 from .legik import LegInverse
@@ -41,12 +42,34 @@ from .symbolic import SymbolicKinematics
 
 @dataclass
 class PaceProblem:
-    """The built (unsolved) problem of a pace whose swing tripod is ``swing``."""
+    """The built (unsolved) problem of a pace whose swing tripod is ``swing``.
+
+    ``translation`` (nx, 3): how the variables move when the whole pace is moved by a
+    vector d [m] (start pose, feet, landing tops and boxes alike): x -> x + translation d.
+    Positions move with d; angles, the height move and the look-ahead advance do not.
+    """
 
     swing: tuple[int, ...]
     stance: tuple[int, ...]
     problem: Problem
     ctx: StageContext
+    translation: np.ndarray
+
+
+def translation_map(x_groups: dict[str, slice], nx: int) -> np.ndarray:
+    """The ``translation`` of :class:`PaceProblem` from the variables' names: bodies
+    move by d, landing points by its x and y, swing heights by its z."""
+    t = np.zeros((nx, 3))
+    for name, sl in x_groups.items():
+        kind = name.split("/")[-1]
+        rows = np.arange(nx)[sl]
+        if kind == "body":
+            t[rows, [0, 1, 2]] = 1.0
+        elif kind == "landing_xy":
+            t[rows, np.arange(len(rows)) % 2] = 1.0
+        elif kind == "lift_z":
+            t[rows, 2] = 1.0
+    return t
 
 
 def build_pace_problem(swing: tuple[int, ...], params: PlannerParams,
@@ -97,7 +120,8 @@ def build_pace_problem(swing: tuple[int, ...], params: PlannerParams,
     fast = (f"pace_{''.join(str(j) for j in swing)}_s{params.samples}"
             if params.solver == "ipm" else None)
     problem = nlp.build(max_iter=params.ipopt_max_iter, fast_name=fast)
-    return PaceProblem(tuple(swing), stance, problem, ctx)
+    return PaceProblem(tuple(swing), stance, problem, ctx,
+                       translation_map(problem.x_groups, len(problem.x0)))
 
 
 def build_pace_problems(params: PlannerParams, kin: SymbolicKinematics | None = None

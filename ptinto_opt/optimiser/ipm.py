@@ -30,25 +30,32 @@ class IPMOptions:
 
     tol: dual infeasibility and largest complementarity product at convergence (both
         scaled like Ipopt's).
-    feas_tol: primal infeasibility at convergence [same units as g].
+    feas_tol: largest constraint violation at convergence [same units as g].
+    slack_tol: largest mismatch between the constraints and their slacks at convergence.
     max_iter: iterations before giving up.
     tau_min: least fraction-to-the-boundary factor.
     mu_init: least initial slack (multipliers start at 1, so the first barrier parameter
         is the mean slack).
+    mu_warm: least initial slack and least complementarity product of a warm start
+        (multipliers given): small, since the start is meant to be near an optimum.
     max_backtracks: step halvings a line search may take before the solve fails.
     """
 
     tol: float = 1e-5
     feas_tol: float = 1e-8
+    slack_tol: float = 1e-6
     max_iter: int = 60
     tau_min: float = 0.99
     mu_init: float = 1e-1
+    mu_warm: float = 1e-4
     max_backtracks: int = 12
 
 
 @dataclass(frozen=True)
 class IPMResult:
-    """The last iterate (``x``, objective ``f``, constraints ``g``) and how it ended."""
+    """The last iterate (``x``, objective ``f``, constraints ``g``) and how it ended;
+    ``lam``: the multipliers of (g, x) in CasADi's sign convention (negative where a
+    lower bound holds), what :meth:`DenseIPM.solve` takes back as a warm start."""
 
     x: np.ndarray
     f: float
@@ -56,6 +63,7 @@ class IPMResult:
     iterations: int
     success: bool
     status: str
+    lam: np.ndarray | None = None
 
 
 def _finite(*arrays) -> bool:
@@ -76,13 +84,15 @@ class DenseIPM:
         self.evals = evals
         self.opt = options
 
-    def solve(self, x0, p, lbx, ubx, lbg, ubg) -> IPMResult:
-        """Solve from ``x0`` with parameters ``p`` and the bounds (numpy vectors)."""
+    def solve(self, x0, p, lbx, ubx, lbg, ubg, lam0=None) -> IPMResult:
+        """Solve from ``x0`` with parameters ``p`` and the bounds (numpy vectors);
+        ``lam0``: multipliers of (g, x) to start from (:attr:`IPMResult.lam`, for
+        example of a similar problem solved before), else a cold start."""
         # Diverging iterates overflow on their way to an honest failure: no warnings.
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-            return self._solve(x0, p, lbx, ubx, lbg, ubg)
+            return self._solve(x0, p, lbx, ubx, lbg, ubg, lam0)
 
-    def _solve(self, x0, p, lbx, ubx, lbg, ubg) -> IPMResult:
+    def _solve(self, x0, p, lbx, ubx, lbg, ubg, lam0) -> IPMResult:
         o, ev = self.opt, self.evals
         x = np.asarray(x0, dtype=float).copy()
         p = np.asarray(p, dtype=float)
@@ -109,13 +119,24 @@ class DenseIPM:
         def scatter(v):  # sum of v_i over the rows of each y component
             return np.bincount(idx, weights=v, minlength=ny)
 
-        z = np.ones(m)
+        warm = lam0 is not None and len(lam0) == ny
+        if warm:  # each inequality's share of its component's multiplier
+            z = np.maximum(-sign * np.asarray(lam0, dtype=float)[idx], 0.0)
+        else:
+            z = np.ones(m)
         wz = scatter(sign * z)  # A^T z = jy^T wz; the Lagrangian f - z.c has -wz[:ng]
+        if warm:  # z is only needed at the slacks; the Hessian waits for them
+            f, g = ev.fg(x, p)
+            c = cons(g, x)
+            s = np.maximum(c, o.mu_warm)
+            z = np.maximum(z, o.mu_warm / s)
+            wz = scatter(sign * z)
         f, g, gf, jg, h = ev.derivatives(x, p, -wz[:ng])
         if not _finite(f, g, gf, jg, h):
             return IPMResult(x, f, g, 0, False, "non-finite start")
         c = cons(g, x)
-        s = np.maximum(c, o.mu_init)
+        if not warm:
+            s = np.maximum(c, o.mu_init)
         delta = 0.0  # Hessian regularisation of the last iteration
         for it in range(o.max_iter + 1):
             jy = np.concatenate([jg, eye])
@@ -123,9 +144,12 @@ class DenseIPM:
             rp = c - s
             mu = float(s @ z) / m
             sd = max(100.0, float(np.sum(z)) / m) / 100.0
-            if (np.max(np.abs(rd)) <= o.tol * sd and np.max(np.abs(rp)) <= o.feas_tol
+            # Feasible (c >= -feas_tol) with slacks consistent to slack_tol: the slack
+            # mismatch itself needs no more, only the constraints do.
+            if (np.max(np.abs(rd)) <= o.tol * sd and -float(np.min(c)) <= o.feas_tol
+                    and np.max(np.abs(rp)) <= o.slack_tol
                     and float(np.max(s * z)) <= o.tol * sd):
-                return IPMResult(x, f, g, it, True, "converged")
+                return IPMResult(x, f, g, it, True, "converged", -wz)
             if it == o.max_iter:
                 break
             sig = z / s

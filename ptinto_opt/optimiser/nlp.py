@@ -86,6 +86,9 @@ class Solution:
     objective: float
     iterations: int
     solver: str = "ipopt"  # which solver found it: "ipopt" or "ipm"
+    lam: np.ndarray | None = None  # multipliers of (g, x), CasADi's signs
+    p: np.ndarray | None = None  # the parameters it was solved with
+
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.values[name]
@@ -138,27 +141,29 @@ class Problem:
         sl = self.g_groups[name]
         self.lbg[sl], self.ubg[sl] = np.ravel(lb), np.ravel(ub)
 
-    def solve(self, feas_tol: float = 1e-6, fallback: bool = True, fast: bool = True
-              ) -> Solution:
+    def solve(self, feas_tol: float = 1e-6, fallback: bool = True, fast: bool = True,
+              lam0: np.ndarray | None = None) -> Solution:
         """Solve from ``x0``; raise NoSolutionFound unless the result is feasible.
 
         With the fast first try, ``fallback=False`` raises when it fails instead of
         handing the problem to Ipopt (for callers that have other options to try first);
-        ``fast=False`` skips it (Ipopt alone).
+        ``fast=False`` skips it (Ipopt alone). ``lam0``: multipliers of (g, x) to
+        warm-start the fast try from (:attr:`Solution.lam` of a similar solve).
         """
         x0 = np.clip(self.x0, self.lbx, self.ubx)
         if np.any(self.lbx > self.ubx) or np.any(self.lbg > self.ubg):
             raise NoSolutionFound("empty bounds (a landing box smaller than the footprint)")
         if self.ipm is not None and fast:
             try:
-                r = self.ipm.solve(x0, self.p, self.lbx, self.ubx, self.lbg, self.ubg)
+                r = self.ipm.solve(x0, self.p, self.lbx, self.ubx, self.lbg, self.ubg,
+                                   lam0)
                 ok = (r.success and self._violation(r.g) <= feas_tol
                       and bool(np.all(np.isfinite(r.x))))
                 status = r.status
             except Exception as exc:  # noqa: BLE001 - a failed fast try, whatever broke
                 ok, status = False, f"{type(exc).__name__}: {exc}"
             if ok:
-                return self._solution(r.x, r.f, r.iterations, "ipm")
+                return self._solution(r.x, r.f, r.iterations, "ipm", r.lam)
             if not fallback:
                 raise NoSolutionFound(f"interior point: {status}")
             self.fallbacks += 1
@@ -173,11 +178,14 @@ class Problem:
         if not np.all(np.isfinite(x)) or viol > feas_tol:
             raise NoSolutionFound(f"{stats.get('return_status', 'failed')} "
                                   f"(constraint violation {viol:.2e})")
-        return self._solution(x, float(res["f"]), int(stats.get("iter_count", -1)), "ipopt")
+        lam = np.concatenate([np.array(res["lam_g"]).ravel(), np.array(res["lam_x"]).ravel()])
+        return self._solution(x, float(res["f"]), int(stats.get("iter_count", -1)), "ipopt",
+                              lam)
 
     def _violation(self, g: np.ndarray) -> float:
         return max(0.0, float(np.max(np.concatenate([self.lbg - g, g - self.ubg, [0.0]]))))
 
-    def _solution(self, x: np.ndarray, f: float, iterations: int, solver: str) -> Solution:
+    def _solution(self, x: np.ndarray, f: float, iterations: int, solver: str,
+                  lam: np.ndarray | None) -> Solution:
         values = {n: x[sl] for n, sl in self.x_groups.items()}
-        return Solution(values, x, f, iterations, solver)
+        return Solution(values, x, f, iterations, solver, lam, self.p.copy())

@@ -53,6 +53,9 @@ class PlannerParams:
         max_candidates: landing candidate sets tried per pace.
         retry_advance: a pace planned by the fast solver that advances less than this
             [m], or that fails, is planned again with Ipopt alone (the better is kept).
+        warm_across_tol: a pace on flat ground whose feet lie around its body as they
+            did at the start of this tripod's previous pace, to within this [m], starts its
+            solve from that pace's solution and multipliers, moved with the body.
         predict_landing: on flat ground, take the landing blocks from the previous pace
             of the same tripod instead of a first free-landing solve.
         ipopt_max_iter: iteration cap of one Ipopt solve.
@@ -90,6 +93,7 @@ class PlannerParams:
     retries: int = 3
     max_candidates: int = 12
     retry_advance: float = 0.01
+    warm_across_tol: float = 0.05
     predict_landing: bool = True
     ipopt_max_iter: int = 100
     solver: str = "ipm"

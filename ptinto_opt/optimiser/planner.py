@@ -105,6 +105,7 @@ class PacePlanner:
         self._tops: dict[tuple[int, int], tuple[float, ...]] = {}  # flat_top per block
         self.solves = 0
         self.ipopt_solves = 0  # solves Ipopt did (taken over, or a pace re-planned by it)
+        self.warm_across = 0  # solves started from the previous pace's solution
 
     # -- candidates ------------------------------------------------------------------
     def landing(self, foot: np.ndarray, block: tuple[int, int]) -> Landing:
@@ -213,19 +214,48 @@ class PacePlanner:
                 if name.startswith("look_"):
                     prob.bound_constraint(name, -np.inf, np.inf)
         # Warm start from this pace's earlier solve (its free-landing solve, or the try
-        # before a retry); across paces a fresh interior guess converges faster than the
-        # previous pace's solution, whose active bounds an interior-point method dislikes.
+        # before a retry). Across paces, only on flat ground and with the multipliers: the
+        # previous pace of this tripod, moved with the body, is then nearly this one's
+        # optimum; a primal start alone (what Ipopt takes) converges slower than a fresh
+        # interior guess, whose bounds are all inactive.
+        lam0 = None
         if self.pace_warm is not None:
             prob.x0 = self.pace_warm.x.copy()
+        elif (across := self._across(pp, start)) is not None:
+            prob.x0, lam0 = across
+            self.warm_across += 1
         else:
             self._initial_guess(prob, start, landings, pp.swing)
         prob.set_initial("progress/landing_xy",
                          np.clip(prob.x0[prob.x_slice("progress/landing_xy")], lo, hi))
         self.solves += 1
         self.ipopt_solves += self.ipopt_only or prob.ipm is None
-        sol = prob.solve(fallback=self.ipopt_only, fast=not self.ipopt_only)
+        try:
+            sol = prob.solve(fallback=self.ipopt_only, fast=not self.ipopt_only, lam0=lam0)
+        except NoSolutionFound:
+            if lam0 is None:
+                raise
+            self._initial_guess(prob, start, landings, pp.swing)  # cold, once more
+            self.solves += 1
+            sol = prob.solve(fallback=self.ipopt_only, fast=not self.ipopt_only)
         self.pace_warm = sol
         return sol
+
+    def _across(self, pp: PaceProblem, start: Knot) -> tuple[np.ndarray, np.ndarray] | None:
+        """The last solution of this tripod's problem, moved by the body's displacement
+        since it (primal and multipliers), where the ground is flat: a periodic gait
+        repeats it. None where it does not apply."""
+        prev, prob = self.warm.get(pp.swing), pp.problem
+        if (self.rough or self.ipopt_only or prev is None or prev.lam is None
+                or prev.p is None or len(prev.lam) != len(prob.lbg) + len(prob.x0)):
+            return None
+        shift = start.body - prev.p[prob.p_groups["start/body"]]
+        feet = prev.p[prob.p_groups["start/feet"]].reshape(6, 3)
+        # Only for a pace that starts as that one did (the feet placed alike around the
+        # body): from another posture the moved optimum is a worse start than a cold one.
+        if np.max(np.abs(start.feet - feet - shift)) > self.params.warm_across_tol:
+            return None
+        return prev.x + pp.translation @ shift, prev.lam
 
     def _initial_guess(self, prob, start: Knot, landings, swing) -> None:
         b, d = start.body, self.params.guess_advance
@@ -260,8 +290,13 @@ class PacePlanner:
         failures: list[str] = []
         self.rough = self.rough_ahead(start.body)
         self.pace_warm = None
-        if self.params.predict_landing and swing in self.warm and not self.rough:
-            free_xy = self.predicted_landing(swing, start)  # one solve instead of two
+        guess_xy = np.array([[start.feet[j, 0] + 2 * self.params.guess_advance,
+                              start.feet[j, 1]] for j in swing]).ravel()
+        if self.params.predict_landing and not self.rough:
+            # One solve instead of two: on flat ground any point ahead lies on the same
+            # block top, and the gait repeats the previous pace of this tripod.
+            free_xy = (self.predicted_landing(swing, start) if swing in self.warm
+                       else guess_xy)
         else:
             try:
                 free = self.solve(self.coarse[swing], start,
@@ -271,9 +306,7 @@ class PacePlanner:
                 self.warm[swing] = free
             except NoSolutionFound as exc:
                 failures.append(f"free landing: {exc}")
-                free_xy = np.array([[start.feet[j, 0] + 2 * self.params.guess_advance,
-                                     start.feet[j, 1]]
-                                    for j in swing]).ravel()
+                free_xy = guess_xy
         tried: list[list[Landing]] = []
         for landings, lookahead in chain(
                 ((c, True) for c in self.candidates(start.feet, swing, free_xy)),
@@ -483,6 +516,7 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
     return RunResult("optimised", terrain.name, status, reason, paces, traj,
                      time.perf_counter() - t0, tuple(pace_times),
                      {"solves": planner.solves, "ipopt_solves": planner.ipopt_solves,
+                      "warm_across": planner.warm_across,
                       "build_time_s": round(build_time, 3),
                       "median_pace_time_s": float(np.median(pace_times)) if pace_times
                       else 0.0})

@@ -40,49 +40,77 @@ class Knot:
         return rot_rp(self.roll, self.pitch)
 
 
-def _rows(pace: int, section: str, bodies: np.ndarray, rots: np.ndarray,
+@dataclass(frozen=True)
+class Segment:
+    """The rows of one section before their angles are computed (one inverse-geometry
+    pass per pace then serves all its sections)."""
+
+    section: str
+    bodies: np.ndarray  # (n, 3) [m]
+    rots: np.ndarray  # (n, 3, 3)
+    feet: np.ndarray  # (n, 6, 3) world [m]
+    supp: np.ndarray  # (n, 6) bool
+
+
+def rots_rp(roll: np.ndarray, pitch: np.ndarray) -> np.ndarray:
+    """:func:`rot_rp` of many (roll, pitch) pairs [rad], (n, 3, 3)."""
+    cr, sr, cp, sp = np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch)
+    zero = np.zeros_like(cr)
+    return np.stack([np.stack([cp, sp * sr, sp * cr], -1),
+                     np.stack([zero, cr, -sr], -1),
+                     np.stack([-sp, cp * sr, cp * cr], -1)], -2)
+
+
+def pace_rows(pace: int, segments: list[Segment | None]) -> Trajectory:
+    """The rows of a pace's sections in order (``None``: a section without motion)."""
+    segs = [sg for sg in segments if sg is not None]
+    if not segs:
+        return _rows(pace, np.zeros(0, dtype=object), np.zeros((0, 3)), np.zeros((0, 3, 3)),
+                     np.zeros((0, 6, 3)), np.zeros((0, 6), dtype=bool))
+    section = np.concatenate([np.full(len(sg.bodies), sg.section, dtype=object)
+                              for sg in segs])
+    return _rows(pace, section, *(np.concatenate([getattr(sg, k) for sg in segs])
+                                  for k in ("bodies", "rots", "feet", "supp")))
+
+
+def _rows(pace: int, section: np.ndarray, bodies: np.ndarray, rots: np.ndarray,
           feet: np.ndarray, supp: np.ndarray) -> Trajectory:
     local = np.einsum("nji,nkj->nki", rots, feet - bodies[:, None, :])
-    n = len(bodies)
-    return Trajectory(np.full(n, pace), np.full(n, section, dtype=object), bodies, rots,
+    return Trajectory(np.full(len(bodies), pace), section, bodies, rots,
                       angles_from_feet_local(local), feet, supp)
 
 
-def _no_rows() -> Trajectory:
-    return _rows(0, "", np.zeros((0, 3)), np.zeros((0, 3, 3)), np.zeros((0, 6, 3)),
-                 np.zeros((0, 6), dtype=bool))
-
-
-def linear_segment(pace: int, section: str, a: Knot, b: Knot, supp: np.ndarray,
-                   supp_end: np.ndarray | None = None) -> Trajectory:
-    """Rows from ``a`` (excluded) to ``b`` (included) along straight lines."""
+def linear_segment(section: str, a: Knot, b: Knot, supp: np.ndarray,
+                   supp_end: np.ndarray | None = None) -> Segment | None:
+    """Rows from ``a`` (excluded) to ``b`` (included) along straight lines; None when
+    nothing moves."""
     rot = a.rot
     fa = (a.feet - a.body) @ rot
     fb = (b.feet - b.body) @ rot
-    move = max(np.linalg.norm(b.body - a.body), np.linalg.norm(fb - fa, axis=1).max())
+    move = max(float(np.sqrt(np.sum((b.body - a.body) ** 2))),
+               float(np.sqrt(np.max(np.sum((fb - fa) ** 2, axis=1)))))
     if move < 1e-9:
-        return _no_rows()
+        return None
     n = math.ceil(move / (SAFETY * STEP))
     t = np.arange(1, n + 1) / n
     bodies = a.body + t[:, None] * (b.body - a.body)
     feet = a.feet + t[:, None, None] * (b.feet - a.feet)
     feet[-1] = b.feet  # exact landing
-    s = np.tile(supp, (n, 1))
+    s = np.broadcast_to(supp, (n, 6)).copy()
     if supp_end is not None:
         s[-1] = supp_end
-    return _rows(pace, section, bodies, np.tile(rot, (n, 1, 1)), feet, s)
+    return Segment(section, bodies, np.broadcast_to(rot, (n, 3, 3)), feet, s)
 
 
-def turn_segment(pace: int, a: Knot, b: Knot) -> Trajectory:
-    """Rows of the angles section: roll and pitch linear, body centre and feet fixed."""
+def turn_segment(a: Knot, b: Knot) -> Segment | None:
+    """Rows of the angles section: roll and pitch linear, body centre and feet fixed;
+    None when the body does not turn."""
     theta = float(rotation_angle(a.rot.T @ b.rot))
     span = max(theta, math.hypot(b.roll - a.roll, b.pitch - a.pitch))
     if span < 1e-9:
-        return _no_rows()
+        return None
     n = math.ceil(span * 1.05 / (SAFETY * DEG_STEP))
     t = np.arange(1, n + 1) / n
-    rots = np.array([rot_rp(a.roll + s * (b.roll - a.roll), a.pitch + s * (b.pitch - a.pitch))
-                     for s in t])
-    bodies = np.tile(a.body, (n, 1))
-    feet = np.tile(a.feet, (n, 1, 1))
-    return _rows(pace, "angles", bodies, rots, feet, np.ones((n, 6), dtype=bool))
+    rots = rots_rp(a.roll + t * (b.roll - a.roll), a.pitch + t * (b.pitch - a.pitch))
+    return Segment("angles", np.broadcast_to(a.body, (n, 3)), rots,
+                   np.broadcast_to(a.feet, (n, 6, 3)), np.ones((n, 6), dtype=bool))

@@ -17,6 +17,7 @@ else (another candidate, or Ipopt). Evaluations come from
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -67,8 +68,8 @@ class IPMResult:
 
 
 def _finite(*arrays) -> bool:
-    # One sum per array: NaN or inf anywhere makes the total non-finite.
-    return bool(np.isfinite(sum(float(np.sum(a)) for a in arrays)))
+    # NaN or inf anywhere makes the total non-finite.
+    return math.isfinite(sum(float(np.sum(a)) for a in arrays))
 
 
 def _max_step(v: np.ndarray, dv: np.ndarray, tau: float) -> float:
@@ -102,8 +103,9 @@ class DenseIPM:
             return IPMResult(x, np.nan, np.full(ng, np.nan), 0, False,
                              "equality or empty bounds (not handled)")
         # Every finite bound of y = (g(x), x) is one inequality c_i = sign_i y[idx_i] +
-        # off_i >= 0 (sign +1, off -lo for a lower bound; -1, +hi for an upper one). Its
-        # Jacobian A = sign * dy/dx[idx] is never formed: products go through idx.
+        # off_i >= 0 (sign +1, off -lo for a lower bound; -1, +hi for an upper one), with
+        # Jacobian A = sign * dy/dx[idx]. Few numpy calls per iteration: at this size
+        # their overhead, not their arithmetic, is what an iteration costs.
         low, up = np.flatnonzero(np.isfinite(lo)), np.flatnonzero(np.isfinite(hi))
         idx = np.concatenate([low, up])
         sign = np.concatenate([np.ones(len(low)), -np.ones(len(up))])
@@ -111,87 +113,89 @@ class DenseIPM:
         m, ny = len(idx), ng + nx
         if m == 0:
             return IPMResult(x, np.nan, np.full(ng, np.nan), 0, False, "no inequalities")
-        eye = np.eye(nx)
+        jy = np.zeros((ny, nx))  # dy/dx: the Jacobian of g above the identity
+        jy[ng:] = np.eye(nx)
+        yt = np.empty(ny)
 
         def cons(g, xv):
-            return sign * np.concatenate([g, xv])[idx] + off
+            yt[:ng], yt[ng:] = g, xv
+            return sign * yt[idx] + off
 
-        def scatter(v):  # sum of v_i over the rows of each y component
-            return np.bincount(idx, weights=v, minlength=ny)
+        def net(z):  # the multiplier of each y component, CasADi's signs
+            return -np.bincount(idx, weights=sign * z, minlength=ny)
 
-        warm = lam0 is not None and len(lam0) == ny
-        if warm:  # each inequality's share of its component's multiplier
+        if lam0 is not None and len(lam0) == ny:  # warm: each inequality's share
             z = np.maximum(-sign * np.asarray(lam0, dtype=float)[idx], 0.0)
-        else:
-            z = np.ones(m)
-        wz = scatter(sign * z)  # A^T z = jy^T wz; the Lagrangian f - z.c has -wz[:ng]
-        if warm:  # z is only needed at the slacks; the Hessian waits for them
             f, g = ev.fg(x, p)
-            c = cons(g, x)
-            s = np.maximum(c, o.mu_warm)
+            s = np.maximum(cons(g, x), o.mu_warm)
             z = np.maximum(z, o.mu_warm / s)
-            wz = scatter(sign * z)
-        f, g, gf, jg, h = ev.derivatives(x, p, -wz[:ng])
+        else:
+            z, s = np.ones(m), None
+        f, g, gf, jg, h = ev.derivatives(x, p, net(z)[:ng])
         if not _finite(f, g, gf, jg, h):
             return IPMResult(x, f, g, 0, False, "non-finite start")
         c = cons(g, x)
-        if not warm:
+        if s is None:
             s = np.maximum(c, o.mu_init)
         delta = 0.0  # Hessian regularisation of the last iteration
         for it in range(o.max_iter + 1):
-            jy = np.concatenate([jg, eye])
-            rd = gf - jy.T @ wz
+            jy[:ng] = jg
+            a = jy[idx]
+            a *= sign[:, None]
+            rd = gf - a.T @ z
             rp = c - s
-            mu = float(s @ z) / m
-            sd = max(100.0, float(np.sum(z)) / m) / 100.0
+            sz = s * z
+            mu = float(sz.sum()) / m
+            sd = max(1.0, float(z.sum()) / (100.0 * m))
             # Feasible (c >= -feas_tol) with slacks consistent to slack_tol: the slack
             # mismatch itself needs no more, only the constraints do.
-            if (np.max(np.abs(rd)) <= o.tol * sd and -float(np.min(c)) <= o.feas_tol
-                    and np.max(np.abs(rp)) <= o.slack_tol
-                    and float(np.max(s * z)) <= o.tol * sd):
-                return IPMResult(x, f, g, it, True, "converged", -wz)
+            if (float(np.abs(rd).max()) <= o.tol * sd and -float(c.min()) <= o.feas_tol
+                    and float(np.abs(rp).max()) <= o.slack_tol
+                    and float(sz.max()) <= o.tol * sd):
+                return IPMResult(x, f, g, it, True, "converged", net(z))
             if it == o.max_iter:
                 break
             sig = z / s
-            # A^T diag(sig) A = jy^T diag(w) jy (sign^2 = 1).
-            kkt = h + jy.T @ (scatter(sig)[:, None] * jy)
+            kkt = a.T @ (sig[:, None] * a)
+            kkt += h
             inv, delta = self._factor(kkt, delta)
             if inv is None:
                 return IPMResult(x, f, g, it, False, "singular Newton system")
+            sig_rp = sig * rp
 
-            def direction(rc, inv=inv, jy=jy, rd=rd, rp=rp, sig=sig, s=s, z=z):
-                rhs = -rd - jy.T @ scatter(sign * (sig * rp + rc / s))
-                dx = inv.T @ (inv @ rhs)
-                dz = -sig * (rp + sign * (jy @ dx)[idx]) - rc / s
+            def direction(rc, inv=inv, a=a, rd=rd, sig=sig, sig_rp=sig_rp, s=s, z=z):
+                rcs = rc / s
+                dx = inv.T @ (inv @ (-rd - a.T @ (sig_rp + rcs)))
+                dz = -sig_rp - sig * (a @ dx) - rcs
                 ds = -(rc + s * dz) / z
                 return dx, ds, dz
 
             # Mehrotra: an affine step tells how far the barrier parameter can drop.
-            dx, ds, dz = direction(s * z)
+            dx, ds, dz = direction(sz)
             ap, ad = _max_step(s, ds, 1.0), _max_step(z, dz, 1.0)
             mu_aff = float((s + ap * ds) @ (z + ad * dz)) / m
             sigma = min(1.0, (mu_aff / mu) ** 3)
             # Not below a tenth of the tolerance: a barrier parameter far below it only
             # degrades the conditioning of the Newton system.
             mu_t = max(sigma * mu, min(mu, o.tol / 10))
-            dx, ds, dz = direction(s * z - mu_t + ds * dz)
+            dx, ds, dz = direction(sz - mu_t + ds * dz)
             tau = max(o.tau_min, 1.0 - mu)
             ap, ad = _max_step(s, ds, tau), _max_step(z, dz, tau)
             # Filter conditions (Waechter & Biegler) against the current point only: a
             # trial point must reduce the infeasibility theta or the barrier objective
             # phi; close to feasibility a descent direction must give Armijo decrease.
-            theta0 = float(np.sum(np.abs(rp)))
-            phi0 = f - mu_t * float(np.sum(np.log(s)))
-            dphi = float(gf @ dx - mu_t * np.sum(ds / s))
+            theta0 = float(np.abs(rp).sum())
+            phi0 = f - mu_t * float(np.log(s).sum())
+            dphi = float(gf @ dx) - mu_t * float((ds / s).sum())
             theta_max = 1e4 * max(1.0, theta0)
             f_type = dphi < 0 and theta0 <= 1e-4 * max(1.0, theta_max / 1e4)
             for _ in range(o.max_backtracks):
                 xt = x + ap * dx
                 st = s + ap * ds
                 ft, gt = ev.fg(xt, p)
-                if np.isfinite(ft) and np.all(np.isfinite(gt)):
-                    thetat = float(np.sum(np.abs(cons(gt, xt) - st)))
-                    phit = ft - mu_t * float(np.sum(np.log(st)))
+                if math.isfinite(ft + float(gt.sum())):
+                    thetat = float(np.abs(cons(gt, xt) - st).sum())
+                    phit = ft - mu_t * float(np.log(st).sum())
                     if thetat <= theta_max:
                         if f_type:
                             if phit <= phi0 + 1e-4 * ap * dphi:
@@ -206,9 +210,8 @@ class DenseIPM:
             x, s = xt, st
             z = z + ad * dz
             # Keep the multipliers within a band of the barrier's (Ipopt's kappa_sigma).
-            z = np.clip(z, mu_t / (1e10 * s), 1e10 * mu_t / s)
-            wz = scatter(sign * z)
-            f, g, gf, jg, h = ev.derivatives(x, p, -wz[:ng])
+            np.clip(z, mu_t / (1e10 * s), 1e10 * mu_t / s, out=z)
+            f, g, gf, jg, h = ev.derivatives(x, p, net(z)[:ng])
             if not _finite(f, g, gf, jg, h):
                 return IPMResult(x, f, g, it, False, "non-finite derivatives")
             c = cons(g, x)

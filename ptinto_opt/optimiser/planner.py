@@ -29,7 +29,7 @@ from ..geometry import PTINTO, STEP, TRIPODS, rest_angles
 from ..ground import Terrain, block_index, check_start, flat_top, rest_feet_world
 from ..run import RunResult
 from ..trajectory import State, Trajectory
-from .densify import Knot, linear_segment, turn_segment
+from .densify import Knot, linear_segment, pace_rows, turn_segment
 from .formulation import PaceProblem, build_pace_problems
 from .nlp import Solution
 from .params import PlannerParams
@@ -379,12 +379,11 @@ class PacePlanner:
         s_swing = np.ones(6, dtype=bool)
         s_swing[list(swing)] = False
         all_down = np.ones(6, dtype=bool)
-        rows = Trajectory.concatenate([linear_segment(pace, "raise", start, k1, s_swing),
-                                       linear_segment(pace, "progress", k1, k2, s_swing),
-                                       linear_segment(pace, "lower", k2, k3, s_swing,
-                                                      all_down),
-                                       turn_segment(pace, k3, k4),
-                                       linear_segment(pace, "height", k4, k5, all_down)])
+        rows = pace_rows(pace, [linear_segment("raise", start, k1, s_swing),
+                                linear_segment("progress", k1, k2, s_swing),
+                                linear_segment("lower", k2, k3, s_swing, all_down),
+                                turn_segment(k3, k4),
+                                linear_segment("height", k4, k5, all_down)])
         return rows, k5
 
 

@@ -21,6 +21,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg.lapack import dpotrf, dpotrs
 
 from .evals import DenseEvals
 
@@ -67,9 +68,9 @@ class IPMResult:
     lam: np.ndarray | None = None
 
 
-def _finite(*arrays) -> bool:
+def _finite(f: float, *arrays: np.ndarray) -> bool:
     # NaN or inf anywhere makes the total non-finite.
-    return math.isfinite(sum(float(np.sum(a)) for a in arrays))
+    return math.isfinite(f + sum(float(a.sum()) for a in arrays))
 
 
 def _max_step(v: np.ndarray, dv: np.ndarray, tau: float) -> float:
@@ -158,14 +159,14 @@ class DenseIPM:
             sig = z / s
             kkt = a.T @ (sig[:, None] * a)
             kkt += h
-            inv, delta = self._factor(kkt, delta)
-            if inv is None:
+            chol, delta = self._factor(kkt, delta)
+            if chol is None:
                 return IPMResult(x, f, g, it, False, "singular Newton system")
             sig_rp = sig * rp
 
-            def direction(rc, inv=inv, a=a, rd=rd, sig=sig, sig_rp=sig_rp, s=s, z=z):
+            def direction(rc, chol=chol, a=a, rd=rd, sig=sig, sig_rp=sig_rp, s=s, z=z):
                 rcs = rc / s
-                dx = inv.T @ (inv @ (-rd - a.T @ (sig_rp + rcs)))
+                dx = dpotrs(chol, -rd - a.T @ (sig_rp + rcs), lower=1)[0]
                 dz = -sig_rp - sig * (a @ dx) - rcs
                 ds = -(rc + s * dz) / z
                 return dx, ds, dz
@@ -219,19 +220,19 @@ class DenseIPM:
 
     @staticmethod
     def _factor(kkt: np.ndarray, last: float) -> tuple[np.ndarray | None, float]:
-        """Inverse L^-1 of the Cholesky factor of kkt + delta I (so that solves are two
-        products), with the least delta found (Ipopt's rule: none first, then from a
-        third of the last one, growing eightfold)."""
-        try:
-            return np.linalg.inv(np.linalg.cholesky(kkt)), 0.0
-        except np.linalg.LinAlgError:
-            pass
+        """Cholesky factor (lower, LAPACK layout) of kkt + delta I, with the least delta
+        found (Ipopt's rule: none first, then from a third of the last one, growing
+        eightfold). LAPACK directly: numpy's wrappers cost more than the factorisation
+        itself at this size, and numpy has no triangular solve."""
+        chol, info = dpotrf(kkt, lower=1, clean=0)
+        if info == 0:
+            return chol, 0.0
         scale = max(1.0, float(np.max(np.abs(np.diag(kkt)))))
         delta = max(1e-8 * scale, last / 3.0) if last > 0 else 1e-4 * scale
-        n = kkt.shape[0]
+        eye = np.eye(kkt.shape[0])
         for _ in range(30):
-            try:
-                return np.linalg.inv(np.linalg.cholesky(kkt + delta * np.eye(n))), delta
-            except np.linalg.LinAlgError:
-                delta *= 8.0
+            chol, info = dpotrf(kkt + delta * eye, lower=1, clean=0)
+            if info == 0:
+                return chol, delta
+            delta *= 8.0
         return None, delta

@@ -30,7 +30,7 @@ import casadi as ca
 import numpy as np
 
 # Bumped whenever the derived functions below change, so old libraries are not loaded.
-_DERIVATION = "dense-evals-2"
+_DERIVATION = "dense-evals-3"
 _POOL = ThreadPoolExecutor(max_workers=max(1, os.cpu_count() or 1))  # compiler runs
 _PENDING: dict[Path, Future] = {}  # compilations in flight, per library
 
@@ -71,12 +71,18 @@ class _Call:
 
 class DenseEvals:
     """``derivatives(x, p, lam) -> (f, g, grad f, dg/dx, d2(f + lam.g)/dx2)`` and
-    ``fg(x, p) -> (f, g)`` as numpy arrays (dense)."""
+    ``fg(x, p) -> (f, g)`` as numpy arrays (dense).
+
+    ``linear``: indices of constraints whose second derivatives the Hessian leaves out
+    (their multipliers still weigh everything else): for the planner, the stability
+    margins, whose curvature is most of the Hessian's cost and changes no iterate count
+    measurably.
+    """
 
     def __init__(self, name: str, x: ca.SX, p: ca.SX, f: ca.SX, g: ca.SX,
-                 compile: bool | None = None):
+                 compile: bool | None = None, linear: tuple[int, ...] = ()):
         fg = ca.Function(f"{name}_fg", [x, p], [f, g], {"cse": True})
-        self._symbols = (name, x, p, f, g, fg)
+        self._symbols = (name, x, p, f, g, fg, tuple(linear))
         self.compiled = False
         self._names = [f"{name}_{k}" for k in ("all", "fg")]
         self._lib: Path | None = None
@@ -93,14 +99,15 @@ class DenseEvals:
         # The values function determines the derived ones: its serialisation (with what
         # else shapes the library) keys the cache, so a cached library loads without
         # differentiating anything.
-        key = "|".join([fg.serialize(), _DERIVATION, ca.__version__, sys.platform,
+        key = "|".join([fg.serialize(), ",".join(map(str, linear)), _DERIVATION,
+                        ca.__version__, sys.platform,
                         platform.machine(), cc])
         self._lib = cache_dir() / f"{name}-{hashlib.sha256(key.encode()).hexdigest()[:20]}.so"
         if self._lib.exists():
             return
         self._pending = _PENDING.get(self._lib)
         if self._pending is None:
-            self._funcs = _derived(name, x, p, f, g, fg)
+            self._funcs = _derived(*self._symbols)
             try:  # C generated here: CasADi's symbolics are not safe across threads
                 source = _generate(self._funcs, self._lib)
             except Exception as exc:  # any failure here: interpreted evaluations instead
@@ -148,14 +155,17 @@ class DenseEvals:
         return float(f[0, 0]), g.ravel()
 
 
-def _derived(name: str, x, p, f, g, fg: ca.Function) -> list[ca.Function]:
+def _derived(name: str, x, p, f, g, fg: ca.Function, linear: tuple[int, ...] = ()
+             ) -> list[ca.Function]:
     lam = ca.SX.sym("lam", g.numel())
+    curved = [i for i in range(g.numel()) if i not in set(linear)]
+    lagrangian = f + ca.dot(lam[curved], g[curved]) if curved else f
     # One function for everything an iteration needs: the Hessian's passes share the
     # values' and the Jacobian's subexpressions.
     return [
         ca.Function(f"{name}_all", [x, p, lam],
                     [f, g, ca.densify(ca.gradient(f, x)), ca.densify(ca.jacobian(g, x)),
-                     ca.densify(ca.hessian(f + ca.dot(lam, g), x)[0])], {"cse": True}),
+                     ca.densify(ca.hessian(lagrangian, x)[0])], {"cse": True}),
         fg,
     ]
 

@@ -47,6 +47,7 @@ class NLPBuilder:
     p: _Stack = field(default_factory=_Stack)
     g: _Stack = field(default_factory=_Stack)
     objective: ca.SX = field(default_factory=lambda: ca.SX(0))
+    linear: list[str] = field(default_factory=list)  # groups kept out of the fast Hessian
 
     def variable(self, name: str, n: int) -> ca.SX:
         return self.x.push(name, ca.SX.sym(name, n))
@@ -54,9 +55,14 @@ class NLPBuilder:
     def parameter(self, name: str, n: int) -> ca.SX:
         return self.p.push(name, ca.SX.sym(name, n))
 
-    def constrain(self, name: str, expr: ca.SX) -> None:
-        """Add a constraint group ``lb <= expr <= ub``; the bounds are set per solve."""
+    def constrain(self, name: str, expr: ca.SX, in_hessian: bool = True) -> None:
+        """Add a constraint group ``lb <= expr <= ub``; the bounds are set per solve.
+
+        ``in_hessian=False``: the fast solver's Hessian of the Lagrangian leaves out this
+        group's second derivatives (Ipopt's keeps them)."""
         self.g.push(name, ca.vec(expr))
+        if not in_hessian:
+            self.linear.append(name)
 
     def minimize(self, expr: ca.SX) -> None:
         self.objective = self.objective + expr
@@ -74,7 +80,9 @@ class NLPBuilder:
                 "ipopt.mu_init": 1e-2, "error_on_fail": False}
         ipm = None
         if fast_name is not None:
-            ipm = DenseIPM(DenseEvals(fast_name, x, p, self.objective, g))
+            linear = tuple(i for n in self.linear for i in range(self.g.slices[n].start,
+                                                                  self.g.slices[n].stop))
+            ipm = DenseIPM(DenseEvals(fast_name, x, p, self.objective, g, linear=linear))
         return Problem(nlp, opts, dict(self.x.slices), dict(self.p.slices),
                        dict(self.g.slices), ipm)
 

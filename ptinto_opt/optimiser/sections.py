@@ -77,7 +77,10 @@ class StageContext:
         self.last_angles = ang
         self.nlp.constrain(f"{name}/angles", ang)
         self.angle_groups.append(f"{name}/angles")
-        self.nlp.constrain(f"{name}/stability", margins)
+        # Their curvature (the CoM's second derivatives through every leg's inverse
+        # geometry) is ~85% of the Hessian's code and is left out of the fast solver's:
+        # measured on flat, paper and random terrains, the same iteration counts.
+        self.nlp.constrain(f"{name}/stability", margins, in_hessian=False)
         self.stability_groups.append(f"{name}/stability")
         return ang
 

@@ -49,7 +49,7 @@ class IPMOptions:
     max_iter: int = 60
     tau_min: float = 0.99
     mu_init: float = 1e-1
-    mu_warm: float = 1e-4
+    mu_warm: float = 1e-3
     max_backtracks: int = 12
 
 

@@ -93,7 +93,7 @@ class PlannerParams:
     retries: int = 3
     max_candidates: int = 12
     retry_advance: float = 0.01
-    warm_across_tol: float = 0.05
+    warm_across_tol: float = 0.15
     predict_landing: bool = True
     ipopt_max_iter: int = 100
     solver: str = "ipm"

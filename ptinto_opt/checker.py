@@ -8,6 +8,7 @@ CSV's ``step``).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -70,37 +71,63 @@ class CheckReport:
         return [str(v) for v in self.violations]
 
 
+Point = Sequence[float]  # (x, y) [m]
+
+
+def _hull_points(points: list[Point]) -> list[Point]:
+    """Convex hull (counter-clockwise, Andrew's monotone chain) of 2-D points.
+
+    In plain Python floats: a support polygon has at most six corners, too few for numpy
+    to pay off, and the arithmetic is the same IEEE double arithmetic either way.
+    """
+    pts = sorted(points)
+    if len(pts) <= 2:
+        return pts
+    return _half_hull(pts)[:-1] + _half_hull(pts[::-1])[:-1]
+
+
+def _half_hull(pts: list[Point]) -> list[Point]:
+    """One chain of Andrew's algorithm over sorted points: a corner is dropped while the
+    turn o-a-p is not counter-clockwise (cross product <= 0; NaN keeps it)."""
+    chain: list[Point] = []
+    for p in pts:
+        while len(chain) >= 2:
+            o, a = chain[-2], chain[-1]
+            cross = (a[0] - o[0]) * (p[1] - o[1]) - (a[1] - o[1]) * (p[0] - o[0])
+            if not cross <= 0:
+                break
+            chain.pop()
+        chain.append(p)
+    return chain
+
+
 def _hull(points: np.ndarray) -> np.ndarray:
     """Convex hull (counter-clockwise, Andrew's monotone chain) of 2-D points."""
-    pts = sorted(map(tuple, points))
-    if len(pts) <= 2:
-        return np.array(pts)
+    return np.array(_hull_points([tuple(p) for p in np.asarray(points).tolist()]))
 
-    def cross(o, a, b):
-        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
 
-    lower: list = []
-    for p in pts:
-        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
-            lower.pop()
-        lower.append(p)
-    upper: list = []
-    for p in reversed(pts):
-        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
-            upper.pop()
-        upper.append(p)
-    return np.array(lower[:-1] + upper[:-1])
+def _edge_normals(hull: list[Point]) -> list[Point]:
+    """Inward (not normalised) normal of each edge of a counter-clockwise polygon: the
+    edge from corner i to corner i + 1 (the last back to the first) turned by +90 deg."""
+    return [(-(b[1] - a[1]), b[0] - a[0])
+            for a, b in zip(hull, hull[1:] + hull[:1], strict=True)]
+
+
+def _unit_2d(x: np.ndarray, y: np.ndarray) -> None:
+    """Scale the 2-D vectors (x, y) to unit length in place (x, y any equal shapes)."""
+    length = np.sqrt(x * x + y * y)  # what np.linalg.norm gives for two components
+    x /= length
+    y /= length
 
 
 def _hull_edges(feet_xy: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
     """Start points and inward unit normals of the hull's edges, or None if degenerate."""
-    hull = _hull(feet_xy)
+    hull = _hull_points([tuple(p) for p in np.asarray(feet_xy).tolist()])
     if len(hull) < 3:
         return None
-    edge = np.roll(hull, -1, axis=0) - hull
-    # The inward normal of a counter-clockwise polygon is the edge turned by +90 deg.
-    normal = np.stack([-edge[:, 1], edge[:, 0]], axis=1)
-    return hull, normal / np.linalg.norm(normal, axis=1)[:, None]
+    normal = np.array(_edge_normals(hull))
+    _unit_2d(normal[:, 0], normal[:, 1])
+    return np.array(hull), normal
 
 
 def support_margin(com_xy: np.ndarray, feet_xy: np.ndarray) -> float:
@@ -122,145 +149,243 @@ def stability_margins(traj: Trajectory, geo: RobotGeometry = PTINTO,
     ``com``: the local centre of mass of every row, (N, 3), when the caller has it.
     """
     com = com_local(traj.angles, geo) if com is None else com
-    com_w = traj.body_pos + np.einsum("nij,nj->ni", traj.body_rot, com)
-    n = len(traj)
-    out = np.empty(n)
+    return _margins(traj.body_pos + np.einsum("nij,nj->ni", traj.body_rot, com),
+                    _by_component(traj.feet_world), traj.supp)
+
+
+def _margins(com_w: np.ndarray, feet_c: np.ndarray, supp: np.ndarray) -> np.ndarray:
+    """Static stability margin of every row [m], (N,), from the world CoM (N, 3), the
+    world feet by component (3, 6, N) and the supports (N, 6)."""
+    n = len(supp)
     # Supported feet are fixed within a section: one hull per run of equal supports.
-    feet_xy = np.where(traj.supp[..., None], traj.feet_world[..., :2], np.inf)
+    feet_xy = np.where(supp.T, feet_c[:2], np.inf)  # (xy, leg, row); unsupported: inf
     change = np.ones(n, dtype=bool)
-    change[1:] = np.any(feet_xy[1:] != feet_xy[:-1], axis=(1, 2))
-    starts = np.flatnonzero(change)
-    for a, b in zip(starts, np.append(starts[1:], n), strict=True):
-        edges = _hull_edges(traj.feet_world[a][traj.supp[a], :2])
-        if edges is None:
-            out[a:b] = -np.inf
+    change[1:] = (feet_xy[..., 1:] != feet_xy[..., :-1]).any(axis=(0, 1))
+    starts = np.flatnonzero(change).tolist()
+    if not starts:
+        return np.full(n, -np.inf)
+    hulls = [_hull_points([f for f, s in zip(feet, on, strict=True) if s])
+             for feet, on in zip(feet_xy[..., starts].T.tolist(), supp[starts].tolist(),
+                                 strict=True)]
+    # One table of every run's edges (start corner x, y; inward normal x, y), padded to
+    # the most edges by repeating the first edge, which leaves the minimum unchanged. A
+    # run without a polygon gets a dummy edge, and -inf at the end.
+    width = max(1, *(len(h) for h in hulls))
+    table = []
+    for h in hulls:
+        if len(h) < 3:
+            table.append([(0.0, 0.0, 1.0, 0.0)] * width)
         else:
-            d = np.einsum("kij,ij->ki", com_w[a:b, None, :2] - edges[0][None], edges[1])
-            out[a:b] = d.min(axis=1)
+            edges = [(*a, *b) for a, b in zip(h, _edge_normals(h), strict=True)]
+            table.append(edges + edges[:1] * (width - len(h)))
+    edge = np.array(table).T  # (corner x, y, normal x, y; edge; run)
+    _unit_2d(edge[2], edge[3])
+    # Each row against its run's edges: the signed distances of its CoM along the normals.
+    lengths = [b - a for a, b in zip(starts, [*starts[1:], n], strict=True)]
+    e = np.repeat(edge, lengths, axis=-1)  # (4, edge, row)
+    d = (com_w[:, 0] - e[0]) * e[2] + (com_w[:, 1] - e[1]) * e[3]  # (edge, row)
+    # The nearest edge of each row, reduced over a contiguous last axis as before: that
+    # reduction and numpy's elementwise minimum differ in the sign bit of a NaN margin.
+    out = np.ascontiguousarray(d.T).min(axis=1)
+    if any(len(h) < 3 for h in hulls):
+        out[np.repeat([len(h) < 3 for h in hulls], lengths)] = -np.inf
     return out
 
 
-def _first(mask: np.ndarray, offset: int = 0) -> tuple[int, int]:
-    idx = np.nonzero(mask)[0]
-    return int(idx[0]) + offset, len(idx)
+def _by_component(a: np.ndarray) -> np.ndarray:
+    """(N, 6, 3) per-leg points or angles as a contiguous (3, 6, N) array.
+
+    The checker computes on this layout: numpy then runs each elementwise operation over
+    contiguous rows instead of thousands of triples (the values are the same).
+    """
+    return np.ascontiguousarray(a.transpose(2, 1, 0))
+
+
+def _norm(x: np.ndarray) -> np.ndarray:
+    """Euclidean norm over the first axis (the components): the squares summed in order,
+    as ``np.linalg.norm`` sums them over a last axis."""
+    return np.sqrt((x * x).sum(axis=0))
+
+
+def _violation(inv: int, mask: np.ndarray, detail: str, offset: int = 0) -> Violation:
+    """The violation of invariant ``inv`` on the rows where ``mask`` (N,) holds (some do)."""
+    idx = np.flatnonzero(mask)
+    return Violation(inv, int(idx[0]) + offset, len(idx), detail)
+
+
+def _first(mask: np.ndarray) -> tuple[int, ...]:
+    """Index of the first True of ``mask`` in C order."""
+    return tuple(int(x[0]) for x in np.nonzero(mask))
+
+
+_EYE = np.eye(3)
+# Entries of B (flattened) whose products give the cofactors of its first row.
+_COF = np.array([[4, 5, 3], [8, 6, 7], [5, 3, 4], [7, 8, 6]])
+# A support as a six-bit code (bit j: leg j supported), and for each of the 64 codes
+# whether it breaks invariant 5: fewer than three feet, or three that are not a tripod.
+_LEG_BIT = 1 << np.arange(6)
+_TRIPOD_CODES = {sum(1 << j for j in tri) for tri in TRIPODS}
+_SUPPORT_BROKEN = np.array([c.bit_count() < 3 or (c.bit_count() == 3 and c not in _TRIPOD_CODES)
+                            for c in range(64)])
 
 
 def check_trajectory(traj: Trajectory, terrain: Terrain, geo: RobotGeometry = PTINTO,
                      check_start: bool = True) -> CheckReport:
-    """Check every invariant of PTINTO.md section 5 on ``traj`` over ``terrain``."""
+    """Check every invariant of PTINTO.md section 5 on ``traj`` over ``terrain``.
+
+    Each invariant is evaluated on all rows at once, mostly on arrays by component
+    (:func:`_by_component`: first axis x/y/z or A1/A2/A3, then leg, then row); a detail
+    text is only formatted when its invariant is broken.
+    """
     v: list[Violation] = []
     n = len(traj)
-
-    def flag(inv: int, mask: np.ndarray, detail: str, offset: int = 0) -> None:
-        if np.any(mask):
-            row, count = _first(mask, offset)
-            v.append(Violation(inv, row, count, detail))
-
     if n == 0:
         return CheckReport((Violation(0, 0, 0, "no states"),), -np.inf, 0, 0)
     ang = traj.angles
     rot = traj.body_rot
+    pos = traj.body_pos
+    feet_w = traj.feet_world
+    supp = traj.supp
 
     # Every comparison below is false for NaN: non-finite numbers are a violation first.
-    finite = (np.isfinite(ang).all(axis=(1, 2)) & np.isfinite(rot).all(axis=(1, 2))
-              & np.isfinite(traj.body_pos).all(axis=1)
-              & np.isfinite(traj.feet_world).all(axis=(1, 2)))
-    for extra in (traj.hip_act, traj.knee_act, traj.quat_norm):
-        if extra is not None:
-            finite &= np.isfinite(extra.reshape(n, -1)).all(axis=1)
-    flag(2, ~finite, "non-finite angles, pose, feet or actuator lengths")
+    recorded = [ang, rot, pos, feet_w] + [x for x in (traj.hip_act, traj.knee_act,
+                                                        traj.quat_norm) if x is not None]
+    if not np.isfinite(np.concatenate([x.reshape(n, -1) for x in recorded], axis=1)).all():
+        finite = np.ones(n, dtype=bool)
+        for x in recorded:
+            finite &= np.isfinite(x.reshape(n, -1)).all(axis=1)
+        v.append(_violation(2, ~finite, "non-finite angles, pose, feet or actuator lengths"))
 
     # 0. rest row
     if check_start:
         rest_err = max(np.abs(ang[0] - np.asarray(geo.rest_angles)).max(),
                        np.abs(rot[0] - np.eye(3)).max())
-        if not (rest_err < 1e-6 and traj.supp[0].all()):
+        if not (rest_err < 1e-6 and supp[0].all()):
             v.append(Violation(0, 0, 1, "the first row is not the rest pose"))
 
-    # 7. rigid body, planar legs
-    ortho = np.abs(np.einsum("nki,nkj->nij", rot, rot) - np.eye(3)).max(axis=(1, 2))
-    det = np.linalg.det(rot)
-    flag(7, ~((ortho <= 1e-6) & (det > 0)), "B not orthonormal with det +1")
+    ang_c = _by_component(ang)  # (A1 A2 A3, leg, row)
+    feet_c = _by_component(feet_w)  # (x y z, leg, row)
+    pos_c = np.ascontiguousarray(pos.T)  # (x y z, row)
+    rot_c = np.ascontiguousarray(rot.transpose(1, 2, 0))  # B_ij as (i, j, row)
+    supp_c = np.ascontiguousarray(supp.T)  # (leg, row)
+
+    # 7. rigid body, planar legs. (B^T B)_ij = sum over k of B_ki B_kj, summed in order.
+    prod = rot_c[:, :, None, :] * rot_c[:, None, :, :]  # (k, i, j, row)
+    ortho = np.abs(prod[0] + prod[1] + prod[2] - _EYE[:, :, None]).max(axis=(0, 1))
+    # det B by cofactors along the first row (b[3 i + j] = B_ij). Only its sign counts,
+    # and only where B is orthonormal to 1e-6, so det = +-1 to 2e-6: any way of
+    # computing it (np.linalg.det before) decides the same.
+    b = rot_c.reshape(9, n)
+    cofactor = b[_COF[0]] * b[_COF[1]] - b[_COF[2]] * b[_COF[3]]  # B_1j x B_2j
+    det = (b[:3] * cofactor).sum(axis=0)
+    bad = ~((ortho <= 1e-6) & (det > 0))
+    if bad.any():
+        v.append(_violation(7, bad, "B not orthonormal with det +1"))
     if traj.quat_norm is not None:
-        flag(7, ~(np.abs(traj.quat_norm - 1.0) <= 1e-6), "body quaternion is not a unit "
-             f"quaternion (norm up to {np.nanmax(traj.quat_norm):.6g})")
+        bad = ~(np.abs(traj.quat_norm - 1.0) <= 1e-6)
+        if bad.any():
+            v.append(_violation(7, bad, "body quaternion is not a unit quaternion (norm up "
+                                f"to {np.nanmax(traj.quat_norm):.6g})"))
     pts = leg_points_local(ang, geo)
-    feet_l = traj.feet_local
-    psi = np.asarray(geo.edge_azimuths) + geo.a1_sign * ang[..., 0]
-    normal = np.stack([-np.sin(psi), np.cos(psi)], axis=-1)
-    off_plane = np.abs(np.einsum("nji,nji->nj", feet_l[..., :2] - geo.v1_local[:, :2], normal))
-    flag(7, np.any(off_plane > POS_TOL, axis=1), f"a foot lies {off_plane.max():.2e} m "
-         "off its leg plane")
+    # Feet in the local frame, B^T (F - Ol): component k is sum over i of (F - Ol)_i B_ik.
+    rel = feet_c - pos_c[:, None, :]
+    feet_l = (rel[0] * rot_c[0, :, None, :] + rel[1] * rot_c[1, :, None, :]
+              + rel[2] * rot_c[2, :, None, :])  # (x y z, leg, row)
+    # Each leg's plane is vertical through V1 at the azimuth psi: normal (-sin, cos) psi.
+    v1 = pts.v1[0]  # (leg, xyz), the same in every row
+    psi = np.asarray(geo.edge_azimuths)[:, None] + geo.a1_sign[:, None] * ang_c[0]
+    off_plane = np.abs((feet_l[0] - v1[:, 0, None]) * -np.sin(psi)
+                       + (feet_l[1] - v1[:, 1, None]) * np.cos(psi))  # (leg, row)
+    bad = (off_plane > POS_TOL).any(axis=0)
+    if bad.any():
+        v.append(_violation(7, bad, f"a foot lies {off_plane.max():.2e} m off its leg "
+                            "plane"))
 
     # 1. angle ranges
     lo = np.asarray(geo.angle_min) - ANGLE_TOL
     hi = np.asarray(geo.angle_max) + ANGLE_TOL
-    bad = ~((ang >= lo) & (ang <= hi))
-    if np.any(bad):
-        k, j, a = (int(x[0]) for x in np.nonzero(bad))
-        flag(1, np.any(bad, axis=(1, 2)),
-             f"leg {j + 1} A{a + 1} = {np.degrees(ang[k, j, a]):.6f} deg at row {k}")
+    outside = ~((ang_c >= lo[:, None, None]) & (ang_c <= hi[:, None, None]))
+    if outside.any():
+        bad = outside.transpose(2, 1, 0)  # (row, leg, angle)
+        k, j, a = _first(bad)
+        v.append(_violation(1, bad.any(axis=(1, 2)), f"leg {j + 1} A{a + 1} = "
+                            f"{np.degrees(ang[k, j, a]):.6f} deg at row {k}"))
 
-    # 2. direct geometry
-    feet_expected = traj.body_pos[:, None, :] + np.einsum("nij,nkj->nki", rot, pts.foot)
-    err = np.linalg.norm(feet_expected - traj.feet_world, axis=-1)
-    flag(2, np.any(err > POS_TOL, axis=1), f"foot off its direct geometry by up to "
-         f"{err.max():.3e} m")
+    # 2. direct geometry: F = Ol + B F_local, component i is Ol_i + sum over j of
+    # B_ij F_local_j, summed in order (np.einsum, before, summed in its own order: the
+    # error then differed in its last bit, 1e-15 m at most, against a tolerance of 1e-4).
+    foot_c = _by_component(pts.foot)
+    feet_expected = pos_c[:, None, :] + (rot_c[:, 0, None, :] * foot_c[0]
+                                         + rot_c[:, 1, None, :] * foot_c[1]
+                                         + rot_c[:, 2, None, :] * foot_c[2])
+    err = _norm(feet_expected - feet_c)  # (leg, row)
+    bad = (err > POS_TOL).any(axis=0)
+    if bad.any():
+        v.append(_violation(2, bad, f"foot off its direct geometry by up to {err.max():.3e}"
+                            " m"))
     if traj.hip_act is not None and traj.knee_act is not None:
         act_err = np.maximum(np.abs(traj.hip_act - pts.hip_actuator),
                              np.abs(traj.knee_act - pts.knee_actuator))
-        flag(2, np.any(act_err > POS_TOL, axis=1), f"actuator length off by up to "
-             f"{act_err.max():.3e} m")
+        bad = (act_err > POS_TOL).any(axis=1)
+        if bad.any():
+            v.append(_violation(2, bad, f"actuator length off by up to {act_err.max():.3e}"
+                                " m"))
 
     # 3. supported feet fixed
     if n > 1:
-        both = traj.supp[1:] & traj.supp[:-1]
-        moved = np.linalg.norm(np.diff(traj.feet_world, axis=0), axis=-1)
-        slip = both & (moved > POS_TOL)
-        if np.any(slip):
-            k, j = (int(x[0]) for x in np.nonzero(slip))
-            flag(3, np.any(slip, axis=1), f"leg {j + 1} moved {moved[k, j]:.3e} m while "
-                 f"supported (rows {k}-{k + 1})", offset=1)
+        moved = _norm(feet_c[:, :, 1:] - feet_c[:, :, :-1])  # (leg, row - 1)
+        slip = supp_c[:, 1:] & supp_c[:, :-1] & (moved > POS_TOL)
+        if slip.any():
+            k, j = _first(slip.T)
+            v.append(_violation(3, slip.any(axis=0), f"leg {j + 1} moved "
+                                f"{moved[j, k]:.3e} m while supported (rows {k}-{k + 1})",
+                                offset=1))
 
     # 4. floor
-    floor = terrain.floor(traj.feet_world, geo.foot_half_width)
-    z = traj.feet_world[..., 2]
+    floor = terrain.floor(feet_w, geo.foot_half_width)
+    z = feet_w[..., 2]
     below = z < floor - POS_TOL
-    if np.any(below):
-        k, j = (int(x[0]) for x in np.nonzero(below))
-        flag(4, np.any(below, axis=1), f"leg {j + 1} foot {floor[k, j] - z[k, j]:.3e} m "
-             "below Floor")
-    floating = traj.supp & (np.abs(z - floor) > POS_TOL)
-    if np.any(floating):
-        k, j = (int(x[0]) for x in np.nonzero(floating))
-        flag(4, np.any(floating, axis=1), f"supported leg {j + 1} is "
-             f"{z[k, j] - floor[k, j]:+.3e} m off Floor")
+    if below.any():
+        k, j = _first(below)
+        v.append(_violation(4, below.any(axis=1), f"leg {j + 1} foot "
+                            f"{floor[k, j] - z[k, j]:.3e} m below Floor"))
+    floating = supp & (np.abs(z - floor) > POS_TOL)
+    if floating.any():
+        k, j = _first(floating)
+        v.append(_violation(4, floating.any(axis=1), f"supported leg {j + 1} is "
+                            f"{z[k, j] - floor[k, j]:+.3e} m off Floor"))
 
     # 5. support
-    count = traj.supp.sum(axis=1)
-    tripod_ok = np.zeros(n, dtype=bool)
-    for tri in TRIPODS:
-        mask = np.zeros(6, dtype=bool)
-        mask[list(tri)] = True
-        tripod_ok |= np.all(traj.supp == mask, axis=1)
-    flag(5, (count < 3) | ((count == 3) & ~tripod_ok), "fewer than three feet, or three "
-         "that are not a tripod")
+    bad = _SUPPORT_BROKEN[supp @ _LEG_BIT]
+    if bad.any():
+        v.append(_violation(5, bad, "fewer than three feet, or three that are not a "
+                            "tripod"))
 
     # 6. step sizes
     if n > 1:
-        dp = np.linalg.norm(np.diff(traj.body_pos, axis=0), axis=1)
-        turn = np.arccos(np.clip((np.einsum("nij,nij->n", rot[:-1], rot[1:]) - 1) / 2, -1, 1))
-        df = np.linalg.norm(np.diff(feet_l, axis=0), axis=-1)
-        reach = np.maximum(np.linalg.norm(feet_l[:-1], axis=-1),
-                           np.linalg.norm(feet_l[1:], axis=-1))
-        too_far = df > STEP + reach * turn[:, None] + MOVE_TOL
-        flag(6, dp > STEP + MOVE_TOL, f"body moved up to {dp.max():.6f} m in one state",
-             offset=1)
-        flag(6, turn > DEG_STEP + MOVE_TOL, f"body turned up to {np.degrees(turn.max()):.4f}"
-             " deg in one state", offset=1)
-        flag(6, np.any(too_far, axis=1), f"a foot moved up to {df.max():.6f} m in the local "
-             "frame in one state", offset=1)
+        dp = _norm(pos_c[:, 1:] - pos_c[:, :-1])
+        # The turn between rows from trace(B_k^T B_k+1), by np.einsum as before: its sum of
+        # nine products is in an order of its own, kept so that the turn is unchanged.
+        cos_turn = (np.einsum("nij,nij->n", rot[:-1], rot[1:]) - 1) / 2
+        turn = np.arccos(np.minimum(np.maximum(cos_turn, -1), 1))  # clipped to [-1, 1]
+        df = _norm(feet_l[:, :, 1:] - feet_l[:, :, :-1])  # (leg, row - 1)
+        radius = _norm(feet_l)
+        reach = np.maximum(radius[:, :-1], radius[:, 1:])
+        too_far = df > STEP + reach * turn + MOVE_TOL
+        bad = dp > STEP + MOVE_TOL
+        if bad.any():
+            v.append(_violation(6, bad, f"body moved up to {dp.max():.6f} m in one state",
+                                offset=1))
+        bad = turn > DEG_STEP + MOVE_TOL
+        if bad.any():
+            v.append(_violation(6, bad, "body turned up to "
+                                f"{np.degrees(turn.max()):.4f} deg in one state", offset=1))
+        bad = too_far.any(axis=0)
+        if bad.any():
+            v.append(_violation(6, bad, f"a foot moved up to {df.max():.6f} m in the local "
+                                "frame in one state", offset=1))
 
-    margins = stability_margins(traj, geo, com_from_points(pts, geo))
+    com_w = pos + np.einsum("nij,nj->ni", rot, com_from_points(pts, geo))
+    margins = _margins(com_w, feet_c, supp)
     k = int(np.argmin(margins))
     return CheckReport(tuple(sorted(v, key=lambda x: x.invariant)), float(margins[k]), k, n)

@@ -272,6 +272,63 @@ def test_tripod_margin_is_smaller_and_outside_is_negative():
     assert support_margin(START[:2], feet[:2, :2]) == -np.inf  # two feet: no polygon
 
 
+def test_margin_of_every_row_is_that_of_its_own_support_polygon():
+    # Runs of hexagon, triangle, two feet (no polygon) and hexagon again, the body moving.
+    rows = [(rest_feet(), np.ones(6, bool), START)]
+    rows += [(raised(k), supp_of(STANCE), START + [0.002 * k, 0, 0]) for k in (1, 2)]
+    rows += [(raised(k, (0, 1, 2, 4)), supp_of((3, 5)), START) for k in (3, 4)]
+    rows += [(rest_feet(), np.ones(6, bool), START + [0, 0.003, 0])]
+    traj = Trajectory.from_states([state(f, s, pos=p) for f, s, p in rows])
+    margins = stability_margins(traj)
+    com_xy = (traj.body_pos + com_local(traj.angles) @ I3)[:, :2]
+    for k, (feet, supp, _) in enumerate(rows):
+        assert margins[k] == pytest.approx(support_margin(com_xy[k], feet[supp, :2]),
+                                           abs=1e-12)
+    assert np.isinf(margins[3:5]).all() and (margins[3:5] < 0).all()
+    assert np.isfinite(margins[[0, 1, 2, 5]]).all()
+    assert 0 < margins[1] < margins[0]  # a tripod stands on less than all six feet
+
+
+def test_floor_is_the_highest_ground_under_the_four_footprint_corners():
+    terrain = load_terrain("paper")
+    rng = np.random.default_rng(7)
+    w = PTINTO.foot_half_width
+    # Random points, points whose corners lie on block edges, and points off the grid.
+    xy = np.concatenate([rng.uniform(-1, 8, (300, 2)),
+                         np.round(rng.uniform(0, 7, (300, 2)) * 2) / 2 + w,
+                         np.round(rng.uniform(0, 7, (300, 2)) * 2) / 2 - w])
+    corners = [terrain.height_at(xy[:, 0] + sx * w, xy[:, 1] + sy * w)
+               for sx in (-1, 1) for sy in (-1, 1)]
+    expected = np.max(corners, axis=0)
+    np.testing.assert_array_equal(terrain.floor(xy), expected)
+    feet = np.concatenate([xy, np.zeros((len(xy), 1))], axis=1).reshape(150, 6, 3)
+    np.testing.assert_array_equal(terrain.floor(feet), expected.reshape(150, 6))
+    assert terrain.floor(xy[5]) == expected[5]
+
+
+def test_non_finite_numbers_are_reported_at_their_row():
+    for name in ("angles", "feet_world", "body_pos", "body_rot"):
+        traj = Trajectory.from_states(valid_raise(5))
+        getattr(traj, name)[2].flat[0] = np.nan
+        with np.errstate(invalid="ignore"):
+            report = check_trajectory(traj, FLAT)
+        found = [(v.first_row, v.count) for v in report.violations if v.invariant == 2
+                 and v.detail.startswith("non-finite")]
+        assert found == [(2, 1)], (name, report.problems)
+
+
+def test_a_violation_counts_the_rows_that_break_it():
+    states = valid_raise(6)
+    for k in (2, 4):  # leg 3's A1 past its limit on rows 2 and 4 (and back in between)
+        a = states[k].angles.copy()
+        a[2, 0] = np.radians(31.0)
+        states[k] = state(START + feet_local(a), states[k].supp, angles=a)
+    angle = [v for v in check_trajectory(Trajectory.from_states(states), FLAT).violations
+             if v.invariant == 1]
+    assert [(v.first_row, v.count) for v in angle] == [(2, 2)]
+    assert angle[0].detail.startswith("leg 3 A1 = 31.000000 deg at row 2")
+
+
 # --- CSV round trip --------------------------------------------------------------------
 
 def test_csv_round_trip_preserves_the_states(tmp_path):

@@ -19,6 +19,7 @@ A file or random terrain starts at x = 1.0 m and the middle of its width, with t
 from __future__ import annotations
 
 import csv
+import math
 import re
 from dataclasses import dataclass
 from functools import cached_property
@@ -41,8 +42,14 @@ def block_index(coord):
     block edge up to float noise (say 1.9799999999999311 + 0.02) counts as on the edge, and
     belongs to the block that starts there, as it does once written to a CSV and read back.
     """
-    return np.floor(np.round(np.asarray(coord, dtype=float) / BLOCK, EDGE_DECIMALS)
-                    ).astype(int)
+    if isinstance(coord, float) and math.isfinite(coord):
+        # One number (the planner asks for thousands): numpy's rounding in plain floats,
+        # x * 10^d rounded half to even, then divided, for the same result.
+        return math.floor(round(coord / BLOCK * _SCALE) / _SCALE)
+    return np.floor((np.asarray(coord, dtype=float) / BLOCK).round(EDGE_DECIMALS)).astype(int)
+
+
+_SCALE = 10.0 ** EDGE_DECIMALS
 START_ROWS = 4  # rows of the flat start area in built-in and random terrains
 MAX_HEIGHT_CM = 100_000  # a terrain file's sanity bound on a block height [cm]
 _INTEGER = re.compile(r"[+-]?[0-9]+")
@@ -102,9 +109,14 @@ class Terrain:
         """
         foot_xy = np.asarray(foot_xy, dtype=float)
         x, y = foot_xy[..., 0], foot_xy[..., 1]
-        corners = [self.height_at(x + sx * half_width, y + sy * half_width)
-                   for sx in (-1, 1) for sy in (-1, 1)]
-        return np.max(corners, axis=0)
+        rows, cols = self.heights_cm.shape
+        # The four corners (x -/+ w, y -/+ w) share two x and two y coordinates: each is
+        # put in its block once (as height_at does, clipped to the padding ring), then
+        # the 2 x 2 corners are read together and the highest is kept.
+        side = np.array([-half_width, half_width]).reshape((2,) + (1,) * x.ndim)
+        i = np.minimum(np.maximum(block_index(x + side) + 1, 0), rows + 1)  # (2, ...)
+        j = np.minimum(np.maximum(block_index(y + side) + 1, 0), cols + 1)
+        return self._padded[i[:, None], j[None, :]].max(axis=(0, 1))
 
     def max_height_in(self, x0: float, x1: float, y0: float, y1: float) -> float:
         """Highest ground over the closed rectangle [x0, x1] x [y0, y1] [m]."""

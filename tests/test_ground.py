@@ -10,7 +10,9 @@ import pytest
 from ptinto_opt.errors import StartError, TerrainError
 from ptinto_opt.geometry import PTINTO
 from ptinto_opt.ground import (
+    BLOCK,
     Terrain,
+    block_index,
     check_start,
     flat_top,
     load_terrain,
@@ -359,3 +361,12 @@ def test_flat_top_equals_growing_the_run_block_by_block_inside_and_outside_the_g
         for i in range(-3, rows + 3):
             for j in range(-3, cols + 3):
                 np.testing.assert_allclose(flat_top(t, i, j), _flat_top_by_walking(t, i, j))
+
+
+def test_block_index_of_one_number_equals_that_of_an_array():
+    rng = np.random.default_rng(11)
+    edges = [k * BLOCK + e for k in range(-6, 20)
+             for e in (0.0, 1e-12, -1e-12, 4e-10, -4e-10, 6e-10, -6e-10, 1e-6)]
+    values = [float(v) for v in rng.uniform(-5.0, 15.0, 2000)] + edges
+    as_array = block_index(np.array(values))
+    assert [block_index(v) for v in values] == as_array.tolist()

@@ -84,22 +84,23 @@ def linear_segment(section: str, a: Knot, b: Knot, supp: np.ndarray,
                    supp_end: np.ndarray | None = None) -> Segment | None:
     """Rows from ``a`` (excluded) to ``b`` (included) along straight lines; None when
     nothing moves."""
-    rot = a.rot
-    fa = (a.feet - a.body) @ rot
-    fb = (b.feet - b.body) @ rot
-    move = max(float(np.sqrt(np.sum((b.body - a.body) ** 2))),
-               float(np.sqrt(np.max(np.sum((fb - fa) ** 2, axis=1)))))
+    body_move = b.body - a.body
+    feet_move = b.feet - a.feet
+    # The local frame turns with neither knot's B here (a's holds throughout), and a
+    # rotation keeps lengths: the local feet moves are as long as feet_move - body_move.
+    move = math.sqrt(max(float(body_move @ body_move),
+                         float(np.max(np.sum((feet_move - body_move) ** 2, axis=1)))))
     if move < 1e-9:
         return None
     n = math.ceil(move / (SAFETY * STEP))
     t = np.arange(1, n + 1) / n
-    bodies = a.body + t[:, None] * (b.body - a.body)
-    feet = a.feet + t[:, None, None] * (b.feet - a.feet)
+    bodies = a.body + t[:, None] * body_move
+    feet = a.feet + t[:, None, None] * feet_move
     feet[-1] = b.feet  # exact landing
-    s = np.broadcast_to(supp, (n, 6)).copy()
+    s = np.repeat(supp[None], n, axis=0)
     if supp_end is not None:
         s[-1] = supp_end
-    return Segment(section, bodies, np.broadcast_to(rot, (n, 3, 3)), feet, s)
+    return Segment(section, bodies, np.broadcast_to(a.rot, (n, 3, 3)), feet, s)
 
 
 def turn_segment(a: Knot, b: Knot) -> Segment | None:

@@ -4,7 +4,10 @@ For each pace the swing tripod alternates ({1,3,5} first, like the baseline). Th
 NLP (:mod:`ptinto_opt.optimiser.formulation`) is first solved with free landings (a
 flat guess at the lift-off height) to find where each swing foot wants to go; the block
 under each such point, then blocks further back, are the landing candidates, each solved
-exactly (landing box on the block top, clearance over the exact swept blocks). The first
+exactly (landing box on the block top, clearance over the exact swept blocks). Where the
+ground ahead is flat there is no free-landing solve (every point ahead lies on the same
+block top): the previous pace of the tripod, or a guess, names the block, and a steady
+pace starts its solve from that previous pace's solution moved with the body. The first
 candidate whose dense re-sampling passes the invariant checker is taken; a failed check
 is retried with larger angle margins. Solves go to the dense interior-point method first
 (:mod:`ptinto_opt.optimiser.ipm`); a pace it cannot plan, or that barely advances, is

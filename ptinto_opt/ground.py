@@ -33,6 +33,7 @@ from .geometry import PTINTO, RobotGeometry, feet_local, rest_angles
 
 BLOCK = 0.5  # [m] block side
 EDGE_DECIMALS = 9  # coordinates / BLOCK are rounded to this many decimals before flooring
+_SCALE = 10.0 ** EDGE_DECIMALS
 
 
 def block_index(coord):
@@ -42,14 +43,11 @@ def block_index(coord):
     block edge up to float noise (say 1.9799999999999311 + 0.02) counts as on the edge, and
     belongs to the block that starts there, as it does once written to a CSV and read back.
     """
-    if isinstance(coord, float) and math.isfinite(coord):
+    if isinstance(coord, float) and math.isfinite(scaled := coord / BLOCK * _SCALE):
         # One number (the planner asks for thousands): numpy's rounding in plain floats,
         # x * 10^d rounded half to even, then divided, for the same result.
-        return math.floor(round(coord / BLOCK * _SCALE) / _SCALE)
+        return math.floor(round(scaled) / _SCALE)
     return np.floor((np.asarray(coord, dtype=float) / BLOCK).round(EDGE_DECIMALS)).astype(int)
-
-
-_SCALE = 10.0 ** EDGE_DECIMALS
 START_ROWS = 4  # rows of the flat start area in built-in and random terrains
 MAX_HEIGHT_CM = 100_000  # a terrain file's sanity bound on a block height [cm]
 _INTEGER = re.compile(r"[+-]?[0-9]+")

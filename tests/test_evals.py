@@ -53,10 +53,10 @@ def test_values_and_derivatives_match_casadi_and_finite_differences(compiled, tm
         np.testing.assert_allclose(hl, hl.T, atol=1e-12)
 
 
-def test_linear_constraints_are_left_out_of_the_hessian_only():
+def test_curvature_free_constraints_are_left_out_of_the_hessian_only():
     x, p, f, g = small_nlp()
     full = DenseEvals("small", x, p, f, g, compile=False)
-    lean = DenseEvals("small", x, p, f, g, compile=False, linear=(1,))
+    lean = DenseEvals("small", x, p, f, g, compile=False, no_curvature=(1,))
     rng = np.random.default_rng(5)
     xv, pv, lam = rng.normal(size=3), rng.normal(size=2), rng.normal(size=3)
     a, b = full.derivatives(xv, pv, lam), lean.derivatives(xv, pv, lam)
@@ -68,11 +68,11 @@ def test_linear_constraints_are_left_out_of_the_hessian_only():
     np.testing.assert_allclose(a[4] - b[4], expected, atol=1e-12)
 
 
-def test_the_cached_library_depends_on_which_constraints_are_linear(tmp_path, monkeypatch):
+def test_the_cached_library_depends_on_which_constraints_are_curvature_free(tmp_path, monkeypatch):
     monkeypatch.setenv("PTINTO_OPT_CACHE", str(tmp_path))
     x, p, f, g = small_nlp()
     assert DenseEvals("small", x, p, f, g, compile=True).wait() is HAVE_CC
-    assert DenseEvals("small", x, p, f, g, compile=True, linear=(1,)).wait() is HAVE_CC
+    assert DenseEvals("small", x, p, f, g, compile=True, no_curvature=(1,)).wait() is HAVE_CC
     assert len(list(tmp_path.glob("small-*.so"))) == (2 if HAVE_CC else 0)
 
 

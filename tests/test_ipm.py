@@ -63,6 +63,32 @@ def test_a_warm_start_from_a_nearby_optimum_converges_faster_to_the_same_answer(
     assert warm.iterations < cold.iterations
 
 
+def test_a_warm_start_at_the_optimum_itself_is_accepted_at_once():
+    # The multipliers' signs matter: the wrong ones would start far from the optimum.
+    solver = disc_problem()
+    bounds = (np.full(2, -INF), np.full(2, INF), np.array([-INF, -INF]), np.array([1.0, 0.9]))
+    first = solver.solve(np.zeros(2), np.array([2.0, 1.0]), *bounds)
+    again = solver.solve(first.x, np.array([2.0, 1.0]), *bounds, lam0=first.lam)
+    assert again.success and again.iterations <= 1 < first.iterations
+
+
+def test_fast_and_ipopt_multipliers_agree_in_sign_and_size(monkeypatch):
+    monkeypatch.setenv("PTINTO_OPT_COMPILE", "0")
+    nlp = NLPBuilder()
+    x = nlp.variable("x", 2)
+    nlp.constrain("sum", x[0] + x[1])
+    nlp.minimize(ca.sumsqr(x - ca.DM([-1.0, 3.0])))
+    prob = nlp.build(fast_name="signs_case")
+    # x0 >= 0 holds at a lower bound (x); x0 + x1 <= 2 at an upper bound (g).
+    prob.set_bounds("x", [0.0, -INF], [INF, INF])
+    prob.bound_constraint("sum", -INF, 2.0)
+    fast, slow = prob.solve(), prob.solve(fast=False)
+    assert fast.solver == "ipm" and slow.solver == "ipopt"
+    np.testing.assert_allclose(fast.x, slow.x, atol=1e-5)
+    assert fast.lam[0] > 0.1 and fast.lam[1] < -0.1  # upper on g: +, lower on x: -
+    np.testing.assert_allclose(fast.lam, slow.lam, atol=1e-4)
+
+
 def test_multipliers_of_the_wrong_size_mean_a_cold_start():
     solver = disc_problem()
     bounds = (np.full(2, -INF), np.full(2, INF), np.array([-INF, -INF]), np.array([1.0, 0.9]))

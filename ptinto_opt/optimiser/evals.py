@@ -1,13 +1,14 @@
 """Dense function evaluations of an NLP for :mod:`ptinto_opt.optimiser.ipm`, compiled once.
 
 From the problem's CasADi expressions this builds two functions (values, dense first
-derivatives and the dense Hessian of the Lagrangian in one pass; values only, for line
-searches) and, where a C compiler is available, generates their C code and compiles it
-into a shared library cached on disk: with CasADi's interpreted SX evaluations a solve
-takes 2-3 times as long. The cache is keyed by a hash of the serialised values function
-(which determines the derived ones), a tag of this module's derivation, the CasADi
-version, the platform and the compiler, so a changed problem never loads a stale
-library; it lives in ``$PTINTO_OPT_CACHE`` (default ``~/.cache/ptinto-opt``).
+derivatives and the dense Hessian of the Lagrangian, without the constraints declared
+curvature-free, in one pass; values only, for line searches) and, where a C compiler is
+available, generates their C code and compiles it into a shared library cached on disk:
+with CasADi's interpreted SX evaluations a solve takes 2-3 times as long. The cache is
+keyed by a hash of the serialised values function and the curvature-free constraints
+(which determine the derived ones), a tag of this module's derivation, the CasADi version,
+the platform and the compiler, so a changed problem never loads a stale library; it lives
+in ``$PTINTO_OPT_CACHE`` (default ``~/.cache/ptinto-opt``).
 ``PTINTO_OPT_COMPILE=0`` keeps the interpreted functions of the same problems; so does a
 missing compiler, a failed compilation or a library that cannot be loaded, each with a
 warning.
@@ -70,19 +71,20 @@ class _Call:
 
 
 class DenseEvals:
-    """``derivatives(x, p, lam) -> (f, g, grad f, dg/dx, d2(f + lam.g)/dx2)`` and
+    """``derivatives(x, p, lam) -> (f, g, grad f, dg/dx, H)`` with H the Hessian of
+    f + lam.g over the constraints not in ``no_curvature``, and
     ``fg(x, p) -> (f, g)`` as numpy arrays (dense).
 
-    ``linear``: indices of constraints whose second derivatives the Hessian leaves out
+    ``no_curvature``: indices of constraints whose second derivatives the Hessian leaves out
     (their multipliers still weigh everything else): for the planner, the stability
     margins, whose curvature is most of the Hessian's cost and changes no iterate count
     measurably.
     """
 
     def __init__(self, name: str, x: ca.SX, p: ca.SX, f: ca.SX, g: ca.SX,
-                 compile: bool | None = None, linear: tuple[int, ...] = ()):
+                 compile: bool | None = None, no_curvature: tuple[int, ...] = ()):
         fg = ca.Function(f"{name}_fg", [x, p], [f, g], {"cse": True})
-        self._symbols = (name, x, p, f, g, fg, tuple(linear))
+        self._symbols = (name, x, p, f, g, fg, tuple(no_curvature))
         self.compiled = False
         self._names = [f"{name}_{k}" for k in ("all", "fg")]
         self._lib: Path | None = None
@@ -99,7 +101,7 @@ class DenseEvals:
         # The values function determines the derived ones: its serialisation (with what
         # else shapes the library) keys the cache, so a cached library loads without
         # differentiating anything.
-        key = "|".join([fg.serialize(), ",".join(map(str, linear)), _DERIVATION,
+        key = "|".join([fg.serialize(), ",".join(map(str, no_curvature)), _DERIVATION,
                         ca.__version__, sys.platform,
                         platform.machine(), cc])
         self._lib = cache_dir() / f"{name}-{hashlib.sha256(key.encode()).hexdigest()[:20]}.so"
@@ -155,10 +157,11 @@ class DenseEvals:
         return float(f[0, 0]), g.ravel()
 
 
-def _derived(name: str, x, p, f, g, fg: ca.Function, linear: tuple[int, ...] = ()
+def _derived(name: str, x, p, f, g, fg: ca.Function, no_curvature: tuple[int, ...] = ()
              ) -> list[ca.Function]:
     lam = ca.SX.sym("lam", g.numel())
-    curved = [i for i in range(g.numel()) if i not in set(linear)]
+    skip = set(no_curvature)
+    curved = [i for i in range(g.numel()) if i not in skip]
     lagrangian = f + ca.dot(lam[curved], g[curved]) if curved else f
     # One function for everything an iteration needs: the Hessian's passes share the
     # values' and the Jacobian's subexpressions.

@@ -47,7 +47,7 @@ class NLPBuilder:
     p: _Stack = field(default_factory=_Stack)
     g: _Stack = field(default_factory=_Stack)
     objective: ca.SX = field(default_factory=lambda: ca.SX(0))
-    linear: list[str] = field(default_factory=list)  # groups kept out of the fast Hessian
+    no_curvature: list[str] = field(default_factory=list)  # groups out of the fast Hessian
 
     def variable(self, name: str, n: int) -> ca.SX:
         return self.x.push(name, ca.SX.sym(name, n))
@@ -62,7 +62,7 @@ class NLPBuilder:
         group's second derivatives (Ipopt's keeps them)."""
         self.g.push(name, ca.vec(expr))
         if not in_hessian:
-            self.linear.append(name)
+            self.no_curvature.append(name)
 
     def minimize(self, expr: ca.SX) -> None:
         self.objective = self.objective + expr
@@ -80,9 +80,9 @@ class NLPBuilder:
                 "ipopt.mu_init": 1e-2, "error_on_fail": False}
         ipm = None
         if fast_name is not None:
-            linear = tuple(i for n in self.linear for i in range(self.g.slices[n].start,
-                                                                  self.g.slices[n].stop))
-            ipm = DenseIPM(DenseEvals(fast_name, x, p, self.objective, g, linear=linear))
+            flat = tuple(i for n in self.no_curvature for i in range(self.g.slices[n].start,
+                                                                     self.g.slices[n].stop))
+            ipm = DenseIPM(DenseEvals(fast_name, x, p, self.objective, g, no_curvature=flat))
         return Problem(nlp, opts, dict(self.x.slices), dict(self.p.slices),
                        dict(self.g.slices), ipm)
 
@@ -100,7 +100,6 @@ class Solution:
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.values[name]
-
 
 @dataclass
 class Problem:

@@ -53,11 +53,14 @@ class PlannerParams:
         max_candidates: landing candidate sets tried per pace.
         retry_advance: a pace planned by the fast solver that advances less than this
             [m], or that fails, is planned again with Ipopt alone (the better is kept).
-        warm_across_tol: a pace on flat ground whose feet lie around its body as they
-            did at the start of this tripod's previous pace, to within this [m], starts its
-            solve from that pace's solution and multipliers, moved with the body.
+        warm_across_tol: a pace on flat ground whose start parameters (feet around the
+            body [m], roll and pitch [rad], landing tops, look-ahead lifts [m]) each lie
+            within this of those of this tripod's previous pace, moved with the body,
+            starts its solve from that pace's solution and multipliers, moved likewise
+            (a negative value: never).
         predict_landing: on flat ground, take the landing blocks from the previous pace
-            of the same tripod instead of a first free-landing solve.
+            of the same tripod (on its first pace, from a guess ahead of each foot)
+            instead of a first free-landing solve.
         ipopt_max_iter: iteration cap of one Ipopt solve.
         solver: ``"ipm"``: solves go to the dense interior-point method on compiled
             evaluations (:mod:`ptinto_opt.optimiser.ipm`); a pace it cannot plan, or

@@ -108,7 +108,8 @@ class PacePlanner:
         self._tops: dict[tuple[int, int], tuple[float, ...]] = {}  # flat_top per block
         self.solves = 0
         self.ipopt_solves = 0  # solves Ipopt did (taken over, or a pace re-planned by it)
-        self.warm_across = 0  # solves started from the previous pace's solution
+        self.warm_across = 0  # solves that started from the previous pace's solution
+        self.excluding = False  # set while plan_pace re-plans a pace without a landing
 
     # -- candidates ------------------------------------------------------------------
     def landing(self, foot: np.ndarray, block: tuple[int, int]) -> Landing:
@@ -226,7 +227,6 @@ class PacePlanner:
             prob.x0 = self.pace_warm.x.copy()
         elif (across := self._across(pp, start)) is not None:
             prob.x0, lam0 = across
-            self.warm_across += 1
         else:
             self._initial_guess(prob, start, landings, pp.swing)
         prob.set_initial("progress/landing_xy",
@@ -235,6 +235,7 @@ class PacePlanner:
         self.ipopt_solves += self.ipopt_only or prob.ipm is None
         try:
             sol = prob.solve(fallback=self.ipopt_only, fast=not self.ipopt_only, lam0=lam0)
+            self.warm_across += lam0 is not None
         except NoSolutionFound:
             if lam0 is None:
                 raise
@@ -247,16 +248,25 @@ class PacePlanner:
     def _across(self, pp: PaceProblem, start: Knot) -> tuple[np.ndarray, np.ndarray] | None:
         """The last solution of this tripod's problem, moved by the body's displacement
         since it (primal and multipliers), where the ground is flat: a periodic gait
-        repeats it. None where it does not apply."""
+        repeats it. None where it does not apply (rough ground, Ipopt, a re-plan that
+        excludes a landing, another posture or other parameters)."""
         prev, prob = self.warm.get(pp.swing), pp.problem
-        if (self.rough or self.ipopt_only or prev is None or prev.lam is None
-                or prev.p is None or len(prev.lam) != len(prob.lbg) + len(prob.x0)):
+        if (self.rough or self.ipopt_only or self.excluding or prob.ipm is None
+                or prev is None or prev.lam is None or prev.p is None
+                or len(prev.lam) != len(prob.lbg) + len(prob.x0)):
             return None
-        shift = start.body - prev.p[prob.p_groups["start/body"]]
-        feet = prev.p[prob.p_groups["start/feet"]].reshape(6, 3)
-        # Only for a pace that starts as that one did (the feet placed alike around the
-        # body): from another posture the moved optimum is a worse start than a cold one.
-        if np.max(np.abs(start.feet - feet - shift)) > self.params.warm_across_tol:
+        groups = prob.p_groups
+        shift = start.body - prev.p[groups["start/body"]]
+        moved = prev.p.copy()
+        moved[groups["start/body"]] += shift
+        moved[groups["start/feet"]] += np.tile(shift, 6)
+        moved[groups["land/top"]] += shift[2]
+        # Only for a pace that starts as that one did (feet, attitude, landing tops and
+        # look-ahead lifts alike around the body, the same posture weight): from another
+        # start the moved optimum is a worse start than a cold one.
+        w = groups["w/mid"]
+        if (moved[w] != prob.p[w]).any() or (np.max(np.abs(prob.p - moved))
+                                             > self.params.warm_across_tol):
             return None
         return prev.x + pp.translation @ shift, prev.lam
 
@@ -280,7 +290,7 @@ class PacePlanner:
         """Landings of the previous pace of this tripod, moved with the body [m], (6,):
         on flat ground the gait repeats, so they say where the feet go now."""
         prev = self.warm[swing]
-        shift = start.body[:2] - prev["lower/body"][:2]  # roughly where that pace ended
+        shift = start.body[:2] - prev.p[self.problems[swing].problem.p_groups["start/body"]][:2]
         return prev["progress/landing_xy"] + np.tile(shift, 3)
 
     # -- a pace ----------------------------------------------------------------------
@@ -292,6 +302,7 @@ class PacePlanner:
         pp = self.problems[swing]
         failures: list[str] = []
         self.rough = self.rough_ahead(start.body)
+        self.excluding = bool(exclude)
         self.pace_warm = None
         guess_xy = np.array([[start.feet[j, 0] + 2 * self.params.guess_advance,
                               start.feet[j, 1]] for j in swing]).ravel()

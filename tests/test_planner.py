@@ -149,3 +149,15 @@ def test_steady_paces_on_flat_ground_start_from_the_previous_pace_moved():
     assert warm.status == cold.status == "reached" and warm.paces == cold.paces
     np.testing.assert_allclose(warm.trajectory.body_pos[-1], cold.trajectory.body_pos[-1],
                                atol=2e-3)
+
+
+def test_the_fast_solver_plans_paces_whose_stability_margin_is_active():
+    # Its Hessian leaves out the margins' curvature: with a 14 cm margin, which the paces
+    # then touch, every pace must still be one fast solve, none handed to Ipopt.
+    t = load_terrain("flat")
+    params = replace(DEFAULT_PARAMS, stability_margin=0.14)
+    r = plan(t, params=params, max_paces=4)
+    report = check_trajectory(r.trajectory, t)
+    assert r.paces == 4 and r.extra["solves"] == 4 and r.extra["ipopt_solves"] == 0
+    assert report.ok and 0.14 <= report.min_margin_m < 0.15
+    assert r.trajectory.body_pos[-1, 0] - r.trajectory.body_pos[0, 0] > 1.5

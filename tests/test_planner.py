@@ -144,7 +144,9 @@ def test_steady_paces_on_flat_ground_start_from_the_previous_pace_moved():
     t = load_terrain("flat")
     warm = plan(t)
     cold = plan(t, params=replace(DEFAULT_PARAMS, warm_across_tol=-1.0))
-    assert warm.extra["warm_across"] >= 2 and cold.extra["warm_across"] == 0
+    # From pace 3 on every pace starts warm: from its own tripod's last pace or the
+    # other tripod's, mirrored; and each such start succeeds (a failure would not count).
+    assert warm.extra["warm_across"] == warm.paces - 2 and cold.extra["warm_across"] == 0
     # The same problems solved from another start: the same plan, to the solver's tolerance.
     assert warm.status == cold.status == "reached" and warm.paces == cold.paces
     np.testing.assert_allclose(warm.trajectory.body_pos[-1], cold.trajectory.body_pos[-1],

@@ -72,6 +72,94 @@ def translation_map(x_groups: dict[str, slice], nx: int) -> np.ndarray:
     return t
 
 
+@dataclass(frozen=True)
+class MirrorMap:
+    """How a solution of one tripod's pace problem reads as one of the other tripod's,
+    the world mirrored in the plane y = 0 (PTinto is symmetric about its Lx axis):
+    x' = ``x`` @ x, p' = ``p`` @ p, g' = g[``g``] (the multipliers of g alike, those of x
+    as x: a lower bound of a mirrored coordinate becomes an upper one)."""
+
+    x: np.ndarray  # (nx, nx) signed permutation
+    p: np.ndarray  # (np, np) signed permutation
+    g: np.ndarray  # (ng,) indices
+
+    def solution(self, x: np.ndarray, p: np.ndarray, lam: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        ng = len(self.g)
+        return self.x @ x, self.p @ p, np.concatenate([lam[:ng][self.g], self.x @ lam[ng:]])
+
+
+def _signed_permutation(groups: dict[str, slice], n: int, src: PaceProblem,
+                        dst: PaceProblem, mirror_leg: tuple[int, ...]) -> np.ndarray:
+    """The matrix taking src's vector of ``groups`` to dst's, mirrored in y = 0."""
+    def order(src_legs, dst_legs):  # for each dst entry, the src entry of its mirror leg
+        return [src_legs.index(mirror_leg[j]) for j in dst_legs]
+
+    flip3 = np.diag([1.0, -1.0, 1.0])
+    out = np.zeros((n, n))
+    for name, sl in groups.items():
+        rows = np.arange(n)[sl]
+        kind = name.split("/")[-1]
+        if kind in ("body", "landing_xy", "feet"):  # 3-vectors or xy pairs, per leg
+            k = 3 if kind != "landing_xy" else 2
+            legs = (order(tuple(range(6)), tuple(range(6))) if kind == "feet"
+                    else order(src.swing, dst.swing) if kind == "landing_xy" else [0])
+            for i, j in enumerate(legs):
+                out[np.ix_(rows[k * i:k * i + k], rows[k * j:k * j + k])] = flip3[:k, :k]
+        elif kind in ("lift_z", "top"):
+            for i, j in enumerate(order(src.swing, dst.swing)):
+                out[rows[i], rows[j]] = 1.0
+        elif kind == "lift":  # the look-ahead lifts of the stance feet
+            for i, j in enumerate(order(src.stance, dst.stance)):
+                out[rows[i], rows[j]] = 1.0
+        elif kind == "roll_pitch":
+            out[rows[0], rows[0]], out[rows[1], rows[1]] = -1.0, 1.0
+        else:  # height move, look-ahead advance, posture weight
+            out[rows, rows] = 1.0
+    return out
+
+
+def mirror_legs(azimuths) -> tuple[int, ...]:
+    """For each leg, the leg that mirrors it in the body's x-z plane (edge azimuth -a)."""
+    az = np.asarray(azimuths)
+    gap = np.abs(np.angle(np.exp(1j * (az[None, :] + az[:, None]))))
+    return tuple(int(j) for j in gap.argmin(axis=1))
+
+
+def mirror_map(src: PaceProblem, dst: PaceProblem, mirror_leg: tuple[int, ...],
+               fg_src, fg_dst, x: np.ndarray, p: np.ndarray) -> MirrorMap | None:
+    """The :class:`MirrorMap` from ``src`` to ``dst`` (``mirror_leg[j]``: the leg that
+    mirrors leg j), checked numerically around a point (x, p) of src where its constraints
+    are defined (a solution): None unless dst's objective and constraints (``fg_dst(x,
+    p) -> (f, g)``) at the mirrored points are src's (``fg_src``), the constraints
+    permuted (to 1e-9)."""
+    a, b = src.problem, dst.problem
+    if a.x_groups.keys() != b.x_groups.keys() or len(a.lbg) != len(b.lbg):
+        return None
+    mx = _signed_permutation(a.x_groups, len(a.x0), src, dst, mirror_leg)
+    mp = _signed_permutation(a.p_groups, len(a.p), src, dst, mirror_leg)
+    rng = np.random.default_rng(0)
+    match = np.ones((len(a.lbg), len(a.lbg)), dtype=bool)
+    for k in range(3):  # perturbed points tell apart the values a symmetric pose repeats
+        xk = x + (k > 0) * rng.normal(0.0, 1e-3, x.size)
+        pk = p + (k > 0) * rng.normal(0.0, 1e-3, p.size)
+        f_a, g_a = fg_src(xk, pk)
+        f_b, g_b = fg_dst(mx @ xk, mp @ pk)
+        if not (np.isfinite(g_a).all() and abs(f_a - f_b) <= 1e-9 * (1.0 + abs(f_a))):
+            return None
+        match &= np.abs(g_b[:, None] - g_a[None, :]) <= 1e-9 * (1.0 + np.abs(g_a[None, :]))
+    # Constraints equal at every point (a pose constrained in two stages) may pair
+    # either way: any one-to-one pairing of the matches will do.
+    perm, used = np.empty(len(match), dtype=int), set()
+    for i, row in enumerate(match):
+        free = [j for j in np.flatnonzero(row).tolist() if j not in used]
+        if not free:
+            return None
+        perm[i] = free[0]
+        used.add(free[0])
+    return MirrorMap(mx, mp, perm)
+
+
 def build_pace_problem(swing: tuple[int, ...], params: PlannerParams,
                        kin: SymbolicKinematics, ik: LegInverse) -> PaceProblem:
     stance = tuple(j for j in range(6) if j not in swing)

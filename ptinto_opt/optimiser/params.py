@@ -55,9 +55,9 @@ class PlannerParams:
             [m], or that fails, is planned again with Ipopt alone (the better is kept).
         warm_across_tol: a pace on flat ground whose start parameters (feet around the
             body [m], roll and pitch [rad], landing tops, look-ahead lifts [m]) each lie
-            within this of those of this tripod's previous pace, moved with the body,
-            starts its solve from that pace's solution and multipliers, moved likewise
-            (a negative value: never).
+            within this of those of the last pace of either tripod (the other tripod's
+            mirrored), moved with the body, starts its solve from that pace's solution
+            and multipliers, moved likewise (a negative value: never).
         predict_landing: on flat ground, take the landing blocks from the previous pace
             of the same tripod (on its first pace, from a guess ahead of each foot)
             instead of a first free-landing solve.

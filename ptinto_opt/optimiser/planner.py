@@ -7,7 +7,8 @@ under each such point, then blocks further back, are the landing candidates, eac
 exactly (landing box on the block top, clearance over the exact swept blocks). Where the
 ground ahead is flat there is no free-landing solve (every point ahead lies on the same
 block top): the previous pace of the tripod, or a guess, names the block, and a steady
-pace starts its solve from that previous pace's solution moved with the body. The first
+pace starts its solve from the last pace's solution moved with the body (that of its own
+tripod, or the other tripod's read through the robot's mirror symmetry). The first
 candidate whose dense re-sampling passes the invariant checker is taken; a failed check
 is retried with larger angle margins. Solves go to the dense interior-point method first
 (:mod:`ptinto_opt.optimiser.ipm`); a pace it cannot plan, or that barely advances, is
@@ -33,12 +34,13 @@ from ..ground import Terrain, block_index, check_start, flat_top, rest_feet_worl
 from ..run import RunResult
 from ..trajectory import State, Trajectory
 from .densify import Knot, linear_segment, pace_rows, turn_segment
-from .formulation import PaceProblem, build_pace_problems
+from .formulation import MirrorMap, PaceProblem, build_pace_problems, mirror_legs, mirror_map
 from .nlp import Solution
 from .params import PlannerParams
 from .sections import set_limits
 
 _PROBLEMS: dict[tuple, dict] = {}
+_MIRRORS: dict[tuple[int, int], MirrorMap | None] = {}  # per pair of built problems
 # Where rough_ahead looks, relative to the body: 1 m behind to 2 m ahead, +-1.25 m [m].
 _AHEAD = np.meshgrid(np.arange(-1.0, 2.01, 0.25), np.arange(-1.25, 1.26, 0.25))
 DEFAULT_PARAMS = PlannerParams()
@@ -246,29 +248,54 @@ class PacePlanner:
         return sol
 
     def _across(self, pp: PaceProblem, start: Knot) -> tuple[np.ndarray, np.ndarray] | None:
-        """The last solution of this tripod's problem, moved by the body's displacement
-        since it (primal and multipliers), where the ground is flat: a periodic gait
-        repeats it. None where it does not apply (rough ground, Ipopt, a re-plan that
-        excludes a landing, another posture or other parameters)."""
-        prev, prob = self.warm.get(pp.swing), pp.problem
-        if (self.rough or self.ipopt_only or self.excluding or prob.ipm is None
-                or prev is None or prev.lam is None or prev.p is None
-                or len(prev.lam) != len(prob.lbg) + len(prob.x0)):
+        """A start for this pace's solve from the last solution of either tripod (this
+        one's, or the other's mirrored), moved by the body's displacement since it
+        (primal and multipliers), where the ground is flat: a periodic gait repeats it.
+        The closer of the two; None where neither applies (rough ground, Ipopt, a re-plan
+        that excludes a landing, another posture or other parameters)."""
+        prob = pp.problem
+        if self.rough or self.ipopt_only or self.excluding or prob.ipm is None:
             return None
-        groups = prob.p_groups
-        shift = start.body - prev.p[groups["start/body"]]
-        moved = prev.p.copy()
-        moved[groups["start/body"]] += shift
-        moved[groups["start/feet"]] += np.tile(shift, 6)
-        moved[groups["land/top"]] += shift[2]
-        # Only for a pace that starts as that one did (feet, attitude, landing tops and
-        # look-ahead lifts alike around the body, the same posture weight): from another
-        # start the moved optimum is a worse start than a cold one.
-        w = groups["w/mid"]
-        if (moved[w] != prob.p[w]).any() or (np.max(np.abs(prob.p - moved))
-                                             > self.params.warm_across_tol):
-            return None
-        return prev.x + pp.translation @ shift, prev.lam
+        groups, best = prob.p_groups, None
+        for x, p, lam in self._warm_sources(pp):
+            shift = start.body - p[groups["start/body"]]
+            moved = p.copy()
+            moved[groups["start/body"]] += shift
+            moved[groups["start/feet"]] += np.tile(shift, 6)
+            moved[groups["land/top"]] += shift[2]
+            # Only for a pace that starts as that one did (feet, attitude, landing tops
+            # and look-ahead lifts alike around the body, the same posture weight): from
+            # another start the moved optimum is a worse start than a cold one.
+            w = groups["w/mid"]
+            dev = float(np.max(np.abs(prob.p - moved)))
+            if (moved[w] == prob.p[w]).all() and dev <= self.params.warm_across_tol and (
+                    best is None or dev < best[0]):
+                best = (dev, x + pp.translation @ shift, lam)
+        return None if best is None else best[1:]
+
+    def _warm_sources(self, pp: PaceProblem) -> Iterator[tuple[np.ndarray, ...]]:
+        """(x, p, multipliers) of the last solutions of this pace's problem: this tripod's
+        own, and the other tripod's read as this one's through the mirror of the robot."""
+        prob = pp.problem
+        size = len(prob.lbg) + len(prob.x0)
+        own = self.warm.get(pp.swing)
+        if own is not None and own.lam is not None and len(own.lam) == size:
+            yield own.x, own.p, own.lam
+        other = next(t for t in TRIPODS if t != pp.swing)
+        prev = self.warm.get(other)
+        if prev is None or prev.lam is None or len(prev.lam) != size:
+            return
+        src = next((q for q in (self.coarse[other], self.problems[other])
+                    if len(q.problem.lbg) == len(prob.lbg)), None)
+        if src is None or src.problem.ipm is None:
+            return
+        key = (id(src.problem), id(prob))
+        if key not in _MIRRORS:  # once per process, around the first such solution
+            _MIRRORS[key] = mirror_map(src, pp, mirror_legs(PTINTO.edge_azimuths),
+                                       src.problem.ipm.evals.fg, prob.ipm.evals.fg,
+                                       prev.x, prev.p)
+        if (mirror := _MIRRORS[key]) is not None:
+            yield mirror.solution(prev.x, prev.p, prev.lam)
 
     def _initial_guess(self, prob, start: Knot, landings, swing) -> None:
         b, d = start.body, self.params.guess_advance

@@ -33,6 +33,7 @@ def test_moving_a_pace_moves_its_variables_by_the_translation_map():
         prob.set_param("start/body", body + d)
         prob.set_param("start/feet", feet + d)
         prob.set_param("land/top", np.array([0.0, 0.05, 0.1]) + d[2])
+        np.testing.assert_allclose(prob.p, p + pp.p_translation @ d, atol=1e-15)
         f0, g0 = fg(x, p)
         f1, g1 = fg(x + pp.translation @ d, prob.p)
         np.testing.assert_allclose(float(f1), float(f0), atol=1e-9)

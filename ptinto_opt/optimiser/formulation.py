@@ -44,9 +44,10 @@ from .symbolic import SymbolicKinematics
 class PaceProblem:
     """The built (unsolved) problem of a pace whose swing tripod is ``swing``.
 
-    ``translation`` (nx, 3): how the variables move when the whole pace is moved by a
-    vector d [m] (start pose, feet, landing tops and boxes alike): x -> x + translation d.
-    Positions move with d; angles, the height move and the look-ahead advance do not.
+    ``translation`` (nx, 3) and ``p_translation`` (np, 3): how the variables and the
+    parameters move when the whole pace is moved by a vector d [m] (start pose, feet,
+    landing tops and boxes alike): x -> x + translation d, p -> p + p_translation d.
+    Positions move with d; angles, the height move, the look-ahead advance and lifts do not.
     """
 
     swing: tuple[int, ...]
@@ -54,20 +55,22 @@ class PaceProblem:
     problem: Problem
     ctx: StageContext
     translation: np.ndarray
+    p_translation: np.ndarray
 
 
-def translation_map(x_groups: dict[str, slice], nx: int) -> np.ndarray:
-    """The ``translation`` of :class:`PaceProblem` from the variables' names: bodies
-    move by d, landing points by its x and y, swing heights by its z."""
-    t = np.zeros((nx, 3))
-    for name, sl in x_groups.items():
+def translation_map(groups: dict[str, slice], n: int) -> np.ndarray:
+    """The ``translation`` (or ``p_translation``) of :class:`PaceProblem` from the
+    groups' names: bodies and feet move by d, landing points by its x and y, swing heights
+    and block tops by its z."""
+    t = np.zeros((n, 3))
+    for name, sl in groups.items():
         kind = name.split("/")[-1]
-        rows = np.arange(nx)[sl]
-        if kind == "body":
-            t[rows, [0, 1, 2]] = 1.0
+        rows = np.arange(n)[sl]
+        if kind in ("body", "feet"):  # xyz triples
+            t[rows, np.arange(len(rows)) % 3] = 1.0
         elif kind == "landing_xy":
             t[rows, np.arange(len(rows)) % 2] = 1.0
-        elif kind == "lift_z":
+        elif kind in ("lift_z", "top"):
             t[rows, 2] = 1.0
     return t
 
@@ -209,7 +212,8 @@ def build_pace_problem(swing: tuple[int, ...], params: PlannerParams,
             if params.solver == "ipm" else None)
     problem = nlp.build(max_iter=params.ipopt_max_iter, fast_name=fast)
     return PaceProblem(tuple(swing), stance, problem, ctx,
-                       translation_map(problem.x_groups, len(problem.x0)))
+                       translation_map(problem.x_groups, len(problem.x0)),
+                       translation_map(problem.p_groups, len(problem.p)))
 
 
 def build_pace_problems(params: PlannerParams, kin: SymbolicKinematics | None = None

@@ -259,10 +259,7 @@ class PacePlanner:
         groups, best = prob.p_groups, None
         for x, p, lam in self._warm_sources(pp):
             shift = start.body - p[groups["start/body"]]
-            moved = p.copy()
-            moved[groups["start/body"]] += shift
-            moved[groups["start/feet"]] += np.tile(shift, 6)
-            moved[groups["land/top"]] += shift[2]
+            moved = p + pp.p_translation @ shift
             # Only for a pace that starts as that one did (feet, attitude, landing tops
             # and look-ahead lifts alike around the body, the same posture weight): from
             # another start the moved optimum is a worse start than a cold one.

@@ -7,7 +7,7 @@ import numpy as np
 
 from ptinto_opt.geometry import PTINTO, TRIPODS
 from ptinto_opt.ground import rest_feet_world
-from ptinto_opt.optimiser.formulation import mirror_legs, mirror_map
+from ptinto_opt.optimiser.formulation import mirror_legs
 from ptinto_opt.optimiser.planner import DEFAULT_PARAMS, pace_problems
 
 
@@ -72,10 +72,9 @@ def test_one_tripods_pace_read_through_the_mirror_is_the_other_tripods():
     problems = pace_problems(DEFAULT_PARAMS)
     a, b = problems[TRIPODS[0]], problems[TRIPODS[1]]
     x, p = _pace_point(a.problem, rng)
-    mirror = mirror_map(a, b, mirror_legs(PTINTO.edge_azimuths), _fg(a.problem),
-                        _fg(b.problem), x, p)
+    mirror = b.mirror  # built with the problems, around a pace from the rest pose
     assert mirror is not None
-    # At another point than the one it was found at: same objective, constraints permuted.
+    # At another point than the one it was checked at: same objective, constraints permuted.
     x2, p2 = x + rng.normal(0, 0.005, x.size), p + rng.normal(0, 0.005, p.size)
     f_a, g_a = _fg(a.problem)(x2, p2)
     f_b, g_b = _fg(b.problem)(mirror.x @ x2, mirror.p @ p2)

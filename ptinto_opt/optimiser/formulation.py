@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..geometry import TRIPODS
+from ..geometry import PTINTO, TRIPODS, feet_local, rest_angles
 from .legik import LegInverse
 from .nlp import NLPBuilder, Problem
 from .params import PlannerParams
@@ -40,6 +40,23 @@ from .sections import (
 from .symbolic import SymbolicKinematics
 
 
+@dataclass(frozen=True)
+class MirrorMap:
+    """How a solution of one tripod's pace problem reads as one of the other tripod's,
+    the world mirrored in the plane y = 0 (PTinto is symmetric about its Lx axis):
+    x' = ``x`` @ x, p' = ``p`` @ p, g' = g[``g``] (the multipliers of g alike, those of x
+    as x: a lower bound of a mirrored coordinate becomes an upper one)."""
+
+    x: np.ndarray  # (nx, nx) signed permutation
+    p: np.ndarray  # (np, np) signed permutation
+    g: np.ndarray  # (ng,) indices
+
+    def solution(self, x: np.ndarray, p: np.ndarray, lam: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        ng = len(self.g)
+        return self.x @ x, self.p @ p, np.concatenate([lam[:ng][self.g], self.x @ lam[ng:]])
+
+
 @dataclass
 class PaceProblem:
     """The built (unsolved) problem of a pace whose swing tripod is ``swing``.
@@ -48,6 +65,7 @@ class PaceProblem:
     parameters move when the whole pace is moved by a vector d [m] (start pose, feet,
     landing tops and boxes alike): x -> x + translation d, p -> p + p_translation d.
     Positions move with d; angles, the height move, the look-ahead advance and lifts do not.
+    ``mirror``: set by :func:`build_pace_problems`.
     """
 
     swing: tuple[int, ...]
@@ -56,6 +74,7 @@ class PaceProblem:
     ctx: StageContext
     translation: np.ndarray
     p_translation: np.ndarray
+    mirror: MirrorMap | None = None  # the other tripod's solutions read as this one's
 
 
 def translation_map(groups: dict[str, slice], n: int) -> np.ndarray:
@@ -73,23 +92,6 @@ def translation_map(groups: dict[str, slice], n: int) -> np.ndarray:
         elif kind in ("lift_z", "top"):
             t[rows, 2] = 1.0
     return t
-
-
-@dataclass(frozen=True)
-class MirrorMap:
-    """How a solution of one tripod's pace problem reads as one of the other tripod's,
-    the world mirrored in the plane y = 0 (PTinto is symmetric about its Lx axis):
-    x' = ``x`` @ x, p' = ``p`` @ p, g' = g[``g``] (the multipliers of g alike, those of x
-    as x: a lower bound of a mirrored coordinate becomes an upper one)."""
-
-    x: np.ndarray  # (nx, nx) signed permutation
-    p: np.ndarray  # (np, np) signed permutation
-    g: np.ndarray  # (ng,) indices
-
-    def solution(self, x: np.ndarray, p: np.ndarray, lam: np.ndarray
-                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        ng = len(self.g)
-        return self.x @ x, self.p @ p, np.concatenate([lam[:ng][self.g], self.x @ lam[ng:]])
 
 
 def _signed_permutation(groups: dict[str, slice], n: int, src: PaceProblem,
@@ -122,6 +124,25 @@ def _signed_permutation(groups: dict[str, slice], n: int, src: PaceProblem,
     return out
 
 
+def _rest_pace(pp: PaceProblem, geo=PTINTO) -> tuple[np.ndarray, np.ndarray]:
+    """A point (x, p) of ``pp`` where its constraints are defined: a pace from the rest
+    pose at the origin, the swing feet 30 cm ahead, the body 20-30 cm on."""
+    prob, body = pp.problem, np.array([0.0, 0.0, geo.body_height])
+    feet = feet_local(rest_angles(geo), geo) + body
+    values = {"start/body": body, "start/roll_pitch": [0.01, -0.02], "start/feet": feet,
+              "land/top": [0.0, 0.05, 0.1], "look/lift": [0.1] * 3, "w/mid": 0.01,
+              "raise/body": body, "raise/lift_z": [0.1] * 3,
+              "progress/body": body + [0.2, 0, 0], "lower/body": body + [0.3, 0, 0],
+              "progress/landing_xy": feet[list(pp.swing), :2] + [0.3, 0.0],
+              "angles/roll_pitch": [0.01, 0.02], "height/dz": 0.0,
+              "look/body": body + [0.3, 0, 0], "look/advance": 0.2}
+    x, p = np.zeros(len(prob.x0)), np.zeros(len(prob.p))
+    for vec, groups in ((x, prob.x_groups), (p, prob.p_groups)):
+        for name, sl in groups.items():
+            vec[sl] = np.ravel(values[name])
+    return x, p
+
+
 def mirror_legs(azimuths) -> tuple[int, ...]:
     """For each leg, the leg that mirrors it in the body's x-z plane (edge azimuth -a)."""
     az = np.asarray(azimuths)
@@ -129,25 +150,28 @@ def mirror_legs(azimuths) -> tuple[int, ...]:
     return tuple(int(j) for j in gap.argmin(axis=1))
 
 
-def mirror_map(src: PaceProblem, dst: PaceProblem, mirror_leg: tuple[int, ...],
-               fg_src, fg_dst, x: np.ndarray, p: np.ndarray) -> MirrorMap | None:
+def mirror_map(src: PaceProblem, dst: PaceProblem, mirror_leg: tuple[int, ...]
+               ) -> MirrorMap | None:
     """The :class:`MirrorMap` from ``src`` to ``dst`` (``mirror_leg[j]``: the leg that
-    mirrors leg j), checked numerically around a point (x, p) of src where its constraints
-    are defined (a solution): None unless dst's objective and constraints (``fg_dst(x,
-    p) -> (f, g)``) at the mirrored points are src's (``fg_src``), the constraints
+    mirrors leg j), checked numerically around a pace from the rest pose: None unless
+    dst's objective and constraints at the mirrored points are src's, the constraints
     permuted (to 1e-9)."""
     a, b = src.problem, dst.problem
     if a.x_groups.keys() != b.x_groups.keys() or len(a.lbg) != len(b.lbg):
         return None
     mx = _signed_permutation(a.x_groups, len(a.x0), src, dst, mirror_leg)
     mp = _signed_permutation(a.p_groups, len(a.p), src, dst, mirror_leg)
+    fg_src, fg_dst = (ca.Function("fg", [q.nlp["x"], q.nlp["p"]], [q.nlp["f"], q.nlp["g"]])
+                      for q in (a, b))
+    x, p = _rest_pace(src)
     rng = np.random.default_rng(0)
     match = np.ones((len(a.lbg), len(a.lbg)), dtype=bool)
-    for k in range(3):  # perturbed points tell apart the values a symmetric pose repeats
+    for k in range(4):  # perturbed points tell apart the values a symmetric pose repeats
         xk = x + (k > 0) * rng.normal(0.0, 1e-3, x.size)
         pk = p + (k > 0) * rng.normal(0.0, 1e-3, p.size)
-        f_a, g_a = fg_src(xk, pk)
-        f_b, g_b = fg_dst(mx @ xk, mp @ pk)
+        f_a, g_a = (np.array(v).ravel() for v in fg_src(xk, pk))
+        f_b, g_b = (np.array(v).ravel() for v in fg_dst(mx @ xk, mp @ pk))
+        f_a, f_b = float(f_a[0]), float(f_b[0])
         if not (np.isfinite(g_a).all() and abs(f_a - f_b) <= 1e-9 * (1.0 + abs(f_a))):
             return None
         match &= np.abs(g_b[:, None] - g_a[None, :]) <= 1e-9 * (1.0 + np.abs(g_a[None, :]))
@@ -221,4 +245,9 @@ def build_pace_problems(params: PlannerParams, kin: SymbolicKinematics | None = 
     """The pace problem of each swing tripod."""
     kin = kin or SymbolicKinematics()
     ik = LegInverse(kin.robot)
-    return {tri: build_pace_problem(tri, params, kin, ik) for tri in TRIPODS}
+    problems = {tri: build_pace_problem(tri, params, kin, ik) for tri in TRIPODS}
+    legs = mirror_legs(PTINTO.edge_azimuths)
+    for tri, pp in problems.items():
+        other = next(t for t in TRIPODS if t != tri)
+        pp.mirror = mirror_map(problems[other], pp, legs)
+    return problems

@@ -34,13 +34,12 @@ from ..ground import Terrain, block_index, check_start, flat_top, rest_feet_worl
 from ..run import RunResult
 from ..trajectory import State, Trajectory
 from .densify import Knot, linear_segment, pace_rows, turn_segment
-from .formulation import MirrorMap, PaceProblem, build_pace_problems, mirror_legs, mirror_map
+from .formulation import PaceProblem, build_pace_problems
 from .nlp import Solution
 from .params import PlannerParams
 from .sections import set_limits
 
 _PROBLEMS: dict[tuple, dict] = {}
-_MIRRORS: dict[tuple[int, int], MirrorMap | None] = {}  # per pair of built problems
 # Where rough_ahead looks, relative to the body: 1 m behind to 2 m ahead, +-1.25 m [m].
 _AHEAD = np.meshgrid(np.arange(-1.0, 2.01, 0.25), np.arange(-1.25, 1.26, 0.25))
 DEFAULT_PARAMS = PlannerParams()
@@ -275,24 +274,16 @@ class PacePlanner:
         own, and the other tripod's read as this one's through the mirror of the robot."""
         prob = pp.problem
         size = len(prob.lbg) + len(prob.x0)
+
+        def fits(sol: Solution | None) -> bool:  # a solution of a problem of this shape
+            return sol is not None and sol.lam is not None and len(sol.lam) == size
+
         own = self.warm.get(pp.swing)
-        if own is not None and own.lam is not None and len(own.lam) == size:
+        other = self.warm.get(next(t for t in TRIPODS if t != pp.swing))
+        if fits(own):
             yield own.x, own.p, own.lam
-        other = next(t for t in TRIPODS if t != pp.swing)
-        prev = self.warm.get(other)
-        if prev is None or prev.lam is None or len(prev.lam) != size:
-            return
-        src = next((q for q in (self.coarse[other], self.problems[other])
-                    if len(q.problem.lbg) == len(prob.lbg)), None)
-        if src is None or src.problem.ipm is None:
-            return
-        key = (id(src.problem), id(prob))
-        if key not in _MIRRORS:  # once per process, around the first such solution
-            _MIRRORS[key] = mirror_map(src, pp, mirror_legs(PTINTO.edge_azimuths),
-                                       src.problem.ipm.evals.fg, prob.ipm.evals.fg,
-                                       prev.x, prev.p)
-        if (mirror := _MIRRORS[key]) is not None:
-            yield mirror.solution(prev.x, prev.p, prev.lam)
+        if pp.mirror is not None and fits(other):
+            yield pp.mirror.solution(other.x, other.p, other.lam)
 
     def _initial_guess(self, prob, start: Knot, landings, swing) -> None:
         b, d = start.body, self.params.guess_advance

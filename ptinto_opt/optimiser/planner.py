@@ -309,7 +309,7 @@ class PacePlanner:
         return prev["progress/landing_xy"] + np.tile(shift, 3)
 
     # -- a pace ----------------------------------------------------------------------
-    def plan_pace(self, pace: int, start: Knot, start_state: State,
+    def plan_pace(self, pace: int, start: Knot, start_row: Trajectory,
                   exclude: frozenset = frozenset()) -> PacePlan:
         """Plan and certify one pace; ``exclude``: landings (as in
         :attr:`PacePlan.landing`) not to take again."""
@@ -344,7 +344,7 @@ class PacePlanner:
                 continue
             if lookahead:
                 tried.append(landings)
-            out = self.try_landings(pace, pp, start, start_state, landings, lookahead,
+            out = self.try_landings(pace, pp, start, start_row, landings, lookahead,
                                     failures)
             if isinstance(out, PacePlan):
                 return out
@@ -353,7 +353,7 @@ class PacePlanner:
                               f"certified ({len(failures)} attempts; last: "
                               f"{failures[-1] if failures else 'none'})")
 
-    def try_landings(self, pace: int, pp: PaceProblem, start: Knot, start_state: State,
+    def try_landings(self, pace: int, pp: PaceProblem, start: Knot, start_row: Trajectory,
                      landings: list[Landing], lookahead: bool, failures: list[str]
                      ) -> PacePlan | bool:
         """Plan and certify the pace with one landing candidate: the certified plan, or
@@ -373,9 +373,8 @@ class PacePlanner:
                 failures.append(f"blocks {[ld.block for ld in landings]}: {exc}")
                 return True
             rows, end = self.densify(pace, pp, start, sol, landings)
-            report = check_trajectory(
-                Trajectory.concatenate([Trajectory.from_states([start_state]), rows]),
-                self.terrain, check_start=False)
+            report = check_trajectory(Trajectory.concatenate([start_row, rows]),
+                                      self.terrain, check_start=False)
             if report.ok and report.min_margin_m >= self.params.stability_margin - 1e-9:
                 self.warm[pp.swing] = sol
                 return PacePlan(rows, end, float(end.body[0] - start.body[0]),
@@ -416,16 +415,16 @@ class PacePlanner:
         return rows, k5
 
 
-def _plan_pace(planner: PacePlanner, pace: int, knot: Knot, state: State,
+def _plan_pace(planner: PacePlanner, pace: int, knot: Knot, start_row: Trajectory,
                exclude: frozenset = frozenset(), ipopt_on_failure: bool = True) -> PacePlan:
     """A pace from the fast solver; re-planned with Ipopt alone where that barely advances
     or (``ipopt_on_failure``) fails: the two solvers' optima differ slightly, and the fast
     path gives up on candidates sooner. A dead end costs the run, the second try only that
     pace's time (seconds, though, where Ipopt has many infeasible candidates to refute)."""
     if planner.params.solver != "ipm":
-        return planner.plan_pace(pace, knot, state, exclude)
+        return planner.plan_pace(pace, knot, start_row, exclude)
     try:
-        first = planner.plan_pace(pace, knot, state, exclude)
+        first = planner.plan_pace(pace, knot, start_row, exclude)
         if first.advance >= planner.params.retry_advance:
             return first
     except NoSolutionFound:
@@ -435,7 +434,7 @@ def _plan_pace(planner: PacePlanner, pace: int, knot: Knot, state: State,
     warm = dict(planner.warm)  # what the first plan left, should it be kept
     planner.ipopt_only = True
     try:
-        second = planner.plan_pace(pace, knot, state, exclude)
+        second = planner.plan_pace(pace, knot, start_row, exclude)
     except NoSolutionFound:
         if first is None:
             raise
@@ -474,10 +473,10 @@ def _way_on(planner: PacePlanner, pace: int, knot: Knot, parts: list[Trajectory]
     return _plan_pace(planner, pace, knot, _last(parts))
 
 
-def _last(parts: list[Trajectory]) -> State:
-    """The last row of the last non-empty part."""
+def _last(parts: list[Trajectory]) -> Trajectory:
+    """The last row of the last non-empty part (where the next pace starts)."""
     traj = next(p for p in reversed(parts) if len(p))
-    return traj.state(len(traj) - 1)
+    return traj.slice(len(traj) - 1)
 
 
 def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,

@@ -285,12 +285,17 @@ class PacePlanner:
         if pp.mirror is not None and fits(other):
             yield pp.mirror.solution(other.x, other.p, other.lam)
 
+    def guessed_landing(self, start: Knot, swing: tuple[int, ...]) -> np.ndarray:
+        """Where the swing feet land in the initial guess, (3, 2) [m]: twice the guessed
+        body advance ahead of their lift-off points."""
+        return start.feet[list(swing), :2] + [2 * self.params.guess_advance, 0.0]
+
     def _initial_guess(self, prob, start: Knot, landings, swing) -> None:
         b, d = start.body, self.params.guess_advance
         lift = [ld.min_lift_z + 0.02 for ld in landings]  # inside the bound, not on it
-        land = [[min(max(start.feet[j, 0] + 2 * d, ld.box[0]), ld.box[1]),
-                 min(max(start.feet[j, 1], ld.box[2]), ld.box[3])]
-                for ld, j in zip(landings, swing, strict=True)]
+        land = np.clip(self.guessed_landing(start, swing),
+                       [[ld.box[0], ld.box[2]] for ld in landings],
+                       [[ld.box[1], ld.box[3]] for ld in landings])
         prob.set_initial("raise/body", b)
         prob.set_initial("raise/lift_z", lift)
         prob.set_initial("progress/body", b + [d, 0, 0])
@@ -319,8 +324,7 @@ class PacePlanner:
         self.rough = self.rough_ahead(start.body)
         self.excluding = bool(exclude)
         self.pace_warm = None
-        guess_xy = np.array([[start.feet[j, 0] + 2 * self.params.guess_advance,
-                              start.feet[j, 1]] for j in swing]).ravel()
+        guess_xy = self.guessed_landing(start, swing).ravel()
         if self.params.predict_landing and not self.rough:
             # One solve instead of two: on flat ground any point ahead lies on the same
             # block top, and the gait repeats the previous pace of this tripod.

@@ -80,9 +80,9 @@ class NLPBuilder:
                 "ipopt.mu_init": 1e-2, "error_on_fail": False}
         ipm = None
         if fast_name is not None:
-            flat = tuple(i for n in self.no_curvature for i in range(self.g.slices[n].start,
-                                                                     self.g.slices[n].stop))
-            ipm = DenseIPM(DenseEvals(fast_name, x, p, self.objective, g, no_curvature=flat))
+            rows = np.arange(len(self.g))
+            skip = tuple(int(i) for n in self.no_curvature for i in rows[self.g.slices[n]])
+            ipm = DenseIPM(DenseEvals(fast_name, x, p, self.objective, g, no_curvature=skip))
         return Problem(nlp, opts, dict(self.x.slices), dict(self.p.slices),
                        dict(self.g.slices), ipm)
 
@@ -97,9 +97,9 @@ class Solution:
     lam: np.ndarray | None = None  # multipliers of (g, x), CasADi's signs
     p: np.ndarray | None = None  # the parameters it was solved with
 
-
     def __getitem__(self, name: str) -> np.ndarray:
         return self.values[name]
+
 
 @dataclass
 class Problem:

@@ -74,7 +74,9 @@ def main(argv: list[str] | None = None) -> int:
             m = run_metrics(result, report.min_margin_m)
             m.update(terrain=name, checker_ok=report.ok,
                      ipopt_solves=result.extra.get("ipopt_solves", ""),
-                     solves=result.extra.get("solves", ""))
+                     solves=result.extra.get("solves", ""),
+                     time_per_m_exact=result.wall_time_s / result.distance_m
+                     if result.distance_m > 1e-9 else float("inf"))
             rows.append(m)
     limit_path = ROOT / "results" / "kinematic_limit.json"
     limit = None
@@ -130,28 +132,28 @@ def markdown(rows: list[dict], names: list[str], limit: float | None,
                     f" m = {100 * flat[0]['mean_stride_m'] / limit:.1f}% of it."]
     out += ["", "Planning time per metre, optimiser vs the faster baseline on the same "
             "terrain (target: not more):", ""]
-    faster = 0  # random terrains where the optimiser is at least as fast
+    def per_m(r):  # the exact time per metre (the CSV's column is rounded)
+        return r.get("time_per_m_exact", r["time_per_m_s"])
+
+    verdicts = {}  # terrain: (optimiser's, faster baseline's) s/m
     for name in names:
         opt = pick("optimised", name)
-        base = [r["time_per_m_s"] for m in COMPARED[1:] for r in pick(m, name)
-                if np.isfinite(r["time_per_m_s"])]
-        if not opt or not base:
-            continue
-        ok = opt[0]["time_per_m_s"] <= min(base)
-        faster += ok and name in randoms
-        if name in ("flat", "paper"):
-            out.append(f"- {name}: {opt[0]['time_per_m_s']:.4f} vs {min(base):.4f} s/m: "
-                       f"{'met' if ok else 'not met'} "
-                       f"(ratio {opt[0]['time_per_m_s'] / min(base):.2f})")
-    n_rand = len(randoms)
-    if n_rand:  # per terrain, against the faster baseline there
-        opt_r = [r["time_per_m_s"] for r in pick("optimised") if r["terrain"] in randoms]
-        base_r = [min(r["time_per_m_s"] for m in COMPARED[1:] for r in pick(m, t))
-                  for t in randoms]
-        out.append(f"- random: median {np.median(opt_r):.4f} vs {np.median(base_r):.4f} s/m; "
-                   f"the optimiser is at least as fast on {faster} of {n_rand} (ratio of "
-                   f"the medians {np.median(opt_r) / np.median(base_r):.2f})")
-    fb = [r for r in pick("optimised")]
+        base = [per_m(r) for m in COMPARED[1:] for r in pick(m, name)
+                if np.isfinite(per_m(r))]
+        if opt and base:
+            verdicts[name] = (per_m(opt[0]), min(base))
+    for name in ("flat", "paper"):
+        if name in verdicts:
+            o, b = verdicts[name]
+            out.append(f"- {name}: {o:.4f} vs {b:.4f} s/m: {'met' if o <= b else 'not met'} "
+                       f"(ratio {o / b:.2f})")
+    rand = [verdicts[t] for t in randoms if t in verdicts]
+    if rand:  # per terrain, against the faster baseline there
+        o, b = np.median([v[0] for v in rand]), np.median([v[1] for v in rand])
+        faster = sum(vo <= vb for vo, vb in rand)
+        out.append(f"- random: median {o:.4f} vs {b:.4f} s/m; the optimiser is at least as "
+                   f"fast on {faster} of {len(rand)} (ratio of the medians {o / b:.2f})")
+    fb = pick("optimised")
     out += ["", f"Optimiser solves: {sum(r['solves'] for r in fb)}, of which "
             f"{sum(r['ipopt_solves'] for r in fb)} by Ipopt (the rest by the dense "
             f"interior-point method). Evaluations {'compiled' if compiled else 'interpreted'}; "

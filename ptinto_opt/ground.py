@@ -91,11 +91,16 @@ class Terrain:
         padded[1:-1, 1:-1] = self.heights
         return padded
 
+    def _cells(self, x, y) -> tuple[np.ndarray, np.ndarray]:
+        """Indices into :attr:`_padded` of the blocks holding x and y (beyond the grid,
+        its ring of zeros)."""
+        rows, cols = self.heights_cm.shape
+        return (np.minimum(np.maximum(block_index(x) + 1, 0), rows + 1),
+                np.minimum(np.maximum(block_index(y) + 1, 0), cols + 1))
+
     def height_at(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Ground height at points (x, y) [m]; 0 outside the grid."""
-        rows, cols = self.heights_cm.shape
-        i = np.clip(block_index(x) + 1, 0, rows + 1)
-        j = np.clip(block_index(y) + 1, 0, cols + 1)
+        i, j = self._cells(x, y)
         return self._padded[i, j]
 
     def floor(self, foot_xy: np.ndarray, half_width: float = PTINTO.foot_half_width
@@ -107,13 +112,10 @@ class Terrain:
         """
         foot_xy = np.asarray(foot_xy, dtype=float)
         x, y = foot_xy[..., 0], foot_xy[..., 1]
-        rows, cols = self.heights_cm.shape
         # The four corners (x -/+ w, y -/+ w) share two x and two y coordinates: each is
-        # put in its block once (as height_at does, clipped to the padding ring), then
-        # the 2 x 2 corners are read together and the highest is kept.
+        # put in its block once, then the 2 x 2 corners are read together.
         side = np.array([-half_width, half_width]).reshape((2,) + (1,) * x.ndim)
-        i = np.minimum(np.maximum(block_index(x + side) + 1, 0), rows + 1)  # (2, ...)
-        j = np.minimum(np.maximum(block_index(y + side) + 1, 0), cols + 1)
+        i, j = self._cells(x + side, y + side)  # (2, ...) each
         return self._padded[i[:, None], j[None, :]].max(axis=(0, 1))
 
     def max_height_in(self, x0: float, x1: float, y0: float, y1: float) -> float:
@@ -145,14 +147,11 @@ def flat_top(terrain: Terrain, i: int, j: int) -> tuple[float, float, float, flo
     unbounded on that side (1 km).
     """
     rows, cols = terrain.heights_cm.shape
-    # Zeros around the grid, enough of them to hold (i, j); a run reaches one block past
-    # the grid (then the floor is endless) or stops at (i, j) if that lies further out.
-    pi, pj = max(1, -i, i - rows + 1), max(1, -j, j - cols + 1)
-    padded = terrain._padded if pi == pj == 1 else np.pad(terrain.heights, ((pi, pi), (pj, pj)))
-    lo_i, hi_i, lo_j, hi_j, top = _flat_run(padded, i + pi, j + pj,
-                                            (min(i, -1) + pi, max(i, rows) + pi),
-                                            (min(j, -1) + pj, max(j, cols) + pj))
-    lo_i, hi_i, lo_j, hi_j = lo_i - pi, hi_i - pi, lo_j - pj, hi_j - pj
+    # Beyond the ring of zeros around the grid every block is floor alike: a block
+    # further out has the flat top of the ring block in its row or column.
+    i, j = min(max(i, -1), rows), min(max(j, -1), cols)
+    lo_i, hi_i, lo_j, hi_j, top = _flat_run(terrain._padded, i + 1, j + 1)
+    lo_i, hi_i, lo_j, hi_j = lo_i - 1, hi_i - 1, lo_j - 1, hi_j - 1
     # Past the grid the floor is the endless plane Z = 0.
     far = 1e3
     x0 = -far if lo_i < 0 else lo_i * BLOCK
@@ -170,18 +169,14 @@ def _run(mask: np.ndarray, k: int) -> tuple[int, int]:
             int(above[0]) - 1 if above.size else mask.size - 1)
 
 
-def _flat_run(padded: np.ndarray, i: int, j: int, rows: tuple[int, int],
-              cols: tuple[int, int]) -> tuple[int, int, int, int, float]:
-    """Rows and columns (indices of ``padded``, within the ranges ``rows`` and ``cols``)
-    of the flat top around (i, j): grown along the rows in column j first, then along the
-    columns while the whole row run is level."""
+def _flat_run(padded: np.ndarray, i: int, j: int) -> tuple[int, int, int, int, float]:
+    """Rows and columns (indices of ``padded``) of the flat top around (i, j): grown
+    along the rows in column j first, then along the columns while the whole row run is
+    level."""
     top = padded[i, j]
-    r0, r1 = rows
-    c0, c1 = cols
-    lo_i, hi_i = _run(padded[r0:r1 + 1, j] == top, i - r0)
-    lo_i, hi_i = lo_i + r0, hi_i + r0
-    lo_j, hi_j = _run(np.all(padded[lo_i:hi_i + 1, c0:c1 + 1] == top, axis=0), j - c0)
-    return lo_i, hi_i, lo_j + c0, hi_j + c0, float(top)
+    lo_i, hi_i = _run(padded[:, j] == top, i)
+    lo_j, hi_j = _run(np.all(padded[lo_i:hi_i + 1] == top, axis=0), j)
+    return lo_i, hi_i, lo_j, hi_j, float(top)
 
 
 def paper_terrain() -> Terrain:

@@ -30,7 +30,7 @@ from tqdm import tqdm
 from ptinto_opt.checker import check_trajectory
 from ptinto_opt.fileio import atomic_write_text
 from ptinto_opt.ground import load_terrain
-from ptinto_opt.methods import COMPARED, run_method
+from ptinto_opt.methods import BASELINES, COMPARED, run_method
 from ptinto_opt.metrics import run_metrics
 from ptinto_opt.optimiser.planner import prepare
 
@@ -38,6 +38,8 @@ ROOT = Path(__file__).resolve().parent.parent
 COLUMNS = ("terrain", "method", "status", "checker_ok", "paces", "distance_m",
            "mean_stride_m", "best_stride_m", "min_margin_m", "median_pace_time_s",
            "wall_time_s", "time_per_m_s", "solves", "ipopt_solves")
+
+
 def run_interleaved(terrain, repeats: int) -> dict[str, object]:
     """Each method's run of median planning time among ``repeats`` runs, the methods
     taking turns (so that the machine's slow spells fall on all of them alike; the plans
@@ -132,13 +134,14 @@ def markdown(rows: list[dict], names: list[str], limit: float | None,
                     f" m = {100 * flat[0]['mean_stride_m'] / limit:.1f}% of it."]
     out += ["", "Planning time per metre, optimiser vs the faster baseline on the same "
             "terrain (target: not more):", ""]
+
     def per_m(r):  # the exact time per metre (the CSV's column is rounded)
         return r.get("time_per_m_exact", r["time_per_m_s"])
 
     verdicts = {}  # terrain: (optimiser's, faster baseline's) s/m
     for name in names:
         opt = pick("optimised", name)
-        base = [per_m(r) for m in COMPARED[1:] for r in pick(m, name)
+        base = [per_m(r) for m in BASELINES for r in pick(m, name)
                 if np.isfinite(per_m(r))]
         if opt and base:
             verdicts[name] = (per_m(opt[0]), min(base))

@@ -32,7 +32,7 @@ from pathlib import Path
 from ptinto_opt.cli import main as ptinto_main
 from ptinto_opt.fileio import atomic_write_text
 from ptinto_opt.ground import load_terrain
-from ptinto_opt.methods import COMPARED
+from ptinto_opt.methods import BASELINES
 from ptinto_opt.trajectory import read_csv
 from ptinto_opt.viz import render_animation, render_views, row_for_pace
 
@@ -64,7 +64,7 @@ def run_compare(spec: str, out: Path) -> None:
     code = ptinto_main(["compare", "--terrain", spec, "--out", str(out), "--quiet"])
     if code != 0:
         raise SystemExit(f"ptinto-opt compare --terrain {spec} exited with {code}")
-    for method in COMPARED[1:]:
+    for method in BASELINES:
         csv_path = out / method / "trajectory.csv"
         if csv_path.is_file():
             gzip_file(csv_path)

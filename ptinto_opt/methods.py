@@ -11,8 +11,9 @@ from .baseline import walk_stepwise
 from .ground import Terrain
 from .run import RunResult
 
-COMPARED = ("optimised", "baseline", "baseline_lift25")
 _LIFT = {"baseline": None, "baseline_lift25": 0.25}  # [m]
+BASELINES = tuple(_LIFT)  # the paper's method, literal and with lift 25 cm
+COMPARED = ("optimised", *BASELINES)
 
 
 def run_method(method: str, terrain: Terrain, **kwargs) -> RunResult:

@@ -69,7 +69,7 @@ def compare(args: argparse.Namespace, terrain, out: Path, quiet: bool = False
             ) -> tuple[list[dict], list]:
     """Run the optimiser, the literal baseline and the baseline with lift = 25 cm."""
     from .cli import _start
-    from .methods import COMPARED, run_method
+    from .methods import BASELINES, run_method
     from .metrics import run_metrics
     from .run import certify_and_export
 
@@ -77,7 +77,7 @@ def compare(args: argparse.Namespace, terrain, out: Path, quiet: bool = False
     result, record = run_optimiser(args, terrain, out / "optimised", quiet)
     runs, records = [result], [record]
     kwargs = {} if args.paces is None else {"max_paces": args.paces}
-    for method in COMPARED[1:]:  # the optimiser ran above, with its progress and notes
+    for method in BASELINES:  # the optimiser ran above, with its progress and notes
         r = run_method(method, terrain, start_xy=start, goal_x=args.goal_x_m, **kwargs)
         records.append(certify_and_export(r, terrain, out / r.method))
         runs.append(r)

@@ -120,26 +120,15 @@ def _unit_2d(x: np.ndarray, y: np.ndarray) -> None:
     y /= length
 
 
-def _hull_edges(feet_xy: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-    """Start points and inward unit normals of the hull's edges, or None if degenerate."""
-    hull = _hull_points([tuple(p) for p in np.asarray(feet_xy).tolist()])
-    if len(hull) < 3:
-        return None
-    normal = np.array(_edge_normals(hull))
-    _unit_2d(normal[:, 0], normal[:, 1])
-    return np.array(hull), normal
-
-
 def support_margin(com_xy: np.ndarray, feet_xy: np.ndarray) -> float:
     """Signed distance from ``com_xy`` to the nearest edge of the feet's hull [m].
 
-    Positive inside the hull; with fewer than three non-collinear feet, -inf.
+    Positive inside the hull; with fewer than three non-collinear feet, -inf. (The
+    margin of :func:`stability_margins`, for one point and one polygon.)
     """
-    edges = _hull_edges(feet_xy)
-    if edges is None:
-        return -np.inf
-    a, normal = edges
-    return float(np.min(np.einsum("ij,ij->i", com_xy - a, normal)))
+    feet = np.asarray(feet_xy, dtype=float).reshape(-1, 2)
+    return float(_margins(np.asarray(com_xy, dtype=float)[None], feet.T[:, :, None],
+                          np.ones((1, len(feet)), dtype=bool))[0])
 
 
 def stability_margins(traj: Trajectory, geo: RobotGeometry = PTINTO,
@@ -157,13 +146,13 @@ def _margins(com_w: np.ndarray, feet_c: np.ndarray, supp: np.ndarray) -> np.ndar
     """Static stability margin of every row [m], (N,), from the world CoM (N, 3), the
     world feet by component (3, 6, N) and the supports (N, 6)."""
     n = len(supp)
+    if n == 0:
+        return np.empty(0)
     # Supported feet are fixed within a section: one hull per run of equal supports.
     feet_xy = np.where(supp.T, feet_c[:2], np.inf)  # (xy, leg, row); unsupported: inf
     change = np.ones(n, dtype=bool)
     change[1:] = (feet_xy[..., 1:] != feet_xy[..., :-1]).any(axis=(0, 1))
     starts = np.flatnonzero(change).tolist()
-    if not starts:
-        return np.full(n, -np.inf)
     hulls = [_hull_points([f for f, s in zip(feet, on, strict=True) if s])
              for feet, on in zip(feet_xy[..., starts].T.tolist(), supp[starts].tolist(),
                                  strict=True)]
@@ -187,8 +176,9 @@ def _margins(com_w: np.ndarray, feet_c: np.ndarray, supp: np.ndarray) -> np.ndar
     # The nearest edge of each row, reduced over a contiguous last axis as before: that
     # reduction and numpy's elementwise minimum differ in the sign bit of a NaN margin.
     out = np.ascontiguousarray(d.T).min(axis=1)
-    if any(len(h) < 3 for h in hulls):
-        out[np.repeat([len(h) < 3 for h in hulls], lengths)] = -np.inf
+    no_polygon = np.array([len(h) < 3 for h in hulls])
+    if no_polygon.any():
+        out[np.repeat(no_polygon, lengths)] = -np.inf
     return out
 
 
@@ -250,7 +240,7 @@ def check_trajectory(traj: Trajectory, terrain: Terrain, geo: RobotGeometry = PT
     # Every comparison below is false for NaN: non-finite numbers are a violation first.
     recorded = [ang, rot, pos, feet_w] + [x for x in (traj.hip_act, traj.knee_act,
                                                         traj.quat_norm) if x is not None]
-    if not np.isfinite(np.concatenate([x.reshape(n, -1) for x in recorded], axis=1)).all():
+    if not all(np.isfinite(x).all() for x in recorded):
         finite = np.ones(n, dtype=bool)
         for x in recorded:
             finite &= np.isfinite(x.reshape(n, -1)).all(axis=1)
@@ -287,7 +277,8 @@ def check_trajectory(traj: Trajectory, terrain: Terrain, geo: RobotGeometry = PT
             v.append(_violation(7, bad, "body quaternion is not a unit quaternion (norm up "
                                 f"to {np.nanmax(traj.quat_norm):.6g})"))
     pts = leg_points_local(ang, geo)
-    # Feet in the local frame, B^T (F - Ol): component k is sum over i of (F - Ol)_i B_ik.
+    # Feet in the local frame, B^T (F - Ol) (Trajectory.feet_local, component-major):
+    # component k is the sum over i of (F - Ol)_i B_ik.
     rel = feet_c - pos_c[:, None, :]
     feet_l = (rel[0] * rot_c[0, :, None, :] + rel[1] * rot_c[1, :, None, :]
               + rel[2] * rot_c[2, :, None, :])  # (x y z, leg, row)
@@ -385,7 +376,6 @@ def check_trajectory(traj: Trajectory, terrain: Terrain, geo: RobotGeometry = PT
             v.append(_violation(6, bad, f"a foot moved up to {df.max():.6f} m in the local "
                                 "frame in one state", offset=1))
 
-    com_w = pos + np.einsum("nij,nj->ni", rot, com_from_points(pts, geo))
-    margins = _margins(com_w, feet_c, supp)
+    margins = stability_margins(traj, geo, com=com_from_points(pts, geo))
     k = int(np.argmin(margins))
     return CheckReport(tuple(sorted(v, key=lambda x: x.invariant)), float(margins[k]), k, n)

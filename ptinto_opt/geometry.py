@@ -112,7 +112,8 @@ PTINTO = RobotGeometry()
 
 @dataclass(frozen=True)
 class LegPoints:
-    """Every named point of the six legs in the local frame, each shape (..., 6, 3) [m]."""
+    """Every named point of the six legs, each shape (..., 6, 3) [m]: in the local frame
+    from :func:`leg_points_local` (the views hold them moved to the world)."""
 
     v1: np.ndarray
     v2: np.ndarray

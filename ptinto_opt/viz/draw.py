@@ -137,9 +137,9 @@ class Robot2D:
             self.parts[key].set_data(*self._xy(_segments(getattr(frame.legs, a),
                                                          getattr(frame.legs, b))))
         self.feet.set_data(*self._xy(frame.legs.foot))
-        self.crosses.set_data(*self._xy(frame.legs.foot[frame.supp]))
+        self.crosses.set_data(*self._xy(frame.supported_feet))
         if self.support is not None:
-            hull = support_hull(frame.legs.foot[frame.supp][:, :2])
+            hull = support_hull(frame.supported_feet[:, :2])
             self.support.set_xy(hull if len(hull) >= 3 else np.zeros((3, 2)))
             self.com.set_data([frame.com[0]], [frame.com[1]])
         if self.labels:
@@ -158,7 +158,7 @@ class Robot2D:
         return out + self.labels
 
     def margin_text(self, frame: RobotFrame) -> str:
-        m = support_margin(frame.com[:2], frame.legs.foot[frame.supp][:, :2])
+        m = support_margin(frame.com[:2], frame.supported_feet[:, :2])
         return (f"stability margin {100 * m:+.1f} cm" if np.isfinite(m)
                 else "no support polygon (fewer than 3 supported feet)")
 
@@ -191,7 +191,7 @@ class Robot3D:
             self.parts[key].set_data_3d(
                 *_segments(getattr(frame.legs, a), getattr(frame.legs, b)).T)
         self.feet.set_data_3d(*frame.legs.foot.T)
-        self.crosses.set_data_3d(*frame.legs.foot[frame.supp].T)
+        self.crosses.set_data_3d(*frame.supported_feet.T)
         self.com.set_data_3d([frame.com[0]], [frame.com[1]], [frame.com[2]])
         return self.artists()
 

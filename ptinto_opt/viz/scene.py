@@ -44,6 +44,11 @@ class RobotFrame:
     def t_s(self) -> float:
         return self.row / STEPS_PER_SECOND
 
+    @property
+    def supported_feet(self) -> np.ndarray:
+        """World centres of the supported feet, (k, 3)."""
+        return self.legs.foot[self.supp]
+
     def all_points(self) -> np.ndarray:
         """Every drawn point, (48, 3)."""
         return np.concatenate([self.body_top, self.body_bottom]

@@ -313,9 +313,13 @@ class _Runner:
         self.counts = {"optimiser_paces": 0, "baseline_paces": 0, "sections": 0}
 
     # -- bookkeeping ---------------------------------------------------------------------
-    def state(self):
+    def last_row(self):
+        """The last recorded row, as a one-row Trajectory (where the next pace starts)."""
         part = self.parts[-1]
-        return part.state(len(part) - 1)
+        return part.slice(len(part) - 1)
+
+    def state(self):
+        return self.last_row().state(0)
 
     def _append(self, traj, pace: int, t_start: float) -> None:
         if len(traj):
@@ -422,7 +426,7 @@ class _Runner:
         if self.planner is None:
             self.planner = PacePlanner(self.terrain, self.params)
         try:
-            plan = self.planner.plan_pace(pace, knot, state)
+            plan = self.planner.plan_pace(pace, knot, self.last_row())
         except NoSolutionFound as exc:
             self.pace_time[pace] = time.perf_counter() - t
             return ("blocked", f"pace {pace} at body x = {knot.body[0]:.3f} m "

@@ -388,11 +388,11 @@ class _Runner:
         if isinstance(cmd, PlanTo):
             done = 0
             while self.state().body_pos[0] < cmd.x_m:
-                if done >= self.params.max_paces:
+                if done >= self.params.search.max_paces:
                     return ("paces_exhausted",
                             f"{cmd.where}: plan-to {cmd.x_m:g}: the body centre is at x = "
                             f"{self.state().body_pos[0]:.3f} m after {done} optimiser paces "
-                            f"(at most {self.params.max_paces} per plan-to)")
+                            f"(at most {self.params.search.max_paces} per plan-to)")
                 stop = self._optimiser_pace(cmd)
                 if stop is not None:
                     return stop
@@ -426,7 +426,8 @@ class _Runner:
         if self.planner is None:
             self.planner = PacePlanner(self.terrain, self.params)
         try:
-            plan = self.planner.plan_pace(pace, knot, self.last_row())
+            plan = self.planner.plan_pace(pace, knot, self.last_row(),
+                                           self.planner.first_solver())
         except NoSolutionFound as exc:
             self.pace_time[pace] = time.perf_counter() - t
             return ("blocked", f"pace {pace} at body x = {knot.body[0]:.3f} m "

@@ -7,8 +7,8 @@ import numpy as np
 
 from ptinto_opt.geometry import PTINTO, TRIPODS
 from ptinto_opt.ground import rest_feet_world
-from ptinto_opt.optimiser.formulation import mirror_legs
-from ptinto_opt.optimiser.planner import DEFAULT_PARAMS, pace_problems
+from ptinto_opt.optimiser.formulation import mirror_legs, pace_problems
+from ptinto_opt.optimiser.params import Formulation
 
 
 def _fg(prob):
@@ -32,7 +32,7 @@ def _pace_point(prob, rng):
 
 def test_moving_a_pace_moves_its_variables_by_the_translation_map():
     rng = np.random.default_rng(3)
-    for pp in pace_problems(DEFAULT_PARAMS).values():
+    for pp in pace_problems(Formulation()).values():
         prob = pp.problem
         fg = _fg(prob)
         x, p = _pace_point(prob, rng)
@@ -57,7 +57,7 @@ def test_the_legs_mirror_in_pairs_across_the_body_axis():
 
 def test_one_tripods_pace_read_through_the_mirror_is_the_other_tripods():
     rng = np.random.default_rng(4)
-    problems = pace_problems(DEFAULT_PARAMS)
+    problems = pace_problems(Formulation())
     a, b = problems[TRIPODS[0]], problems[TRIPODS[1]]
     x, p = _pace_point(a.problem, rng)
     mirror = b.mirror  # built with the problems, around a pace from the rest pose

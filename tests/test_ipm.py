@@ -2,19 +2,19 @@
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import casadi as ca
 import numpy as np
 import pytest
 
 from ptinto_opt.errors import NoSolutionFound
 from ptinto_opt.ground import load_terrain
-from ptinto_opt.optimiser import ipm as ipm_module
-from ptinto_opt.optimiser.evals import DenseEvals
-from ptinto_opt.optimiser.ipm import DenseIPM, IPMResult
-from ptinto_opt.optimiser.nlp import NLPBuilder
-from ptinto_opt.optimiser.planner import DEFAULT_PARAMS, plan
+from ptinto_opt.optimiser.params import PlannerParams, SolverParams
+from ptinto_opt.optimiser.planner import plan
+from ptinto_opt.optimiser.solvers import Fallback, InteriorPoint, Ipopt, NLPBuilder, solve
+from ptinto_opt.optimiser.solvers import ipm as ipm_module
+from ptinto_opt.optimiser.solvers.evals import DenseEvals
+from ptinto_opt.optimiser.solvers.ipm import DenseIPM, IPMResult
+from ptinto_opt.optimiser.variables import SCALAR, Var
 
 INF = np.inf
 
@@ -75,14 +75,14 @@ def test_a_warm_start_at_the_optimum_itself_is_accepted_at_once():
 def test_fast_and_ipopt_multipliers_agree_in_sign_and_size(monkeypatch):
     monkeypatch.setenv("PTINTO_OPT_COMPILE", "0")
     nlp = NLPBuilder()
-    x = nlp.variable("x", 2)
+    x = nlp.variable("x", 2, Var(SCALAR))
     nlp.constrain("sum", x[0] + x[1])
     nlp.minimize(ca.sumsqr(x - ca.DM([-1.0, 3.0])))
     prob = nlp.build(fast_name="signs_case")
     # x0 >= 0 holds at a lower bound (x); x0 + x1 <= 2 at an upper bound (g).
     prob.set_bounds("x", [0.0, -INF], [INF, INF])
     prob.bound_constraint("sum", -INF, 2.0)
-    fast, slow = prob.solve(), prob.solve(fast=False)
+    fast, slow = solve(prob), solve(prob, Ipopt())
     assert fast.solver == "ipm" and slow.solver == "ipopt"
     np.testing.assert_allclose(fast.x, slow.x, atol=1e-5)
     assert fast.lam[0] > 0.1 and fast.lam[1] < -0.1  # upper on g: +, lower on x: -
@@ -122,27 +122,28 @@ def test_equality_constraints_are_left_to_ipopt():
 def test_problem_falls_back_to_ipopt_when_the_fast_try_fails(monkeypatch, tmp_path):
     monkeypatch.setenv("PTINTO_OPT_COMPILE", "0")
     nlp = NLPBuilder()
-    x = nlp.variable("x", 2)
+    x = nlp.variable("x", 2, Var(SCALAR))
     nlp.constrain("disc", ca.sumsqr(x))
     nlp.minimize(ca.sumsqr(x - ca.DM([2.0, 1.0])))
     prob = nlp.build(fast_name="fallback_case")
     prob.bound_constraint("disc", -INF, 1.0)
-    assert prob.solve().solver == "ipm" and prob.fallbacks == 0
+    assert solve(prob).solver == "ipm" and "fallbacks" not in prob.cache
 
     def fail(self, *args):
         return IPMResult(np.zeros(2), np.nan, np.zeros(1), 0, False, "forced failure")
 
     monkeypatch.setattr(ipm_module.DenseIPM, "solve", fail)
-    sol = prob.solve()
-    assert sol.solver == "ipopt" and prob.fallbacks == 1
+    sol = solve(prob)
+    assert sol.solver == "ipopt" and prob.cache["fallbacks"] == 1
     with pytest.raises(NoSolutionFound, match="forced failure"):
-        prob.solve(fallback=False)
+        solve(prob, InteriorPoint())
 
     def crash(self, *args):
         raise ZeroDivisionError("inside the fast solver")
 
     monkeypatch.setattr(ipm_module.DenseIPM, "solve", crash)
-    assert prob.solve().solver == "ipopt"  # a crash is a failed fast try, not an error
+    # A crash is a failed fast try, not an error.
+    assert solve(prob, Fallback(InteriorPoint(), Ipopt())).solver == "ipopt"
     np.testing.assert_allclose(sol["x"], np.array([2.0, 1.0]) / np.sqrt(5.0), atol=1e-5)
 
 
@@ -150,7 +151,7 @@ def test_problem_falls_back_to_ipopt_when_the_fast_try_fails(monkeypatch, tmp_pa
 def test_fast_planner_matches_the_ipopt_planner(terrain):
     t = load_terrain(terrain)
     fast = plan(t, max_paces=3)
-    slow = plan(t, max_paces=3, params=replace(DEFAULT_PARAMS, solver="ipopt"))
+    slow = plan(t, max_paces=3, params=PlannerParams(solver=SolverParams(first="ipopt")))
     assert fast.extra["ipopt_solves"] < fast.extra["solves"]
     # Both solve the same problems to Ipopt's tolerance: the same paces, within 5 mm.
     assert fast.paces == slow.paces

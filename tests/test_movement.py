@@ -28,7 +28,7 @@ from ptinto_opt.movement import (
     parse_movements,
     run_movements,
 )
-from ptinto_opt.optimiser.params import PlannerParams
+from ptinto_opt.optimiser.params import PlannerParams, Search
 from ptinto_opt.trajectory import read_csv
 
 SRC = "test.moves"
@@ -215,7 +215,7 @@ def test_plan_to_reaches_its_target_and_a_reached_target_takes_no_pace():
 
 def test_plan_to_out_of_paces_ends_the_run():
     res = run_movements(parse_movements("plan-to 5.0\nwalk 3\n", SRC), load_terrain("flat"),
-                        params=PlannerParams(max_paces=1))
+                        params=PlannerParams(search=Search(max_paces=1)))
     assert res.status == "paces_exhausted" and res.paces == 1
     assert f"{SRC}:1" in res.reason and res.extra["commands_run"] == 0
 

@@ -1,6 +1,5 @@
 """The pace planner: reaches the goal, exports only certified plans, ends blocked honestly."""
 
-from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -10,10 +9,10 @@ from hypothesis import strategies as st
 from ptinto_opt.checker import check_trajectory
 from ptinto_opt.errors import StartError
 from ptinto_opt.ground import Terrain, load_terrain, random_terrain
-from ptinto_opt.optimiser.params import PlannerParams
+from ptinto_opt.optimiser.params import Limits, PlannerParams, Search
 from ptinto_opt.optimiser.planner import DEFAULT_PARAMS, plan
 
-MARGIN = PlannerParams().stability_margin
+MARGIN = PlannerParams().limits.stability_margin
 
 
 def _certified(result, terrain):
@@ -82,11 +81,11 @@ def test_a_dead_end_is_left_by_replanning_the_previous_pace_with_another_landing
     calls, redone = [], []
     original = planner_module.PacePlanner.plan_pace
 
-    def plan_pace(self, pace, start, state, exclude=frozenset()):
-        calls.append((pace, bool(exclude), self.ipopt_only))
+    def plan_pace(self, pace, start, state, solver, exclude=frozenset()):
+        calls.append((pace, bool(exclude), solver.name == "ipopt"))
         if pace == 3 and not redone:
             raise NoSolutionFound("made to fail")
-        out = original(self, pace, start, state, exclude)
+        out = original(self, pace, start, state, solver, exclude)
         if pace == 2 and exclude:
             redone.append(out)
         return out
@@ -112,10 +111,10 @@ def test_a_pace_that_barely_advances_is_planned_again_with_ipopt_alone(monkeypat
     seen = []
     original = planner_module.PacePlanner.plan_pace
 
-    def plan_pace(self, pace, start, state, exclude=frozenset()):
-        out = original(self, pace, start, state, exclude)
-        seen.append((pace, self.ipopt_only))
-        if pace == 2 and not self.ipopt_only:
+    def plan_pace(self, pace, start, state, solver, exclude=frozenset()):
+        out = original(self, pace, start, state, solver, exclude)
+        seen.append((pace, solver.name == "ipopt"))
+        if pace == 2 and solver.name != "ipopt":
             return dc_replace(out, advance=0.0)  # pretend the fast plan stalled
         return out
 
@@ -127,12 +126,13 @@ def test_a_pace_that_barely_advances_is_planned_again_with_ipopt_alone(monkeypat
 
 
 def test_prepare_loads_compiled_evaluations_for_every_pace_problem(monkeypatch):
-    from ptinto_opt.optimiser import evals as evals_module
-    from ptinto_opt.optimiser.planner import DEFAULT_PARAMS, pace_problems, prepare
+    from ptinto_opt.optimiser.formulation import pace_problems
+    from ptinto_opt.optimiser.planner import prepare
+    from ptinto_opt.optimiser.solvers import evals as evals_module
 
     assert prepare() is (evals_module._compiler() is not None)
-    for pp in pace_problems(DEFAULT_PARAMS).values():
-        assert pp.problem.ipm is not None and pp.problem.ipm.evals.wait() is prepare()
+    for pp in pace_problems(DEFAULT_PARAMS.formulation).values():
+        assert pp.problem.evals is not None and pp.problem.evals.wait() is prepare()
     # The caller hears about a compilation still running (as the CLI then says).
     monkeypatch.setattr(evals_module.DenseEvals, "compiling", property(lambda self: True))
     notes = []
@@ -143,7 +143,7 @@ def test_prepare_loads_compiled_evaluations_for_every_pace_problem(monkeypatch):
 def test_steady_paces_on_flat_ground_start_from_the_previous_pace_moved():
     t = load_terrain("flat")
     warm = plan(t)
-    cold = plan(t, params=replace(DEFAULT_PARAMS, warm_across_tol=-1.0))
+    cold = plan(t, params=PlannerParams(search=Search(warm_across_tol=-1.0)))
     # From pace 3 on every pace starts warm: from its own tripod's last pace or the
     # other tripod's, mirrored; and each such start succeeds (a failure would not count).
     assert warm.extra["warm_across"] == warm.paces - 2 and cold.extra["warm_across"] == 0
@@ -157,7 +157,7 @@ def test_the_fast_solver_plans_paces_whose_stability_margin_is_active():
     # Its Hessian leaves out the margins' curvature: with a 14 cm margin, which the paces
     # then touch, every pace must still be one fast solve, none handed to Ipopt.
     t = load_terrain("flat")
-    params = replace(DEFAULT_PARAMS, stability_margin=0.14)
+    params = PlannerParams(limits=Limits(stability_margin=0.14))
     r = plan(t, params=params, max_paces=4)
     report = check_trajectory(r.trajectory, t)
     assert r.paces == 4 and r.extra["solves"] == 4 and r.extra["ipopt_solves"] == 0

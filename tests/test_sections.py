@@ -8,6 +8,7 @@ from ptinto_opt.geometry import DEG, PTINTO, TRIPODS, rest_angles
 from ptinto_opt.ground import rest_feet_world
 from ptinto_opt.optimiser.legik import LegInverse
 from ptinto_opt.optimiser.sections import build_section_problem
+from ptinto_opt.optimiser.solvers import solve
 from ptinto_opt.optimiser.symbolic import SymbolicKinematics
 
 SWING = TRIPODS[0]
@@ -48,7 +49,7 @@ def test_progress_on_flat_ground_pushes_a_leg_to_an_angle_bound(kin):
                     np.ravel([[feet[j, 0] + 1.0, feet[j, 1] + 0.1] for j in SWING]))
     prob.set_initial("progress/body", [1.1, 2.5, PTINTO.body_height])
     prob.set_initial("progress/landing_xy", np.ravel([feet[j, :2] + [0.2, 0] for j in SWING]))
-    sol = prob.solve()
+    sol = solve(prob)
     assert sol["progress/body"][0] > 1.2  # it advanced
     angles = _angles(sp.ctx, sol, prob)
     lo, hi = np.asarray(PTINTO.angle_min), np.asarray(PTINTO.angle_max)
@@ -64,7 +65,7 @@ def test_raise_lifts_swing_feet_vertically_to_the_bound(kin):
     prob.set_bounds("raise/lift_z", 0.15, 0.6)
     prob.set_initial("raise/body", [1.0, 2.5, PTINTO.body_height])
     prob.set_initial("raise/lift_z", [0.2, 0.2, 0.2])
-    sol = prob.solve()
+    sol = solve(prob)
     assert np.all(sol["raise/lift_z"] >= 0.15 - 1e-9)
 
 
@@ -76,7 +77,7 @@ def test_raise_beyond_the_legs_reach_has_no_solution(kin):
     prob.set_initial("raise/body", [1.0, 2.5, PTINTO.body_height])
     prob.set_initial("raise/lift_z", [0.9, 0.9, 0.9])
     with pytest.raises(NoSolutionFound):
-        prob.solve()
+        solve(prob)
 
 
 def test_lower_puts_the_swing_feet_on_their_block_tops(kin):
@@ -88,7 +89,7 @@ def test_lower_puts_the_swing_feet_on_their_block_tops(kin):
     _start(prob, feet)
     prob.set_param("land/top", [0.10, 0.05, 0.0])
     prob.set_initial("lower/body", [1.0, 2.5, PTINTO.body_height])
-    sol = prob.solve()
+    sol = solve(prob)
     angles = _angles(sp.ctx, sol, prob)
     lo, hi = np.asarray(PTINTO.angle_min), np.asarray(PTINTO.angle_max)
     assert np.all(angles >= lo - 1e-7) and np.all(angles <= hi + 1e-7)
@@ -99,6 +100,6 @@ def test_angles_and_height_keep_the_rest_pose_at_mid_range(kin):
         sp = build_section_problem(kind, SWING, kin=kin[0], ik=kin[1])
         prob = sp.problem
         _start(prob)
-        sol = prob.solve()
+        sol = solve(prob)
         angles = _angles(sp.ctx, sol, prob)
         np.testing.assert_allclose(angles, rest_angles(), atol=2e-3 * DEG * 100)

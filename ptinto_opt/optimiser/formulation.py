@@ -23,11 +23,10 @@ import casadi as ca
 import numpy as np
 
 from ..geometry import PTINTO, TRIPODS, feet_local, rest_angles
+from .densify import Knot
 from .legik import LegInverse
-from .nlp import NLPBuilder, Problem
-from .params import PlannerParams
+from .params import Formulation
 from .sections import (
-    Pose,
     StageContext,
     angles_stage,
     height_stage,
@@ -36,8 +35,12 @@ from .sections import (
     mid_range_cost,
     progress_stage,
     raise_stage,
+    set_limits,
 )
+from .setting import PaceSetting
+from .solvers import NLPBuilder, Problem, Solution
 from .symbolic import SymbolicKinematics
+from .variables import POINT, SCALAR, Param, Var, mirror_matrix, per_leg, translation_matrix
 
 
 @dataclass(frozen=True)
@@ -62,10 +65,9 @@ class PaceProblem:
     """The built (unsolved) problem of a pace whose swing tripod is ``swing``.
 
     ``translation`` (nx, 3) and ``p_translation`` (np, 3): how the variables and the
-    parameters move when the whole pace is moved by a vector d [m] (start pose, feet,
-    landing tops and boxes alike): x -> x + translation d, p -> p + p_translation d.
-    Positions move with d; angles, the height move, the look-ahead advance and lifts do not.
-    ``mirror``: set by :func:`build_pace_problems`.
+    parameters move when the whole pace is moved by a vector d [m] (from their layouts):
+    x -> x + translation d, p -> p + p_translation d. ``mirror``: set by
+    :func:`build_pace_problems`.
     """
 
     swing: tuple[int, ...]
@@ -76,52 +78,30 @@ class PaceProblem:
     p_translation: np.ndarray
     mirror: MirrorMap | None = None  # the other tripod's solutions read as this one's
 
+    def configure(self, s: PaceSetting) -> None:
+        """Parameters and bounds of one solve, from every group's rules."""
+        prob = self.problem
+        for name, rule in prob.p_rules.items():
+            prob.set_param(name, rule.value(s))
+        for name, rule in prob.x_rules.items():
+            if rule.bounds is not None:
+                prob.set_bounds(name, *rule.bounds(s))
+        lim = s.limits
+        set_limits(prob, s.angle_margin, lim.stability_margin + lim.knot_stability_extra,
+                   s.lookahead)
 
-def translation_map(groups: dict[str, slice], n: int) -> np.ndarray:
-    """The ``translation`` (or ``p_translation``) of :class:`PaceProblem` from the
-    groups' names: bodies and feet move by d, landing points by its x and y, swing heights
-    and block tops by its z."""
-    t = np.zeros((n, 3))
-    for name, sl in groups.items():
-        kind = name.split("/")[-1]
-        rows = np.arange(n)[sl]
-        if kind in ("body", "feet"):  # xyz triples
-            t[rows, np.arange(len(rows)) % 3] = 1.0
-        elif kind == "landing_xy":
-            t[rows, np.arange(len(rows)) % 2] = 1.0
-        elif kind in ("lift_z", "top"):
-            t[rows, 2] = 1.0
-    return t
+    def initial_guess(self, s: PaceSetting) -> None:
+        """``x0`` from every variable's guess rule."""
+        for name, rule in self.problem.x_rules.items():
+            self.problem.set_initial(name, rule.guess(s))
 
-
-def _signed_permutation(groups: dict[str, slice], n: int, src: PaceProblem,
-                        dst: PaceProblem, mirror_leg: tuple[int, ...]) -> np.ndarray:
-    """The matrix taking src's vector of ``groups`` to dst's, mirrored in y = 0."""
-    def order(src_legs, dst_legs):  # for each dst entry, the src entry of its mirror leg
-        return [src_legs.index(mirror_leg[j]) for j in dst_legs]
-
-    flip3 = np.diag([1.0, -1.0, 1.0])
-    out = np.zeros((n, n))
-    for name, sl in groups.items():
-        rows = np.arange(n)[sl]
-        kind = name.split("/")[-1]
-        if kind in ("body", "landing_xy", "feet"):  # 3-vectors or xy pairs, per leg
-            k = 3 if kind != "landing_xy" else 2
-            legs = (order(tuple(range(6)), tuple(range(6))) if kind == "feet"
-                    else order(src.swing, dst.swing) if kind == "landing_xy" else [0])
-            for i, j in enumerate(legs):
-                out[np.ix_(rows[k * i:k * i + k], rows[k * j:k * j + k])] = flip3[:k, :k]
-        elif kind in ("lift_z", "top"):
-            for i, j in enumerate(order(src.swing, dst.swing)):
-                out[rows[i], rows[j]] = 1.0
-        elif kind == "lift":  # the look-ahead lifts of the stance feet
-            for i, j in enumerate(order(src.stance, dst.stance)):
-                out[rows[i], rows[j]] = 1.0
-        elif kind == "roll_pitch":
-            out[rows[0], rows[0]], out[rows[1], rows[1]] = -1.0, 1.0
-        else:  # height move, look-ahead advance, posture weight
-            out[rows, rows] = 1.0
-    return out
+    def decode(self, sol: Solution, s: PaceSetting) -> list[tuple[str, Knot]]:
+        """The solved pace as (section, end knot) per stage, from the start knot on."""
+        knot, out = s.start, []
+        for stage in self.ctx.stages:
+            knot = stage.decode(knot, sol, s)
+            out.append((stage.section, knot))
+        return out
 
 
 def _rest_pace(pp: PaceProblem, geo=PTINTO) -> tuple[np.ndarray, np.ndarray]:
@@ -159,8 +139,8 @@ def mirror_map(src: PaceProblem, dst: PaceProblem, mirror_leg: tuple[int, ...]
     a, b = src.problem, dst.problem
     if a.x_groups.keys() != b.x_groups.keys() or len(a.lbg) != len(b.lbg):
         return None
-    mx = _signed_permutation(a.x_groups, len(a.x0), src, dst, mirror_leg)
-    mp = _signed_permutation(a.p_groups, len(a.p), src, dst, mirror_leg)
+    mx = mirror_matrix(a.x_groups, a.x_rules, b.x_rules, len(a.x0), mirror_leg)
+    mp = mirror_matrix(a.p_groups, a.p_rules, b.p_rules, len(a.p), mirror_leg)
     fg_src, fg_dst = (ca.Function("fg", [q.nlp["x"], q.nlp["p"]], [q.nlp["f"], q.nlp["g"]])
                       for q in (a, b))
     x, p = _rest_pace(src)
@@ -187,17 +167,16 @@ def mirror_map(src: PaceProblem, dst: PaceProblem, mirror_leg: tuple[int, ...]
     return MirrorMap(mx, mp, perm)
 
 
-def build_pace_problem(swing: tuple[int, ...], params: PlannerParams,
+def build_pace_problem(swing: tuple[int, ...], form: Formulation,
                        kin: SymbolicKinematics, ik: LegInverse) -> PaceProblem:
     stance = tuple(j for j in range(6) if j not in swing)
     nlp = NLPBuilder()
-    ctx = StageContext(nlp, kin, ik, params.samples)
-    body0 = nlp.parameter("start/body", 3)
-    rp0 = nlp.parameter("start/roll_pitch", 2)
-    feet0 = ca.reshape(nlp.parameter("start/feet", 18), 3, 6)
-    top = nlp.parameter("land/top", 3)
-    w_mid = nlp.parameter("w/mid", 1)  # set per pace from the terrain's roughness
-    start = Pose(body0, rp0[0], rp0[1], feet0)
+    ctx = StageContext(nlp, kin, ik, form.samples)
+    start = ctx.start_pose()
+    body0, feet0 = start.body, start.feet
+    top = ctx.landing_tops(swing)
+    # Set per pace from the terrain's roughness.
+    w_mid = nlp.parameter("w/mid", 1, Param(SCALAR, lambda s: s.w_mid))
     stance_tri = ca.horzcat(*[feet0[:, j] for j in stance])
 
     p1, _, lift = raise_stage(ctx, "raise", start, swing, stance_tri)
@@ -211,15 +190,17 @@ def build_pace_problem(swing: tuple[int, ...], params: PlannerParams,
     end_angles = ctx.last_angles
 
     # Look-ahead: the next pace lifts our stance feet and advances on the landed ones.
-    look_body = nlp.variable("look/body", 3)
-    look_lift = nlp.parameter("look/lift", 3)
+    look_body = nlp.variable("look/body", 3, Var(
+        POINT, lambda s: s.start.body + [s.guess_advance, 0, 0]))
+    look_lift = nlp.parameter("look/lift", 3, Param(per_leg(stance), lambda s: s.look_lift))
     cols = []
     for j in range(6):
         f = p5.feet[:, j]
         cols.append(f + ca.vertcat(0, 0, look_lift[stance.index(j)]) if j in stance else f)
     lifted = ca.horzcat(*cols)
     q1 = linear_stage(ctx, "look_raise", p5, look_body, lifted, landed_tri)
-    advance = nlp.variable("look/advance", 1)
+    advance = nlp.variable("look/advance", 1, Var(
+        SCALAR, lambda s: s.guess_advance, lambda s: (0.0, s.limits.max_look_advance)))
     body_end = look_body + advance * p5.rot[:, 0]
     moved = ca.horzcat(*[lifted[:, j] + (body_end - look_body) if j in stance
                          else lifted[:, j] for j in range(6)])
@@ -227,25 +208,39 @@ def build_pace_problem(swing: tuple[int, ...], params: PlannerParams,
 
     travel = (ca.sumsqr(p1.body - body0) + ca.sumsqr(p2.body - p1.body)
               + ca.sumsqr(p3.body - p2.body) + ca.sumsqr(lift - feet0[2, list(swing)].T))
-    nlp.minimize(-params.w_progress * (p5.body[0] - body0[0])
-                 - params.w_lookahead * (body_end[0] - p5.body[0])
+    nlp.minimize(-form.w_progress * (p5.body[0] - body0[0])
+                 - form.w_lookahead * (body_end[0] - p5.body[0])
                  + w_mid * mid_range_cost(end_angles)
-                 + params.w_travel * travel
-                 + params.w_lateral * ca.sumsqr(p5.body[1] - body0[1]))
-    fast = (f"pace_{''.join(str(j) for j in swing)}_s{params.samples}"
-            if params.solver == "ipm" else None)
-    problem = nlp.build(max_iter=params.ipopt_max_iter, fast_name=fast)
+                 + form.w_travel * travel
+                 + form.w_lateral * ca.sumsqr(p5.body[1] - body0[1]))
+    fast = (f"pace_{''.join(str(j) for j in swing)}_s{form.samples}"
+            if form.dense_evals else None)
+    problem = nlp.build(fast_name=fast)
+    missing = [n for n, r in problem.x_rules.items() if r.guess is None]
+    missing += [n for n, r in problem.p_rules.items() if r.value is None]
+    if missing:
+        raise ValueError(f"pace problem groups without a guess or value: {missing}")
     return PaceProblem(tuple(swing), stance, problem, ctx,
-                       translation_map(problem.x_groups, len(problem.x0)),
-                       translation_map(problem.p_groups, len(problem.p)))
+                       translation_matrix(problem.x_groups, problem.x_rules, len(problem.x0)),
+                       translation_matrix(problem.p_groups, problem.p_rules, len(problem.p)))
 
 
-def build_pace_problems(params: PlannerParams, kin: SymbolicKinematics | None = None
+_BUILT: dict[Formulation, dict[tuple[int, ...], PaceProblem]] = {}
+
+
+def pace_problems(form: Formulation) -> dict[tuple[int, ...], PaceProblem]:
+    """The pace problem of each swing tripod, built once per process and formulation."""
+    if form not in _BUILT:
+        _BUILT[form] = build_pace_problems(form)
+    return _BUILT[form]
+
+
+def build_pace_problems(form: Formulation, kin: SymbolicKinematics | None = None
                         ) -> dict[tuple[int, ...], PaceProblem]:
-    """The pace problem of each swing tripod."""
+    """The pace problem of each swing tripod, with their mirror maps."""
     kin = kin or SymbolicKinematics()
     ik = LegInverse(kin.robot)
-    problems = {tri: build_pace_problem(tri, params, kin, ik) for tri in TRIPODS}
+    problems = {tri: build_pace_problem(tri, form, kin, ik) for tri in TRIPODS}
     legs = mirror_legs(PTINTO.edge_azimuths)
     for tri, pp in problems.items():
         other = next(t for t in TRIPODS if t != tri)

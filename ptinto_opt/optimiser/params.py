@@ -1,108 +1,141 @@
-"""The optimiser's parameters: one documented record."""
+"""The optimiser's parameters, by concern: what shapes the NLP, the per-solve limits, the
+search over landings and paces, and the solvers; :class:`PlannerParams` holds one of each."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 
 @dataclass(frozen=True)
-class PlannerParams:
-    """Every tunable number of the optimising planner (SI units).
+class Formulation:
+    """What shapes a pace NLP (so it keys the cache of built problems).
 
-    Constraints:
-        angle_margin: safety margin kept from every Table I limit at the knots [rad].
-        stability_margin: static stability margin the CoM keeps inside the support
-            polygon through every section [m] (PTINTO: 5 cm).
-        knot_stability_extra: extra margin demanded at the knots, so that the dense
-            path between knots keeps ``stability_margin`` [m].
-        landing_edge_margin: distance kept between a landing footprint and its block's
-            edges [m] (default 3 cm).
-        clearance: height the swing foot keeps above the highest block its footprint
-            sweeps over [m].
-        min_lift: least lift of a swing foot above its lift-off block, also demanded
-            of the next pace's swing feet in the look-ahead, on flat ground [m].
-        min_lift_rough: the same where blocks of different heights lie ahead [m].
-        max_look_lift: cap of that lift (beyond PTinto's reach anyway) [m].
-        look_reach_x: how far ahead of each next-pace swing foot the look-ahead lift
-            clears the blocks [m].
-        samples: path samples per linear segment (raise, progress, lower, look-ahead)
-            at which the constraints are imposed (the knot at the end included).
-        max_reach_x: farthest a swing foot may land ahead of its lift-off point [m].
-        max_reach_back: how far behind its lift-off point a swing foot may land [m].
-        max_swing_rise: the most a swing foot may rise above its least height [m].
-        max_tilt: bound of the body's roll and pitch after the angles section [rad].
-        max_height_move: bound of the height section's move along Lz [m].
-        max_look_advance: bound of the look-ahead's advance [m].
-        guess_advance: body advance of the initial guess of a pace [m] (the swing feet's
-            guess lands twice as far ahead).
-        max_reach_y: sideways reach of the first, free-landing solve [m] (the candidate
-            solves then let the foot use its whole flat block top).
+    samples: path samples per linear segment (raise, progress, lower, look-ahead) at
+        which the constraints are imposed (the knot at the end included).
+    w_progress: weight of the body's advance over the pace [1/m] (minimised: -progress).
+    w_lookahead: weight of the next pace's possible advance [1/m].
+    w_travel: weight of the squared body and swing-foot travel [1/m^2].
+    w_lateral: weight of the body's squared drift from its start y [1/m^2].
+    dense_evals: give the problem compiled dense evaluations (the interior-point
+        method's); without them only Ipopt can solve it.
+    """
 
-    Objective weights (minimised: -progress + ...):
-        w_progress: weight of the body's advance over the pace [1/m].
-        w_lookahead: weight of the next pace's possible advance [1/m].
-        w_mid: weight of the squared distance of the end angles from mid-range,
-            normalised by the half-range, where the ground ahead is flat.
-        w_mid_rough: the same where blocks of different heights lie ahead (within 2 m).
-        w_travel: weight of the squared body and swing-foot travel [1/m^2].
-        w_lateral: weight of the body's squared drift from its start y [1/m^2].
+    samples: int = 2
+    w_progress: float = 1.0
+    w_lookahead: float = 1.0
+    w_travel: float = 0.01
+    w_lateral: float = 1.0
+    dense_evals: bool = True
 
-    Run:
-        max_paces: paces before the run ends as ``paces_exhausted``.
-        retries: attempts to certify a pace, each with a larger angle margin.
-        max_candidates: landing candidate sets tried per pace.
-        retry_advance: a pace planned by the fast solver that advances less than this
-            [m], or that fails, is planned again with Ipopt alone (the better is kept).
-        warm_across_tol: a pace on flat ground whose start parameters (feet around the
-            body [m], roll and pitch [rad], landing tops, look-ahead lifts [m]) each lie
-            within this of those of the last pace of either tripod (the other tripod's
-            mirrored), moved with the body, starts its solve from that pace's solution
-            and multipliers, moved likewise (a negative value: never).
-        predict_landing: on flat ground, take the landing blocks from the previous pace
-            of the same tripod (on its first pace, from a guess ahead of each foot)
-            instead of a first free-landing solve.
-        ipopt_max_iter: iteration cap of one Ipopt solve.
-        solver: ``"ipm"``: solves go to the dense interior-point method on compiled
-            evaluations (:mod:`ptinto_opt.optimiser.ipm`); a pace it cannot plan, or
-            that advances less than ``retry_advance``, is planned again with Ipopt
-            alone. ``"ipopt"``: Ipopt for every solve.
+    def __post_init__(self) -> None:
+        if self.samples < 1:
+            raise ValueError(f"samples must be at least 1, got {self.samples}")
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Bounds set per solve.
+
+    angle_margin: margin kept from every Table I limit at the knots [rad] (a retry
+        triples it).
+    stability_margin: static stability margin the CoM keeps inside the support polygon
+        through every section [m] (PTINTO: 5 cm).
+    knot_stability_extra: extra margin demanded at the knots, so that the dense path
+        between knots keeps ``stability_margin`` [m].
+    max_swing_rise: the most a swing foot may rise above its least height [m].
+    max_tilt: bound of the body's roll and pitch after the angles section [rad].
+    max_height_move: bound of the height section's move along Lz [m].
+    max_look_advance: bound of the look-ahead's advance [m].
     """
 
     angle_margin: float = 0.001  # ~0.06 deg
     stability_margin: float = 0.05
     knot_stability_extra: float = 0.005
+    max_swing_rise: float = 0.6
+    max_tilt: float = 0.35
+    max_height_move: float = 0.5
+    max_look_advance: float = 1.5
+
+
+@dataclass(frozen=True)
+class Search:
+    """Landing candidates, warm starts and the pace loop.
+
+    landing_edge_margin: distance kept between a landing footprint and its block's
+        edges [m].
+    clearance: height the swing foot keeps above the highest block its footprint sweeps
+        over [m].
+    min_lift: least lift of a swing foot above its lift-off block, also demanded of the
+        next pace's swing feet in the look-ahead, on flat ground [m].
+    min_lift_rough: the same where blocks of different heights lie ahead [m].
+    look_reach_x: how far ahead of each next-pace swing foot the look-ahead lift clears
+        the blocks [m].
+    max_look_lift: cap of that lift (beyond PTinto's reach anyway) [m].
+    max_reach_x: farthest a swing foot may land ahead of its lift-off point [m].
+    max_reach_y: sideways reach of the first, free-landing solve [m] (the candidate solves
+        then let the foot use its whole flat block top).
+    max_reach_back: how far behind its lift-off point a swing foot may land [m].
+    guess_advance: body advance of the initial guess of a pace [m] (the swing feet's guess
+        lands twice as far ahead).
+    w_mid: weight of the squared distance of the end angles from mid-range, normalised by
+        the half-range, where the ground ahead is flat.
+    w_mid_rough: the same where blocks of different heights lie ahead (within 2 m).
+    max_paces: paces before the run ends as ``paces_exhausted``.
+    retries: attempts to certify a pace, each with a larger angle margin.
+    max_candidates: landing candidate sets tried per pace.
+    retry_advance: a pace planned by the interior-point method that advances less than
+        this [m], or that fails, is planned again with Ipopt alone (the better is kept).
+    warm_across_tol: a pace on flat ground whose start parameters each lie within this
+        [m, rad] of those of the last pace of either tripod (the other tripod's mirrored),
+        moved with the body, starts its solve from that pace's solution and multipliers,
+        moved likewise (negative: never).
+    predict_landing: on flat ground, take the landing blocks from the previous pace of the
+        same tripod (on its first pace, a guess ahead of each foot) instead of a first
+        free-landing solve.
+    """
+
     landing_edge_margin: float = 0.03
     clearance: float = 0.01
     min_lift: float = 0.01
     min_lift_rough: float = 0.02
     look_reach_x: float = 0.8
     max_look_lift: float = 0.3
-    samples: int = 2
     max_reach_x: float = 1.5
     max_reach_y: float = 0.1
     max_reach_back: float = 0.1
-    max_swing_rise: float = 0.6
-    max_tilt: float = 0.35
-    max_height_move: float = 0.5
-    max_look_advance: float = 1.5
     guess_advance: float = 0.15
-    w_progress: float = 1.0
-    w_lookahead: float = 1.0
     w_mid: float = 0.002
     w_mid_rough: float = 0.05
-    w_travel: float = 0.01
-    w_lateral: float = 1.0
     max_paces: int = 40
     retries: int = 3
     max_candidates: int = 12
     retry_advance: float = 0.01
     warm_across_tol: float = 0.15
     predict_landing: bool = True
+
+
+@dataclass(frozen=True)
+class SolverParams:
+    """first: ``"ipm"``: paces are solved by the dense interior-point method on compiled
+        evaluations, and a pace it cannot plan, or that advances less than
+        ``Search.retry_advance``, is planned again with Ipopt alone; ``"ipopt"``: Ipopt
+        for every solve.
+    ipopt_max_iter: iteration cap of one Ipopt solve.
+    """
+
+    first: str = "ipm"
     ipopt_max_iter: int = 100
-    solver: str = "ipm"
 
     def __post_init__(self) -> None:
-        if self.samples < 1:
-            raise ValueError(f"samples must be at least 1, got {self.samples}")
-        if self.solver not in ("ipm", "ipopt"):
-            raise ValueError(f"solver must be 'ipm' or 'ipopt', got {self.solver!r}")
+        if self.first not in ("ipm", "ipopt"):
+            raise ValueError(f"solver must be 'ipm' or 'ipopt', got {self.first!r}")
+
+
+@dataclass(frozen=True)
+class PlannerParams:
+    """Every tunable number of the optimising planner (SI units), by concern."""
+
+    formulation: Formulation = field(default_factory=Formulation)
+    limits: Limits = field(default_factory=Limits)
+    search: Search = field(default_factory=Search)
+    solver: SolverParams = field(default_factory=SolverParams)

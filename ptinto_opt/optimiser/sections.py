@@ -3,32 +3,32 @@
 A stage goes from a start :class:`Pose` to an end pose along a path that the dense
 re-sampling (:mod:`ptinto_opt.optimiser.densify`) follows exactly: straight lines for the
 body and the feet in raise, progress, lower and height; roll and pitch interpolated
-linearly in the angles section. Each builder adds the stage's end-pose variables, imposes
-the constraints at ``samples`` points along the path (the end included), and returns the
-end pose, so stages chain by construction (the end of one IS the start of the next: the
-continuity constraint is exact).
-
-Constraints at every sample: all 18 angles inside Table I shrunk by a margin (bounds set
-per solve); the centre of mass inside the support triangle by the stability margin.
-Swing feet move as the paper requires: vertically in raise and lower, horizontally above
-the highest block they sweep over in progress.
+linearly in the angles section. Each builder declares the stage's end-pose variables with
+their rules (:mod:`~ptinto_opt.optimiser.variables`), imposes the constraints at
+``samples`` points along the path (the end included), records how its end decodes into a
+numeric :class:`~ptinto_opt.optimiser.densify.Knot`, and returns the end pose, so stages
+chain by construction (the end of one IS the start of the next).
 
 :func:`build_section_problem` wraps a single stage into a stand-alone problem whose start
-pose is a parameter: ``build_*`` returns it unsolved, :meth:`Problem.solve` solves it.
+pose is a parameter.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
 from ..geometry import PTINTO
+from .densify import Knot
 from .legik import LegInverse
-from .nlp import NLPBuilder, Problem
-from .params import PlannerParams
+from .params import Limits
+from .setting import PaceSetting
+from .solvers import NLPBuilder, Problem, Solution
 from .symbolic import SymbolicKinematics, rot_rpy
+from .variables import ATTITUDE, POINT, SCALAR, Param, Var, ground_points, heights, points
 
 SECTION_KINDS = ("raise", "progress", "lower", "angles", "height")
 
@@ -48,8 +48,26 @@ class Pose:
         return rot_rpy(self.roll, self.pitch, 0.0)
 
 
+@dataclass(frozen=True)
+class Group:
+    """A constraint group's rules: the 18 angles in Table I (``kind`` "angles") or the
+    stability margins (``"stability"``) of one sample; ``lookahead``: a look-ahead's."""
+
+    kind: str
+    lookahead: bool
+
+
+@dataclass(frozen=True)
+class Stage:
+    """A declared stage: its section, and its end knot from the solution and the start."""
+
+    section: str
+    decode: Callable[[Knot, Solution, PaceSetting], Knot]
+
+
 class StageContext:
-    """What every stage needs: the NLP being declared, kinematics, sample count.
+    """What every stage needs: the NLP being declared, kinematics, sample count; it
+    collects the stages declared, in order.
 
     Every path sample is constrained through one function of the pose,
     :attr:`sample_function` (its angles and stability margins).
@@ -61,8 +79,7 @@ class StageContext:
         self.kin = kin
         self.ik = ik
         self.samples = samples
-        self.angle_groups: list[str] = []
-        self.stability_groups: list[str] = []
+        self.stages: list[Stage] = []
         # The 18 angles at the latest constrained sample: after a stage, its end angles.
         self.last_angles: ca.SX | None = None
         self.sample_function = _sample_function(kin, ik)
@@ -75,14 +92,30 @@ class StageContext:
         ang, margins = self.sample_function(pose.body, ca.vertcat(pose.roll, pose.pitch),
                                             pose.feet, support[:2, :])
         self.last_angles = ang
-        self.nlp.constrain(f"{name}/angles", ang)
-        self.angle_groups.append(f"{name}/angles")
+        look = name.startswith("look_")
+        self.nlp.constrain(f"{name}/angles", ang, Group("angles", look))
         # Their curvature (the CoM's second derivatives through every leg's inverse
         # geometry) is ~85% of the Hessian's code and is left out of the fast solver's:
         # measured on flat, paper and random terrains, the same iteration counts.
-        self.nlp.constrain(f"{name}/stability", margins, in_hessian=False)
-        self.stability_groups.append(f"{name}/stability")
+        self.nlp.constrain(f"{name}/stability", margins, Group("stability", look),
+                           in_hessian=False)
         return ang
+
+    def start_pose(self) -> Pose:
+        """The start pose as parameters (``start/body``, ``start/roll_pitch``,
+        ``start/feet`` (18, world, leg-major)), set from the setting's start knot."""
+        nlp = self.nlp
+        body = nlp.parameter("start/body", 3, Param(POINT, lambda s: s.start.body))
+        rp = nlp.parameter("start/roll_pitch", 2,
+                           Param(ATTITUDE, lambda s: [s.start.roll, s.start.pitch]))
+        feet = nlp.parameter("start/feet", 18, Param(points(tuple(range(6))),
+                                                    lambda s: s.start.feet))
+        return Pose(body, rp[0], rp[1], ca.reshape(feet, 3, 6))
+
+    def landing_tops(self, swing: tuple[int, ...]) -> ca.SX:
+        """The swing feet's landing block tops, ``land/top`` (a parameter) [m]."""
+        return self.nlp.parameter("land/top", len(swing), Param(
+            heights(swing), lambda s: [ld.top for ld in s.landings]))
 
 
 def _sample_function(kin: SymbolicKinematics, ik: LegInverse) -> ca.Function:
@@ -141,17 +174,35 @@ def _with_swing(feet: ca.SX, swing: tuple[int, ...], columns: list[ca.SX]) -> ca
     return ca.horzcat(*cols)
 
 
+def _ahead(s: PaceSetting) -> np.ndarray:
+    """The initial guess of a body position after the start: ``guess_advance`` ahead."""
+    return s.start.body + [s.guess_advance, 0, 0]
+
+
+def _swing_feet(prev: Knot, swing: tuple[int, ...], axes: slice, values) -> np.ndarray:
+    feet = prev.feet.copy()
+    feet[list(swing), axes] = np.reshape(values, (len(swing), -1))
+    return feet
+
+
 def raise_stage(ctx: StageContext, name: str, start: Pose, swing: tuple[int, ...],
                 support: ca.SX) -> tuple[Pose, ca.SX, ca.SX]:
     """Raise: the swing feet go straight up to heights ``lift_z`` while the body moves.
 
-    Variables: ``{name}/body`` (3) [m], ``{name}/lift_z`` (3) world heights [m].
+    Variables: ``{name}/body`` (3) [m], ``{name}/lift_z`` (3) world heights [m], bounded
+    from each landing's least swing height up by ``max_swing_rise``.
     """
-    body = ctx.nlp.variable(f"{name}/body", 3)
-    lift = ctx.nlp.variable(f"{name}/lift_z", 3)
+    body = ctx.nlp.variable(f"{name}/body", 3, Var(POINT, lambda s: s.start.body))
+    lift = ctx.nlp.variable(f"{name}/lift_z", 3, Var(
+        heights(swing), lambda s: [ld.min_lift_z + 0.02 for ld in s.landings],  # inside
+        lambda s: ([ld.min_lift_z for ld in s.landings],
+                   [ld.min_lift_z + s.limits.max_swing_rise for ld in s.landings])))
     cols = [ca.vertcat(start.feet[0, j], start.feet[1, j], lift[i])
             for i, j in enumerate(swing)]
     end = linear_stage(ctx, name, start, body, _with_swing(start.feet, swing, cols), support)
+    ctx.stages.append(Stage("raise", lambda k, sol, s: Knot(
+        sol[f"{name}/body"], k.roll, k.pitch,
+        _swing_feet(k, swing, slice(2, 3), sol[f"{name}/lift_z"]))))
     return end, body, lift
 
 
@@ -159,13 +210,19 @@ def progress_stage(ctx: StageContext, name: str, start: Pose, swing: tuple[int, 
                    support: ca.SX) -> tuple[Pose, ca.SX, ca.SX]:
     """Progress: the body moves, the swing feet travel level to above their landing.
 
-    Variables: ``{name}/body`` (3) [m], ``{name}/landing_xy`` (2 per swing foot) [m].
+    Variables: ``{name}/body`` (3) [m], ``{name}/landing_xy`` (2 per swing foot) [m],
+    bounded by the landing boxes.
     """
-    body = ctx.nlp.variable(f"{name}/body", 3)
-    land = ctx.nlp.variable(f"{name}/landing_xy", 2 * len(swing))
+    body = ctx.nlp.variable(f"{name}/body", 3, Var(POINT, _ahead))
+    land = ctx.nlp.variable(f"{name}/landing_xy", 2 * len(swing), Var(
+        ground_points(swing), lambda s: np.clip(s.guessed_landing().ravel(), *s.boxes()),
+        lambda s: s.boxes()))
     cols = [ca.vertcat(land[2 * i], land[2 * i + 1], start.feet[2, j])
             for i, j in enumerate(swing)]
     end = linear_stage(ctx, name, start, body, _with_swing(start.feet, swing, cols), support)
+    ctx.stages.append(Stage("progress", lambda k, sol, s: Knot(
+        sol[f"{name}/body"], k.roll, k.pitch,
+        _swing_feet(k, swing, slice(0, 2), sol[f"{name}/landing_xy"]))))
     return end, body, land
 
 
@@ -175,9 +232,12 @@ def lower_stage(ctx: StageContext, name: str, start: Pose, swing: tuple[int, ...
 
     Variables: ``{name}/body`` (3) [m].
     """
-    body = ctx.nlp.variable(f"{name}/body", 3)
+    body = ctx.nlp.variable(f"{name}/body", 3, Var(POINT, _ahead))
     cols = [ca.vertcat(start.feet[0, j], start.feet[1, j], top[i]) for i, j in enumerate(swing)]
     end = linear_stage(ctx, name, start, body, _with_swing(start.feet, swing, cols), support)
+    ctx.stages.append(Stage("lower", lambda k, sol, s: Knot(
+        sol[f"{name}/body"], k.roll, k.pitch,
+        _swing_feet(k, swing, slice(2, 3), [ld.top for ld in s.landings]))))
     return end, body
 
 
@@ -185,15 +245,23 @@ def angles_stage(ctx: StageContext, name: str, start: Pose, support: ca.SX
                  ) -> tuple[Pose, ca.SX]:
     """Adapt angles: the body turns about its centre to a new roll and pitch, feet fixed.
 
-    Variables: ``{name}/roll_pitch`` (2) [rad].
+    Variables: ``{name}/roll_pitch`` (2) [rad], bounded by ``max_tilt``.
     """
-    rp = ctx.nlp.variable(f"{name}/roll_pitch", 2)
+    rp = ctx.nlp.variable(f"{name}/roll_pitch", 2, Var(
+        ATTITUDE, lambda s: [s.start.roll, s.start.pitch],
+        lambda s: (-s.limits.max_tilt, s.limits.max_tilt)))
     n = max(1, ctx.samples // 2)
     for k in range(1, n + 1):
         t = k / n
         sample = Pose(start.body, _lerp(start.roll, rp[0], t), _lerp(start.pitch, rp[1], t),
                       start.feet)
         ctx.constrain_pose(f"{name}/{k}", sample, support)
+
+    def decode(k: Knot, sol: Solution, s: PaceSetting) -> Knot:
+        v = sol[f"{name}/roll_pitch"]
+        return Knot(k.body, float(v[0]), float(v[1]), k.feet)
+
+    ctx.stages.append(Stage("angles", decode))
     return Pose(start.body, rp[0], rp[1], start.feet), rp
 
 
@@ -201,27 +269,35 @@ def height_stage(ctx: StageContext, name: str, start: Pose, support: ca.SX
                  ) -> tuple[Pose, ca.SX]:
     """Relocate height: the body moves along its own z axis (Lz), feet fixed.
 
-    Variables: ``{name}/dz`` (1) [m].
+    Variables: ``{name}/dz`` (1) [m], bounded by ``max_height_move``.
     """
-    dz = ctx.nlp.variable(f"{name}/dz", 1)
+    dz = ctx.nlp.variable(f"{name}/dz", 1, Var(
+        SCALAR, lambda s: 0.0, lambda s: (-s.limits.max_height_move, s.limits.max_height_move)))
     body_end = start.body + dz * start.rot[:, 2]
     n = max(1, ctx.samples // 2)
     for k in range(1, n + 1):
         t = k / n
         sample = Pose(_lerp(start.body, body_end, t), start.roll, start.pitch, start.feet)
         ctx.constrain_pose(f"{name}/{k}", sample, support)
+    ctx.stages.append(Stage("height", lambda k, sol, s: Knot(
+        k.body + float(sol[f"{name}/dz"][0]) * k.rot[:, 2], k.roll, k.pitch, k.feet)))
     return Pose(body_end, start.roll, start.pitch, start.feet), dz
 
 
-def set_limits(problem: Problem, ctx: StageContext, angle_margin: float,
-               stability_margin: float, geo=PTINTO) -> None:
-    """Per-solve bounds of every angle and stability group of ``ctx``."""
+def set_limits(problem: Problem, angle_margin: float, stability_margin: float,
+               lookahead: bool = True, geo=PTINTO) -> None:
+    """Per-solve bounds of every constraint group declared by the stages: angles inside
+    Table I by ``angle_margin``, stability margins of at least ``stability_margin``; the
+    look-ahead's unbounded unless ``lookahead``."""
     lo = np.tile(np.asarray(geo.angle_min) + angle_margin, 6)
     hi = np.tile(np.asarray(geo.angle_max) - angle_margin, 6)
-    for g in ctx.angle_groups:
-        problem.bound_constraint(g, lo, hi)
-    for g in ctx.stability_groups:
-        problem.bound_constraint(g, stability_margin, np.inf)
+    for name, rule in problem.g_rules.items():
+        if rule.lookahead and not lookahead:
+            problem.bound_constraint(name, -np.inf, np.inf)
+        elif rule.kind == "angles":
+            problem.bound_constraint(name, lo, hi)
+        else:
+            problem.bound_constraint(name, stability_margin, np.inf)
 
 
 @dataclass
@@ -250,10 +326,8 @@ def build_section_problem(kind: str, swing: tuple[int, ...], samples: int = 4,
     ik = ik or LegInverse(kin.robot)
     nlp = NLPBuilder()
     ctx = StageContext(nlp, kin, ik, samples)
-    body0 = nlp.parameter("start/body", 3)
-    rp0 = nlp.parameter("start/roll_pitch", 2)
-    feet0 = ca.reshape(nlp.parameter("start/feet", 18), 3, 6)
-    start = Pose(body0, rp0[0], rp0[1], feet0)
+    start = ctx.start_pose()
+    body0, feet0 = start.body, start.feet
     stance = tuple(j for j in range(6) if j not in swing)
     support = ca.horzcat(*[feet0[:, j] for j in (stance if kind != "angles" and
                                                    kind != "height" else swing)])
@@ -264,8 +338,7 @@ def build_section_problem(kind: str, swing: tuple[int, ...], samples: int = 4,
         end, body, _ = progress_stage(ctx, "progress", start, swing, support)
         nlp.minimize(-(body[0] - body0[0]) + ca.sumsqr(body[1:] - body0[1:]))
     elif kind == "lower":
-        top = nlp.parameter("land/top", len(swing))
-        end, body = lower_stage(ctx, "lower", start, swing, support, top)
+        end, body = lower_stage(ctx, "lower", start, swing, support, ctx.landing_tops(swing))
         nlp.minimize(ca.sumsqr(body - body0))
     else:
         if kind == "angles":
@@ -274,5 +347,5 @@ def build_section_problem(kind: str, swing: tuple[int, ...], samples: int = 4,
             end, _ = height_stage(ctx, "height", start, support)
         nlp.minimize(mid_range_cost(ctx.last_angles))
     problem = nlp.build()
-    set_limits(problem, ctx, 0.0, PlannerParams().stability_margin)
+    set_limits(problem, 0.0, Limits().stability_margin)
     return SectionProblem(kind, problem, ctx, tuple(swing))

@@ -1,4 +1,4 @@
-"""Dense function evaluations of an NLP for :mod:`ptinto_opt.optimiser.ipm`, compiled once.
+"""Dense function evaluations of an NLP for :mod:`.ipm`, compiled once.
 
 From the problem's CasADi expressions this builds two functions (values, dense first
 derivatives and the dense Hessian of the Lagrangian, without the constraints declared
@@ -32,8 +32,14 @@ import numpy as np
 
 # Bumped whenever the derived functions below change, so old libraries are not loaded.
 _DERIVATION = "dense-evals-3"
-_POOL = ThreadPoolExecutor(max_workers=max(1, os.cpu_count() or 1))  # compiler runs
 _PENDING: dict[Path, Future] = {}  # compilations in flight, per library
+_POOLS: list[ThreadPoolExecutor] = []  # the compilers' pool, made on first use
+
+
+def _pool() -> ThreadPoolExecutor:
+    if not _POOLS:
+        _POOLS.append(ThreadPoolExecutor(max_workers=max(1, os.cpu_count() or 1)))
+    return _POOLS[0]
 
 
 def cache_dir() -> Path:
@@ -118,7 +124,7 @@ class DenseEvals:
                 self._lib = None
                 return
             # Only gcc runs in the background: the problems built next compile alongside.
-            self._pending = _PENDING[self._lib] = _POOL.submit(_compile, cc, source,
+            self._pending = _PENDING[self._lib] = _pool().submit(_compile, cc, source,
                                                                self._lib)
 
     def _ready(self) -> list[_Call]:

@@ -12,7 +12,7 @@ regularised until its Cholesky factor exists) costs a fraction of that per itera
 It solves ``min f(x)  s.t.  lbg <= g(x) <= ubg,  lbx <= x <= ubx`` (no equalities:
 the planner has none) and reports failure instead of guessing: callers try something
 else (another candidate, or Ipopt). Evaluations come from
-:mod:`ptinto_opt.optimiser.evals` (compiled when a C compiler is available).
+:mod:`.evals` (compiled when a C compiler is available).
 """
 
 from __future__ import annotations

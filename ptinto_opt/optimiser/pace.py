@@ -1,0 +1,218 @@
+"""One pace: choose landings, solve, re-sample at Step/Deg resolution and certify.
+
+The pace's NLP is first solved with free landings (except on flat ground, where the last
+pace of the tripod names the block) to find where each swing foot wants to go; the
+candidate sets of :mod:`.candidates` are then solved exactly, and the first whose dense
+re-sampling passes the invariant checker is the pace. How an attempt solves (which
+solver, which landings it may not take) is its :class:`Mode`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from itertools import chain
+
+import numpy as np
+
+from ..checker import check_trajectory
+from ..errors import NoSolutionFound
+from ..geometry import TRIPODS
+from ..ground import Terrain
+from ..trajectory import Trajectory
+from .candidates import LandingChooser
+from .densify import Knot, linear_segment, pace_rows, turn_segment
+from .formulation import PaceProblem, pace_problems
+from .params import PlannerParams
+from .setting import Landing, PaceSetting
+from .solvers import InteriorPoint, Ipopt, Solution, Solver
+from .warmstart import WarmStarts
+
+
+@dataclass(frozen=True)
+class Mode:
+    """How one attempt at a pace solves: ``solver`` for every solve, ``exclude``: the
+    landings (as in :attr:`PacePlan.landing`) it may not take; ``rough``: blocks of
+    different heights lie ahead (set from the terrain)."""
+
+    solver: Solver
+    exclude: frozenset = frozenset()
+    rough: bool = False
+
+    @property
+    def warm_across(self) -> bool:
+        """Whether solves may start from the last paces' solutions: on flat ground, with
+        the interior-point method (a primal start alone, what Ipopt takes, converges
+        slower than a fresh interior guess), and not while a landing is excluded."""
+        return not self.rough and self.solver.name == "ipm" and not self.exclude
+
+
+@dataclass(frozen=True)
+class PacePlan:
+    """A certified pace: its dense rows, its end pose and the body's advance [m]."""
+
+    traj: Trajectory
+    end: Knot
+    advance: float
+    landing: tuple = ()  # the landing boxes taken (what a re-plan may exclude)
+
+
+@dataclass
+class _Attempt:
+    """One attempt's mode and the latest solution of its pace (the next solve's start)."""
+
+    mode: Mode
+    latest: Solution | None = None
+    failures: list[str] = field(default_factory=list)
+
+
+class PacePlanner:
+    """Plans one pace at a time on a terrain; keeps the warm starts between paces."""
+
+    def __init__(self, terrain: Terrain, params: PlannerParams | None = None):
+        self.terrain = terrain
+        self.params = params = params or PlannerParams()
+        self.problems = pace_problems(params.formulation)
+        # Knots-only twins of the pace problems, for the free-landing solve that only
+        # chooses the landing blocks (same variables, so its solution warm-starts the next).
+        self.coarse = pace_problems(replace(params.formulation, samples=1))
+        self.chooser = LandingChooser(terrain, params.search)
+        self.warm = WarmStarts()
+        self.fast: Solver = InteriorPoint()
+        self.ipopt: Solver = Ipopt(max_iter=params.solver.ipopt_max_iter)
+        self.solves = 0
+        self.ipopt_solves = 0  # solves Ipopt did
+        self.warm_across = 0  # solves that started from the previous pace's solution
+
+    def first_solver(self) -> Solver:
+        """The solver a pace is first planned with (:attr:`SolverParams.first`)."""
+        return self.fast if self.params.solver.first == "ipm" else self.ipopt
+
+    # -- one solve -------------------------------------------------------------------
+    def setting(self, pp: PaceProblem, start: Knot, landings: list[Landing],
+                angle_margin: float, rough: bool, lookahead: bool = True) -> PaceSetting:
+        return PaceSetting(
+            start, pp.swing, tuple(landings),
+            np.array([self.chooser.look_lift(start.feet[j], rough) for j in pp.stance]),
+            self.chooser.w_mid(rough), angle_margin, self.params.limits,
+            self.params.search.guess_advance, lookahead)
+
+    def solve(self, pp: PaceProblem, s: PaceSetting, att: _Attempt) -> Solution:
+        """One solve with the attempt's solver, from the attempt's latest solution (its
+        free-landing solve, or the try before a retry), else from the last paces' moved
+        (flat ground), else from the rules' initial guess; a warm start that fails is
+        solved once more cold."""
+        prob = pp.problem
+        pp.configure(s)
+        lam0 = None
+        if att.latest is not None:
+            prob.x0 = att.latest.x.copy()
+        elif att.mode.warm_across and prob.evals is not None and (
+                across := self.warm.across(pp, s.start.body,
+                                           self.params.search.warm_across_tol)) is not None:
+            prob.x0, lam0 = across
+        else:
+            pp.initial_guess(s)
+        solver = att.mode.solver
+        self.solves += 1
+        self.ipopt_solves += solver.name == "ipopt"
+        try:
+            sol = solver.solve(prob, lam0)
+            self.warm_across += lam0 is not None
+        except NoSolutionFound:
+            if lam0 is None:
+                raise
+            pp.initial_guess(s)
+            self.solves += 1
+            sol = solver.solve(prob)
+        att.latest = sol
+        return sol
+
+    # -- a pace ----------------------------------------------------------------------
+    def plan_pace(self, pace: int, start: Knot, start_row: Trajectory, solver: Solver,
+                  exclude: frozenset = frozenset()) -> PacePlan:
+        """Plan and certify one pace with ``solver``; ``exclude``: landings (as in
+        :attr:`PacePlan.landing`) not to take again. Raises NoSolutionFound."""
+        swing = TRIPODS[(pace - 1) % 2]
+        pp = self.problems[swing]
+        rough = self.chooser.rough_ahead(start.body)
+        att = _Attempt(Mode(solver, frozenset(exclude), rough))
+        search = self.params.search
+        guess_xy = (start.feet[list(swing), :2] + [2 * search.guess_advance, 0.0]).ravel()
+        if search.predict_landing and not rough:
+            # One solve instead of two: on flat ground any point ahead lies on the same
+            # block top, and the gait repeats the previous pace of this tripod.
+            predicted = self.warm.predicted_landing(pp, start.body)
+            free_xy = guess_xy if predicted is None else predicted
+        else:
+            free = [self.chooser.free_landing(start.feet[j], rough) for j in swing]
+            try:
+                sol = self.solve(self.coarse[swing], self.setting(
+                    pp, start, free, self.params.limits.angle_margin, rough), att)
+                free_xy = sol["progress/landing_xy"]
+                self.warm.remember(swing, sol)
+            except NoSolutionFound as exc:
+                att.failures.append(f"free landing: {exc}")
+                free_xy = guess_xy
+        tried: list[list[Landing]] = []
+        for landings, lookahead in chain(
+                ((c, True) for c in self.chooser.candidates(start.feet, swing, free_xy,
+                                                            rough)),
+                ((c, False) for c in tried)):
+            if tuple(ld.box for ld in landings) in exclude:
+                continue
+            if lookahead:
+                tried.append(landings)
+            out = self.try_landings(pace, pp, start, start_row, landings, lookahead, att)
+            if out is not None:
+                return out
+        legs = ", ".join(str(j + 1) for j in swing)
+        last = att.failures[-1] if att.failures else "none"
+        raise NoSolutionFound(f"no landing for swing legs {legs} could be planned and "
+                              f"certified ({len(att.failures)} attempts; last: {last})")
+
+    def try_landings(self, pace: int, pp: PaceProblem, start: Knot, start_row: Trajectory,
+                     landings: list[Landing], lookahead: bool, att: _Attempt
+                     ) -> PacePlan | None:
+        """The pace certified with one landing candidate, or None."""
+        margin = self.params.limits.angle_margin
+        # On flat ground a knots-only solve first (its dense check tells whether the
+        # path between the knots holds too); then the sampled problem, with growing angle
+        # margins. On rough ground the knots-only plans lead into more dead ends.
+        first = [] if att.mode.rough else [self.coarse[pp.swing]]
+        attempts = first + [pp] * self.params.search.retries
+        for k, problem in enumerate(attempts):
+            if k > len(first):
+                margin *= 3.0
+            s = self.setting(pp, start, landings, margin, att.mode.rough, lookahead)
+            try:
+                sol = self.solve(problem, s, att)
+            except NoSolutionFound as exc:
+                att.failures.append(f"blocks {[ld.block for ld in landings]}: {exc}")
+                return None
+            rows, end = self.densify(pace, pp, sol, s)
+            report = check_trajectory(Trajectory.concatenate([start_row, rows]),
+                                      self.terrain, check_start=False)
+            if report.ok and report.min_margin_m >= (self.params.limits.stability_margin
+                                                     - 1e-9):
+                self.warm.remember(pp.swing, sol)
+                return PacePlan(rows, end, float(end.body[0] - start.body[0]),
+                                tuple(ld.box for ld in landings))
+            att.failures.append(f"blocks {[ld.block for ld in landings]} failed the dense "
+                                f"check: {'; '.join(report.problems) or 'margin'}")
+        return None
+
+    def densify(self, pace: int, pp: PaceProblem, sol: Solution, s: PaceSetting
+                ) -> tuple[Trajectory, Knot]:
+        """The solved pace's rows at Step/Deg resolution, and its end knot."""
+        knots = dict(pp.decode(sol, s))
+        lifted = np.ones(6, dtype=bool)
+        lifted[list(pp.swing)] = False
+        down = np.ones(6, dtype=bool)
+        k1, k2, k3 = knots["raise"], knots["progress"], knots["lower"]
+        k4, k5 = knots["angles"], knots["height"]
+        rows = pace_rows(pace, [linear_segment("raise", s.start, k1, lifted),
+                                linear_segment("progress", k1, k2, lifted),
+                                linear_segment("lower", k2, k3, lifted, down),
+                                turn_segment(k3, k4),
+                                linear_segment("height", k4, k5, down)])
+        return rows, k5

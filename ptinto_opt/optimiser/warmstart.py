@@ -1,0 +1,76 @@
+"""Warm starts across paces: the last solution of each tripod, moved with the body.
+
+On flat ground a periodic gait repeats its paces, so the last solution of this pace's
+tripod (or of the other tripod, read through the robot's mirror symmetry), translated by
+the body's displacement, is nearly this pace's optimum: primal point and multipliers.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import numpy as np
+
+from ..geometry import TRIPODS
+from .formulation import PaceProblem
+from .solvers import Solution
+
+
+class WarmStarts:
+    """The last accepted solution of each swing tripod."""
+
+    def __init__(self) -> None:
+        self.last: dict[tuple[int, ...], Solution] = {}
+
+    def remember(self, swing: tuple[int, ...], sol: Solution) -> None:
+        self.last[swing] = sol
+
+    def snapshot(self) -> dict[tuple[int, ...], Solution]:
+        return dict(self.last)
+
+    def restore(self, snap: dict[tuple[int, ...], Solution]) -> None:
+        """Back to a :meth:`snapshot` (a failed try's solutions are no hints)."""
+        self.last = dict(snap)
+
+    def across(self, pp: PaceProblem, start_body: np.ndarray, tol: float
+               ) -> tuple[np.ndarray, np.ndarray] | None:
+        """(x0, multipliers) for this pace's solve from the closer of the two tripods'
+        last solutions, moved by the body's displacement since it; None unless every
+        start parameter (feet, attitude, landing tops and look-ahead lifts around the
+        body, the same posture weight) lies within ``tol`` of that pace's, moved: from
+        another start the moved optimum is a worse start than a cold one."""
+        prob = pp.problem
+        groups, best = prob.p_groups, None
+        w = groups["w/mid"]
+        for x, p, lam in self._sources(pp):
+            shift = start_body - p[groups["start/body"]]
+            moved = p + pp.p_translation @ shift
+            dev = float(np.max(np.abs(prob.p - moved)))
+            if (moved[w] == prob.p[w]).all() and dev <= tol and (
+                    best is None or dev < best[0]):
+                best = (dev, x + pp.translation @ shift, lam)
+        return None if best is None else best[1:]
+
+    def _sources(self, pp: PaceProblem) -> Iterator[tuple[np.ndarray, ...]]:
+        """(x, p, multipliers) of this tripod's last solution and of the other's, read
+        as this one's through the mirror."""
+        size = len(pp.problem.lbg) + len(pp.problem.x0)
+
+        def fits(sol: Solution | None) -> bool:  # a solution of a problem of this shape
+            return sol is not None and sol.lam is not None and len(sol.lam) == size
+
+        own = self.last.get(pp.swing)
+        other = self.last.get(next(t for t in TRIPODS if t != pp.swing))
+        if fits(own):
+            yield own.x, own.p, own.lam
+        if pp.mirror is not None and fits(other):
+            yield pp.mirror.solution(other.x, other.p, other.lam)
+
+    def predicted_landing(self, pp: PaceProblem, start_body: np.ndarray) -> np.ndarray | None:
+        """Landings of the previous pace of this tripod, moved with the body [m], (6,),
+        or None before its first pace: on flat ground the gait repeats."""
+        prev = self.last.get(pp.swing)
+        if prev is None:
+            return None
+        shift = start_body[:2] - prev.p[pp.problem.p_groups["start/body"]][:2]
+        return prev["progress/landing_xy"] + np.tile(shift, 3)

@@ -1,0 +1,83 @@
+"""The pace loop every method shares: pace after pace until the goal, a blocked pace, two
+consecutive short paces, or the pace limit (PTINTO.md section 4's goal and impasse rules)."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class PaceEnd:
+    """How one pace ended: the body centre's x [m]; ``short``: it advanced less than one
+    Step; ``blocked``: why no pace can follow (the run ends); ``revised_short``: the
+    previous pace was re-planned, and whether its new version is short."""
+
+    body_x: float
+    short: bool = False
+    blocked: str | None = None
+    revised_short: bool | None = None
+
+
+@dataclass(frozen=True)
+class StopRules:
+    """``goal_x``: reached when the body centre's x is at least this at the end of a pace
+    (None: no goal); ``max_paces``: paces to begin at most; ``short_limit``: consecutive
+    short paces that block the run (None: the method has its own impasse rule);
+    ``where``: appended to the reasons (e.g. a movement list's line)."""
+
+    goal_x: float | None
+    max_paces: int
+    short_limit: int | None = 2
+    where: str = ""
+
+
+@dataclass(frozen=True)
+class LoopEnd:
+    """``status`` (reached, blocked or paces_exhausted), ``reason``, ``paces`` begun, the
+    compute time of each, and the count of consecutive short paces at the end."""
+
+    status: str
+    reason: str
+    paces: int
+    pace_times: tuple[float, ...]
+    short: int = 0
+
+
+def run_paces(pace: Callable[[int], PaceEnd], rules: StopRules, first: int = 1,
+              short: int = 0, progress: Callable[[int], None] | None = None,
+              start_x: float | None = None) -> LoopEnd:
+    """Call ``pace(n)`` for n = first, first + 1, ... until a stop rule holds.
+
+    ``short``: consecutive short paces before the first; ``progress``: called with each
+    pace's number once it is done; ``start_x``: the body's x before the first pace (for the
+    reason of a run that begins no pace).
+    """
+    times: list[float] = []
+    x = start_x
+    n = first - 1
+    for n in range(first, first + rules.max_paces):
+        t = time.perf_counter()
+        end = pace(n)
+        times.append(time.perf_counter() - t)
+        if progress is not None:
+            progress(n)
+        if end.blocked is not None:
+            return LoopEnd("blocked", end.blocked, n, tuple(times), short)
+        x = end.body_x
+        if end.revised_short is not None:
+            short = int(end.revised_short)
+        if rules.goal_x is not None and x >= rules.goal_x:
+            return LoopEnd("reached", f"the body centre reached x = {x:.3f} m >= goal "
+                           f"{rules.goal_x:.3f} m at the end of pace {n}{rules.where}",
+                           n, tuple(times), 0)
+        short = short + 1 if end.short else 0
+        if rules.short_limit is not None and short >= rules.short_limit:
+            return LoopEnd("blocked", f"pace {n} at body x = {x:.3f} m{rules.where}: "
+                           f"{rules.short_limit} consecutive paces advanced less than one "
+                           "Step", n, tuple(times), short)
+    where = "" if x is None else f": the body centre is at x = {x:.3f} m"
+    goal = "" if rules.goal_x is None else f", goal {rules.goal_x:.3f} m"
+    return LoopEnd("paces_exhausted", f"{rules.max_paces} paces done without reaching the "
+                   f"goal{where}{goal}{rules.where}", n, tuple(times), short)

@@ -4,11 +4,16 @@ from __future__ import annotations
 
 import casadi as ca
 import numpy as np
+import pytest
 
 from ptinto_opt.geometry import PTINTO, TRIPODS
 from ptinto_opt.ground import rest_feet_world
+from ptinto_opt.optimiser.densify import Knot
 from ptinto_opt.optimiser.formulation import mirror_legs, pace_problems
-from ptinto_opt.optimiser.params import Formulation
+from ptinto_opt.optimiser.params import Formulation, Limits
+from ptinto_opt.optimiser.setting import Landing, PaceSetting
+from ptinto_opt.optimiser.solvers import NLPBuilder
+from ptinto_opt.optimiser.variables import Var, points, translation_matrix
 
 
 def _fg(prob):
@@ -75,3 +80,98 @@ def test_one_tripods_pace_read_through_the_mirror_is_the_other_tripods():
     _, _, lam_b = mirror.solution(x2, p2, lam)
     ng = len(a.problem.lbg)
     np.testing.assert_allclose(lam_b[ng:], mirror.x @ lam[ng:])
+
+
+def _mirrored(s: PaceSetting, dst_swing, legs) -> PaceSetting:
+    flip = np.array([1.0, -1.0, 1.0])
+    start = s.start
+    feet = np.array([start.feet[legs[j]] * flip for j in range(6)])
+    by_leg = dict(zip(s.swing, s.landings, strict=True))
+    landings = []
+    for j in dst_swing:
+        ld = by_leg[legs[j]]
+        x0, x1, y0, y1 = ld.box
+        landings.append(Landing(ld.block, (x0, x1, -y1, -y0), ld.top, ld.min_lift_z))
+    stance_src = [j for j in range(6) if j not in s.swing]
+    stance_dst = [j for j in range(6) if j not in dst_swing]
+    look = np.array([s.look_lift[stance_src.index(legs[j])] for j in stance_dst])
+    return PaceSetting(Knot(start.body * flip, -start.roll, start.pitch, feet), dst_swing,
+                       tuple(landings), look, s.w_mid, s.angle_margin, s.limits,
+                       s.guess_advance)
+
+
+def _a_setting(swing) -> PaceSetting:
+    body = np.array([1.0, 2.0, 1.14])
+    feet = rest_feet_world((1.0, 2.0), 0.0)
+    landings = []
+    for j in swing:
+        x, y = feet[j, 0] + 0.3, feet[j, 1]
+        landings.append(Landing((0, 0), (x - 0.2, x + 0.2, y - 0.1, y + 0.15), 0.05 * j,
+                                0.1 + 0.01 * j))
+    return PaceSetting(Knot(body, 0.01, -0.02, feet), swing, tuple(landings),
+                       np.array([0.1, 0.12, 0.14]), 0.01, 0.001, Limits(), 0.15)
+
+
+def _configured(pp, s):
+    pp.configure(s)
+    pp.initial_guess(s)
+    prob = pp.problem
+    return prob.p.copy(), prob.x0.copy(), prob.lbx.copy(), prob.ubx.copy()
+
+
+def test_a_translated_setting_moves_parameters_guess_and_bounds_by_the_translation_maps():
+    d = np.array([0.7, -0.3, 0.2])
+    for swing, pp in pace_problems(Formulation()).items():
+        s = _a_setting(swing)
+        moved = PaceSetting(
+            Knot(s.start.body + d, s.start.roll, s.start.pitch, s.start.feet + d), swing,
+            tuple(Landing(ld.block, (ld.box[0] + d[0], ld.box[1] + d[0], ld.box[2] + d[1],
+                                     ld.box[3] + d[1]), ld.top + d[2], ld.min_lift_z + d[2])
+                  for ld in s.landings), s.look_lift, s.w_mid, s.angle_margin, s.limits,
+            s.guess_advance)
+        p0, x0, lo0, hi0 = _configured(pp, s)
+        p1, x1, lo1, hi1 = _configured(pp, moved)
+        np.testing.assert_allclose(p1, p0 + pp.p_translation @ d, atol=1e-12)
+        np.testing.assert_allclose(x1, x0 + pp.translation @ d, atol=1e-12)
+        finite = np.isfinite(lo0)
+        assert finite.any()
+        np.testing.assert_allclose(lo1[finite], (lo0 + pp.translation @ d)[finite], atol=1e-12)
+        np.testing.assert_allclose(hi1[finite], (hi0 + pp.translation @ d)[finite], atol=1e-12)
+
+
+def test_a_mirrored_setting_configures_the_other_tripod_as_the_mirror_map_says():
+    legs = mirror_legs(PTINTO.edge_azimuths)
+    problems = pace_problems(Formulation())
+    a, b = problems[TRIPODS[0]], problems[TRIPODS[1]]
+    s = _a_setting(TRIPODS[0])
+    p_a, x_a, _, _ = _configured(a, s)
+    p_b, x_b, _, _ = _configured(b, _mirrored(s, TRIPODS[1], legs))
+    np.testing.assert_allclose(p_b, b.mirror.p @ p_a, atol=1e-12)
+    np.testing.assert_allclose(x_b, b.mirror.x @ x_a, atol=1e-12)
+
+
+def test_a_solved_pace_decodes_into_its_five_sections_from_the_start():
+    swing = TRIPODS[0]
+    pp = pace_problems(Formulation())[swing]
+    s = _a_setting(swing)
+    _configured(pp, s)
+    sol = pp.problem.solution(pp.problem.x0, 0.0, 0, "guess", None)
+    knots = pp.decode(sol, s)
+    assert [k for k, _ in knots] == ["raise", "progress", "lower", "angles", "height"]
+    lowered = dict(knots)["lower"]
+    np.testing.assert_allclose(lowered.feet[list(swing), 2], [ld.top for ld in s.landings])
+    stance = [j for j in range(6) if j not in swing]
+    np.testing.assert_allclose(lowered.feet[stance], s.start.feet[stance])
+
+
+def test_a_group_declared_without_rules_is_an_error():
+    nlp = NLPBuilder()
+    with pytest.raises(ValueError, match="without rules"):
+        nlp.variable("x", 3, None)
+    with pytest.raises(ValueError, match="without rules"):
+        nlp.parameter("p", 3, None)
+
+
+def test_a_layout_that_does_not_fit_its_vector_is_an_error():
+    with pytest.raises(ValueError, match="does not fit"):
+        translation_matrix({"feet": slice(0, 12)}, {"feet": Var(points((0, 2, 4)))}, 12)

@@ -128,8 +128,8 @@ def test_jacobians_match_finite_differences(kin):
     z = ca.SX.sym("z", 3 + 3 + 18)
     pos, rpy, ang = z[:3], z[3:6], z[6:]
     rot = rot_rpy(rpy[0], rpy[1], rpy[2])
-    out = ca.vertcat(ca.vec(kin.foot_world_expr(pos, rot, ang)),
-                     kin.com_world_expr(pos, rot, ang))
+    out = ca.vertcat(ca.vec(kin.frames_world(pos, rot, ang)[0]),
+                     kin.com_world(pos, rot, ang))
     f = ca.Function("f", [z], [out])
     jac = ca.Function("jac_f", [z], [ca.jacobian(out, z)])
     rng = np.random.default_rng(6)
@@ -144,10 +144,10 @@ def test_jacobians_match_finite_differences(kin):
 def test_local_jacobian_and_mx_embedding(kin):
     """The helpers embed in MX graphs and give the same values and Jacobians as SX."""
     a_mx = ca.MX.sym("a", 18)
-    feet_mx = ca.vec(kin.foot_local_expr(a_mx))
+    feet_mx = ca.vec(kin.frames_local(a_mx)[0])
     f_mx = ca.Function("f_mx", [a_mx], [feet_mx, ca.jacobian(feet_mx, a_mx)])
     a_sx = ca.SX.sym("a", 18)
-    feet_sx = ca.vec(kin.frames_local_expr(a_sx)[0])
+    feet_sx = ca.vec(kin.frames_local(a_sx)[0])
     f_sx = ca.Function("f_sx", [a_sx], [feet_sx, ca.jacobian(feet_sx, a_sx)])
     rng = np.random.default_rng(7)
     for a in _random_angles(rng, 10):

@@ -1,18 +1,6 @@
-"""One pace as one NLP: the five section stages chained, plus a one-pace look-ahead.
-
-Stages, in order: raise -> progress -> lower -> angles -> height, then the look-ahead:
-the next pace's raise (its swing feet, our stance tripod, lifted ``look/lift``: enough to
-clear the blocks ahead of each of them, a parameter set from the terrain) and
-progress (the body advancing ``look/advance`` along its Lx on the feet that land in this
-pace). The objective counts the look-ahead's net advance from this pace's end. The
-look-ahead is what keeps a pace from ending where the next one cannot go on.
-
-Parameters per solve: the start pose (body, roll, pitch, the six feet), the landing block
-tops of the swing feet, the look-ahead lifts, the posture weight; bounds per solve: the
-landing boxes (block top shrunk by the edge margin and the footprint), the least swing
-heights (clearance over the swept blocks), the angle and stability margins, the tilt,
-height-move and look-ahead bounds. The problem is built once per swing tripod and re-solved
-warm-started for every pace and landing candidate.
+"""One pace as one NLP: the five section stages chained, plus a one-pace look-ahead (the
+next pace's raise and progress, so a pace never ends where the next cannot go on); its
+translation and mirror maps, configuration and decoding come from the declared rules.
 """
 
 from __future__ import annotations

@@ -1,23 +1,7 @@
-"""CasADi kinematics built by walking the loaded Pinocchio model.
+"""CasADi kinematics and centre of mass built by walking the loaded Pinocchio model.
 
-Nothing here copies the robot's numbers: :class:`SymbolicKinematics` reads the joint tree
-(``model.parents``), the joint placements, the joint axes (from the joint model types RX, RY,
-RZ and RevoluteUnaligned), the frames (``parentJoint`` and ``placement``) and the inertias
-(masses and lever arms) of :class:`ptinto_opt.model.RobotModel`, and composes the same
-transforms Pinocchio does: ``oMi = oM(parent) * jointPlacement * jointMotion(q)``,
-``oMf = oMi(parentJoint) * framePlacement``.
-
-Conventions:
-
-- ``angles18``: the 18 joint angles (A1, A2, A3 of PTINTO.md Table I) [rad], leg-major
-  (leg 1 A1, A2, A3, leg 2 A1, ...), i.e. ``angles.reshape(18)`` of a ``(6, 3)`` array.
-- ``body_pos``: body centre Ol in the world, 3 [m]; ``body_rot``: B, 3x3, whose columns are
-  the local axes in world coordinates (PTINTO.md section 2), so that ``R = Ol + B r``. B is
-  not constrained to be a rotation here; callers keep it orthonormal (e.g. :func:`rot_rpy`).
-- Points are returned as 3x6 matrices, one column per leg (legs 1..6).
-
-All Functions are built once, with SX inside, and accept SX, MX, DM or numpy arguments; the
-``*_expr`` helpers embed them in bigger problems (e.g. ``casadi.Opti`` with MX variables).
+Angles are the 18 joint angles leg-major [rad]; the body pose is Ol (3) and B (3x3, local
+axes as columns); points come back as 3x6, one column per leg (docs/optimiser.md).
 """
 
 from __future__ import annotations
@@ -194,28 +178,3 @@ class SymbolicKinematics:
     def leg_frames_local(self, j: int) -> ca.Function:
         """Leg ``j`` (0-based): ``angles 3 [rad] -> (foot, knee, v2, s, t)``, each 3x1 [m]."""
         return self._leg_frames[j]
-
-    # --------------------------------------------------------- expressions
-    def frames_local_expr(self, angles18) -> tuple:
-        """``(foot, knee, v2, s, t)`` 3x6 local [m] for a given 18-vector (SX/MX/DM)."""
-        return tuple(self.frames_local(angles18))
-
-    def foot_local_expr(self, angles18):
-        """Feet 3x6, local frame [m], for a given 18-vector of angles [rad]."""
-        return self.frames_local(angles18)[0]
-
-    def frames_world_expr(self, body_pos, body_rot, angles18) -> tuple:
-        """``(foot, knee, v2, s, t)`` 3x6 in the world [m] for given pose and angles."""
-        return tuple(self.frames_world(body_pos, body_rot, angles18))
-
-    def foot_world_expr(self, body_pos, body_rot, angles18):
-        """Feet 3x6 in the world [m] for a given body pose (Ol [m], B) and angles [rad]."""
-        return self.frames_world(body_pos, body_rot, angles18)[0]
-
-    def com_local_expr(self, angles18):
-        """Centre of mass 3x1 in the local frame [m]."""
-        return self.com_local(angles18)
-
-    def com_world_expr(self, body_pos, body_rot, angles18):
-        """Centre of mass 3x1 in the world [m]."""
-        return self.com_world(body_pos, body_rot, angles18)

@@ -20,7 +20,7 @@ def run_method(method: str, terrain: Terrain, **kwargs) -> RunResult:
     """Plan ``terrain`` with one of :data:`COMPARED`; ``kwargs`` go to the planner
     (``start_xy``, ``goal_x``, ``max_paces``)."""
     if method == "optimised":
-        from .optimiser.planner import plan  # the optimiser's imports are heavy
+        from .optimiser import plan  # deferred: casadi
 
         return plan(terrain, **kwargs)
     return walk_stepwise(terrain, lift=_LIFT[method], **kwargs)

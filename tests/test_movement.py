@@ -25,8 +25,8 @@ from ptinto_opt.movement import (
     Raise,
     Walk,
     knot_from_state,
-    parse_movements,
-    run_movements,
+    parse_movement_list,
+    run_movement_list,
 )
 from ptinto_opt.optimiser.params import PlannerParams
 from ptinto_opt.trajectory import read_csv
@@ -54,7 +54,7 @@ lower
 plan-to 6.0
 plan-to -1e1
 """
-    assert parse_movements(text, SRC) == [
+    assert parse_movement_list(text, SRC) == [
         Walk(SRC, 3, 3),
         Baseline(SRC, 4, 2, 25.0),
         Baseline(SRC, 5, 1, None),
@@ -72,7 +72,7 @@ plan-to -1e1
 
 
 def test_commands_are_frozen_and_name_their_line():
-    cmd = parse_movements("\n\nwalk 2\n", SRC)[0]
+    cmd = parse_movement_list("\n\nwalk 2\n", SRC)[0]
     assert cmd.where == f"{SRC}:3" and cmd.name == "walk"
     with pytest.raises(dataclasses.FrozenInstanceError):
         cmd.paces = 5
@@ -118,7 +118,7 @@ BAD_LISTS = [
 @pytest.mark.parametrize("text,line,pattern", BAD_LISTS)
 def test_parser_errors_name_the_file_and_line(text, line, pattern):
     with pytest.raises(MovementListError, match=rf"^{SRC}:{line}: .*{pattern}"):
-        parse_movements(text, SRC)
+        parse_movement_list(text, SRC)
 
 
 def _one_error_line(err: str) -> str:
@@ -156,7 +156,7 @@ def test_cli_missing_list_and_bad_start(tmp_path, capsys):
 
 def test_run_movements_checks_hand_built_sequences():
     with pytest.raises(MovementListError, match=r"^l:1: progress: no tripod"):
-        run_movements([Progress("l", 1)], load_terrain("flat"))
+        run_movement_list([Progress("l", 1)], load_terrain("flat"))
 
 
 # --- running -------------------------------------------------------------------------
@@ -204,17 +204,17 @@ def test_end_to_end_on_flat_through_the_cli(tmp_path, capsys):
 
 def test_plan_to_reaches_its_target_and_a_reached_target_takes_no_pace():
     terrain = load_terrain("flat")
-    res = run_movements(parse_movements("plan-to 2.0\nplan-to 1.5\n", SRC), terrain)
+    res = run_movement_list(parse_movement_list("plan-to 2.0\nplan-to 1.5\n", SRC), terrain)
     assert res.status == "reached" and res.method == "movements"
     assert res.trajectory.body_pos[-1, 0] >= 2.0
     _assert_one_trajectory(res.trajectory, terrain, res.paces)
     assert f"{SRC}:2" in res.reason
-    again = run_movements(parse_movements("plan-to 0.5\n", SRC), terrain)
+    again = run_movement_list(parse_movement_list("plan-to 0.5\n", SRC), terrain)
     assert again.status == "reached" and again.paces == 0 and len(again.trajectory) == 1
 
 
 def test_plan_to_out_of_paces_ends_the_run():
-    res = run_movements(parse_movements("plan-to 5.0\nwalk 3\n", SRC), load_terrain("flat"),
+    res = run_movement_list(parse_movement_list("plan-to 5.0\nwalk 3\n", SRC), load_terrain("flat"),
                         params=PlannerParams(max_paces=1))
     assert res.status == "paces_exhausted" and res.paces == 1
     assert f"{SRC}:1" in res.reason and res.extra["commands_run"] == 0
@@ -225,7 +225,7 @@ def test_a_blocked_section_ends_the_run_with_the_reason_not_an_exception():
     h[4, :] = 60  # a wall at x = 2.0 m no leg can step onto
     wall = Terrain(h, "wall", (1.0, 2.5), 6.0)
     # The impasse (two consecutive stuck baseline paces) spans the two commands.
-    res = run_movements(parse_movements("baseline 3 lift=25\nbaseline 3 lift=25\nwalk 1\n",
+    res = run_movement_list(parse_movement_list("baseline 3 lift=25\nbaseline 3 lift=25\nwalk 1\n",
                                         SRC), wall)
     assert res.status == "blocked"
     assert "impasse at pace 4" in res.reason and f"{SRC}:2" in res.reason
@@ -236,13 +236,13 @@ def test_a_blocked_section_ends_the_run_with_the_reason_not_an_exception():
 
 def test_an_optimiser_pace_after_a_partial_angles_section_is_certified():
     terrain = load_terrain("random:2")
-    first = run_movements(parse_movements("baseline 2 lift=25\n", SRC), terrain)
+    first = run_movement_list(parse_movement_list("baseline 2 lift=25\n", SRC), terrain)
     knot, yaw = knot_from_state(first.trajectory.state(len(first.trajectory) - 1))
     assert 1e-6 < abs(yaw) < math.radians(0.1)  # the stepwise turn stopped short
     b = first.trajectory.body_rot[-1]
     rz = np.array([[math.cos(yaw), -math.sin(yaw), 0], [math.sin(yaw), math.cos(yaw), 0],
                    [0, 0, 1]])
     assert np.allclose(rz @ knot.rot, b, atol=1e-12)
-    res = run_movements(parse_movements("baseline 2 lift=25\nwalk 1\n", SRC), terrain)
+    res = run_movement_list(parse_movement_list("baseline 2 lift=25\nwalk 1\n", SRC), terrain)
     assert res.extra["optimiser_paces"] == 1, res.reason
     _assert_one_trajectory(res.trajectory, terrain, 3)

@@ -1,0 +1,37 @@
+"""``ptinto-opt animate``: a whole run as a GIF (mp4 with ffmpeg)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from ..errors import PtintoError
+from ..ground import load_terrain
+from ..trajectory import read_csv
+
+
+def cmd_animate(args: argparse.Namespace) -> int:
+    from ..viz import render_animation  # deferred: matplotlib
+
+    if args.fps < 1 or args.max_frames < 2 or (args.every is not None and args.every < 1):
+        raise PtintoError("--fps, --every must be >= 1 and --max-frames >= 2")
+    terrain = load_terrain(args.terrain)
+    traj = read_csv(args.trajectory)
+    out = render_animation(traj, terrain, args.out, fps=args.fps, every=args.every,
+                           view=args.view, max_frames=args.max_frames,
+                           progress=not args.quiet)
+    print(f"wrote {out}")
+    return 0
+
+
+def register(sub) -> None:
+    p = sub.add_parser("animate", help="animate a whole run (GIF; mp4 with ffmpeg)")
+    p.add_argument("trajectory", type=Path)
+    p.add_argument("--terrain", required=True)
+    p.add_argument("--out", required=True, type=Path, help="output .gif or .mp4")
+    p.add_argument("--view", choices=("side", "3d"), default="side")
+    p.add_argument("--fps", type=int, default=10, help="frames per second")
+    p.add_argument("--every", type=int, default=None, help="draw every N-th row")
+    p.add_argument("--max-frames", type=int, default=300)
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_animate)

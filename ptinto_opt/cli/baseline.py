@@ -1,0 +1,50 @@
+"""``ptinto-opt baseline``: walk with the paper's stepwise method."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from ..baseline import walk_stepwise
+from ..errors import PtintoError
+from ..ground import load_terrain
+from ..run import certify_and_export
+from .options import (
+    add_run_options,
+    check_paces,
+    end_progress,
+    finite_float,
+    progress,
+    report_run,
+    start_xy,
+)
+
+
+def run_baseline(args: argparse.Namespace, terrain, lift: float | None, out: Path,
+                 quiet: bool) -> dict:
+    """Walk ``terrain`` with the stepwise method, certify and export to ``out``."""
+    kwargs = {}
+    if args.paces is not None:
+        kwargs["max_paces"] = args.paces
+    result = walk_stepwise(terrain, start_xy=start_xy(args, terrain), goal_x=args.goal_x_m,
+                           lift=lift, progress=progress(quiet, "baseline"), **kwargs)
+    end_progress(quiet)
+    return certify_and_export(result, terrain, out)
+
+
+def cmd_baseline(args: argparse.Namespace) -> int:
+    check_paces(args)
+    terrain = load_terrain(args.terrain)
+    lift = None if args.lift_cm is None else args.lift_cm / 100.0
+    if lift is not None and lift <= 0:
+        raise PtintoError(f"--lift-cm must be positive, got {args.lift_cm}")
+    return report_run(run_baseline(args, terrain, lift, args.out, args.quiet))
+
+
+def register(sub) -> None:
+    p = sub.add_parser("baseline", help="walk with the paper's stepwise method")
+    add_run_options(p)
+    p.add_argument("--lift-cm", type=finite_float, default=None,
+                   help="documented deviation: end the raise once every swing foot is this "
+                        "high [cm] (default: the paper's literal raise to the range limits)")
+    p.set_defaults(func=cmd_baseline)

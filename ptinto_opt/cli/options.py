@@ -1,0 +1,95 @@
+"""Options shared by the commands, and what a run prints."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from collections.abc import Callable
+from pathlib import Path
+
+from ..errors import PtintoError
+
+TERRAIN_HELP = "paper | flat | random:SEED | FILE.csv (block heights in integer cm)"
+
+
+def finite_float(text: str) -> float:
+    """An argparse type: a finite number (no nan, no inf)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"not a finite number: {text!r}")
+    return value
+
+
+def add_start_and_output_options(p: argparse.ArgumentParser) -> None:
+    """``--start-x-m``, ``--start-y-m``, ``--out`` and ``--quiet``."""
+    p.add_argument("--start-x-m", type=finite_float, default=None, help="start body centre x [m]")
+    p.add_argument("--start-y-m", type=finite_float, default=None, help="start body centre y [m]")
+    p.add_argument("--out", required=True, type=Path, help="output directory")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+
+
+def add_run_options(p: argparse.ArgumentParser) -> None:
+    """The options of a planning run: terrain, paces, goal, start, output."""
+    p.add_argument("--terrain", required=True, help=TERRAIN_HELP)
+    p.add_argument("--paces", type=int, default=None, help="maximum number of paces")
+    p.add_argument("--goal-x-m", type=finite_float, default=None,
+                   help="goal: body centre x >= X [m]")
+    add_start_and_output_options(p)
+
+
+def start_xy(args: argparse.Namespace, terrain) -> tuple[float, float]:
+    """The start from ``--start-x-m``/``--start-y-m``, or the terrain's default."""
+    if (args.start_x_m is None) != (args.start_y_m is None):
+        raise PtintoError("give both --start-x-m and --start-y-m, or neither")
+    if args.start_x_m is None:
+        return terrain.start_xy
+    return (args.start_x_m, args.start_y_m)
+
+
+def check_out(out: Path) -> None:
+    """An output directory must be one, or not exist yet (checked before any planning)."""
+    if out.exists() and not out.is_dir():
+        raise PtintoError(f"--out {out}: exists and is not a directory")
+
+
+def check_paces(args: argparse.Namespace) -> None:
+    """Validate what a run's arguments can say before any planning starts."""
+    if args.paces is not None and args.paces < 1:
+        raise PtintoError(f"--paces must be at least 1, got {args.paces}")
+    check_out(args.out)
+
+
+def progress(quiet: bool, label: str) -> Callable[[int], None] | None:
+    """A progress callback printing the pace on stderr, or None when ``quiet``."""
+    if quiet:
+        return None
+
+    def report(pace: int) -> None:
+        print(f"\r{label}: pace {pace}", end="", file=sys.stderr, flush=True)
+
+    return report
+
+
+def end_progress(quiet: bool) -> None:
+    """End the progress line on stderr."""
+    if not quiet:
+        print(file=sys.stderr)
+
+
+def print_summary(record: dict) -> None:
+    """Two lines: the outcome of a run and its reason."""
+    print(f"{record['method']} on {record['terrain']}: {record['status']} after "
+          f"{record['paces']} paces, {record['distance_m']:.3f} m, min stability margin "
+          f"{record['min_stability_margin_m'] * 100:.1f} cm, {record['wall_time_s']:.2f} s")
+    print(f"  {record['reason']}")
+
+
+def report_run(record: dict) -> int:
+    """Print a run's summary and files; the exit code (1 when the checker refused it)."""
+    print_summary(record)
+    print(f"  wrote {' and '.join(record['files'])}")
+    return 0 if record["status"] != "check_failed" else 1

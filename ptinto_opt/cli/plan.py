@@ -1,0 +1,41 @@
+"""``ptinto-opt plan``: plan with the optimiser (certified by the checker)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from ..ground import load_terrain
+from ..run import RunResult, certify_and_export
+from .options import add_run_options, check_paces, end_progress, progress, report_run, start_xy
+
+
+def run_optimiser(args: argparse.Namespace, terrain, out: Path, quiet: bool
+                  ) -> tuple[RunResult, dict]:
+    """Plan ``terrain`` with the optimiser, certify and export to ``out``."""
+    from ..optimiser import plan, prepare  # deferred: casadi
+
+    def note() -> None:
+        if not quiet:
+            print("ptinto-opt: compiling the optimiser's evaluations for this machine "
+                  "(once, about a minute)", file=sys.stderr)
+
+    prepare(on_compile=note)
+    result = plan(terrain, start_xy=start_xy(args, terrain), goal_x=args.goal_x_m,
+                  max_paces=args.paces, progress=progress(quiet, "optimiser"))
+    end_progress(quiet)
+    return result, certify_and_export(result, terrain, out)
+
+
+def cmd_plan(args: argparse.Namespace) -> int:
+    check_paces(args)
+    terrain = load_terrain(args.terrain)
+    _, record = run_optimiser(args, terrain, args.out, args.quiet)
+    return report_run(record)
+
+
+def register(sub) -> None:
+    p = sub.add_parser("plan", help="plan with the optimiser (certified by the checker)")
+    add_run_options(p)
+    p.set_defaults(func=cmd_plan)

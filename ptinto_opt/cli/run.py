@@ -1,0 +1,42 @@
+"""``ptinto-opt run LIST``: run a movement list and export it like a planner's run."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from ..errors import MovementListError
+from ..fileio import read_text_file
+from ..ground import load_terrain
+from ..movement import parse_movement_list, run_movement_list
+from ..run import certify_and_export
+from .options import (
+    TERRAIN_HELP,
+    add_start_and_output_options,
+    check_out,
+    end_progress,
+    progress,
+    report_run,
+    start_xy,
+)
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    check_out(args.out)
+    path: Path = args.list
+    text = read_text_file(path, "movement list", MovementListError)
+    commands = parse_movement_list(text, str(path))
+    terrain = load_terrain(args.terrain)
+    result = run_movement_list(commands, terrain, start_xy(args, terrain),
+                               progress=progress(args.quiet, "movements"))
+    end_progress(args.quiet)
+    return report_run(certify_and_export(result, terrain, args.out))
+
+
+def register(sub) -> None:
+    p = sub.add_parser("run", help="run a movement list (docs/movement-lists.md)")
+    p.add_argument("list", metavar="LIST", type=Path,
+                   help="movement list file (one command a line)")
+    p.add_argument("--terrain", required=True, help=TERRAIN_HELP)
+    add_start_and_output_options(p)
+    p.set_defaults(func=cmd_run)

@@ -1,0 +1,34 @@
+"""``ptinto-opt view``: front, side, top and 3-D views of one state (PNG)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from ..errors import PtintoError
+from ..ground import load_terrain
+from ..trajectory import read_csv
+
+
+def cmd_view(args: argparse.Namespace) -> int:
+    from ..viz import render_views, row_for_pace  # deferred: matplotlib
+
+    terrain = load_terrain(args.terrain)
+    traj = read_csv(args.trajectory)
+    if args.row is not None and args.pace is not None:
+        raise PtintoError("give --row or --pace, not both")
+    row = row_for_pace(traj, args.pace) if args.pace is not None else (
+        len(traj) - 1 if args.row is None else args.row)
+    out = render_views(traj, terrain, row, args.out)
+    print(f"wrote {out} (row {row} of {len(traj)})")
+    return 0
+
+
+def register(sub) -> None:
+    p = sub.add_parser("view", help="front, side, top and 3-D views of one state (PNG)")
+    p.add_argument("trajectory", type=Path)
+    p.add_argument("--terrain", required=True)
+    p.add_argument("--out", required=True, type=Path, help="output PNG")
+    p.add_argument("--row", type=int, default=None, help="row (step) to draw; default last")
+    p.add_argument("--pace", type=int, default=None, help="draw the last row of this pace")
+    p.set_defaults(func=cmd_view)

@@ -1,0 +1,25 @@
+"""Movement lists: a queue of movements run as one trajectory (``docs/movement-lists.md``).
+
+:mod:`.parse` turns the text into checked :class:`Command` records; :mod:`.run` runs them
+with either planner. The ``ptinto-opt run`` command is in :mod:`ptinto_opt.cli.run`.
+"""
+
+from .parse import (
+    USAGE,
+    Angles,
+    Baseline,
+    Command,
+    Height,
+    Lower,
+    PlanTo,
+    Progress,
+    Raise,
+    Walk,
+    check_sequence,
+    parse_movement_list,
+)
+from .run import MAX_YAW, knot_from_state, run_movement_list
+
+__all__ = ["MAX_YAW", "USAGE", "Angles", "Baseline", "Command", "Height", "Lower", "PlanTo",
+           "Progress", "Raise", "Walk", "check_sequence", "knot_from_state",
+           "parse_movement_list", "run_movement_list"]

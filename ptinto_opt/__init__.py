@@ -1,20 +1,48 @@
 """ptinto-opt: a constrained-optimisation gait planner for the PTinto hexapod.
 
-Layout (what each part may import):
-
-- ``geometry``, ``urdf``, ``model``: the robot (numbers, URDF, Pinocchio model). Import nothing
-  of the package but each other.
-- ``ground``: the block terrain. Imports ``geometry``.
-- ``errors``, ``fileio``: the exception hierarchy; atomic file writes.
-- ``trajectory``, ``run``, ``metrics``: states, trajectories, CSV/JSON export, run results,
-  comparison numbers.
-- ``checker``: the invariants of PTINTO.md section 5. Imports the above only.
-- ``baseline``: the paper's stepwise method. Imports the above.
-- ``optimiser``: CasADi section problems and the pace planner. Imports the above.
-- ``viz``: pictures of trajectories. Imports the above, never a planner.
-- ``movement``: movement lists, running either planner.
-- ``cli``, ``optimiser_cli``: the ``ptinto-opt`` command; the only place that prints and sets
-  exit codes.
+Layout: ``geometry``, ``urdf``, ``model`` (the robot); ``ground`` (terrain); ``errors``,
+``fileio``; ``trajectory``, ``run``, ``metrics`` (states, results, numbers); ``checker``
+(PTINTO.md section 5); ``baseline`` (the paper's method); ``optimiser`` (the planner);
+``methods`` (the compared methods); ``viz`` (pictures); ``movement`` (movement lists);
+``cli`` (the ``ptinto-opt`` command, the only place that prints and sets exit codes).
+The names in ``__all__`` are imported from their modules on first use.
 """
 
+from __future__ import annotations
+
+import importlib
+
 __version__ = "0.1.0"
+
+_HOMES = {
+    "load_terrain": "ground",
+    "Terrain": "ground",
+    "plan": "optimiser",
+    "prepare": "optimiser",
+    "PlannerParams": "optimiser",
+    "walk_stepwise": "baseline",
+    "check_trajectory": "checker",
+    "Trajectory": "trajectory",
+    "read_csv": "trajectory",
+    "RunResult": "run",
+    "certify_and_export": "run",
+    "run_method": "methods",
+    "COMPARED": "methods",
+    "parse_movement_list": "movement",
+    "run_movement_list": "movement",
+    "PtintoError": "errors",
+}
+
+__all__ = list(_HOMES)
+
+
+def __getattr__(name: str):
+    if name not in _HOMES:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{_HOMES[name]}", __name__), name)
+    globals()[name] = value  # found directly from now on
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *__all__])

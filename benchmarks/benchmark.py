@@ -27,12 +27,10 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from ptinto_opt.checker import check_trajectory
+from ptinto_opt import COMPARED, check_trajectory, load_terrain, prepare, run_method
 from ptinto_opt.fileio import atomic_write_text
-from ptinto_opt.ground import load_terrain
-from ptinto_opt.methods import BASELINES, COMPARED, run_method
+from ptinto_opt.methods import BASELINES
 from ptinto_opt.metrics import run_metrics
-from ptinto_opt.optimiser.planner import prepare
 
 ROOT = Path(__file__).resolve().parent.parent
 COLUMNS = ("terrain", "method", "status", "checker_ok", "paces", "distance_m",

@@ -18,11 +18,14 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from ptinto_opt.checker import check_trajectory
-from ptinto_opt.ground import load_terrain
-from ptinto_opt.methods import COMPARED, run_method
-from ptinto_opt.run import certify_and_export
-from ptinto_opt.trajectory import read_csv
+from ptinto_opt import (
+    COMPARED,
+    certify_and_export,
+    check_trajectory,
+    load_terrain,
+    read_csv,
+    run_method,
+)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from .fileio import atomic_write_text
+from .metrics import pace_advances
 from .trajectory import Trajectory, parse_csv_text, trajectory_csv_text, write_json
 
 
@@ -46,8 +47,6 @@ class RunResult:
 
     def pace_advances(self) -> np.ndarray:
         """Body x advance of each pace [m]."""
-        from .metrics import pace_advances
-
         return pace_advances(self.trajectory)
 
 
@@ -83,7 +82,7 @@ def certify_and_export(result: RunResult, terrain, out_dir: str | Path) -> dict:
     ``trajectory_rejected.csv`` for inspection. The file of the other outcome left by an
     earlier run in ``out_dir`` is removed. The record's ``files`` lists what was written.
     """
-    from .checker import check_trajectory
+    from .checker import check_trajectory  # deferred: pinocchio
 
     text = trajectory_csv_text(result.trajectory)
     report = check_trajectory(parse_csv_text(text, "the exported trajectory"), terrain)

@@ -89,6 +89,8 @@ def knot_from_state(state: State):
 
 
 class _Runner:
+    """One run of a movement list: the rows so far, the walker, the planner, counters."""
+
     def __init__(self, terrain, start_xy, params, progress) -> None:
         from ..optimiser import PlannerParams  # deferred: casadi
 

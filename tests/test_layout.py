@@ -127,6 +127,12 @@ def test_the_graph_sees_function_local_and_relative_imports():
     graph = _graph()
     assert "ptinto_opt.errors" in graph["ptinto_opt.cli.main"]
     assert "ptinto_opt.optimiser" in graph["ptinto_opt.methods"]  # inside run_method
+    assert "ptinto_opt.cli.plan" in graph["ptinto_opt.cli.main"]  # from . import plan
+
+
+def test_cycles_are_found():
+    graph = {"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}
+    assert _cycles(graph) == [["a", "b", "c"]]
 
 
 def test_no_cycles_no_private_imports_no_long_modules():

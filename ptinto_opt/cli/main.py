@@ -1,0 +1,49 @@
+"""The ``ptinto-opt`` command line: the parser and the dispatch.
+
+Every error the package raises on purpose (:class:`PtintoError`) and every bad argument
+becomes one line on stderr and exit code 2; ``check`` exits 1 when an invariant breaks.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+from ..errors import PtintoError
+from . import animate, baseline, check, compare, plan, run, view
+
+DESCRIPTION = "The ``ptinto-opt`` command line."
+COMMANDS = (baseline, check, view, animate, plan, compare, run)  # in the order of --help
+
+
+class Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are a :class:`PtintoError` (one line, exit 2)."""
+
+    def error(self, message: str) -> None:
+        raise PtintoError(f"{self.prog}: {message} (see --help)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = Parser(prog="ptinto-opt", description=DESCRIPTION)
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
+    for command in COMMANDS:
+        command.register(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``ptinto-opt`` with ``argv`` (default ``sys.argv[1:]``); the exit code."""
+    try:
+        args = build_parser().parse_args(argv)
+        return int(args.func(args))
+    except PtintoError as exc:
+        print(f"ptinto-opt: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # an output path that cannot be written, a full disk, ...
+        where = f": {exc.filename}" if exc.filename else ""
+        print(f"ptinto-opt: error: {exc.strerror or exc}{where}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("ptinto-opt: interrupted", file=sys.stderr)
+        return 130

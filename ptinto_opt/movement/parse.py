@@ -1,0 +1,200 @@
+"""Movement lists as text: one frozen :class:`Command` a line, and the parser.
+
+The format and its errors are documented in ``docs/movement-lists.md``. Every mistake is a
+:class:`MovementListError` ``"SOURCE:LINE: message"``, raised before anything is computed.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import ClassVar
+
+from ..errors import MovementListError
+
+# --- commands ------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Command:
+    """One line of a movement list: where it is (``source``, 1-based ``line``)."""
+
+    source: str
+    line: int
+    name: ClassVar[str] = ""
+
+    @property
+    def where(self) -> str:
+        return f"{self.source}:{self.line}"
+
+
+@dataclass(frozen=True)
+class Walk(Command):
+    """``walk N``: N optimiser paces."""
+
+    paces: int
+    name: ClassVar[str] = "walk"
+
+
+@dataclass(frozen=True)
+class Baseline(Command):
+    """``baseline N [lift=CM]``: N paces of the paper's method."""
+
+    paces: int
+    lift_cm: float | None = None
+    name: ClassVar[str] = "baseline"
+
+
+@dataclass(frozen=True)
+class Raise(Command):
+    """``raise [lift=CM]``: begin a pace and raise its swing tripod (baseline section 1)."""
+
+    lift_cm: float | None = None
+    name: ClassVar[str] = "raise"
+
+
+@dataclass(frozen=True)
+class Progress(Command):
+    """``progress``: baseline section 2 on the lifted tripod."""
+
+    name: ClassVar[str] = "progress"
+
+
+@dataclass(frozen=True)
+class Lower(Command):
+    """``lower``: baseline section 3 on the lifted tripod."""
+
+    name: ClassVar[str] = "lower"
+
+
+@dataclass(frozen=True)
+class Angles(Command):
+    """``angles``: baseline section 4 (body parallel to the next stance tripod)."""
+
+    name: ClassVar[str] = "angles"
+
+
+@dataclass(frozen=True)
+class Height(Command):
+    """``height``: baseline section 5 (mean local foot z to -H)."""
+
+    name: ClassVar[str] = "height"
+
+
+@dataclass(frozen=True)
+class PlanTo(Command):
+    """``plan-to X``: optimiser paces until the body centre x >= X [m]."""
+
+    x_m: float
+    name: ClassVar[str] = "plan-to"
+
+
+USAGE = {
+    "walk": "walk N",
+    "baseline": "baseline N [lift=CM]",
+    "raise": "raise [lift=CM]",
+    "progress": "progress",
+    "lower": "lower",
+    "angles": "angles",
+    "height": "height",
+    "plan-to": "plan-to X",
+}
+_CLASSES = {c.name: c for c in (Walk, Baseline, Raise, Progress, Lower, Angles, Height,
+                                PlanTo)}
+_POSITIONAL = {"walk": 1, "baseline": 1, "plan-to": 1}
+_OPTIONS = {"baseline": ("lift",), "raise": ("lift",)}
+_INT = re.compile(r"\+?\d+\Z")
+_FLOAT = re.compile(r"[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?\Z")
+
+
+# --- parsing -------------------------------------------------------------------------
+
+def parse_movement_list(text: str, source: str = "<movements>") -> list[Command]:
+    """The commands of a movement list (``source`` names it in messages), checked.
+
+    One command a line; ``#`` starts a comment; blank lines are ignored. The sequence is
+    checked statically: a tripod is lifted exactly between a ``raise`` and its ``lower``.
+
+    Raises:
+        MovementListError: ``"SOURCE:LINE: message"`` for an unknown command, a wrong
+            number of arguments, a bad value, a command that cannot run where it stands
+            (:func:`check_sequence`), or a list without commands.
+    """
+    commands: list[Command] = []
+    lines = text.splitlines()
+    for no, raw in enumerate(lines, start=1):
+        words = raw.split("#", 1)[0].split()
+        if words:
+            commands.append(_parse_line(words[0], words[1:], source, no))
+    if not commands:
+        raise MovementListError(f"{source}:{max(len(lines), 1)}: the movement list has no "
+                                "commands")
+    check_sequence(commands)
+    return commands
+
+
+def _parse_line(name: str, args: list[str], source: str, line: int) -> Command:
+    def fail(message: str) -> MovementListError:
+        return MovementListError(f"{source}:{line}: {message}")
+
+    if name not in _CLASSES:
+        raise fail(f"unknown command {name!r} (expected one of: {', '.join(USAGE)})")
+    usage = USAGE[name]
+    positional = [a for a in args if "=" not in a]
+    options: dict[str, str] = {}
+    for a in args:
+        if "=" in a:
+            key, value = a.split("=", 1)
+            if key not in _OPTIONS.get(name, ()):
+                raise fail(f"{name}: unknown option {a!r} (usage: {usage})")
+            if key in options:
+                raise fail(f"{name}: option {key} given twice")
+            options[key] = value
+    want = _POSITIONAL.get(name, 0)
+    if len(positional) != want:
+        s = "" if want == 1 else "s"
+        raise fail(f"{name} takes {want} argument{s} (usage: {usage}), got "
+                   f"{len(positional)}")
+    fields: dict = {}
+    if name in ("walk", "baseline"):
+        tok = positional[0]
+        if not _INT.match(tok) or int(tok) < 1:
+            raise fail(f"{name}: N (paces) must be an integer >= 1, got {tok!r}")
+        fields["paces"] = int(tok)
+    if name == "plan-to":
+        tok = positional[0]
+        x = float(tok) if _FLOAT.match(tok) else math.nan
+        if not math.isfinite(x):
+            raise fail(f"plan-to: X (body centre x [m]) must be a finite number, got {tok!r}")
+        fields["x_m"] = x
+    if "lift" in options:
+        tok = options["lift"]
+        lift = float(tok) if _FLOAT.match(tok) else math.nan
+        if not (math.isfinite(lift) and lift > 0):
+            raise fail(f"{name}: lift (cm) must be a finite number > 0, got {tok!r}")
+        fields["lift_cm"] = lift
+    return _CLASSES[name](source, line, **fields)
+
+
+def check_sequence(commands: Sequence[Command]) -> None:
+    """Check that every command can run where it stands: ``progress`` and ``lower`` need
+    the tripod of a ``raise`` lifted; every other command needs all six feet down."""
+    lifted_at: int | None = None  # line of the raise whose tripod is up
+    for c in commands:
+        if type(c) not in _CLASSES.values():
+            raise MovementListError(f"{c.where}: not a movement command: {c!r}")
+        if isinstance(c, Progress | Lower):
+            if lifted_at is None:
+                raise MovementListError(f"{c.where}: {c.name}: no tripod is lifted; "
+                                        "raise one first")
+            if isinstance(c, Lower):
+                lifted_at = None
+        elif lifted_at is not None:
+            what = ("a tripod is already lifted" if isinstance(c, Raise)
+                    else "needs all six feet down, but a tripod is lifted")
+            raise MovementListError(f"{c.where}: {c.name}: {what} (raise on line "
+                                    f"{lifted_at}); lower it first")
+        elif isinstance(c, Raise):
+            lifted_at = c.line

@@ -8,6 +8,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Sequence
+from dataclasses import replace
 
 import numpy as np
 
@@ -15,6 +16,7 @@ from ..baseline.stepwise import Walker, lower_blocked_reason, one_pace
 from ..errors import MovementListError, NoSolutionFound
 from ..geometry import PTINTO, STEP, TRIPODS
 from ..ground import Terrain, check_start
+from ..paces import PaceEnd, StopRules, run_paces
 from ..run import RunResult
 from ..trajectory import State, Trajectory
 from .parse import (
@@ -174,47 +176,47 @@ class _Runner:
     def execute(self, cmd: Command) -> tuple[str, str] | None:
         """Run one command; returns (status, reason) when it ends the run."""
         if isinstance(cmd, Walk):
-            for _ in range(cmd.paces):
-                stop = self._optimiser_pace(cmd)
-                if stop is not None:
-                    return stop
-            return None
+            return self._paces(cmd, self._optimiser_pace, StopRules(None, cmd.paces))
         if isinstance(cmd, PlanTo):
-            done = 0
-            while self.state().body_pos[0] < cmd.x_m:
-                if done >= self.params.search.max_paces:
-                    return ("paces_exhausted",
-                            f"{cmd.where}: plan-to {cmd.x_m:g}: the body centre is at x = "
-                            f"{self.state().body_pos[0]:.3f} m after {done} optimiser paces "
-                            f"(at most {self.params.search.max_paces} per plan-to)")
-                stop = self._optimiser_pace(cmd)
-                if stop is not None:
-                    return stop
-                done += 1
-            return None
+            if self.state().body_pos[0] >= cmd.x_m:
+                return None
+            return self._paces(cmd, self._optimiser_pace,
+                               StopRules(cmd.x_m, self.params.search.max_paces))
         if isinstance(cmd, Baseline):
-            for _ in range(cmd.paces):
-                stop = self._baseline_pace(cmd)
-                if stop is not None:
-                    return stop
-            return None
+            # The paper's impasse rule is the baseline pace's own.
+            return self._paces(cmd, self._baseline_pace,
+                               StopRules(None, cmd.paces, short_limit=None))
         return self._section(cmd)
 
+    def _paces(self, cmd: Command, pace: Callable[[Command, int], PaceEnd],
+               rules: StopRules) -> tuple[str, str] | None:
+        """Paces of one command on the shared pace loop; a ``plan-to`` that runs out of
+        paces, or a blocked pace, ends the run."""
+        end = run_paces(lambda n: pace(cmd, n), replace(rules, where=f" ({cmd.where})"),
+                        first=self.last_pace + 1, short=self.short,
+                        start_x=float(self.state().body_pos[0]))
+        self.short = end.short
+        if end.status == "blocked" or (end.status == "paces_exhausted"
+                                       and rules.goal_x is not None):
+            return end.status, end.reason
+        return None
+
     # -- the optimiser -------------------------------------------------------------------
-    def _optimiser_pace(self, cmd: Command) -> tuple[str, str] | None:
+    def _optimiser_pace(self, cmd: Command, pace: int) -> PaceEnd:
         from ..optimiser import PacePlanner  # deferred: casadi
 
         t = time.perf_counter()
-        pace = self.last_pace = self.last_pace + 1
+        self.last_pace = pace
         state = self.state()
         knot, yaw = knot_from_state(state)
+        x = float(state.body_pos[0])
         if abs(yaw) > MAX_YAW:
             self.pace_time[pace] = time.perf_counter() - t
-            return ("blocked",
-                    f"pace {pace} at body x = {state.body_pos[0]:.3f} m ({cmd.where}): the "
-                    f"body is turned by {math.degrees(yaw):.4f} deg about the vertical, more "
-                    f"than the {math.degrees(MAX_YAW):g} deg an optimiser pace may turn it "
-                    "back in its first step (its start has roll and pitch only)")
+            return PaceEnd(x, blocked=(
+                f"pace {pace} at body x = {x:.3f} m ({cmd.where}): the body is turned by "
+                f"{math.degrees(yaw):.4f} deg about the vertical, more than the "
+                f"{math.degrees(MAX_YAW):g} deg an optimiser pace may turn it back in its "
+                "first step (its start has roll and pitch only)"))
         if self.planner is None:
             self.planner = PacePlanner(self.terrain, self.params)
         try:
@@ -222,27 +224,23 @@ class _Runner:
                                           self.planner.first_solver())
         except NoSolutionFound as exc:
             self.pace_time[pace] = time.perf_counter() - t
-            return ("blocked", f"pace {pace} at body x = {knot.body[0]:.3f} m "
-                               f"({cmd.where}): {exc}")
+            return PaceEnd(x, blocked=f"pace {pace} at body x = {x:.3f} m ({cmd.where}): "
+                                      f"{exc}")
         self.counts["optimiser_paces"] += 1
         self._append(plan.traj, pace, t)
-        self.short = self.short + 1 if plan.advance < STEP else 0
-        if self.short >= 2:
-            return ("blocked", f"pace {pace} at body x = {plan.end.body[0]:.3f} m "
-                               f"({cmd.where}): two consecutive optimiser paces advanced "
-                               "less than one Step")
-        return None
+        return PaceEnd(float(plan.end.body[0]), plan.advance < STEP)
 
     # -- the paper's method --------------------------------------------------------------
-    def _baseline_pace(self, cmd: Baseline) -> tuple[str, str] | None:
+    def _baseline_pace(self, cmd: Baseline, pace: int) -> PaceEnd:
         t = time.perf_counter()
-        pace = self.last_pace = self.last_pace + 1
+        self.last_pace = pace
         w = self._walker(pace)
         lift = None if cmd.lift_cm is None else cmd.lift_cm / 100.0
         stop = one_pace(w, TRIPODS[(pace - 1) % 2], lift, self.impasse)
         self.counts["baseline_paces"] += 1
         self._append(self._walker_rows(), pace, t)
-        return None if stop is None else ("blocked", f"{stop} ({cmd.where})")
+        return PaceEnd(float(w.pos[0]), blocked=None if stop is None
+                       else f"{stop} ({cmd.where})")
 
     def _section(self, cmd: Command) -> tuple[str, str] | None:
         t = time.perf_counter()

@@ -33,7 +33,21 @@ def test_flat_is_reached_with_long_strides():
     assert steady.min() > 0.8  # the paper's method creeps a few cm per pace
 
 
-def test_paper_is_reached_in_fewer_paces_than_the_baseline_with_lift():
+def test_flat_is_reached_in_fewer_paces_than_by_the_baseline_with_lift():
+    # Both reach the goal on flat ground (the optimiser in 7 paces, the lift-25 baseline
+    # in 18), so the pace counts compare.
+    from ptinto_opt.baseline import walk_stepwise
+
+    terrain = load_terrain("flat")
+    result = plan(terrain)
+    base = walk_stepwise(terrain, lift=0.25)
+    assert result.status == "reached", result.reason
+    assert base.status == "reached", base.reason
+    assert result.paces < base.paces
+    _certified(result, terrain)
+
+
+def test_paper_is_reached_where_the_baseline_with_lift_is_blocked():
     from ptinto_opt.baseline import walk_stepwise
 
     terrain = load_terrain("paper")
@@ -41,7 +55,8 @@ def test_paper_is_reached_in_fewer_paces_than_the_baseline_with_lift():
     assert result.status == "reached", result.reason
     _certified(result, terrain)
     base = walk_stepwise(terrain, lift=0.25)
-    assert base.status != "reached" or result.paces < base.paces
+    assert base.status == "blocked", base.reason
+    assert result.distance_m > base.distance_m
 
 
 @settings(max_examples=4, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -131,7 +146,9 @@ def test_prepare_loads_compiled_evaluations_for_every_pace_problem(monkeypatch):
     from ptinto_opt.optimiser.planner import DEFAULT_PARAMS, pace_problems, prepare
 
     assert prepare() is (evals_module._compiler() is not None)
-    for pp in pace_problems(DEFAULT_PARAMS).values():
+    problems = pace_problems(DEFAULT_PARAMS)
+    assert problems  # the loop below checks something
+    for pp in problems.values():
         assert pp.problem.ipm is not None and pp.problem.ipm.evals.wait() is prepare()
     # The caller hears about a compilation still running (as the CLI then says).
     monkeypatch.setattr(evals_module.DenseEvals, "compiling", property(lambda self: True))

@@ -3,11 +3,14 @@
 The run executes a copy of the notebook headless (nbclient, kernel python3) inside a
 temporary directory that carries a ``pyproject.toml`` marker, so the notebook's
 ``results/notebook/`` lands in the temporary directory and the repository stays untouched.
+The kernel imports ``ptinto_opt`` from this checkout (PYTHONPATH), not from wherever the
+package happens to be installed, and the run checks that it did.
 """
 
 from __future__ import annotations
 
 import importlib.util
+import os
 import shutil
 from pathlib import Path
 
@@ -48,9 +51,11 @@ def test_notebook_matches_its_generator():
         "notebooks/walkthrough.ipynb is stale: run python notebooks/make_walkthrough.py"
 
 
-def test_notebook_runs_and_writes_its_pictures(tmp_path):
+def test_notebook_runs_and_writes_its_pictures(tmp_path, monkeypatch):
     nbclient = pytest.importorskip("nbclient")
     pytest.importorskip("ipykernel")
+    monkeypatch.setenv("PYTHONPATH", os.pathsep.join(
+        p for p in (str(ROOT), os.environ.get("PYTHONPATH", "")) if p))
     (tmp_path / "pyproject.toml").write_text("# marker: the notebook's repository root\n")
     work = tmp_path / "notebooks"
     work.mkdir()
@@ -58,12 +63,16 @@ def test_notebook_runs_and_writes_its_pictures(tmp_path):
     before = NOTEBOOK.read_bytes()
 
     nb = nbformat.read(str(work / NOTEBOOK.name), as_version=4)
+    # One cell more, in the copy only: which ptinto_opt the kernel ran.
+    nb.cells.append(nbformat.v4.new_code_cell("import ptinto_opt\nprint(ptinto_opt.__file__)"))
     client = nbclient.NotebookClient(nb, timeout=300, kernel_name="python3",
                                      resources={"metadata": {"path": str(work)}})
     client.execute()  # raises CellExecutionError on the first failing cell
 
     errors = [o for c in _code_cells(nb) for o in c.outputs if o.output_type == "error"]
     assert not errors
+    used = Path(nb.cells[-1].outputs[0]["text"].strip()).resolve()
+    assert used.is_relative_to(ROOT), f"the kernel imported {used}, not this checkout's"
     out = tmp_path / "results" / "notebook"
     for name in EXPECTED:
         path = out / name

@@ -9,13 +9,19 @@ from PIL import Image
 from ptinto_opt.cli import main
 
 
+def _colours(rgb: np.ndarray) -> int:
+    """How many distinct colours an (H, W, 3) uint8 image has (one 24-bit code each)."""
+    codes = rgb.reshape(-1, 3).astype(np.uint32) @ np.array([1 << 16, 1 << 8, 1], np.uint32)
+    return len(np.unique(codes))
+
+
 def _assert_picture(path, min_size=(300, 200)):
     assert path.is_file() and path.stat().st_size > 1000
     with Image.open(path) as im:
         assert im.size[0] >= min_size[0] and im.size[1] >= min_size[1]
         pixels = np.asarray(im.convert("RGB"))
     assert pixels.std() > 5  # not a blank page
-    assert len(np.unique(pixels.reshape(-1, 3), axis=0)) > 20
+    assert _colours(pixels) > 20
 
 
 @pytest.fixture(scope="module")

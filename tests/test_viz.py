@@ -72,6 +72,12 @@ def traj():
     return _walk()
 
 
+def _colours(rgb: np.ndarray) -> int:
+    """How many distinct colours an (H, W, 3) uint8 image has (one 24-bit code each)."""
+    codes = rgb.reshape(-1, 3).astype(np.uint32) @ np.array([1 << 16, 1 << 8, 1], np.uint32)
+    return len(np.unique(codes))
+
+
 def _check_image(path: Path, min_w: int = 300, min_h: int = 200) -> Image.Image:
     assert path.is_file() and path.stat().st_size > 0
     im = Image.open(path)
@@ -79,7 +85,7 @@ def _check_image(path: Path, min_w: int = 300, min_h: int = 200) -> Image.Image:
     assert im.size[0] >= min_w and im.size[1] >= min_h
     rgb = np.asarray(im.convert("RGB"))
     assert rgb.std() > 5
-    assert len(np.unique(rgb.reshape(-1, 3), axis=0)) > 20
+    assert _colours(rgb) > 20
     return im
 
 

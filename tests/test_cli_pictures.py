@@ -53,6 +53,9 @@ def test_animate_writes_a_gif_with_many_frames(short_run, tmp_path):
                  "--max-frames", "12", "--quiet"]) == 0
     with Image.open(out) as im:
         assert im.n_frames > 1
+        first = np.asarray(im.convert("RGB"))
+        im.seek(im.n_frames - 1)
+        assert not np.array_equal(first, np.asarray(im.convert("RGB")))  # frames differ
     _assert_picture(out)
 
 

@@ -109,10 +109,14 @@ def test_row_for_pace(traj):
 
 
 def test_render_views(traj, terrain, tmp_path):
+    pictures = []
     for row in (0, 5, row_for_pace(traj, 2)):
         out = tmp_path / f"views_{row}.png"
         assert render_views(traj, terrain, row, out) == out
-        _check_image(out, 1000, 800)
+        pictures.append(np.asarray(_check_image(out, 1000, 800).convert("RGB")))
+    assert len({p.shape for p in pictures}) == 1  # one layout for every state
+    assert not np.array_equal(pictures[0], pictures[1])  # ... drawing the state it is given
+    assert not np.array_equal(pictures[1], pictures[2])
     _no_temp_files(tmp_path)
     with pytest.raises(PtintoError, match="row 999"):
         render_views(traj, terrain, 999, tmp_path / "bad.png")
@@ -126,7 +130,9 @@ def test_render_animation_gif(traj, terrain, tmp_path, view):
                             progress=False) == out
     im = _check_image(out)
     assert 1 < im.n_frames <= 6
-    im.seek(im.n_frames - 1)  # the last frame decodes too
+    first = np.asarray(im.convert("RGB"))
+    im.seek(im.n_frames - 1)  # the last frame decodes too, and shows the robot moved
+    assert not np.array_equal(first, np.asarray(im.convert("RGB")))
     _no_temp_files(tmp_path)
 
 

@@ -70,7 +70,7 @@ class Checkout:
 
     def __init__(self, label: str, root: Path):
         self.label, self.root = label, root
-        env = {**os.environ, "PYTHONPATH": str(root)}
+        env = {**os.environ, "PYTHONPATH": str(root), "PYTHONDONTWRITEBYTECODE": "1"}
         self.proc = subprocess.Popen(
             [sys.executable, str(Path(__file__).resolve()), "--child", str(root)],
             stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=env, cwd=root)

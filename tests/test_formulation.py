@@ -37,7 +37,9 @@ def _pace_point(prob, rng):
 
 def test_moving_a_pace_moves_its_variables_by_the_translation_map():
     rng = np.random.default_rng(3)
-    for pp in pace_problems(Formulation()).values():
+    problems = pace_problems(Formulation())
+    assert problems
+    for pp in problems.values():
         prob = pp.problem
         fg = _fg(prob)
         x, p = _pace_point(prob, rng)

@@ -72,6 +72,12 @@ def traj():
     return _walk()
 
 
+def _colours(rgb: np.ndarray) -> int:
+    """How many distinct colours an (H, W, 3) uint8 image has (one 24-bit code each)."""
+    codes = rgb.reshape(-1, 3).astype(np.uint32) @ np.array([1 << 16, 1 << 8, 1], np.uint32)
+    return len(np.unique(codes))
+
+
 def _check_image(path: Path, min_w: int = 300, min_h: int = 200) -> Image.Image:
     assert path.is_file() and path.stat().st_size > 0
     im = Image.open(path)
@@ -79,7 +85,7 @@ def _check_image(path: Path, min_w: int = 300, min_h: int = 200) -> Image.Image:
     assert im.size[0] >= min_w and im.size[1] >= min_h
     rgb = np.asarray(im.convert("RGB"))
     assert rgb.std() > 5
-    assert len(np.unique(rgb.reshape(-1, 3), axis=0)) > 20
+    assert _colours(rgb) > 20
     return im
 
 
@@ -103,10 +109,14 @@ def test_row_for_pace(traj):
 
 
 def test_render_views(traj, terrain, tmp_path):
+    pictures = []
     for row in (0, 5, row_for_pace(traj, 2)):
         out = tmp_path / f"views_{row}.png"
         assert render_views(traj, terrain, row, out) == out
-        _check_image(out, 1000, 800)
+        pictures.append(np.asarray(_check_image(out, 1000, 800).convert("RGB")))
+    assert len({p.shape for p in pictures}) == 1  # one layout for every state
+    assert not np.array_equal(pictures[0], pictures[1])  # ... drawing the state it is given
+    assert not np.array_equal(pictures[1], pictures[2])
     _no_temp_files(tmp_path)
     with pytest.raises(PtintoError, match="row 999"):
         render_views(traj, terrain, 999, tmp_path / "bad.png")
@@ -120,7 +130,9 @@ def test_render_animation_gif(traj, terrain, tmp_path, view):
                             progress=False) == out
     im = _check_image(out)
     assert 1 < im.n_frames <= 6
-    im.seek(im.n_frames - 1)  # the last frame decodes too
+    first = np.asarray(im.convert("RGB"))
+    im.seek(im.n_frames - 1)  # the last frame decodes too, and shows the robot moved
+    assert not np.array_equal(first, np.asarray(im.convert("RGB")))
     _no_temp_files(tmp_path)
 
 

@@ -120,10 +120,7 @@ x >= 6 m). The optimiser (`plan`) solves one constrained problem per pace; the b
 (`walk_stepwise`) is the paper's stepwise method, literal (raise to the range limits) and
 with the raise ended once every swing foot is 25 cm up."""),
     ("code", """\
-from ptinto_opt.baseline import walk_stepwise
-from ptinto_opt.checker import check_trajectory
-from ptinto_opt.ground import load_terrain
-from ptinto_opt.optimiser.planner import plan
+from ptinto_opt import check_trajectory, load_terrain, plan, walk_stepwise
 
 terrain = load_terrain("paper")
 print(f"terrain {terrain.name}: heights {terrain.heights.shape}, start {terrain.start_xy}, "

@@ -4,7 +4,7 @@ modules (``params``, ``densify``) load without CasADi."""
 
 from __future__ import annotations
 
-import importlib
+from ..lazy import lazy_exports
 
 _HOMES = {
     "Knot": "densify",
@@ -15,15 +15,4 @@ _HOMES = {
 }
 
 __all__ = list(_HOMES)
-
-
-def __getattr__(name: str):
-    if name not in _HOMES:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(f".{_HOMES[name]}", __name__), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted([*globals(), *__all__])
+__getattr__, __dir__ = lazy_exports(__name__, _HOMES)

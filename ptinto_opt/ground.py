@@ -29,6 +29,7 @@ import numpy as np
 
 from .errors import StartError, TerrainError
 from .fileio import read_text_file
+from .frames import to_world
 from .geometry import PTINTO, RobotGeometry, feet_local, rest_angles
 
 BLOCK = 0.5  # [m] block side
@@ -262,8 +263,8 @@ def load_terrain(spec: str) -> Terrain:
 def rest_feet_world(start_xy: tuple[float, float], floor_z: float,
                     geo: RobotGeometry = PTINTO) -> np.ndarray:
     """World feet of the rest pose with the body centre above ``start_xy`` [m], (6, 3)."""
-    f = feet_local(rest_angles(geo), geo)
-    return f + np.array([start_xy[0], start_xy[1], floor_z + geo.body_height])
+    body = np.array([start_xy[0], start_xy[1], floor_z + geo.body_height])
+    return to_world(body, np.eye(3), feet_local(rest_angles(geo), geo))
 
 
 def check_start(terrain: Terrain, start_xy: tuple[float, float],

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from .frames import quat_from_rot
 from .geometry import LEG_NAMES, PTINTO, RobotGeometry, leg_points_local
 from .urdf import URDF_PATH, build_urdf
 
@@ -50,7 +51,7 @@ class RobotModel:
         """Pinocchio q from the body pose (position [m], rotation B) and angles [rad]."""
         q = np.zeros(self.model.nq)
         q[:3] = body_pos
-        q[3:7] = pin.Quaternion(np.asarray(body_rot, dtype=float)).coeffs()  # x, y, z, w
+        q[3:7] = quat_from_rot(body_rot)[[1, 2, 3, 0]]  # Pinocchio's order: x, y, z, w
         q[self.angle_q_index] = angles
         return q
 

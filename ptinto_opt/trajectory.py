@@ -1,12 +1,8 @@
 """Robot states, trajectories and their CSV export (PTINTO.md section 6).
 
-A :class:`Trajectory` is the recorded sequence of states of a run, stored as numpy arrays
-(SI units); ``write_csv``/``read_csv`` convert at the boundary (angles in degrees in the
-CSV, as the column names say). Files are written atomically.
-
-``t_s`` is the nominal time: every recorded state is one increment of the step motors
-(at most 1 cm or 1 deg), and the motors are taken to make :data:`STEPS_PER_SECOND`
-increments per second, so row k is at t = k / STEPS_PER_SECOND.
+Arrays are in SI units; the CSV gives angles in degrees, as its column names say, and is
+written atomically. ``t_s`` is nominal: one step-motor increment per row, at
+:data:`STEPS_PER_SECOND` increments per second.
 """
 
 from __future__ import annotations
@@ -19,6 +15,7 @@ import numpy as np
 
 from .errors import TrajectoryFormatError
 from .fileio import atomic_write_text, read_text_file
+from .frames import quat_from_rot, rot_from_quat, to_local
 from .geometry import LEG_NAMES, PTINTO, RobotGeometry, leg_points_local
 
 STEPS_PER_SECOND = 10.0  # nominal step-motor rate [1/s]
@@ -108,69 +105,12 @@ class Trajectory:
     @property
     def feet_local(self) -> np.ndarray:
         """Foot centres in the local frame [m], (N, 6, 3)."""
-        return np.einsum("nji,nki->njk", self.feet_world - self.body_pos[:, None, :],
-                         self.body_rot.transpose(0, 2, 1))
+        return to_local(self.body_pos, self.body_rot, self.feet_world)
 
     def actuators(self, geo: RobotGeometry = PTINTO) -> tuple[np.ndarray, np.ndarray]:
         """Hip (V2-K) and knee (S-T) actuator lengths from the angles [m], (N, 6) each."""
         pts = leg_points_local(self.angles, geo)
         return pts.hip_actuator, pts.knee_actuator
-
-
-# --- rotations -------------------------------------------------------------------------
-
-def quat_from_rot(rot: np.ndarray) -> np.ndarray:
-    """Unit quaternions (w, x, y, z) with w >= 0 from rotation matrices, (..., 4)."""
-    rot = np.asarray(rot, dtype=float)
-    m = rot.reshape(-1, 3, 3)
-    out = np.empty((len(m), 4))
-    for k, r in enumerate(m):
-        tr = np.trace(r)
-        if tr > 0:
-            s = 2.0 * np.sqrt(tr + 1.0)
-            q = [0.25 * s, (r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s,
-                 (r[1, 0] - r[0, 1]) / s]
-        else:
-            i = int(np.argmax(np.diag(r)))
-            j, kk = (i + 1) % 3, (i + 2) % 3
-            s = 2.0 * np.sqrt(1.0 + r[i, i] - r[j, j] - r[kk, kk])
-            q = [0.0] * 4
-            q[0] = (r[kk, j] - r[j, kk]) / s
-            q[1 + i] = 0.25 * s
-            q[1 + j] = (r[j, i] + r[i, j]) / s
-            q[1 + kk] = (r[kk, i] + r[i, kk]) / s
-        q = np.array(q)
-        q /= np.linalg.norm(q)
-        out[k] = q if q[0] >= 0 else -q
-    return out.reshape(rot.shape[:-2] + (4,))
-
-
-def rot_from_quat(q: np.ndarray) -> np.ndarray:
-    """Rotation matrices from quaternions (w, x, y, z), (..., 3, 3); normalises q."""
-    q = np.asarray(q, dtype=float)
-    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
-    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    r = np.stack([
-        1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
-        2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
-        2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y),
-    ], axis=-1)
-    return r.reshape(q.shape[:-1] + (3, 3))
-
-
-def rotation_angle(r: np.ndarray) -> np.ndarray:
-    """Angle of rotation matrices [rad], (...,)."""
-    tr = np.trace(np.asarray(r), axis1=-2, axis2=-1)
-    return np.arccos(np.clip((tr - 1.0) / 2.0, -1.0, 1.0))
-
-
-def axis_angle_rot(axis: np.ndarray, angle) -> np.ndarray:
-    """Rodrigues: the rotation by ``angle`` [rad] about the unit ``axis``, (3, 3); for an
-    array of angles, one rotation each, (..., 3, 3)."""
-    k = np.asarray(axis, dtype=float)
-    kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-    angle = np.asarray(angle, dtype=float)[..., None, None]
-    return np.eye(3) + np.sin(angle) * kx + (1 - np.cos(angle)) * (kx @ kx)
 
 
 # --- files -----------------------------------------------------------------------------

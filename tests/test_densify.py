@@ -5,28 +5,19 @@ from __future__ import annotations
 
 import numpy as np
 
+from ptinto_opt.frames import rotation_angle
 from ptinto_opt.geometry import DEG_STEP, STEP, angles_from_feet_local
 from ptinto_opt.ground import rest_feet_world
 from ptinto_opt.optimiser.densify import (
     Knot,
     linear_segment,
     pace_rows,
-    rot_rp,
-    rots_rp,
     turn_segment,
 )
-from ptinto_opt.trajectory import rotation_angle
 
 BODY = np.array([1.0, 2.0, 1.14])
 FEET = rest_feet_world((1.0, 2.0), 0.0)
 SWING = np.array([False, True, False, True, False, True])
-
-
-def test_many_rotations_equal_the_single_rotation():
-    rng = np.random.default_rng(0)
-    roll, pitch = rng.uniform(-0.4, 0.4, 20), rng.uniform(-0.4, 0.4, 20)
-    expected = np.array([rot_rp(r, p) for r, p in zip(roll, pitch, strict=True)])
-    np.testing.assert_allclose(rots_rp(roll, pitch), expected, atol=1e-15)
 
 
 def test_a_linear_segment_moves_in_increments_below_one_step_and_ends_on_the_knot():

@@ -1,4 +1,4 @@
-"""Rotations, the trajectory CSV schema of PTINTO.md section 6, atomic writes."""
+"""The trajectory CSV schema of PTINTO.md section 6, atomic writes."""
 
 from __future__ import annotations
 
@@ -6,7 +6,6 @@ import os
 import stat
 
 import numpy as np
-import pinocchio as pin
 import pytest
 
 from ptinto_opt.errors import TrajectoryFormatError
@@ -16,11 +15,7 @@ from ptinto_opt.trajectory import (
     State,
     Trajectory,
     atomic_write_text,
-    axis_angle_rot,
-    quat_from_rot,
     read_csv,
-    rot_from_quat,
-    rotation_angle,
     write_csv,
     write_json,
 )
@@ -32,65 +27,11 @@ SPEC_LEG = ("supp_j, foot_j_x_m, foot_j_y_m, foot_j_z_m, a1_j_deg, a2_j_deg, a3_
             "hip_act_j_m, knee_act_j_m").split(", ")
 
 
-def _random_quats(rng: np.random.Generator, n: int) -> np.ndarray:
-    q = rng.normal(size=(n, 4))
-    return q / np.linalg.norm(q, axis=1, keepdims=True)
-
-
 def _rest_trajectory(n: int = 3) -> Trajectory:
     pos = np.array([1.0, 2.5, 1.1426])
     feet = pos + feet_local(rest_angles())
     s = State(1, "raise", pos, np.eye(3), rest_angles(), feet, np.ones(6, bool))
     return Trajectory.from_states([s] * n)
-
-
-# --- rotations -------------------------------------------------------------------------
-
-def test_quaternion_rotation_round_trip_on_random_rotations():
-    rng = np.random.default_rng(1)
-    q = _random_quats(rng, 2000)
-    r = rot_from_quat(q)
-    np.testing.assert_allclose(np.einsum("nki,nkj->nij", r, r), np.broadcast_to(np.eye(3),
-                               r.shape), atol=1e-12)
-    np.testing.assert_allclose(np.linalg.det(r), 1.0, atol=1e-12)
-    back = quat_from_rot(r)
-    assert np.all(back[:, 0] >= 0)
-    np.testing.assert_allclose(np.linalg.norm(back, axis=1), 1.0, atol=1e-12)
-    np.testing.assert_allclose(np.abs(np.einsum("ni,ni->n", back, q)), 1.0, atol=1e-12)
-    np.testing.assert_allclose(rot_from_quat(back), r, atol=1e-12)
-
-
-def test_quaternions_match_pinocchio_convention():
-    rng = np.random.default_rng(2)
-    for q in _random_quats(rng, 50):
-        w, x, y, z = q
-        np.testing.assert_allclose(rot_from_quat(q), pin.Quaternion(w, x, y, z)
-                                   .toRotationMatrix(), atol=1e-12)
-
-
-@pytest.mark.parametrize("axis", [(1, 0, 0), (0, 1, 0), (0, 0, 1), (1, 1, 0), (1, -2, 3)])
-def test_half_turns_round_trip(axis):
-    axis = np.asarray(axis, float) / np.linalg.norm(axis)
-    r = axis_angle_rot(axis, np.pi)  # trace -1: the branch without a large w
-    np.testing.assert_allclose(rot_from_quat(quat_from_rot(r)), r, atol=1e-12)
-    assert rotation_angle(r) == pytest.approx(np.pi)
-
-
-def test_quaternion_of_a_turn_about_z_is_the_half_angle_formula():
-    r = axis_angle_rot(np.array([0.0, 0.0, 1.0]), np.radians(30.0))
-    c, s = np.cos(np.radians(15.0)), np.sin(np.radians(15.0))
-    np.testing.assert_allclose(quat_from_rot(r), [c, 0.0, 0.0, s], atol=1e-12)
-    np.testing.assert_allclose(r @ [1.0, 0.0, 0.0], [np.cos(np.radians(30)),
-                                                     np.sin(np.radians(30)), 0.0], atol=1e-12)
-
-
-def test_rotation_angle_of_random_axis_angle_rotations():
-    rng = np.random.default_rng(3)
-    for _ in range(100):
-        axis = rng.normal(size=3)
-        axis /= np.linalg.norm(axis)
-        angle = rng.uniform(0, np.pi)
-        assert rotation_angle(axis_angle_rot(axis, angle)) == pytest.approx(angle, abs=1e-7)
 
 
 # --- the CSV schema --------------------------------------------------------------------

@@ -1,32 +1,9 @@
 """The paper's stepwise walking method (PTINTO.md section 4; paper section 4).
 
-One pace is five sections, each a sequence of elementary steps of at most ``Step`` = 1 cm
-or ``Deg`` = 1 deg:
-
-1. raise the swing tripod        (paper 4.1, eqs. 9-10)
-2. progress on the stance feet   (paper 4.2, eqs. 11-12)
-3. bring the swing feet down     (paper 4.3, eqs. 13-14)
-4. adapt the body's angles       (paper 4.4, eqs. 15-25)
-5. relocate the body's height    (paper 4.5, eqs. 26-28)
-
-The legs are steered by the paper's three vectors of six entries: ``Supp`` (1 leaned on
-the ground, 0 lifted), ``Adv`` (+1 forward, -1 backward, 0 motionless, in the progress)
-and ``GoUp`` (+1 up, -1 down, 0 motionless, in the raise and the lower). Every step starts
-from an admissible position and is accepted only if the result is admissible; otherwise
-the section's rule says which legs stop (their entry of ``GoUp``/``Adv`` becomes 0) or
-whether the section ends.
-
-Implementation notes:
-
-- Supported feet keep their world position as the source of truth; their local position
-  is always derived from it (``f = (F - Ol) B``, eq. 6), so they never drift.
-- Between two events (a leg becoming inadmissible, a foot touching or hitting the ground,
-  the lift reached) every step of a section repeats the same move, so the positions of
-  the next K steps are closed-form (``f_k = f_0 + k * Step * v``). The code evaluates a
-  batch of K steps in one vectorised call, accepts the steps before the first event,
-  applies the section's rule to the event step (which only sets entries of ``GoUp`` or
-  ``Adv`` to 0, or ends the section) and carries on from there. The result is step for
-  step the paper's sequence; only the bookkeeping is batched.
+One pace is five sections (raise, progress, lower, adapt angles, relocate height) of
+elementary steps of at most ``Step`` = 1 cm or ``Deg`` = 1 deg, steered by the paper's
+vectors ``Supp``, ``Adv`` and ``GoUp``: :class:`Walker` holds the state and the sections,
+:func:`walk_stepwise` drives it pace by pace.
 """
 
 from __future__ import annotations
@@ -37,6 +14,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from ..frames import axis_angle_rot, quat_from_rot, to_local, to_world
 from ..geometry import (
     DEG_STEP,
     PTINTO,
@@ -49,7 +27,7 @@ from ..geometry import (
 )
 from ..ground import Terrain, check_start, rest_feet_world
 from ..run import RunResult
-from ..trajectory import Trajectory, axis_angle_rot, quat_from_rot
+from ..trajectory import Trajectory
 
 # The literal method stretches the stance legs to the end of their range in the raise and
 # then creeps forward by a few cm per pace (4 cm on flat ground, 1-3 cm on rough ground),
@@ -77,7 +55,21 @@ class Walker:
 
     :func:`walk_stepwise` drives it pace by pace; tests drive single sections from
     hand-built states. The state (``pos``, ``rot``, ``feet``, ``angles``, ``supp``) is the
-    last recorded row; ``feet`` are world positions.
+    last recorded row; ``feet`` are world positions, the source of truth for supported
+    feet, whose local positions are always derived from them (eq. 6), so they never drift.
+
+    ``Supp`` (1 leaned on the ground, 0 lifted), ``Adv`` (+1 forward, -1 backward, 0
+    motionless, in the progress) and ``GoUp`` (+1 up, -1 down, 0 motionless, in the raise
+    and the lower) steer the legs. Every step starts from an admissible position and is
+    accepted only if the result is admissible; otherwise the section's rule says which
+    legs stop (their entry of ``GoUp``/``Adv`` becomes 0) or whether the section ends.
+
+    Between two events (a leg becoming inadmissible, a foot touching or hitting the
+    ground, the lift reached) every step of a section repeats the same move, so the next
+    K steps are closed-form (``f_k = f_0 + k * Step * v``): a batch of K steps is
+    evaluated at once, the steps before the first event accepted, the section's rule
+    applied to the event step, and so on. The result is step for step the paper's
+    sequence; only the bookkeeping is batched.
     """
 
     def __init__(self, terrain: Terrain, geo: RobotGeometry, start_xy: tuple[float, float],
@@ -111,8 +103,8 @@ class Walker:
     # --- bookkeeping -------------------------------------------------------------------
 
     def local(self) -> np.ndarray:
-        """Local foot positions f = (F - Ol) B (eq. 6), shape (6, 3)."""
-        return (self.feet - self.pos) @ self.rot
+        """Local foot positions f = B^T (F - Ol) (eq. 6), shape (6, 3)."""
+        return to_local(self.pos, self.rot, self.feet)
 
     def _record(self, section: str, pos: np.ndarray, rot: np.ndarray, feet: np.ndarray,
                 angles: np.ndarray, supp: np.ndarray) -> None:
@@ -143,9 +135,9 @@ class Walker:
         )
 
     def _world(self, pos: np.ndarray, f: np.ndarray, supp: np.ndarray) -> np.ndarray:
-        """World feet F = Ol + f B^T (eq. 6) for a batch; supported feet keep their exact
+        """World feet F = Ol + B f (eq. 6) for a batch; supported feet keep their exact
         world position."""
-        feet = pos[:, None, :] + f @ self.rot.T
+        feet = to_world(pos, self.rot, f)
         feet[:, supp] = self.feet[supp]
         return feet
 
@@ -165,7 +157,7 @@ class Walker:
         supp = Supp == 1
         # GoUp: swing +1 (the raised legs shrink), stance -1 (the leaned legs stretch out).
         GoUp = np.where(is_swing, 1, -1)
-        z_loc = self.rot.T @ _E_Z  # the global vertical Z in local axes, z of eq. (9)
+        z_loc = to_local(None, self.rot, _E_Z)  # the global vertical in local axes, eq. (9)
         z_start = self.feet[is_swing, 2].copy()
         steps, batch = 0, _BATCH_FIRST
         while np.any(GoUp != 0) and steps < _MAX_SECTION_STEPS:
@@ -177,7 +169,7 @@ class Walker:
             f = self.local()[None] + (k[:, :, None] * STEP) * (GoUp[:, None] * z_loc)
             # Stance feet: eq. (9) with GoUp = -1 together with eq. (10) keeps them fixed
             # in the world; derive their local position from the world one (no drift).
-            f[:, supp] = (self.feet[supp][None] - pos[:, None, :]) @ self.rot
+            f[:, supp] = to_local(pos, self.rot, self.feet[supp][None])
             ang, ok = self._angles(f)
             bad = ~ok & (GoUp != 0)
             event = bad.any(axis=1)
@@ -232,7 +224,7 @@ class Walker:
             # eq. (11): f(j)_f = f(j)_i + Adv(j) * Step * x.
             f = self.local()[None] + (k[:, :, None] * STEP) * (Adv[:, None] * _X_HAT)
             # Stance feet (Adv = -1 with the body moving Step along Lx) stay in the world.
-            f[:, supp] = (self.feet[supp][None] - pos[:, None, :]) @ self.rot
+            f[:, supp] = to_local(pos, self.rot, self.feet[supp][None])
             ang, ok = self._angles(f)
             bad = ~ok & (Adv != 0)
             feet = self._world(pos, f, supp)
@@ -270,7 +262,7 @@ class Walker:
         # GoUp: lifted -1 (go down), leaned +1 (shrink, so the body comes down).
         GoUp = np.where(supp, 1, -1)
         body_down = True  # until a supported leg is blocked
-        z_loc = self.rot.T @ _E_Z  # global vertical in local axes, z of eq. (13)
+        z_loc = to_local(None, self.rot, _E_Z)  # global vertical in local axes, eq. (13)
         steps, batch = 0, _BATCH_FIRST
         while not supp.all() and steps < _MAX_SECTION_STEPS:
             free = ~supp
@@ -280,7 +272,7 @@ class Walker:
             # eq. (13): f(j)_f = f(j)_i + GoUp(j) * Step * z.
             f = self.local()[None] + (k[:, :, None] * STEP) * (GoUp[:, None] * z_loc)
             # Supported feet stay where they are in the world.
-            f[:, supp] = (self.feet[supp][None] - pos[:, None, :]) @ self.rot
+            f[:, supp] = to_local(pos, self.rot, self.feet[supp][None])
             ang, ok = self._angles(f)
             feet = self._world(pos, f, supp)
             floor_free = self.floor(feet[:, free])
@@ -308,7 +300,7 @@ class Walker:
             land = free_idx[touch[e]]
             pos_e, feet_e, ang_e = pos[e], feet[e].copy(), ang[e].copy()
             feet_e[land, 2] = floor_free[e, touch[e]]
-            f_e = (feet_e - pos_e) @ self.rot
+            f_e = to_local(pos_e, self.rot, feet_e)
             ang_land, ok_land = self._angles(f_e)
             ang_e[land] = ang_land[land]
             if body_down and not ok_land[land].all():
@@ -366,8 +358,8 @@ class Walker:
         # from the section's start each time (no accumulated rounding): B_k = B R(E, phi_k).
         rot = self.rot @ axis_angle_rot(axis, phis)
         # eqs. (24)-(25): the feet turn by -phi about E in the local frame, i.e. they stay
-        # fixed in the world: f = (F - Ol) B_k.
-        f = (self.feet - self.pos)[None] @ rot
+        # fixed in the world: f = B_k^T (F - Ol).
+        f = to_local(self.pos, rot, self.feet[None])
         ang, ok = self._angles(f)
         # The first inadmissible turn leaves the robot where it was and ends the section.
         e = _first(~ok.all(axis=1))
@@ -390,7 +382,7 @@ class Walker:
         lz = self.rot[:, 2]
         # eq. (28): Ol_f = Ol_i + s * Lz;  eq. (27): every f_z decreases by the same s.
         pos = self.pos + s[:, None] * lz
-        f = (self.feet[None] - pos[:, None, :]) @ self.rot
+        f = to_local(pos, self.rot, self.feet[None])
         ang, ok = self._angles(f)
         e = _first(~ok.all(axis=1))
         feet_rows = np.broadcast_to(self.feet, (e, 6, 3)).copy()

@@ -1,29 +1,23 @@
 """Dense re-sampling of a solved pace into Step/Deg-resolved rows (a Trajectory).
 
-The paths are the ones the stages declare (:mod:`ptinto_opt.optimiser.sections`):
-straight lines for body and feet, linear roll and pitch in the angles section. Each
-segment is cut into the fewest equal parts that keep every increment within the
-invariant-6 bounds (body <= Step, turn <= Deg, feet <= Step in the local frame), with a
-small safety factor; the angles come from the closed-form inverse geometry.
+The paths are the ones the stages declare (:mod:`ptinto_opt.optimiser.sections`): straight
+lines for body and feet, linear roll and pitch in the angles section, each cut into the
+fewest equal parts within the invariant-6 bounds; angles by the inverse geometry.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
-import pinocchio as pin
 
+from ..frames import rot_rpy, rotation_angle, to_local
 from ..geometry import DEG_STEP, STEP, angles_from_feet_local
-from ..trajectory import Trajectory, rotation_angle
+from ..trajectory import Trajectory
 
 SAFETY = 0.98  # fraction of Step / Deg an increment may use
-
-
-def rot_rp(roll: float, pitch: float) -> np.ndarray:
-    """B = Ry(pitch) Rx(roll), as :func:`ptinto_opt.optimiser.symbolic.rot_rpy` with yaw 0."""
-    return np.array(pin.rpy.rpyToMatrix(float(roll), float(pitch), 0.0))
 
 
 @dataclass(frozen=True)
@@ -35,9 +29,10 @@ class Knot:
     pitch: float  # [rad]
     feet: np.ndarray  # (6, 3) world [m]
 
-    @property
+    @cached_property
     def rot(self) -> np.ndarray:
-        return rot_rp(self.roll, self.pitch)
+        """B = Ry(pitch) Rx(roll)."""
+        return rot_rpy(self.roll, self.pitch)
 
 
 @dataclass(frozen=True)
@@ -50,15 +45,6 @@ class Segment:
     rots: np.ndarray  # (n, 3, 3)
     feet: np.ndarray  # (n, 6, 3) world [m]
     supp: np.ndarray  # (n, 6) bool
-
-
-def rots_rp(roll: np.ndarray, pitch: np.ndarray) -> np.ndarray:
-    """:func:`rot_rp` of many (roll, pitch) pairs [rad], (n, 3, 3)."""
-    cr, sr, cp, sp = np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch)
-    zero = np.zeros_like(cr)
-    return np.stack([np.stack([cp, sp * sr, sp * cr], -1),
-                     np.stack([zero, cr, -sr], -1),
-                     np.stack([-sp, cp * sr, cp * cr], -1)], -2)
 
 
 def pace_rows(pace: int, segments: list[Segment | None]) -> Trajectory:
@@ -75,9 +61,8 @@ def pace_rows(pace: int, segments: list[Segment | None]) -> Trajectory:
 
 def _rows(pace: int, section: np.ndarray, bodies: np.ndarray, rots: np.ndarray,
           feet: np.ndarray, supp: np.ndarray) -> Trajectory:
-    local = np.einsum("nji,nkj->nki", rots, feet - bodies[:, None, :])
     return Trajectory(np.full(len(bodies), pace), section, bodies, rots,
-                      angles_from_feet_local(local), feet, supp)
+                      angles_from_feet_local(to_local(bodies, rots, feet)), feet, supp)
 
 
 def linear_segment(section: str, a: Knot, b: Knot, supp: np.ndarray,
@@ -106,12 +91,12 @@ def linear_segment(section: str, a: Knot, b: Knot, supp: np.ndarray,
 def turn_segment(a: Knot, b: Knot) -> Segment | None:
     """Rows of the angles section: roll and pitch linear, body centre and feet fixed;
     None when the body does not turn."""
-    theta = float(rotation_angle(a.rot.T @ b.rot))
+    theta = float(rotation_angle(a.rot, b.rot))
     span = max(theta, math.hypot(b.roll - a.roll, b.pitch - a.pitch))
     if span < 1e-9:
         return None
     n = math.ceil(span * 1.05 / (SAFETY * DEG_STEP))
     t = np.arange(1, n + 1) / n
-    rots = rots_rp(a.roll + t * (b.roll - a.roll), a.pitch + t * (b.pitch - a.pitch))
+    rots = rot_rpy(a.roll + t * (b.roll - a.roll), a.pitch + t * (b.pitch - a.pitch))
     return Segment("angles", np.broadcast_to(a.body, (n, 3)), rots,
                    np.broadcast_to(a.feet, (n, 6, 3)), np.ones((n, 6), dtype=bool))

@@ -1,7 +1,7 @@
 """The robot's world points at chosen rows of a trajectory, ready to draw.
 
 Points come from the recorded angles by direct geometry (:func:`leg_points_local`) and the
-recorded body pose: world = body_pos + B @ local (PTINTO.md section 2).
+recorded body pose (:func:`ptinto_opt.frames.to_world`, PTINTO.md section 2).
 """
 
 from __future__ import annotations
@@ -10,6 +10,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+from ..frames import to_world
 from ..geometry import PTINTO, LegPoints, RobotGeometry, leg_points_local
 from ..model import com_from_points
 from ..trajectory import STEPS_PER_SECOND, Trajectory
@@ -55,11 +56,6 @@ class RobotFrame:
                               + [getattr(self.legs, f.name) for f in fields(LegPoints)])
 
 
-def _to_world(local: np.ndarray, pos: np.ndarray, rot: np.ndarray) -> np.ndarray:
-    """(n, k, 3) local points -> world, with pos (n, 3) and rot (n, 3, 3)."""
-    return np.einsum("nij,nkj->nki", rot, local) + pos[:, None, :]
-
-
 def robot_frames(traj: Trajectory, rows: np.ndarray | list[int],
                  geo: RobotGeometry = PTINTO) -> list[RobotFrame]:
     """The robot's world points at the given rows (vectorised over rows)."""
@@ -70,9 +66,9 @@ def robot_frames(traj: Trajectory, rows: np.ndarray | list[int],
     top = np.broadcast_to(geo.v1_local * [1.0, 1.0, 0.0] + [0.0, 0.0, geo.body_half_height],
                           (n, 6, 3))
     bottom = top * [1.0, 1.0, -1.0]
-    body_top, body_bottom = (_to_world(arr, pos, rot) for arr in (top, bottom))
-    legs = {f.name: _to_world(getattr(pts, f.name), pos, rot) for f in fields(LegPoints)}
-    com = np.einsum("nij,nj->ni", rot, com_from_points(pts, geo)) + pos
+    body_top, body_bottom = (to_world(pos, rot, arr) for arr in (top, bottom))
+    legs = {f.name: to_world(pos, rot, getattr(pts, f.name)) for f in fields(LegPoints)}
+    com = to_world(pos, rot, com_from_points(pts, geo))
     return [RobotFrame(row=int(r), pace=int(traj.pace[r]), section=str(traj.section[r]),
                        body_pos=pos[k], body_top=body_top[k], body_bottom=body_bottom[k],
                        legs=LegPoints(**{name: arr[k] for name, arr in legs.items()}),

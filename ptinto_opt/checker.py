@@ -1,19 +1,29 @@
 """The invariant checker of PTINTO.md section 5, and the static stability margin.
 
-Every trajectory either planner exports goes through :func:`check_trajectory`; the CLI's
-``ptinto-opt check`` runs the same function on a CSV. Each invariant is evaluated on all
-rows at once; a broken invariant is reported with its first offending row (0-based, the
-CSV's ``step``).
+:data:`INVARIANTS` holds one small check per invariant, keyed by its number; each sees all
+rows at once and reports a broken invariant with its first offending row (0-based, the
+CSV's ``step``). :func:`check_trajectory` runs them in order.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
-from .geometry import DEG, DEG_STEP, PTINTO, STEP, TRIPODS, RobotGeometry, leg_points_local
+from .frames import rotation_angle, to_world
+from .geometry import (
+    DEG,
+    DEG_STEP,
+    PTINTO,
+    STEP,
+    TRIPODS,
+    LegPoints,
+    RobotGeometry,
+    leg_points_local,
+)
 from .ground import Terrain
 from .model import com_from_points, com_local
 from .trajectory import Trajectory
@@ -21,17 +31,6 @@ from .trajectory import Trajectory
 ANGLE_TOL = 1e-9 * DEG  # [rad] invariant 1
 POS_TOL = 1e-4  # [m] invariants 2-4 (0.1 mm)
 MOVE_TOL = 1e-6  # invariant 6 [m] and [rad]
-
-INVARIANTS = {
-    0: "first row is the rest pose (angles 0/75/75 deg, B = I, all feet supported)",
-    1: "all 18 angles inside Table I",
-    2: "feet, actuators and body pose agree with the direct geometry",
-    3: "a foot supported in two consecutive states has not moved",
-    4: "no foot below Floor; supported feet on Floor",
-    5: "at least three feet supported; exactly three form one tripod",
-    6: "per state: body moves <= Step, turns <= Deg; feet move locally <= Step + |f| turn",
-    7: "body rigid (B orthonormal, det +1) and each leg planar",
-}
 
 
 @dataclass(frozen=True)
@@ -42,8 +41,8 @@ class Violation:
     detail: str
 
     def __str__(self) -> str:
-        return (f"invariant {self.invariant} ({INVARIANTS[self.invariant]}): first broken at "
-                f"row {self.first_row} ({self.count} rows): {self.detail}")
+        return (f"invariant {self.invariant} ({INVARIANTS[self.invariant].text}): first "
+                f"broken at row {self.first_row} ({self.count} rows): {self.detail}")
 
 
 @dataclass(frozen=True)
@@ -70,6 +69,8 @@ class CheckReport:
     def problems(self) -> list[str]:
         return [str(v) for v in self.violations]
 
+
+# --- support polygon and stability margin ----------------------------------------------
 
 Point = Sequence[float]  # (x, y) [m]
 
@@ -101,23 +102,11 @@ def _half_hull(pts: list[Point]) -> list[Point]:
     return chain
 
 
-def _hull(points: np.ndarray) -> np.ndarray:
-    """Convex hull (counter-clockwise, Andrew's monotone chain) of 2-D points."""
-    return np.array(_hull_points([tuple(p) for p in np.asarray(points).tolist()]))
-
-
-def _edge_normals(hull: list[Point]) -> list[Point]:
-    """Inward (not normalised) normal of each edge of a counter-clockwise polygon: the
-    edge from corner i to corner i + 1 (the last back to the first) turned by +90 deg."""
-    return [(-(b[1] - a[1]), b[0] - a[0])
-            for a, b in zip(hull, hull[1:] + hull[:1], strict=True)]
-
-
-def _unit_2d(x: np.ndarray, y: np.ndarray) -> None:
-    """Scale the 2-D vectors (x, y) to unit length in place (x, y any equal shapes)."""
-    length = np.sqrt(x * x + y * y)  # what np.linalg.norm gives for two components
-    x /= length
-    y /= length
+def convex_hull(points: np.ndarray) -> np.ndarray:
+    """Convex hull of 2-D points (k, 2), counter-clockwise, no repeated end, (m, 2);
+    m < 3 when the points are fewer than three or collinear."""
+    hull = _hull_points([tuple(p) for p in np.asarray(points, dtype=float).tolist()])
+    return np.array(hull, dtype=float).reshape(-1, 2)
 
 
 def support_margin(com_xy: np.ndarray, feet_xy: np.ndarray) -> float:
@@ -127,7 +116,7 @@ def support_margin(com_xy: np.ndarray, feet_xy: np.ndarray) -> float:
     margin of :func:`stability_margins`, for one point and one polygon.)
     """
     feet = np.asarray(feet_xy, dtype=float).reshape(-1, 2)
-    return float(_margins(np.asarray(com_xy, dtype=float)[None], feet.T[:, :, None],
+    return float(_margins(np.asarray(com_xy, dtype=float)[None], feet[None],
                           np.ones((1, len(feet)), dtype=bool))[0])
 
 
@@ -138,63 +127,66 @@ def stability_margins(traj: Trajectory, geo: RobotGeometry = PTINTO,
     ``com``: the local centre of mass of every row, (N, 3), when the caller has it.
     """
     com = com_local(traj.angles, geo) if com is None else com
-    return _margins(traj.body_pos + np.einsum("nij,nj->ni", traj.body_rot, com),
-                    _by_component(traj.feet_world), traj.supp)
+    return _margins(to_world(traj.body_pos, traj.body_rot, com), traj.feet_world, traj.supp)
 
 
-def _margins(com_w: np.ndarray, feet_c: np.ndarray, supp: np.ndarray) -> np.ndarray:
-    """Static stability margin of every row [m], (N,), from the world CoM (N, 3), the
-    world feet by component (3, 6, N) and the supports (N, 6)."""
+def _margins(com_w: np.ndarray, feet: np.ndarray, supp: np.ndarray) -> np.ndarray:
+    """Static stability margin of every row [m], (N,), from the world CoM (N, 2 or 3), the
+    world feet (N, k, 2 or 3) and the supports (N, k)."""
     n = len(supp)
     if n == 0:
         return np.empty(0)
     # Supported feet are fixed within a section: one hull per run of equal supports.
-    feet_xy = np.where(supp.T, feet_c[:2], np.inf)  # (xy, leg, row); unsupported: inf
+    feet_xy = np.where(supp[..., None], feet[..., :2], np.inf)  # unsupported: inf
     change = np.ones(n, dtype=bool)
-    change[1:] = (feet_xy[..., 1:] != feet_xy[..., :-1]).any(axis=(0, 1))
+    change[1:] = (feet_xy[1:] != feet_xy[:-1]).any(axis=(1, 2))
     starts = np.flatnonzero(change).tolist()
-    hulls = [_hull_points([f for f, s in zip(feet, on, strict=True) if s])
-             for feet, on in zip(feet_xy[..., starts].T.tolist(), supp[starts].tolist(),
-                                 strict=True)]
+    hulls = [_hull_points([f for f, s in zip(row, on, strict=True) if s])
+             for row, on in zip(feet_xy[starts].tolist(), supp[starts].tolist(), strict=True)]
     # One table of every run's edges (start corner x, y; inward normal x, y), padded to
     # the most edges by repeating the first edge, which leaves the minimum unchanged. A
-    # run without a polygon gets a dummy edge, and -inf at the end.
+    # run without a polygon gets a dummy edge, and -inf at the end. The inward normal of
+    # the edge a -> b of a counter-clockwise polygon is b - a turned by +90 deg.
     width = max(1, *(len(h) for h in hulls))
     table = []
     for h in hulls:
         if len(h) < 3:
             table.append([(0.0, 0.0, 1.0, 0.0)] * width)
         else:
-            edges = [(*a, *b) for a, b in zip(h, _edge_normals(h), strict=True)]
+            edges = [(*a, -(b[1] - a[1]), b[0] - a[0])
+                     for a, b in zip(h, h[1:] + h[:1], strict=True)]
             table.append(edges + edges[:1] * (width - len(h)))
-    edge = np.array(table).T  # (corner x, y, normal x, y; edge; run)
-    _unit_2d(edge[2], edge[3])
+    edge = np.array(table)  # (run, edge, corner x y / normal x y)
+    edge[..., 2:] /= np.sqrt(edge[..., 2] ** 2 + edge[..., 3] ** 2)[..., None]
     # Each row against its run's edges: the signed distances of its CoM along the normals.
     lengths = [b - a for a, b in zip(starts, [*starts[1:], n], strict=True)]
-    e = np.repeat(edge, lengths, axis=-1)  # (4, edge, row)
-    d = (com_w[:, 0] - e[0]) * e[2] + (com_w[:, 1] - e[1]) * e[3]  # (edge, row)
-    # The nearest edge of each row, reduced over a contiguous last axis as before: that
-    # reduction and numpy's elementwise minimum differ in the sign bit of a NaN margin.
-    out = np.ascontiguousarray(d.T).min(axis=1)
+    e = np.repeat(edge, lengths, axis=0)  # (row, edge, 4)
+    d = ((com_w[:, None, 0] - e[..., 0]) * e[..., 2]
+         + (com_w[:, None, 1] - e[..., 1]) * e[..., 3])
+    out = d.min(axis=1)
     no_polygon = np.array([len(h) < 3 for h in hulls])
     if no_polygon.any():
         out[np.repeat(no_polygon, lengths)] = -np.inf
     return out
 
 
-def _by_component(a: np.ndarray) -> np.ndarray:
-    """(N, 6, 3) per-leg points or angles as a contiguous (3, 6, N) array.
+# --- the invariants --------------------------------------------------------------------
 
-    The checker computes on this layout: numpy then runs each elementwise operation over
-    contiguous rows instead of thousands of triples (the values are the same).
-    """
-    return np.ascontiguousarray(a.transpose(2, 1, 0))
+class _Rows:
+    """What the checks read: the trajectory, the terrain, and quantities several share."""
 
+    def __init__(self, traj: Trajectory, terrain: Terrain, geo: RobotGeometry) -> None:
+        self.traj, self.terrain, self.geo, self.n = traj, terrain, geo, len(traj)
 
-def _norm(x: np.ndarray) -> np.ndarray:
-    """Euclidean norm over the first axis (the components): the squares summed in order,
-    as ``np.linalg.norm`` sums them over a last axis."""
-    return np.sqrt((x * x).sum(axis=0))
+    @cached_property
+    def pts(self) -> LegPoints:
+        """Leg points in the local frame from the recorded angles."""
+        return leg_points_local(self.traj.angles, self.geo)
+
+    @cached_property
+    def feet_local(self) -> np.ndarray:
+        """The recorded feet in the local frame, (N, 6, 3)."""
+        return self.traj.feet_local
 
 
 def _violation(inv: int, mask: np.ndarray, detail: str, offset: int = 0) -> Violation:
@@ -208,9 +200,82 @@ def _first(mask: np.ndarray) -> tuple[int, ...]:
     return tuple(int(x[0]) for x in np.nonzero(mask))
 
 
-_EYE = np.eye(3)
-# Entries of B (flattened) whose products give the cofactors of its first row.
-_COF = np.array([[4, 5, 3], [8, 6, 7], [5, 3, 4], [7, 8, 6]])
+def _norm(x: np.ndarray) -> np.ndarray:
+    """Euclidean norm over the last axis (of length 3), the squares summed in order."""
+    return np.sqrt(x[..., 0] * x[..., 0] + x[..., 1] * x[..., 1] + x[..., 2] * x[..., 2])
+
+
+Found = Iterator[Violation]
+
+
+def _rest_pose(r: _Rows) -> Found:
+    t, geo = r.traj, r.geo
+    rest_err = max(np.abs(t.angles[0] - np.asarray(geo.rest_angles)).max(),
+                   np.abs(t.body_rot[0] - np.eye(3)).max())
+    if not (rest_err < 1e-6 and t.supp[0].all()):
+        yield Violation(0, 0, 1, "the first row is not the rest pose")
+
+
+def _angle_ranges(r: _Rows) -> Found:
+    ang, geo = r.traj.angles, r.geo
+    outside = ~((ang >= np.asarray(geo.angle_min) - ANGLE_TOL)
+                & (ang <= np.asarray(geo.angle_max) + ANGLE_TOL))  # (row, leg, angle)
+    if outside.any():
+        k, j, a = _first(outside)
+        yield _violation(1, outside.any(axis=(1, 2)), f"leg {j + 1} A{a + 1} = "
+                         f"{np.degrees(ang[k, j, a]):.6f} deg at row {k}")
+
+
+def _direct_geometry(r: _Rows) -> Found:
+    t, n = r.traj, r.n
+    # Every comparison is false for NaN: non-finite numbers are a violation first.
+    recorded = [t.angles, t.body_rot, t.body_pos, t.feet_world] + [
+        x for x in (t.hip_act, t.knee_act, t.quat_norm) if x is not None]
+    if not all(np.isfinite(x).all() for x in recorded):
+        finite = np.ones(n, dtype=bool)
+        for x in recorded:
+            finite &= np.isfinite(x.reshape(n, -1)).all(axis=1)
+        yield _violation(2, ~finite, "non-finite angles, pose, feet or actuator lengths")
+    err = _norm(to_world(t.body_pos, t.body_rot, r.pts.foot) - t.feet_world)  # (row, leg)
+    bad = (err > POS_TOL).any(axis=1)
+    if bad.any():
+        yield _violation(2, bad, f"foot off its direct geometry by up to {err.max():.3e} m")
+    if t.hip_act is not None and t.knee_act is not None:
+        act_err = np.maximum(np.abs(t.hip_act - r.pts.hip_actuator),
+                             np.abs(t.knee_act - r.pts.knee_actuator))
+        bad = (act_err > POS_TOL).any(axis=1)
+        if bad.any():
+            yield _violation(2, bad, f"actuator length off by up to {act_err.max():.3e} m")
+
+
+def _supported_feet_fixed(r: _Rows) -> Found:
+    t = r.traj
+    if r.n < 2:
+        return
+    moved = _norm(t.feet_world[1:] - t.feet_world[:-1])  # (row - 1, leg)
+    slip = t.supp[1:] & t.supp[:-1] & (moved > POS_TOL)
+    if slip.any():
+        k, j = _first(slip)
+        yield _violation(3, slip.any(axis=1), f"leg {j + 1} moved {moved[k, j]:.3e} m while "
+                         f"supported (rows {k}-{k + 1})", offset=1)
+
+
+def _floor(r: _Rows) -> Found:
+    feet, supp = r.traj.feet_world, r.traj.supp
+    floor = r.terrain.floor(feet, r.geo.foot_half_width)
+    z = feet[..., 2]
+    below = z < floor - POS_TOL
+    if below.any():
+        k, j = _first(below)
+        yield _violation(4, below.any(axis=1), f"leg {j + 1} foot "
+                         f"{floor[k, j] - z[k, j]:.3e} m below Floor")
+    floating = supp & (np.abs(z - floor) > POS_TOL)
+    if floating.any():
+        k, j = _first(floating)
+        yield _violation(4, floating.any(axis=1), f"supported leg {j + 1} is "
+                         f"{z[k, j] - floor[k, j]:+.3e} m off Floor")
+
+
 # A support as a six-bit code (bit j: leg j supported), and for each of the 64 codes
 # whether it breaks invariant 5: fewer than three feet, or three that are not a tripod.
 _LEG_BIT = 1 << np.arange(6)
@@ -219,163 +284,95 @@ _SUPPORT_BROKEN = np.array([c.bit_count() < 3 or (c.bit_count() == 3 and c not i
                             for c in range(64)])
 
 
-def check_trajectory(traj: Trajectory, terrain: Terrain, geo: RobotGeometry = PTINTO,
-                     check_start: bool = True) -> CheckReport:
-    """Check every invariant of PTINTO.md section 5 on ``traj`` over ``terrain``.
+def _support(r: _Rows) -> Found:
+    bad = _SUPPORT_BROKEN[r.traj.supp @ _LEG_BIT]
+    if bad.any():
+        yield _violation(5, bad, "fewer than three feet, or three that are not a tripod")
 
-    Each invariant is evaluated on all rows at once, mostly on arrays by component
-    (:func:`_by_component`: first axis x/y/z or A1/A2/A3, then leg, then row); a detail
-    text is only formatted when its invariant is broken.
-    """
-    v: list[Violation] = []
-    n = len(traj)
-    if n == 0:
-        return CheckReport((Violation(0, 0, 0, "no states"),), -np.inf, 0, 0)
-    ang = traj.angles
-    rot = traj.body_rot
-    pos = traj.body_pos
-    feet_w = traj.feet_world
-    supp = traj.supp
 
-    # Every comparison below is false for NaN: non-finite numbers are a violation first.
-    recorded = [ang, rot, pos, feet_w] + [x for x in (traj.hip_act, traj.knee_act,
-                                                        traj.quat_norm) if x is not None]
-    if not all(np.isfinite(x).all() for x in recorded):
-        finite = np.ones(n, dtype=bool)
-        for x in recorded:
-            finite &= np.isfinite(x.reshape(n, -1)).all(axis=1)
-        v.append(_violation(2, ~finite, "non-finite angles, pose, feet or actuator lengths"))
+def _step_sizes(r: _Rows) -> Found:
+    t = r.traj
+    if r.n < 2:
+        return
+    dp = _norm(t.body_pos[1:] - t.body_pos[:-1])
+    turn = rotation_angle(t.body_rot[:-1], t.body_rot[1:])
+    feet_l = r.feet_local
+    df = _norm(feet_l[1:] - feet_l[:-1])  # (row - 1, leg)
+    radius = _norm(feet_l)
+    reach = np.maximum(radius[:-1], radius[1:])
+    too_far = df > STEP + reach * turn[:, None] + MOVE_TOL
+    bad = dp > STEP + MOVE_TOL
+    if bad.any():
+        yield _violation(6, bad, f"body moved up to {dp.max():.6f} m in one state", offset=1)
+    bad = turn > DEG_STEP + MOVE_TOL
+    if bad.any():
+        yield _violation(6, bad, f"body turned up to {np.degrees(turn.max()):.4f} deg in one "
+                         "state", offset=1)
+    bad = too_far.any(axis=1)
+    if bad.any():
+        yield _violation(6, bad, f"a foot moved up to {df.max():.6f} m in the local frame in "
+                         "one state", offset=1)
 
-    # 0. rest row
-    if check_start:
-        rest_err = max(np.abs(ang[0] - np.asarray(geo.rest_angles)).max(),
-                       np.abs(rot[0] - np.eye(3)).max())
-        if not (rest_err < 1e-6 and supp[0].all()):
-            v.append(Violation(0, 0, 1, "the first row is not the rest pose"))
 
-    ang_c = _by_component(ang)  # (A1 A2 A3, leg, row)
-    feet_c = _by_component(feet_w)  # (x y z, leg, row)
-    pos_c = np.ascontiguousarray(pos.T)  # (x y z, row)
-    rot_c = np.ascontiguousarray(rot.transpose(1, 2, 0))  # B_ij as (i, j, row)
-    supp_c = np.ascontiguousarray(supp.T)  # (leg, row)
-
-    # 7. rigid body, planar legs. (B^T B)_ij = sum over k of B_ki B_kj, summed in order.
-    prod = rot_c[:, :, None, :] * rot_c[:, None, :, :]  # (k, i, j, row)
-    ortho = np.abs(prod[0] + prod[1] + prod[2] - _EYE[:, :, None]).max(axis=(0, 1))
-    # det B by cofactors along the first row (b[3 i + j] = B_ij). Only its sign counts,
-    # and only where B is orthonormal to 1e-6, so det = +-1 to 2e-6: any way of
-    # computing it (np.linalg.det before) decides the same.
-    b = rot_c.reshape(9, n)
-    cofactor = b[_COF[0]] * b[_COF[1]] - b[_COF[2]] * b[_COF[3]]  # B_1j x B_2j
-    det = (b[:3] * cofactor).sum(axis=0)
+def _rigid(r: _Rows) -> Found:
+    t, geo = r.traj, r.geo
+    rot = t.body_rot
+    ortho = np.abs(np.einsum("nki,nkj->nij", rot, rot) - np.eye(3)).max(axis=(1, 2))
+    # Only det's sign counts, where B is orthonormal to 1e-6 (so det = +-1 to 2e-6): by
+    # cofactors along the first row.
+    (b00, b01, b02), (b10, b11, b12), (b20, b21, b22) = np.moveaxis(rot, 0, -1)
+    det = (b00 * (b11 * b22 - b12 * b21) + b01 * (b12 * b20 - b10 * b22)
+           + b02 * (b10 * b21 - b11 * b20))
     bad = ~((ortho <= 1e-6) & (det > 0))
     if bad.any():
-        v.append(_violation(7, bad, "B not orthonormal with det +1"))
-    if traj.quat_norm is not None:
-        bad = ~(np.abs(traj.quat_norm - 1.0) <= 1e-6)
+        yield _violation(7, bad, "B not orthonormal with det +1")
+    if t.quat_norm is not None:
+        bad = ~(np.abs(t.quat_norm - 1.0) <= 1e-6)
         if bad.any():
-            v.append(_violation(7, bad, "body quaternion is not a unit quaternion (norm up "
-                                f"to {np.nanmax(traj.quat_norm):.6g})"))
-    pts = leg_points_local(ang, geo)
-    # Feet in the local frame, B^T (F - Ol) (Trajectory.feet_local, component-major):
-    # component k is the sum over i of (F - Ol)_i B_ik.
-    rel = feet_c - pos_c[:, None, :]
-    feet_l = (rel[0] * rot_c[0, :, None, :] + rel[1] * rot_c[1, :, None, :]
-              + rel[2] * rot_c[2, :, None, :])  # (x y z, leg, row)
+            yield _violation(7, bad, "body quaternion is not a unit quaternion (norm up to "
+                             f"{np.nanmax(t.quat_norm):.6g})")
     # Each leg's plane is vertical through V1 at the azimuth psi: normal (-sin, cos) psi.
-    v1 = pts.v1[0]  # (leg, xyz), the same in every row
-    psi = np.asarray(geo.edge_azimuths)[:, None] + geo.a1_sign[:, None] * ang_c[0]
-    off_plane = np.abs((feet_l[0] - v1[:, 0, None]) * -np.sin(psi)
-                       + (feet_l[1] - v1[:, 1, None]) * np.cos(psi))  # (leg, row)
-    bad = (off_plane > POS_TOL).any(axis=0)
+    v1 = r.pts.v1  # (row, leg, xyz)
+    psi = np.asarray(geo.edge_azimuths) + geo.a1_sign * t.angles[..., 0]  # (row, leg)
+    feet_l = r.feet_local
+    off_plane = np.abs((feet_l[..., 0] - v1[..., 0]) * -np.sin(psi)
+                       + (feet_l[..., 1] - v1[..., 1]) * np.cos(psi))
+    bad = (off_plane > POS_TOL).any(axis=1)
     if bad.any():
-        v.append(_violation(7, bad, f"a foot lies {off_plane.max():.2e} m off its leg "
-                            "plane"))
+        yield _violation(7, bad, f"a foot lies {off_plane.max():.2e} m off its leg plane")
 
-    # 1. angle ranges
-    lo = np.asarray(geo.angle_min) - ANGLE_TOL
-    hi = np.asarray(geo.angle_max) + ANGLE_TOL
-    outside = ~((ang_c >= lo[:, None, None]) & (ang_c <= hi[:, None, None]))
-    if outside.any():
-        bad = outside.transpose(2, 1, 0)  # (row, leg, angle)
-        k, j, a = _first(bad)
-        v.append(_violation(1, bad.any(axis=(1, 2)), f"leg {j + 1} A{a + 1} = "
-                            f"{np.degrees(ang[k, j, a]):.6f} deg at row {k}"))
 
-    # 2. direct geometry: F = Ol + B F_local, component i is Ol_i + sum over j of
-    # B_ij F_local_j, summed in order (np.einsum, before, summed in its own order: the
-    # error then differed in its last bit, 1e-15 m at most, against a tolerance of 1e-4).
-    foot_c = _by_component(pts.foot)
-    feet_expected = pos_c[:, None, :] + (rot_c[:, 0, None, :] * foot_c[0]
-                                         + rot_c[:, 1, None, :] * foot_c[1]
-                                         + rot_c[:, 2, None, :] * foot_c[2])
-    err = _norm(feet_expected - feet_c)  # (leg, row)
-    bad = (err > POS_TOL).any(axis=0)
-    if bad.any():
-        v.append(_violation(2, bad, f"foot off its direct geometry by up to {err.max():.3e}"
-                            " m"))
-    if traj.hip_act is not None and traj.knee_act is not None:
-        act_err = np.maximum(np.abs(traj.hip_act - pts.hip_actuator),
-                             np.abs(traj.knee_act - pts.knee_actuator))
-        bad = (act_err > POS_TOL).any(axis=1)
-        if bad.any():
-            v.append(_violation(2, bad, f"actuator length off by up to {act_err.max():.3e}"
-                                " m"))
+@dataclass(frozen=True)
+class Invariant:
+    text: str
+    check: Callable[[_Rows], Found]
 
-    # 3. supported feet fixed
-    if n > 1:
-        moved = _norm(feet_c[:, :, 1:] - feet_c[:, :, :-1])  # (leg, row - 1)
-        slip = supp_c[:, 1:] & supp_c[:, :-1] & (moved > POS_TOL)
-        if slip.any():
-            k, j = _first(slip.T)
-            v.append(_violation(3, slip.any(axis=0), f"leg {j + 1} moved "
-                                f"{moved[j, k]:.3e} m while supported (rows {k}-{k + 1})",
-                                offset=1))
 
-    # 4. floor
-    floor = terrain.floor(feet_w, geo.foot_half_width)
-    z = feet_w[..., 2]
-    below = z < floor - POS_TOL
-    if below.any():
-        k, j = _first(below)
-        v.append(_violation(4, below.any(axis=1), f"leg {j + 1} foot "
-                            f"{floor[k, j] - z[k, j]:.3e} m below Floor"))
-    floating = supp & (np.abs(z - floor) > POS_TOL)
-    if floating.any():
-        k, j = _first(floating)
-        v.append(_violation(4, floating.any(axis=1), f"supported leg {j + 1} is "
-                            f"{z[k, j] - floor[k, j]:+.3e} m off Floor"))
+INVARIANTS: dict[int, Invariant] = {
+    0: Invariant("first row is the rest pose (angles 0/75/75 deg, B = I, all feet supported)",
+                 _rest_pose),
+    1: Invariant("all 18 angles inside Table I", _angle_ranges),
+    2: Invariant("feet, actuators and body pose agree with the direct geometry",
+                 _direct_geometry),
+    3: Invariant("a foot supported in two consecutive states has not moved",
+                 _supported_feet_fixed),
+    4: Invariant("no foot below Floor; supported feet on Floor", _floor),
+    5: Invariant("at least three feet supported; exactly three form one tripod", _support),
+    6: Invariant("per state: body moves <= Step, turns <= Deg; feet move locally <= Step + "
+                 "|f| turn", _step_sizes),
+    7: Invariant("body rigid (B orthonormal, det +1) and each leg planar", _rigid),
+}
 
-    # 5. support
-    bad = _SUPPORT_BROKEN[supp @ _LEG_BIT]
-    if bad.any():
-        v.append(_violation(5, bad, "fewer than three feet, or three that are not a "
-                            "tripod"))
 
-    # 6. step sizes
-    if n > 1:
-        dp = _norm(pos_c[:, 1:] - pos_c[:, :-1])
-        # The turn between rows from trace(B_k^T B_k+1), by np.einsum as before: its sum of
-        # nine products is in an order of its own, kept so that the turn is unchanged.
-        cos_turn = (np.einsum("nij,nij->n", rot[:-1], rot[1:]) - 1) / 2
-        turn = np.arccos(np.minimum(np.maximum(cos_turn, -1), 1))  # clipped to [-1, 1]
-        df = _norm(feet_l[:, :, 1:] - feet_l[:, :, :-1])  # (leg, row - 1)
-        radius = _norm(feet_l)
-        reach = np.maximum(radius[:, :-1], radius[:, 1:])
-        too_far = df > STEP + reach * turn + MOVE_TOL
-        bad = dp > STEP + MOVE_TOL
-        if bad.any():
-            v.append(_violation(6, bad, f"body moved up to {dp.max():.6f} m in one state",
-                                offset=1))
-        bad = turn > DEG_STEP + MOVE_TOL
-        if bad.any():
-            v.append(_violation(6, bad, "body turned up to "
-                                f"{np.degrees(turn.max()):.4f} deg in one state", offset=1))
-        bad = too_far.any(axis=0)
-        if bad.any():
-            v.append(_violation(6, bad, f"a foot moved up to {df.max():.6f} m in the local "
-                                "frame in one state", offset=1))
-
-    margins = stability_margins(traj, geo, com=com_from_points(pts, geo))
+def check_trajectory(traj: Trajectory, terrain: Terrain, geo: RobotGeometry = PTINTO,
+                     check_start: bool = True) -> CheckReport:
+    """Check every invariant of PTINTO.md section 5 on ``traj`` over ``terrain``
+    (invariant 0, the start in the rest pose, only with ``check_start``)."""
+    if len(traj) == 0:
+        return CheckReport((Violation(0, 0, 0, "no states"),), -np.inf, 0, 0)
+    rows = _Rows(traj, terrain, geo)
+    found = tuple(v for number, inv in INVARIANTS.items() if number or check_start
+                  for v in inv.check(rows))
+    margins = stability_margins(traj, geo, com=com_from_points(rows.pts, geo))
     k = int(np.argmin(margins))
-    return CheckReport(tuple(sorted(v, key=lambda x: x.invariant)), float(margins[k]), k, n)
+    return CheckReport(found, float(margins[k]), k, rows.n)

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..checker import _hull, stability_margins, support_margin
+from ..checker import convex_hull, stability_margins, support_margin
 
 __all__ = ["stability_margins", "support_hull", "support_margin"]
 
@@ -18,9 +18,8 @@ __all__ = ["stability_margins", "support_hull", "support_margin"]
 def support_hull(points_xy: np.ndarray) -> np.ndarray:
     """Convex hull of 2-D points (the first two columns), counter-clockwise, no repeated end.
 
-    The checker's hull (:func:`ptinto_opt.checker._hull`) of the distinct points, as a float
-    (m, 2) array; m < 3 when the points are fewer than three or collinear.
+    The checker's hull (:func:`ptinto_opt.checker.convex_hull`) of the distinct points, as a
+    float (m, 2) array; m < 3 when the points are fewer than three or collinear.
     """
     pts = sorted({(float(x), float(y)) for x, y in np.asarray(points_xy)[:, :2]})
-    return np.asarray(_hull(np.array(pts, dtype=float).reshape(-1, 2)),
-                      dtype=float).reshape(-1, 2)
+    return convex_hull(np.array(pts, dtype=float).reshape(-1, 2))

@@ -45,7 +45,6 @@ LEG_PARTS = (  # (colour key, start point, end point, label, line width)
 # Axes (world coordinate indices) of the 2-D views; the front view looks along +x, so
 # +y points to the viewer's left (callers invert that axis).
 PLANES = {"front": (1, 2), "side": (0, 2), "top": (0, 1)}
-AXIS_NAMES = ("x", "y", "z")
 
 TERRAIN_CMAP = ListedColormap(plt.get_cmap("YlOrBr")(np.linspace(0.0, 0.72, 256)),
                               name="ptinto_blocks")

@@ -163,7 +163,7 @@ def test_lower_swing_foot_landing_is_set_to_floor_and_becomes_supported():
     w.raise_feet(SWING_135, lift=0.25)
     w.progress(SWING_135)
     n0 = len(rows(w))
-    steps, blocked = w.lower(SWING_135)
+    steps, blocked = w.lower()
     t = rows(w)
     assert blocked is None and t.supp[-1].all()
     land = n0 + int(np.flatnonzero(t.supp[n0:, 0])[0])

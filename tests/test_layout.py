@@ -13,13 +13,6 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent / "ptinto_opt"
 MAX_LINES = 400
 
-# Violations in modules refactored on other branches (optimiser, checker, viz, baseline),
-# listed explicitly; empty this list once those branches are merged.
-KNOWN_OUTSIDE_SCOPE = [
-    "long: ptinto_opt.baseline.stepwise",
-    "private: ptinto_opt.viz.stability imports _hull from ptinto_opt.checker",
-]
-
 
 def _modules() -> dict[str, Path]:
     mods = {}
@@ -135,5 +128,5 @@ def test_cycles_are_found():
 
 
 def test_no_cycles_no_private_imports_no_long_modules():
-    new = sorted(violations() - set(KNOWN_OUTSIDE_SCOPE))
-    assert not new, "layout violations:\n" + "\n".join(new)
+    found = sorted(violations())
+    assert not found, "layout violations:\n" + "\n".join(found)

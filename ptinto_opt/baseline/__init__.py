@@ -1,5 +1,7 @@
 """The paper's stepwise method (PTINTO.md section 4): the baseline planner."""
 
-from .stepwise import DEFAULT_MAX_PACES, DEG_STEP, STEP, walk_stepwise
+from .stepwise import DEG_STEP, STEP, Walker
+from .walk import DEFAULT_MAX_PACES, lower_blocked_reason, one_pace, walk_stepwise
 
-__all__ = ["DEFAULT_MAX_PACES", "DEG_STEP", "STEP", "walk_stepwise"]
+__all__ = ["DEFAULT_MAX_PACES", "DEG_STEP", "STEP", "Walker", "lower_blocked_reason",
+           "one_pace", "walk_stepwise"]

@@ -2,39 +2,27 @@
 
 One pace is five sections (raise, progress, lower, adapt angles, relocate height) of
 elementary steps of at most ``Step`` = 1 cm or ``Deg`` = 1 deg, steered by the paper's
-vectors ``Supp``, ``Adv`` and ``GoUp``: :class:`Walker` holds the state and the sections,
-:func:`walk_stepwise` drives it pace by pace.
+vectors ``Supp``, ``Adv`` and ``GoUp``: :class:`Walker` holds the state and the sections;
+:mod:`.walk` drives it pace by pace.
 """
 
 from __future__ import annotations
 
 import math
-import time
-from collections.abc import Callable
 
 import numpy as np
 
 from ..frames import axis_angle_rot, quat_from_rot, to_local, to_world
 from ..geometry import (
     DEG_STEP,
-    PTINTO,
     STEP,
-    TRIPODS,
     RobotGeometry,
     admissible,
     angles_from_feet_local,
     rest_angles,
 )
-from ..ground import Terrain, check_start, rest_feet_world
-from ..run import RunResult
+from ..ground import Terrain, rest_feet_world
 from ..trajectory import Trajectory
-
-# The literal method stretches the stance legs to the end of their range in the raise and
-# then creeps forward by a few cm per pace (4 cm on flat ground, 1-3 cm on rough ground),
-# so a goal 5 m ahead takes 126 paces on flat ground and more on rough ground; with the
-# lift deviation a pace is up to ~30 cm. 400 paces (~1 s of compute) lets the literal
-# baseline creep 5 m at 1.25 cm per pace, while still bounding a run that makes no headway.
-DEFAULT_MAX_PACES = 400
 
 _E_Z = np.array([0.0, 0.0, 1.0])  # global vertical
 _X_HAT = np.array([1.0, 0.0, 0.0])  # local forward axis x of eq. (11)
@@ -53,7 +41,7 @@ def _first(mask: np.ndarray) -> int:
 class Walker:
     """The robot's current state, its recorded rows, and the five sections as methods.
 
-    :func:`walk_stepwise` drives it pace by pace; tests drive single sections from
+    :func:`~.walk.walk_stepwise` drives it pace by pace; tests drive single sections from
     hand-built states. The state (``pos``, ``rot``, ``feet``, ``angles``, ``supp``) is the
     last recorded row; ``feet`` are world positions, the source of truth for supported
     feet, whose local positions are always derived from them (eq. 6), so they never drift.
@@ -255,7 +243,7 @@ class Walker:
 
     # --- 3. lower (paper 4.3) ----------------------------------------------------------
 
-    def lower(self, swing: tuple[int, ...]) -> tuple[int, int | None]:
+    def lower(self) -> tuple[int, int | None]:
         """Bring the swing feet down; returns (accepted steps, blocked leg or None)."""
         Supp = self.supp.astype(int)  # as the raise left it: swing 0, stance 1
         supp = Supp == 1
@@ -388,113 +376,3 @@ class Walker:
         feet_rows = np.broadcast_to(self.feet, (e, 6, 3)).copy()
         self._record("height", pos[:e], self.rot, feet_rows, ang[:e], self.supp)
         return e
-
-
-def walk_stepwise(terrain: Terrain, start_xy: tuple[float, float] | None = None,
-                  goal_x: float | None = None, max_paces: int = DEFAULT_MAX_PACES,
-                  lift: float | None = None, geo: RobotGeometry = PTINTO,
-                  progress: Callable[[int], None] | None = None) -> RunResult:
-    """Walk with the paper's stepwise method until the goal, a block, or ``max_paces``.
-
-    Args:
-        terrain: the ground.
-        start_xy: the body centre's start above the ground [m]; default ``terrain.start_xy``.
-        goal_x: the goal: the body centre's x at least this [m]; default ``terrain.goal_x``.
-        max_paces: paces to try at most.
-        lift: None for the paper's literal method; otherwise the documented deviation: the
-            raise ends as soon as every swing foot is at least ``lift`` [m] above its
-            height at the start of the section.
-        geo: the robot.
-        progress: called with the pace number at the end of each pace.
-
-    Returns:
-        The run; a blocked run returns the trajectory up to the stop (never raises).
-
-    Raises:
-        StartError: the six rest footprints at the start are not on one height.
-    """
-    t_start = time.perf_counter()
-    start_xy = terrain.start_xy if start_xy is None else start_xy
-    goal_x = terrain.goal_x if goal_x is None else goal_x
-    floor_z = check_start(terrain, start_xy, geo)
-    walker = Walker(terrain, geo, start_xy, floor_z)
-    status, reason = "paces_exhausted", ""
-    pace_times: list[float] = []
-    impasse: list[tuple[int, int]] = []  # consecutive paces whose progress hit a block
-    paces = 0
-    for pace in range(1, max_paces + 1):
-        t_pace = time.perf_counter()
-        paces = pace
-        walker.pace = pace
-        swing = TRIPODS[(pace - 1) % 2]  # first pace: {1,3,5} raised
-        stop = one_pace(walker, swing, lift, impasse)
-        pace_times.append(time.perf_counter() - t_pace)
-        if progress is not None:
-            progress(pace)
-        if stop is not None:
-            status, reason = "blocked", stop
-            break
-        x = float(walker.pos[0])
-        if x >= goal_x:  # the goal is checked at the end of each pace
-            status = "reached"
-            reason = (f"the body centre reached x = {x:.3f} m >= goal {goal_x:.3f} m at "
-                      f"the end of pace {pace}")
-            break
-    else:
-        reason = (f"{max_paces} paces done without reaching the goal: the body centre is at "
-                  f"x = {walker.pos[0]:.3f} m, goal {goal_x:.3f} m")
-    traj = walker.trajectory()
-    method = "baseline" if lift is None else f"baseline_lift{round(lift * 100)}"
-    return RunResult(
-        method=method,
-        terrain=terrain.name,
-        status=status,
-        reason=reason,
-        paces=paces,
-        trajectory=traj,
-        wall_time_s=time.perf_counter() - t_start,
-        pace_times_s=tuple(pace_times),
-        extra={"lift_cm": None if lift is None else round(lift * 100, 6)},
-    )
-
-
-def one_pace(walker: Walker, swing: tuple[int, ...], lift: float | None,
-             impasse: list[tuple[int, int]]) -> str | None:
-    """The five sections of pace ``walker.pace``; returns the blocked reason or None.
-
-    ``impasse`` carries (pace, leg) of the consecutive paces whose progress hit a block
-    before a single Step; two in a row end the run.
-    """
-    pace = walker.pace
-    walker.raise_feet(swing, lift)
-    steps, leg, cause = walker.progress(swing)
-    if cause == "block" and steps == 0:
-        impasse.append((pace, int(leg)))
-    else:
-        impasse.clear()
-    if len(impasse) >= 2:
-        (p0, l0), (p1, l1) = impasse[-2], impasse[-1]
-        return (f"impasse at pace {p1}, section progress, leg {l1 + 1}, body x = "
-                f"{walker.pos[0]:.3f} m: the raised foot of leg {l1 + 1} hit the front of "
-                f"a block before the body advanced one Step (1 cm), as did leg {l0 + 1} in "
-                f"pace {p0}: two consecutive paces without progress")
-    _, blocked = walker.lower(swing)
-    if blocked is not None:
-        return lower_blocked_reason(walker, blocked)
-    walker.adapt_angles(swing)  # the tripod that just swung leans in the next pace
-    walker.relocate_height()
-    return None
-
-
-def lower_blocked_reason(walker: Walker, leg: int, where: str | None = None) -> str:
-    """Why the lower of pace ``walker.pace`` stopped: lifted ``leg`` (0-based) out of range.
-
-    ``where`` (e.g. a movement list's line) is put in brackets after the section's name.
-    """
-    section = "section lower" if where is None else f"section lower ({where})"
-    a = np.degrees(walker.angles[leg])
-    above = walker.feet[leg, 2] - float(walker.floor(walker.feet[leg]))
-    return (f"blocked at pace {walker.pace}, {section}, leg {leg + 1}, body x = "
-            f"{walker.pos[0]:.3f} m: the lifted leg exhausted its range (angles "
-            f"{a[0]:.1f}, {a[1]:.1f}, {a[2]:.1f} deg) without reaching the ground, "
-            f"its foot still {above:.3f} m above the floor")

@@ -12,8 +12,9 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..baseline.stepwise import Walker, lower_blocked_reason, one_pace
+from ..baseline import Walker, lower_blocked_reason, one_pace
 from ..errors import MovementListError, NoSolutionFound
+from ..frames import rpy_from_rot
 from ..geometry import PTINTO, STEP, TRIPODS
 from ..ground import Terrain, check_start
 from ..paces import PaceEnd, StopRules, run_paces
@@ -80,11 +81,9 @@ def knot_from_state(state: State):
     and :meth:`PacePlanner.plan_pace` certifies that state together with ``state``. More than
     :data:`MAX_YAW` blocks the pace.
     """
-    import pinocchio as pin  # deferred: pinocchio
+    from ..optimiser import Knot
 
-    from ..optimiser import Knot  # deferred: casadi
-
-    roll, pitch, yaw = (float(v) for v in pin.rpy.matrixToRpy(np.asarray(state.body_rot)))
+    roll, pitch, yaw = (float(v) for v in rpy_from_rot(np.asarray(state.body_rot)))
     knot = Knot(np.array(state.body_pos, dtype=float), roll, pitch,
                 np.array(state.feet_world, dtype=float))
     return knot, yaw
@@ -255,7 +254,7 @@ class _Runner:
         elif isinstance(cmd, Progress):
             w.progress(swing)
         elif isinstance(cmd, Lower):
-            _, leg = w.lower(swing)
+            _, leg = w.lower()
             if leg is not None:
                 stop = ("blocked", lower_blocked_reason(w, leg, cmd.where))
         elif isinstance(cmd, Angles):

@@ -1,14 +1,7 @@
-"""Generate ``models/ptinto.urdf`` from :data:`ptinto_opt.geometry.PTINTO`.
-
-The URDF is committed, and ``tests/test_urdf.py`` fails when it differs from what this
-module generates: the geometry record is the single source of truth.
-
-Regenerate with ``python -m ptinto_opt.urdf`` (writes ``models/ptinto.urdf``).
-
-Each leg j is an open chain body -> a1_j -> coxa_j -> a2_j -> femur_j -> a3_j -> tibia_j,
-whose joint values ARE A1, A2, A3 (Table I as the limits), with fixed frames
-``v2_j`` (on the body), ``s_j`` and ``knee_j`` (on the femur), ``t_j`` and ``foot_j``
-(on the tibia).
+"""Generate ``models/ptinto.urdf`` from :data:`ptinto_opt.geometry.PTINTO`, the single
+source of truth (``python -m ptinto_opt.urdf``; tests/test_urdf.py fails when the
+committed file differs). Each leg is body -> a1 -> coxa -> a2 -> femur -> a3 -> tibia, its
+joint values A1, A2, A3, with fixed frames v2, s, knee, t and foot.
 """
 
 from __future__ import annotations

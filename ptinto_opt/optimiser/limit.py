@@ -1,39 +1,6 @@
-"""The kinematic stride limit of PTinto's alternating-tripod gait on flat ground.
-
-Definition. The limit is the largest stride s [m] per pace of a steady-state
-alternating-tripod gait on flat ground that Table I allows:
-
-- the body is level (B = I) at a constant height h [m] of its centre above the foot
-  centres F during the stance sweep;
-- in steady state each foot j, in the body (local) frame, sweeps while in stance a straight
-  segment along x of length s at local z = -h, from x_j + s (stance start, front) to x_j
-  (stance end), its lateral y_j fixed (the body moves s forward per pace);
-- every point of every leg's segment has all three angles inside Table I (inclusive),
-  optionally shrunk by an angle safety ``margin`` [rad] on each side.
-
-The swing phase (the foot going back from x_j to x_j + s, lifted) is taken to be feasible
-with an arbitrarily small lift: on flat ground a lift of epsilon changes the angles by
-O(epsilon) from those of the stance segment, so it adds no constraint to the limit. The
-tripods do not constrain either: both tripods sweep the same per-leg segments.
-
-Method. One NLP over (s, h, x_j, y_j) and the angles of each leg at ``samples`` equally
-spaced points of its segment, the feet given by the CasADi forward kinematics of the
-loaded Pinocchio model (:class:`~ptinto_opt.optimiser.symbolic.SymbolicKinematics`):
-``foot_j(angles_jk) = (x_j + s (1 - k/(N-1)), y_j, -h)``, the angles within Table I as
-variable bounds, maximise s, solved with Ipopt from a few starts. The best optimum is then
-verified with the closed-form inverse geometry
-(:func:`ptinto_opt.geometry.angles_from_feet_local` + :func:`~ptinto_opt.geometry.admissible`):
-for each leg, the admissible x-set of the line (y_j, -h) is scanned at ``fine_step``, the
-run overlapping the NLP segment is taken and its ends bisected to 1e-10 m; s is shrunk to
-the shortest such run if a fine-sampled point violates (between-sample violations), and
-each segment is kept where the NLP put it, moved into its run if needed. Finally every
-segment is checked admissible at a spacing of at most ``fine_step``.
-
-Note: the admissible x-set of a leg at given (h, y_j) is an interval for the corner legs
-over the whole reachable (h, y); for the middle legs it can be two short intervals
-(symmetric about the edge's x, split where A2 or A3 leaves Table I at the point nearest
-the edge) near the fringe of the reachable y. Those fringe pieces are far shorter than
-the limit, so they do not affect it; the verification picks the run actually used.
+"""The kinematic stride limit of PTinto's alternating-tripod gait on flat ground: the
+largest steady stride Table I allows, one NLP solved with Ipopt and verified with the
+closed-form inverse geometry (definition and method: docs/optimiser.md).
 """
 
 from __future__ import annotations

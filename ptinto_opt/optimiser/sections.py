@@ -1,16 +1,7 @@
-"""Section stages: the paper's five movement sections as pieces of an NLP.
-
-A stage goes from a start :class:`Pose` to an end pose along a path that the dense
-re-sampling (:mod:`ptinto_opt.optimiser.densify`) follows exactly: straight lines for the
-body and the feet in raise, progress, lower and height; roll and pitch interpolated
-linearly in the angles section. Each builder declares the stage's end-pose variables with
-their rules (:mod:`~ptinto_opt.optimiser.variables`), imposes the constraints at
-``samples`` points along the path (the end included), records how its end decodes into a
-numeric :class:`~ptinto_opt.optimiser.densify.Knot`, and returns the end pose, so stages
-chain by construction (the end of one IS the start of the next).
-
-:func:`build_section_problem` wraps a single stage into a stand-alone problem whose start
-pose is a parameter.
+"""Section stages: the paper's five movement sections as pieces of an NLP. Each builder
+declares its end-pose variables with their rules, constrains angles and stability at path
+samples, records how its end decodes into a Knot, and returns the end pose, so stages
+chain by construction; :func:`build_section_problem` makes one section a problem alone.
 """
 
 from __future__ import annotations

@@ -1,14 +1,6 @@
-"""Pictures of PTinto trajectories (headless, matplotlib Agg).
-
-- :mod:`.scene`: the robot's world points at chosen rows (body prism, leg points, CoM).
-- :mod:`.stability`: support polygon; the stability margin (the checker's).
-- :mod:`.draw`: drawing primitives (robot artists, terrain), colours.
-- :mod:`.views`: :func:`render_views`, four views of one state.
-- :mod:`.animate`: :func:`render_animation`, a GIF/MP4 of a trajectory.
-- :mod:`.compare`: :func:`plot_comparison`, figures comparing several runs.
-- :mod:`.output`: atomic file writing.
-
-Imports the robot, ground and trajectory modules only, never a planner.
+"""Pictures of PTinto trajectories (headless, matplotlib Agg): views of one state,
+animations, comparison plots; it imports the robot, ground and trajectory modules only,
+never a planner.
 """
 
 from .animate import render_animation

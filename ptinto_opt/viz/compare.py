@@ -1,12 +1,6 @@
-"""Figures comparing runs (e.g. the paper's method, its lift variant, the optimiser).
-
-:func:`plot_comparison` writes four PNGs:
-
-- ``compare_paths.png``: body centre path, height (x-z) over the block profile of the start
-  line and plan (x-y) over the height map;
-- ``compare_strides.png``: body x advance of each pace;
-- ``compare_margins.png``: static stability margin over time;
-- ``compare_angles.png``: the part of each Table I angle range that was used.
+"""Figures comparing runs: :func:`plot_comparison` writes ``compare_paths.png`` (body
+path over the terrain), ``compare_strides.png``, ``compare_margins.png`` and
+``compare_angles.png`` (the part of each Table I range used).
 """
 
 from __future__ import annotations

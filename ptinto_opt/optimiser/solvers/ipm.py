@@ -1,18 +1,7 @@
-"""A dense primal-dual interior-point method for the planner's small NLPs.
-
-A pace problem has ~25 variables and ~250 inequality constraints. Ipopt solves it in
-10-20 iterations, but spends ~1 ms per iteration in its own bookkeeping (sparse KKT
-factorisation, adaptive barrier updates) on top of the function evaluations. With this
-few variables the Newton system condenses to a dense 25 x 25 matrix, so a textbook
-method (Nocedal & Wright, ch. 19: slacks, Mehrotra predictor-corrector for the barrier
-parameter, fraction-to-the-boundary rule, a backtracking line search with Waechter &
-Biegler's filter conditions against the current iterate (no filter is stored), Hessian
-regularised until its Cholesky factor exists) costs a fraction of that per iteration.
-
-It solves ``min f(x)  s.t.  lbg <= g(x) <= ubg,  lbx <= x <= ubx`` (no equalities:
-the planner has none) and reports failure instead of guessing: callers try something
-else (another candidate, or Ipopt). Evaluations come from
-:mod:`.evals` (compiled when a C compiler is available).
+"""A dense primal-dual interior-point method for the planner's small NLPs
+(``min f(x)  s.t.  lbg <= g(x) <= ubg,  lbx <= x <= ubx``, no equalities), on the
+dense evaluations of :mod:`.evals`; it reports failure instead of guessing (why it beats
+Ipopt here, and how: docs/optimiser.md).
 """
 
 from __future__ import annotations

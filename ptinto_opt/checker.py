@@ -35,10 +35,14 @@ MOVE_TOL = 1e-6  # invariant 6 [m] and [rad]
 
 @dataclass(frozen=True)
 class Violation:
+    """A broken invariant: its first row, how many rows break it, what is wrong there;
+    ``kind`` tells apart the ways one invariant can break (in the order they are checked)."""
+
     invariant: int
     first_row: int
     count: int
     detail: str
+    kind: int = 0
 
     def __str__(self) -> str:
         return (f"invariant {self.invariant} ({INVARIANTS[self.invariant].text}): first "
@@ -175,8 +179,10 @@ def _margins(com_w: np.ndarray, feet: np.ndarray, supp: np.ndarray) -> np.ndarra
 class _Rows:
     """What the checks read: the trajectory, the terrain, and quantities several share."""
 
-    def __init__(self, traj: Trajectory, terrain: Terrain, geo: RobotGeometry) -> None:
+    def __init__(self, traj: Trajectory, terrain: Terrain, geo: RobotGeometry,
+                 first_row: int = 0) -> None:
         self.traj, self.terrain, self.geo, self.n = traj, terrain, geo, len(traj)
+        self.row0 = first_row  # the step of the first row (a part of a longer run)
 
     @cached_property
     def pts(self) -> LegPoints:
@@ -189,15 +195,22 @@ class _Rows:
         return self.traj.feet_local
 
 
-def _violation(inv: int, mask: np.ndarray, detail: str, offset: int = 0) -> Violation:
+def _violation(r: _Rows, inv: int, mask: np.ndarray, detail: str, offset: int = 0,
+               kind: int = 0) -> Violation:
     """The violation of invariant ``inv`` on the rows where ``mask`` (N,) holds (some do)."""
     idx = np.flatnonzero(mask)
-    return Violation(inv, int(idx[0]) + offset, len(idx), detail)
+    return Violation(inv, int(idx[0]) + offset + r.row0, len(idx), detail, kind)
 
 
 def _first(mask: np.ndarray) -> tuple[int, ...]:
     """Index of the first True of ``mask`` in C order."""
     return tuple(int(x[0]) for x in np.nonzero(mask))
+
+
+def _at_first(values: np.ndarray, bad: np.ndarray) -> float:
+    """The largest of ``values`` (row, ...) in the first row where ``bad`` (row,) holds: a
+    detail that a part of the rows reports as the whole would."""
+    return float(np.max(values[int(np.argmax(bad))]))
 
 
 def _norm(x: np.ndarray) -> np.ndarray:
@@ -222,8 +235,8 @@ def _angle_ranges(r: _Rows) -> Found:
                 & (ang <= np.asarray(geo.angle_max) + ANGLE_TOL))  # (row, leg, angle)
     if outside.any():
         k, j, a = _first(outside)
-        yield _violation(1, outside.any(axis=(1, 2)), f"leg {j + 1} A{a + 1} = "
-                         f"{np.degrees(ang[k, j, a]):.6f} deg at row {k}")
+        yield _violation(r, 1, outside.any(axis=(1, 2)), f"leg {j + 1} A{a + 1} = "
+                         f"{np.degrees(ang[k, j, a]):.6f} deg at row {k + r.row0}")
 
 
 def _direct_geometry(r: _Rows) -> Found:
@@ -235,17 +248,19 @@ def _direct_geometry(r: _Rows) -> Found:
         finite = np.ones(n, dtype=bool)
         for x in recorded:
             finite &= np.isfinite(x.reshape(n, -1)).all(axis=1)
-        yield _violation(2, ~finite, "non-finite angles, pose, feet or actuator lengths")
+        yield _violation(r, 2, ~finite, "non-finite angles, pose, feet or actuator lengths")
     err = _norm(to_world(t.body_pos, t.body_rot, r.pts.foot) - t.feet_world)  # (row, leg)
     bad = (err > POS_TOL).any(axis=1)
     if bad.any():
-        yield _violation(2, bad, f"foot off its direct geometry by up to {err.max():.3e} m")
+        yield _violation(r, 2, bad, f"foot off its direct geometry by "
+                         f"{_at_first(err, bad):.3e} m", kind=1)
     if t.hip_act is not None and t.knee_act is not None:
         act_err = np.maximum(np.abs(t.hip_act - r.pts.hip_actuator),
                              np.abs(t.knee_act - r.pts.knee_actuator))
         bad = (act_err > POS_TOL).any(axis=1)
         if bad.any():
-            yield _violation(2, bad, f"actuator length off by up to {act_err.max():.3e} m")
+            yield _violation(r, 2, bad, f"actuator length off by "
+                             f"{_at_first(act_err, bad):.3e} m", kind=2)
 
 
 def _supported_feet_fixed(r: _Rows) -> Found:
@@ -256,8 +271,9 @@ def _supported_feet_fixed(r: _Rows) -> Found:
     slip = t.supp[1:] & t.supp[:-1] & (moved > POS_TOL)
     if slip.any():
         k, j = _first(slip)
-        yield _violation(3, slip.any(axis=1), f"leg {j + 1} moved {moved[k, j]:.3e} m while "
-                         f"supported (rows {k}-{k + 1})", offset=1)
+        k0 = k + r.row0
+        yield _violation(r, 3, slip.any(axis=1), f"leg {j + 1} moved {moved[k, j]:.3e} m "
+                         f"while supported (rows {k0}-{k0 + 1})", offset=1)
 
 
 def _floor(r: _Rows) -> Found:
@@ -267,12 +283,12 @@ def _floor(r: _Rows) -> Found:
     below = z < floor - POS_TOL
     if below.any():
         k, j = _first(below)
-        yield _violation(4, below.any(axis=1), f"leg {j + 1} foot "
+        yield _violation(r, 4, below.any(axis=1), f"leg {j + 1} foot "
                          f"{floor[k, j] - z[k, j]:.3e} m below Floor")
     floating = supp & (np.abs(z - floor) > POS_TOL)
     if floating.any():
         k, j = _first(floating)
-        yield _violation(4, floating.any(axis=1), f"supported leg {j + 1} is "
+        yield _violation(r, 4, floating.any(axis=1), kind=1, detail=f"supported leg {j + 1} is "
                          f"{z[k, j] - floor[k, j]:+.3e} m off Floor")
 
 
@@ -287,7 +303,7 @@ _SUPPORT_BROKEN = np.array([c.bit_count() < 3 or (c.bit_count() == 3 and c not i
 def _support(r: _Rows) -> Found:
     bad = _SUPPORT_BROKEN[r.traj.supp @ _LEG_BIT]
     if bad.any():
-        yield _violation(5, bad, "fewer than three feet, or three that are not a tripod")
+        yield _violation(r, 5, bad, "fewer than three feet, or three that are not a tripod")
 
 
 def _step_sizes(r: _Rows) -> Found:
@@ -303,15 +319,16 @@ def _step_sizes(r: _Rows) -> Found:
     too_far = df > STEP + reach * turn[:, None] + MOVE_TOL
     bad = dp > STEP + MOVE_TOL
     if bad.any():
-        yield _violation(6, bad, f"body moved up to {dp.max():.6f} m in one state", offset=1)
+        yield _violation(r, 6, bad, f"body moved {_at_first(dp, bad):.6f} m in one state",
+                         offset=1)
     bad = turn > DEG_STEP + MOVE_TOL
     if bad.any():
-        yield _violation(6, bad, f"body turned up to {np.degrees(turn.max()):.4f} deg in one "
-                         "state", offset=1)
+        yield _violation(r, 6, bad, f"body turned {np.degrees(_at_first(turn, bad)):.4f} deg "
+                         "in one state", offset=1, kind=1)
     bad = too_far.any(axis=1)
     if bad.any():
-        yield _violation(6, bad, f"a foot moved up to {df.max():.6f} m in the local frame in "
-                         "one state", offset=1)
+        yield _violation(r, 6, bad, f"a foot moved {_at_first(df, bad):.6f} m in the local "
+                         "frame in one state", offset=1, kind=2)
 
 
 def _rigid(r: _Rows) -> Found:
@@ -325,12 +342,12 @@ def _rigid(r: _Rows) -> Found:
            + b02 * (b10 * b21 - b11 * b20))
     bad = ~((ortho <= 1e-6) & (det > 0))
     if bad.any():
-        yield _violation(7, bad, "B not orthonormal with det +1")
+        yield _violation(r, 7, bad, "B not orthonormal with det +1")
     if t.quat_norm is not None:
         bad = ~(np.abs(t.quat_norm - 1.0) <= 1e-6)
         if bad.any():
-            yield _violation(7, bad, "body quaternion is not a unit quaternion (norm up to "
-                             f"{np.nanmax(t.quat_norm):.6g})")
+            yield _violation(r, 7, bad, "body quaternion is not a unit quaternion (norm "
+                             f"{_at_first(t.quat_norm, bad):.6g})", kind=1)
     # Each leg's plane is vertical through V1 at the azimuth psi: normal (-sin, cos) psi.
     v1 = r.pts.v1  # (row, leg, xyz)
     psi = np.asarray(geo.edge_azimuths) + geo.a1_sign * t.angles[..., 0]  # (row, leg)
@@ -339,7 +356,8 @@ def _rigid(r: _Rows) -> Found:
                        + (feet_l[..., 1] - v1[..., 1]) * np.cos(psi))
     bad = (off_plane > POS_TOL).any(axis=1)
     if bad.any():
-        yield _violation(7, bad, f"a foot lies {off_plane.max():.2e} m off its leg plane")
+        yield _violation(r, 7, bad, f"a foot lies {_at_first(off_plane, bad):.2e} m off its "
+                         "leg plane", kind=2)
 
 
 @dataclass(frozen=True)
@@ -365,14 +383,15 @@ INVARIANTS: dict[int, Invariant] = {
 
 
 def check_trajectory(traj: Trajectory, terrain: Terrain, geo: RobotGeometry = PTINTO,
-                     check_start: bool = True) -> CheckReport:
+                     check_start: bool = True, first_row: int = 0) -> CheckReport:
     """Check every invariant of PTINTO.md section 5 on ``traj`` over ``terrain``
-    (invariant 0, the start in the rest pose, only with ``check_start``)."""
+    (invariant 0, the start in the rest pose, only with ``check_start``); rows are
+    reported from ``first_row`` on (``traj`` a part of a longer run)."""
     if len(traj) == 0:
         return CheckReport((Violation(0, 0, 0, "no states"),), -np.inf, 0, 0)
-    rows = _Rows(traj, terrain, geo)
+    rows = _Rows(traj, terrain, geo, first_row)
     found = tuple(v for number, inv in INVARIANTS.items() if number or check_start
                   for v in inv.check(rows))
     margins = stability_margins(traj, geo, com=com_from_points(rows.pts, geo))
     k = int(np.argmin(margins))
-    return CheckReport(found, float(margins[k]), k, rows.n)
+    return CheckReport(found, float(margins[k]), k + first_row, rows.n)

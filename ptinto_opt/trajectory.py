@@ -119,25 +119,28 @@ def write_json(path: str | Path, data: dict) -> None:
     atomic_write_text(path, json.dumps(data, indent=2, sort_keys=False) + "\n")
 
 
-def trajectory_csv_text(traj: Trajectory, geo: RobotGeometry = PTINTO) -> str:
-    """The trajectory in the CSV schema of PTINTO.md section 6."""
+def trajectory_csv_text(traj: Trajectory, geo: RobotGeometry = PTINTO, first_row: int = 0,
+                        header: bool = True) -> str:
+    """The trajectory in the CSV schema of PTINTO.md section 6; ``first_row``: the step of
+    its first row (a part of a longer run, streamed), ``header``: begin with the header."""
     n = len(traj)
     quat = quat_from_rot(traj.body_rot)
     hip, knee = traj.actuators(geo)
     deg = np.degrees(traj.angles)
-    lines = [",".join(COLUMNS)]
-    for k in range(n):
-        row = [str(int(traj.pace[k])), str(traj.section[k]), str(k),
+    lines = [",".join(COLUMNS)] if header else []
+    for i in range(n):
+        k = first_row + i
+        row = [str(int(traj.pace[i])), str(traj.section[i]), str(k),
                f"{k / STEPS_PER_SECOND:.1f}"]
-        row += [f"{v:.10f}" for v in traj.body_pos[k]]
-        row += [f"{v:.12f}" for v in quat[k]]
+        row += [f"{v:.10f}" for v in traj.body_pos[i]]
+        row += [f"{v:.12f}" for v in quat[i]]
         for j in range(6):
-            row.append("1" if traj.supp[k, j] else "0")
-            row += [f"{v:.10f}" for v in traj.feet_world[k, j]]
-            row += [f"{v:.10f}" for v in deg[k, j]]
-            row += [f"{hip[k, j]:.10f}", f"{knee[k, j]:.10f}"]
+            row.append("1" if traj.supp[i, j] else "0")
+            row += [f"{v:.10f}" for v in traj.feet_world[i, j]]
+            row += [f"{v:.10f}" for v in deg[i, j]]
+            row += [f"{hip[i, j]:.10f}", f"{knee[i, j]:.10f}"]
         lines.append(",".join(row))
-    return "\n".join(lines) + "\n"
+    return "\n".join(lines) + "\n" if lines else ""
 
 
 def write_csv(path: str | Path, traj: Trajectory, geo: RobotGeometry = PTINTO) -> None:
@@ -150,22 +153,26 @@ def read_csv(path: str | Path) -> Trajectory:
     return parse_csv_text(text, str(path))
 
 
-def parse_csv_text(text: str, source: str = "<trajectory>") -> Trajectory:
+def parse_csv_text(text: str, source: str = "<trajectory>", first_row: int = 0) -> Trajectory:
     """Parse the CSV of PTINTO.md section 6 (what :func:`trajectory_csv_text` writes).
 
     Checks the header, the field count, that every number is finite, ``pace`` an integer
     >= 1 that never decreases, ``section`` one of :data:`SECTIONS`, ``step`` the row index,
     ``t_s`` non-negative and non-decreasing, and each ``supp_j`` 0 or 1. The quaternions'
-    norms are kept (``quat_norm``) so the checker can flag non-unit ones.
+    norms are kept (``quat_norm``) so the checker can flag non-unit ones. ``first_row`` > 0:
+    the text is the part of a file from that step on, without the header.
     """
     lines = text.splitlines()
     if not lines:
         raise TrajectoryFormatError(f"{source}: empty trajectory file")
-    header = [h.strip() for h in lines[0].split(",")]
-    if header != COLUMNS:
-        raise TrajectoryFormatError(f"{source}: line 1: header does not follow PTINTO.md "
-                                    "section 6")
-    rows = [(r, ln.split(",")) for r, ln in enumerate(lines[1:], start=2) if ln.strip()]
+    if first_row == 0:
+        header = [h.strip() for h in lines[0].split(",")]
+        if header != COLUMNS:
+            raise TrajectoryFormatError(f"{source}: line 1: header does not follow PTINTO.md "
+                                        "section 6")
+        lines = lines[1:]
+    rows = [(r, ln.split(",")) for r, ln in enumerate(lines, start=first_row + 2)
+            if ln.strip()]
     if not rows:
         raise TrajectoryFormatError(f"{source}: no states after the header")
     numeric = [c for c in range(len(COLUMNS)) if c != 1]
@@ -192,7 +199,7 @@ def parse_csv_text(text: str, source: str = "<trajectory>") -> Trajectory:
     legs = values[:, 10:].reshape(-1, 6, 9)
     problems = [
         (pace != np.round(pace)) | (pace < 1), np.diff(pace, prepend=pace[0]) < 0,
-        step != np.arange(len(rows)), (t < 0) | (np.diff(t, prepend=t[0]) < 0),
+        step != first_row + np.arange(len(rows)), (t < 0) | (np.diff(t, prepend=t[0]) < 0),
         np.any((legs[:, :, 0] != 0) & (legs[:, :, 0] != 1), axis=1),
     ]
     what = ["pace is not an integer >= 1", "pace decreases", "step is not the row index",

@@ -1,0 +1,88 @@
+"""Certification of a run streamed part by part: each part is formatted as CSV, read back
+(so what is checked is what is written), checked together with the row before it, and
+handed on; memory stays flat however long the walk (docs/reliability.md)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import replace
+
+import numpy as np
+
+from .checker import CheckReport, Violation, check_trajectory
+from .geometry import PTINTO, RobotGeometry
+from .ground import Terrain
+from .trajectory import Trajectory, parse_csv_text, trajectory_csv_text
+
+
+class StreamCertifier:
+    """Checks and writes a trajectory given in consecutive parts.
+
+    ``write`` receives the CSV text of each part in order (the header with the first);
+    :attr:`report` is the checker's report of the whole trajectory, as
+    :func:`~ptinto_opt.checker.check_trajectory` would give it for the rows at once
+    (the same broken invariants with their first rows, counts and the minimum margin),
+    and :meth:`pace_advances`, :attr:`rows` and :attr:`distance_m` what a summary needs.
+    """
+
+    def __init__(self, terrain: Terrain, write: Callable[[str], None],
+                 geo: RobotGeometry = PTINTO, check_start: bool = True):
+        self.terrain, self.write, self.geo, self.check_start = terrain, write, geo, check_start
+        self.rows = 0
+        self._last: Trajectory | None = None  # the row before the next part
+        self._found: dict[tuple[int, int], Violation] = {}
+        self._margin = (np.inf, 0)
+        self._x0 = self._x1 = 0.0
+        self._pace_x: dict[int, float] = {}  # x at the last row of each pace
+
+    def add(self, part: Trajectory) -> None:
+        if len(part) == 0:
+            return
+        text = trajectory_csv_text(part, self.geo, self.rows, header=self.rows == 0)
+        rows = parse_csv_text(text, "the exported trajectory", self.rows)
+        context = 0 if self._last is None else 1
+        checked = rows if self._last is None else Trajectory.concatenate([self._last, rows])
+        report = check_trajectory(checked, self.terrain, self.geo,
+                                  check_start=self.check_start and self.rows == 0,
+                                  first_row=self.rows - context)
+        for v in report.violations:
+            # The row before the part was counted with the part before.
+            count = v.count - (context and v.first_row == self.rows - 1)
+            key = (v.invariant, v.kind)
+            old = self._found.get(key)
+            self._found[key] = (replace(v, count=count) if old is None
+                                else replace(old, count=old.count + count))
+        if report.min_margin_m < self._margin[0]:
+            self._margin = (report.min_margin_m, report.margin_row)
+        x = rows.body_pos[:, 0]
+        if self._last is None:
+            self._x0 = float(x[0])
+        self._x1 = float(x[-1])
+        for p in np.unique(rows.pace):
+            self._pace_x[int(p)] = float(x[np.flatnonzero(rows.pace == p)[-1]])
+        self.write(text)
+        self._last = rows.slice(len(rows) - 1)
+        self.rows += len(rows)
+
+    @property
+    def report(self) -> CheckReport:
+        if self.rows == 0:
+            return CheckReport((Violation(0, 0, 0, "no states"),), -np.inf, 0, 0)
+        found = [self._found[k] for k in sorted(self._found)]
+        return CheckReport(tuple(found), float(self._margin[0]), self._margin[1], self.rows)
+
+    @property
+    def distance_m(self) -> float:
+        """Body centre x at the end minus at the start [m]."""
+        return self._x1 - self._x0
+
+    def pace_advances(self) -> np.ndarray:
+        """Body x advance of each pace [m], as :func:`ptinto_opt.metrics.pace_advances`."""
+        out, prev = [], self._x0
+        for p in range(1, max(self._pace_x, default=0) + 1):
+            if p not in self._pace_x:
+                out.append(0.0)
+                continue
+            out.append(self._pace_x[p] - prev)
+            prev = self._pace_x[p]
+        return np.array(out)

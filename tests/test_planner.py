@@ -11,6 +11,7 @@ from ptinto_opt.errors import StartError
 from ptinto_opt.ground import Terrain, load_terrain, random_terrain
 from ptinto_opt.optimiser.params import Limits, PlannerParams, Search
 from ptinto_opt.optimiser.planner import DEFAULT_PARAMS, plan
+from ptinto_opt.trajectory import Trajectory
 
 MARGIN = PlannerParams().limits.stability_margin
 
@@ -180,3 +181,33 @@ def test_the_fast_solver_plans_paces_whose_stability_margin_is_active():
     assert r.paces == 4 and r.extra["solves"] == 4 and r.extra["ipopt_solves"] == 0
     assert report.ok and 0.14 <= report.min_margin_m < 0.15
     assert r.trajectory.body_pos[-1, 0] - r.trajectory.body_pos[0, 0] > 1.5
+
+
+@pytest.mark.parametrize("window", [2, 10])
+def test_a_run_with_a_sink_streams_the_same_rows_in_order_keeping_only_its_window(window):
+    terrain = load_terrain("paper")
+    whole = plan(terrain)
+    parts, arrived, done = [], [], [0]
+    params = PlannerParams(search=Search(window_paces=window))
+
+    def sink(part):
+        parts.append(part)
+        arrived.append(done[0])
+
+    def progress(pace):
+        done[0] = pace
+
+    streamed = plan(terrain, params=params, sink=sink, progress=progress)
+    rows = Trajectory.concatenate(parts)
+    assert streamed.status == whole.status and streamed.paces == whole.paces
+    assert len(rows) == len(whole.trajectory) and len(streamed.trajectory) == 1
+    np.testing.assert_array_equal(rows.body_pos, whole.trajectory.body_pos)
+    np.testing.assert_array_equal(rows.angles, whole.trajectory.angles)
+    np.testing.assert_array_equal(rows.pace, whole.trajectory.pace)
+    # Rows reach the sink once they are final: those of pace k (0: the rest pose) while
+    # pace k + window is planned, the last `window` paces' at the end.
+    n = whole.paces
+    if window < n:
+        assert arrived[0] == window - 1 and arrived.count(n) == window
+    else:
+        assert arrived == [n] * (n + 1)

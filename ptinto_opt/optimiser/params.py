@@ -92,6 +92,8 @@ class Search:
     predict_landing: on flat ground, take the landing blocks from the previous pace of the
         same tripod (on its first pace, a guess ahead of each foot) instead of a first
         free-landing solve.
+    window_paces: the recent paces a run keeps in memory, which a re-plan may still
+        revisit; older rows are final (streamed out when the run has a sink). At least 2.
     """
 
     landing_edge_margin: float = 0.03
@@ -112,6 +114,11 @@ class Search:
     retry_advance: float = 0.01
     warm_across_tol: float = 0.15
     predict_landing: bool = True
+    window_paces: int = 10
+
+    def __post_init__(self) -> None:
+        if self.window_paces < 2:
+            raise ValueError(f"window_paces must be at least 2, got {self.window_paces}")
 
 
 @dataclass(frozen=True)

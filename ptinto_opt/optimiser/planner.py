@@ -119,11 +119,14 @@ def _last(parts: list[Trajectory]) -> Trajectory:
 def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
          goal_x: float | None = None, max_paces: int | None = None,
          params: PlannerParams = DEFAULT_PARAMS,
-         progress: Callable[[int], None] | None = None) -> RunResult:
+         progress: Callable[[int], None] | None = None,
+         sink: Callable[[Trajectory], None] | None = None) -> RunResult:
     """Plan from the start to the goal; never raises for a blocked terrain.
 
     Returns a :class:`RunResult` with ``method: optimised`` whose trajectory is certified
-    pace by pace by the invariant checker.
+    pace by pace by the invariant checker. With a ``sink``, rows are handed to it, in
+    order, once no re-plan can revisit them (``Search.window_paces`` paces back), so
+    memory stays flat in the walk's length; the result's trajectory is then its last row.
     """
     t0 = time.perf_counter()
     start_xy = terrain.start_xy if start_xy is None else start_xy
@@ -156,14 +159,31 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
         done.append(_Done(knot, len(parts), result))
         parts.append(result.traj)
         at[0] = result.end
+        if sink is not None:
+            flush(len(parts) - params.search.window_paces)
         return PaceEnd(float(result.end.body[0]), result.advance < STEP,
                        revised_short=revised)
+
+    flushed = [0]  # parts before this index went to the sink (each keeps its last row)
+
+    def flush(upto: int) -> None:
+        for i in range(flushed[0], max(upto, 0)):
+            if len(parts[i]):
+                sink(parts[i])
+                parts[i] = _last([parts[i]])
+        flushed[0] = max(flushed[0], upto)
+        del done[:-params.search.window_paces]
 
     end = run_paces(one_pace, StopRules(goal_x, max_paces), progress=progress,
                     start_x=float(body[0]))
     times = end.pace_times
+    if sink is None:
+        traj = Trajectory.concatenate(parts)
+    else:
+        flush(len(parts))
+        traj = _last(parts)
     return RunResult("optimised", terrain.name, end.status, end.reason, end.paces,
-                     Trajectory.concatenate(parts), time.perf_counter() - t0, times,
+                     traj, time.perf_counter() - t0, times,
                      {"solves": planner.solves, "ipopt_solves": planner.ipopt_solves,
                       "warm_across": planner.warm_across,
                       "build_time_s": round(build_time, 3),

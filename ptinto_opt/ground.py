@@ -144,21 +144,34 @@ def flat_top(terrain: Terrain, i: int, j: int) -> tuple[float, float, float, flo
     foot can slip off), so a landing keeps its margin from real edges only. The run is
     grown along x in column j, then along y while the whole x-run keeps that height;
     outside the grid the floor is Z = 0, so a zero-height run that leaves the grid is
-    unbounded on that side (1 km).
+    unbounded on that side. The rectangle is cut to the 2 km window of :func:`_window`
+    around the block: far beyond a leg's reach, anywhere within the +-100 km.
     """
     rows, cols = terrain.heights_cm.shape
+    wx, wy = _window(i), _window(j)
     # Beyond the ring of zeros around the grid every block is floor alike: a block
     # further out has the flat top of the ring block in its row or column.
     i, j = min(max(i, -1), rows), min(max(j, -1), cols)
     lo_i, hi_i, lo_j, hi_j, top = _flat_run(terrain._padded, i + 1, j + 1)
     lo_i, hi_i, lo_j, hi_j = lo_i - 1, hi_i - 1, lo_j - 1, hi_j - 1
-    # Past the grid the floor is the endless plane Z = 0.
-    far = 1e3
-    x0 = -far if lo_i < 0 else lo_i * BLOCK
-    x1 = far if hi_i >= rows else (hi_i + 1) * BLOCK
-    y0 = -far if lo_j < 0 else lo_j * BLOCK
-    y1 = far if hi_j >= cols else (hi_j + 1) * BLOCK
+    x0 = wx[0] if lo_i < 0 else max(lo_i * BLOCK, wx[0])
+    x1 = wx[1] if hi_i >= rows else min((hi_i + 1) * BLOCK, wx[1])
+    y0 = wy[0] if lo_j < 0 else max(lo_j * BLOCK, wy[0])
+    y1 = wy[1] if hi_j >= cols else min((hi_j + 1) * BLOCK, wy[1])
     return x0, x1, y0, y1, top
+
+
+FLAT_WINDOW = 1e3  # [m] half the side of a flat top's window
+
+
+def _window(k: int) -> tuple[float, float]:
+    """The window [c - 1 km, c + 1 km] of block k along one axis, c the whole km nearest
+    the block's centre: the block lies at least 500 m inside it, and the optimiser's
+    slacks to the window's sides are of one size everywhere (a fixed bound lies behind a
+    distant start; one 1e5 m off would dominate the interior-point method's barrier
+    parameter). Within 500 m of the origin it is [-1 km, 1 km], the plans' old bound."""
+    c = FLAT_WINDOW * math.floor((k + 0.5) * BLOCK / FLAT_WINDOW + 0.5)
+    return c - FLAT_WINDOW, c + FLAT_WINDOW
 
 
 def _run(mask: np.ndarray, k: int) -> tuple[int, int]:

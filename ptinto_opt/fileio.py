@@ -42,10 +42,14 @@ def atomic_write_text(path: str | Path, text: str) -> None:
         fh.write(text)
 
 
-def read_text_file(path: str | Path, what: str, error: type[PtintoError]) -> str:
-    """The text of the input file ``path``, or ``error`` with one line naming it.
+def read_text_file(path: str | Path, what: str, error: type[PtintoError],
+                   max_bytes: int | None = None) -> str:
+    """The text of the input file ``path`` (UTF-8, a byte-order mark dropped), or ``error``
+    with one line naming it.
 
     ``what`` names the kind of file in the messages ("terrain file", "movement list").
+    ``max_bytes``: a larger file is an error; at most one byte more is read, so an endless
+    one (``/dev/zero``) stops at once.
     """
     path = Path(path)
     if not path.exists():
@@ -53,6 +57,11 @@ def read_text_file(path: str | Path, what: str, error: type[PtintoError]) -> str
     if path.is_dir():
         raise error(f"{path}: is a directory, not a {what}")
     try:
-        return path.read_text()
+        with open(path, "rb") as fh:
+            data = fh.read(-1 if max_bytes is None else max_bytes + 1)
+        if max_bytes is not None and len(data) > max_bytes:
+            raise error(f"{path}: {what} larger than the limit of {max_bytes} bytes")
+        # As read_text() did: universal newlines.
+        return data.decode("utf-8-sig").replace("\r\n", "\n").replace("\r", "\n")
     except (OSError, UnicodeDecodeError) as exc:
         raise error(f"{path}: cannot read {what} ({exc})") from None

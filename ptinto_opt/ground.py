@@ -13,7 +13,7 @@ Terrain specifications understood by :func:`load_terrain`:
 - any other string: a CSV file (no header, one line per block row, integer cm).
 
 A file or random terrain starts at x = 1.0 m and the middle of its width, with the goal
-1.0 m before its far end.
+1.0 m before its far end. Their sizes and heights are bounded by :mod:`ptinto_opt.limits`.
 """
 
 from __future__ import annotations
@@ -30,6 +30,15 @@ import numpy as np
 from .errors import StartError, TerrainError
 from .fileio import read_text_file
 from .geometry import PTINTO, RobotGeometry, feet_local, rest_angles
+from .limits import (
+    MAX_HEIGHT_CM,
+    MAX_SEED_DIGITS,
+    MAX_TERRAIN_BLOCKS,
+    MAX_TERRAIN_FILE_BYTES,
+    MAX_TERRAIN_SIDE,
+    count_digits,
+    quote,
+)
 
 BLOCK = 0.5  # [m] block side
 EDGE_DECIMALS = 9  # coordinates / BLOCK are rounded to this many decimals before flooring
@@ -49,8 +58,8 @@ def block_index(coord):
         return math.floor(round(scaled) / _SCALE)
     return np.floor((np.asarray(coord, dtype=float) / BLOCK).round(EDGE_DECIMALS)).astype(int)
 START_ROWS = 4  # rows of the flat start area in built-in and random terrains
-MAX_HEIGHT_CM = 100_000  # a terrain file's sanity bound on a block height [cm]
 _INTEGER = re.compile(r"[+-]?[0-9]+")
+_DIGITS = re.compile(r"[0-9]+")
 
 PAPER_ROWS = (
     (5, 5, 0, 0, 0, 0, 0, 0, 0, 0),
@@ -203,6 +212,7 @@ def flat_terrain() -> Terrain:
 
 def random_terrain(seed: int, rows: int = 14, cols: int = 10) -> Terrain:
     """Heights drawn uniformly from {0, 5, 10, 15, 20} cm; the first 4 rows flat (0)."""
+    check_size(rows, cols, f"random:{seed}:{rows}x{cols}")
     rng = np.random.default_rng(seed)
     h = 5 * rng.integers(0, 5, size=(rows, cols))
     h[:START_ROWS] = 0
@@ -215,10 +225,41 @@ def _with_default_start(h: np.ndarray, name: str) -> Terrain:
     return Terrain(h.astype(int), name, (1.0, cols * BLOCK / 2), rows * BLOCK - 1.0)
 
 
+def check_size(rows: int, cols: int, name: str) -> None:
+    """TerrainError unless a grid of rows x cols blocks is within the limits."""
+    if not (1 <= rows <= MAX_TERRAIN_SIDE and 1 <= cols <= MAX_TERRAIN_SIDE):
+        raise TerrainError(f"{name}: {rows} x {cols} blocks: rows and columns must be "
+                           f"1 to {MAX_TERRAIN_SIDE} (100 km)")
+    if rows * cols > MAX_TERRAIN_BLOCKS:
+        raise TerrainError(f"{name}: {rows} x {cols} blocks is more than the limit of "
+                           f"{MAX_TERRAIN_BLOCKS} blocks")
+
+
+def _height(cell: str, path: Path, r: int, c: int) -> int:
+    """The height [cm] in row r, column c (ASCII digits, within the limit), or
+    TerrainError."""
+    where = f"{path}: row {r}, column {c}"
+    if not _INTEGER.fullmatch(cell):  # int() would also take "1_0" and "١٠"
+        kind = "NaN" if cell.lower() in ("nan", "+nan", "-nan") else "non-integer"
+        raise TerrainError(f"{where}: {kind} height {quote(cell)} "
+                           "(heights are non-negative integers in cm)")
+    negative, digits = cell.startswith("-"), cell.lstrip("+-")
+    value = digits.lstrip("0") or "0"
+    if negative and value != "0":
+        raise TerrainError(f"{where}: negative height {quote(cell)} cm")
+    # Counted before int(), which refuses more than 4300 digits.
+    if len(value) > len(str(MAX_HEIGHT_CM)) or int(value) > MAX_HEIGHT_CM:
+        raise TerrainError(f"{where}: height {quote(value)} cm is beyond the limit of "
+                           f"{MAX_HEIGHT_CM} cm")
+    return int(value)
+
+
 def read_terrain_csv(path: str | Path) -> Terrain:
-    """Read a terrain CSV (no header, integer cm); errors name file, row and column."""
+    """Read a terrain CSV (no header, integer cm); errors name file, row and column.
+
+    The file, its size and its heights are bounded by :mod:`ptinto_opt.limits`."""
     path = Path(path)
-    text = read_text_file(path, "terrain file", TerrainError)
+    text = read_text_file(path, "terrain file", TerrainError, MAX_TERRAIN_FILE_BYTES)
     rows: list[list[int]] = []
     lines = text.splitlines()
     while lines and not lines[-1].strip():  # trailing blank lines, as editors leave them
@@ -226,21 +267,10 @@ def read_terrain_csv(path: str | Path) -> Terrain:
     for r, line in enumerate(csv.reader(lines), start=1):
         if not line or all(not c.strip() for c in line):
             raise TerrainError(f"{path}: row {r}: empty row")
-        values = []
-        for c, cell in enumerate(line, start=1):
-            cell = cell.strip()
-            if not _INTEGER.fullmatch(cell):  # int() would also take "1_0" and "١٠"
-                kind = "NaN" if cell.lower() in ("nan", "+nan", "-nan") else "non-integer"
-                raise TerrainError(
-                    f"{path}: row {r}, column {c}: {kind} height {cell!r} "
-                    "(heights are non-negative integers in cm)")
-            v = int(cell)
-            if v < 0:
-                raise TerrainError(f"{path}: row {r}, column {c}: negative height {v} cm")
-            if v > MAX_HEIGHT_CM:
-                raise TerrainError(f"{path}: row {r}, column {c}: height {v} cm is beyond "
-                                   f"{MAX_HEIGHT_CM} cm")
-            values.append(v)
+        check_size(r, len(line), f"{path}: row {r}")
+        values = [int(cell) if cell.isascii() and cell.isdigit() and len(cell) < 5
+                  else _height(cell.strip(), path, r, c)  # else the full check
+                  for c, cell in enumerate(line, start=1)]
         if rows and len(values) != len(rows[0]):
             raise TerrainError(f"{path}: row {r}: {len(values)} columns, expected "
                                f"{len(rows[0])} like row 1 (ragged rows)")
@@ -258,16 +288,20 @@ def load_terrain(spec: str) -> Terrain:
         return flat_terrain()
     if spec.startswith("random:"):
         parts = spec.split(":")
-        try:
-            seed = int(parts[1])
-            rows, cols = (14, 10)
-            if len(parts) == 3:
-                rows, cols = (int(v) for v in parts[2].lower().split("x"))
-            if len(parts) > 3 or rows < 1 or cols < 1 or seed < 0:
-                raise ValueError
-        except ValueError:
-            raise TerrainError(f"{spec}: expected random:SEED or random:SEED:ROWSxCOLS "
-                               "with non-negative integers") from None
+        sizes = parts[2].lower().split("x") if len(parts) == 3 else ["14", "10"]
+        # ASCII digits only, and counted before int(), which refuses more than 4300.
+        if (len(parts) > 3 or len(sizes) != 2
+                or not all(_DIGITS.fullmatch(v) for v in [parts[1], *sizes])):
+            raise TerrainError(f"{quote(spec)}: expected random:SEED or "
+                               "random:SEED:ROWSxCOLS with non-negative integers")
+        if count_digits(parts[1]) > MAX_SEED_DIGITS:
+            raise TerrainError(f"{quote(spec)}: SEED has more than {MAX_SEED_DIGITS} "
+                               "digits")
+        if any(count_digits(v) > len(str(MAX_TERRAIN_SIDE)) for v in sizes):
+            raise TerrainError(f"{quote(spec)}: rows and columns must be 1 to "
+                               f"{MAX_TERRAIN_SIDE} (100 km)")
+        seed, (rows, cols) = int(parts[1]), (int(v) for v in sizes)
+        check_size(rows, cols, spec)
         return random_terrain(seed, rows, cols)
     return read_terrain_csv(spec)
 

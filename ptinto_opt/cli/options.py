@@ -9,6 +9,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from ..errors import PtintoError
+from ..limits import MAX_PACES
 
 TERRAIN_HELP = "paper | flat | random:SEED | FILE.csv (block heights in integer cm)"
 
@@ -58,8 +59,8 @@ def check_out(out: Path) -> None:
 
 def check_paces(args: argparse.Namespace) -> None:
     """Validate what a run's arguments can say before any planning starts."""
-    if args.paces is not None and args.paces < 1:
-        raise PtintoError(f"--paces must be at least 1, got {args.paces}")
+    if args.paces is not None and not 1 <= args.paces <= MAX_PACES:
+        raise PtintoError(f"--paces must be from 1 to {MAX_PACES}, got {args.paces}")
     check_out(args.out)
 
 

@@ -8,6 +8,7 @@ from pathlib import Path
 from ..errors import MovementListError
 from ..fileio import read_text_file
 from ..ground import load_terrain
+from ..limits import MAX_LIST_BYTES
 from ..movement import parse_movement_list, run_movement_list
 from ..run import certify_and_export
 from .options import (
@@ -24,7 +25,7 @@ from .options import (
 def cmd_run(args: argparse.Namespace) -> int:
     check_out(args.out)
     path: Path = args.list
-    text = read_text_file(path, "movement list", MovementListError)
+    text = read_text_file(path, "movement list", MovementListError, MAX_LIST_BYTES)
     commands = parse_movement_list(text, str(path))
     terrain = load_terrain(args.terrain)
     result = run_movement_list(commands, terrain, start_xy(args, terrain),

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from typing import ClassVar
 
 from ..errors import MovementListError
+from ..limits import MAX_COORD_M, MAX_PACES, count_digits, quote
 
 # --- commands ------------------------------------------------------------------------
 
@@ -105,8 +106,9 @@ _CLASSES = {c.name: c for c in (Walk, Baseline, Raise, Progress, Lower, Angles, 
                                 PlanTo)}
 _POSITIONAL = {"walk": 1, "baseline": 1, "plan-to": 1}
 _OPTIONS = {"baseline": ("lift",), "raise": ("lift",)}
-_INT = re.compile(r"\+?\d+\Z")
-_FLOAT = re.compile(r"[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?\Z")
+# ASCII digits only (\d and int() would take "١٠"), as the terrain parser does.
+_INT = re.compile(r"\+?[0-9]+\Z")
+_FLOAT = re.compile(r"[+-]?([0-9]+(\.[0-9]*)?|\.[0-9]+)([eE][+-]?[0-9]+)?\Z")
 
 
 # --- parsing -------------------------------------------------------------------------
@@ -123,7 +125,7 @@ def parse_movement_list(text: str, source: str = "<movements>") -> list[Command]
             (:func:`check_sequence`), or a list without commands.
     """
     commands: list[Command] = []
-    lines = text.splitlines()
+    lines = text.removeprefix("\ufeff").splitlines()  # a byte-order mark is no command
     for no, raw in enumerate(lines, start=1):
         words = raw.split("#", 1)[0].split()
         if words:
@@ -140,7 +142,7 @@ def _parse_line(name: str, args: list[str], source: str, line: int) -> Command:
         return MovementListError(f"{source}:{line}: {message}")
 
     if name not in _CLASSES:
-        raise fail(f"unknown command {name!r} (expected one of: {', '.join(USAGE)})")
+        raise fail(f"unknown command {quote(name)} (expected one of: {', '.join(USAGE)})")
     usage = USAGE[name]
     positional = [a for a in args if "=" not in a]
     options: dict[str, str] = {}
@@ -148,7 +150,7 @@ def _parse_line(name: str, args: list[str], source: str, line: int) -> Command:
         if "=" in a:
             key, value = a.split("=", 1)
             if key not in _OPTIONS.get(name, ()):
-                raise fail(f"{name}: unknown option {a!r} (usage: {usage})")
+                raise fail(f"{name}: unknown option {quote(a)} (usage: {usage})")
             if key in options:
                 raise fail(f"{name}: option {key} given twice")
             options[key] = value
@@ -160,20 +162,24 @@ def _parse_line(name: str, args: list[str], source: str, line: int) -> Command:
     fields: dict = {}
     if name in ("walk", "baseline"):
         tok = positional[0]
-        if not _INT.match(tok) or int(tok) < 1:
-            raise fail(f"{name}: N (paces) must be an integer >= 1, got {tok!r}")
+        # Digits counted before int(), which refuses more than 4300.
+        if (not _INT.match(tok) or count_digits(tok) > len(str(MAX_PACES))
+                or not 1 <= int(tok) <= MAX_PACES):
+            raise fail(f"{name}: N (paces) must be an integer >= 1 and <= {MAX_PACES}, got "
+                       f"{quote(tok)}")
         fields["paces"] = int(tok)
     if name == "plan-to":
         tok = positional[0]
         x = float(tok) if _FLOAT.match(tok) else math.nan
-        if not math.isfinite(x):
-            raise fail(f"plan-to: X (body centre x [m]) must be a finite number, got {tok!r}")
+        if not (math.isfinite(x) and abs(x) <= MAX_COORD_M):
+            raise fail(f"plan-to: X (body centre x [m]) must be a finite number within "
+                       f"+-{MAX_COORD_M:g} m, got {quote(tok)}")
         fields["x_m"] = x
     if "lift" in options:
         tok = options["lift"]
         lift = float(tok) if _FLOAT.match(tok) else math.nan
         if not (math.isfinite(lift) and lift > 0):
-            raise fail(f"{name}: lift (cm) must be a finite number > 0, got {tok!r}")
+            raise fail(f"{name}: lift (cm) must be a finite number > 0, got {quote(tok)}")
         fields["lift_cm"] = lift
     return _CLASSES[name](source, line, **fields)
 

@@ -1,0 +1,28 @@
+"""The input limits (docs/reliability.md, "Input limits"), each checked before anything is
+allocated or computed, and how error messages quote what the user gave."""
+
+from __future__ import annotations
+
+MAX_COORD_M = 100_000.0  # [m] starts, goals and targets: |x|, |y| (PTINTO.md section 3)
+MAX_TERRAIN_FILE_BYTES = 16 * 2**20  # holds 2000 x 2000 blocks of 3-digit heights
+MAX_TERRAIN_BLOCKS = 4_000_000  # rows x columns of a terrain file or random terrain
+MAX_TERRAIN_SIDE = int(MAX_COORD_M / 0.5)  # rows or columns: 100 km of 50 cm blocks
+MAX_SEED_DIGITS = 20  # SEED of random:SEED
+MAX_HEIGHT_CM = 10_000  # [cm] a block height (100 m, over 70 times the robot's height)
+MAX_LIST_BYTES = 2**20  # a movement list file
+MAX_PACES = 1_000_000  # N of walk and baseline, --paces: 100 km at 10 cm a pace
+MAX_QUOTED = 40  # characters of the user's input repeated in a message
+
+
+def quote(text: str) -> str:
+    """``repr(text)``, cut after :data:`MAX_QUOTED` characters: one readable line even
+    for a 5000-digit number."""
+    if len(text) <= MAX_QUOTED:
+        return repr(text)
+    return f"{text[:MAX_QUOTED]!r}... ({len(text)} characters)"
+
+
+def count_digits(token: str) -> int:
+    """Significant digits of an unsigned ASCII integer token (``+`` and leading zeros
+    dropped): compared with a limit's before ``int()``, which refuses over 4300."""
+    return len(token.lstrip("+").lstrip("0"))

@@ -25,3 +25,7 @@ class NoSolutionFound(PtintoError):
 
 class MovementListError(PtintoError):
     """A movement list with an unknown command or bad arguments (names the line)."""
+
+
+class GoalError(PtintoError):
+    """A goal that cannot be walked to: behind the start, or beyond the coordinate limit."""

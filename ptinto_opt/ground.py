@@ -27,10 +27,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import StartError, TerrainError
+from .errors import GoalError, PtintoError, StartError, TerrainError
 from .fileio import read_text_file
 from .geometry import PTINTO, RobotGeometry, feet_local, rest_angles
 from .limits import (
+    MAX_COORD_M,
     MAX_HEIGHT_CM,
     MAX_SEED_DIGITS,
     MAX_TERRAIN_BLOCKS,
@@ -315,7 +316,9 @@ def rest_feet_world(start_xy: tuple[float, float], floor_z: float,
 
 def check_start(terrain: Terrain, start_xy: tuple[float, float],
                 geo: RobotGeometry = PTINTO) -> float:
-    """The floor height under the rest footprints, or StartError when they differ [m]."""
+    """The floor height under the rest footprints, or StartError when they differ or the
+    start is beyond the coordinate limit [m]."""
+    check_coordinates(start_xy, "start", StartError)
     feet = rest_feet_world(start_xy, 0.0, geo)
     floors = terrain.floor(feet)
     if np.ptp(floors) > 1e-12:
@@ -325,3 +328,38 @@ def check_start(terrain: Terrain, start_xy: tuple[float, float],
             f"the rest footprints of legs 1-6 stand on heights {heights} cm; the robot "
             "starts in the rest pose, so all six must be equal")
     return float(floors[0])
+
+
+def check_coordinates(xy, what: str, error: type[PtintoError]) -> tuple[float, float]:
+    """``xy`` as floats, or ``error`` unless both are finite and within +-100 km
+    (PTINTO.md section 3: float precision stays far below 0.1 mm there)."""
+    x, y = (float(v) for v in xy)
+    if not all(math.isfinite(v) and abs(v) <= MAX_COORD_M for v in (x, y)):
+        raise error(f"{what} ({x:g} m, {y:g} m) is beyond the coordinate limit: x and y "
+                    f"must lie within +-{MAX_COORD_M:g} m")
+    return x, y
+
+
+def line_goal(terrain: Terrain, start_xy: tuple[float, float],
+              goal_x: float | None = None) -> float:
+    """The line goal [m] of a run from ``start_xy``: ``goal_x``, or for None the
+    terrain's default; GoalError unless it lies ahead of the start (PTINTO.md section 7)
+    and within the coordinate limit. The planners call it before anything else."""
+    x = check_coordinates(start_xy, "start", StartError)[0]
+    if goal_x is None:
+        if terrain.goal_x > x:
+            return terrain.goal_x
+        rows = terrain.heights_cm.shape[0]
+        short = (f" (the terrain is too short: {rows} row{'s' * (rows != 1)} of 50 cm)"
+                 if tuple(start_xy) == tuple(terrain.start_xy) else "")
+        raise GoalError(f"{terrain.name}: the default goal x >= {terrain.goal_x:.3f} m is "
+                        f"not ahead of the start x = {x:.3f} m{short}; give a goal ahead "
+                        "of the start")
+    goal_x = float(goal_x)
+    if not (math.isfinite(goal_x) and abs(goal_x) <= MAX_COORD_M):
+        raise GoalError(f"goal x >= {goal_x:g} m is beyond the coordinate limit of "
+                        f"+-{MAX_COORD_M:g} m")
+    if goal_x <= x:
+        raise GoalError(f"goal x >= {goal_x:.3f} m is not ahead of the start x = {x:.3f} m "
+                        "(a line goal must lie ahead of the start)")
+    return goal_x

@@ -47,7 +47,7 @@ from ..geometry import (
     angles_from_feet_local,
     rest_angles,
 )
-from ..ground import Terrain, check_start, rest_feet_world
+from ..ground import Terrain, check_start, line_goal, rest_feet_world
 from ..run import RunResult
 from ..trajectory import Trajectory, axis_angle_rot, quat_from_rot
 
@@ -420,10 +420,11 @@ def walk_stepwise(terrain: Terrain, start_xy: tuple[float, float] | None = None,
 
     Raises:
         StartError: the six rest footprints at the start are not on one height.
+        GoalError: a goal at or behind the start (:func:`~ptinto_opt.ground.line_goal`).
     """
     t_start = time.perf_counter()
     start_xy = terrain.start_xy if start_xy is None else start_xy
-    goal_x = terrain.goal_x if goal_x is None else goal_x
+    goal_x = line_goal(terrain, start_xy, goal_x)
     floor_z = check_start(terrain, start_xy, geo)
     walker = Walker(terrain, geo, start_xy, floor_z)
     status, reason = "paces_exhausted", ""

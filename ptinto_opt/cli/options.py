@@ -9,6 +9,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from ..errors import PtintoError
+from ..ground import check_start, line_goal
 from ..limits import MAX_PACES
 
 TERRAIN_HELP = "paper | flat | random:SEED | FILE.csv (block heights in integer cm)"
@@ -43,12 +44,16 @@ def add_run_options(p: argparse.ArgumentParser) -> None:
 
 
 def start_xy(args: argparse.Namespace, terrain) -> tuple[float, float]:
-    """The start from ``--start-x-m``/``--start-y-m``, or the terrain's default."""
+    """The start from ``--start-x-m``/``--start-y-m``, or the terrain's default; checked
+    with the run's goal (``--goal-x-m``, where the command has it) as the planners will,
+    so that a bad one is refused before the optimiser is prepared."""
     if (args.start_x_m is None) != (args.start_y_m is None):
         raise PtintoError("give both --start-x-m and --start-y-m, or neither")
-    if args.start_x_m is None:
-        return terrain.start_xy
-    return (args.start_x_m, args.start_y_m)
+    start = terrain.start_xy if args.start_x_m is None else (args.start_x_m, args.start_y_m)
+    if hasattr(args, "goal_x_m"):
+        line_goal(terrain, start, args.goal_x_m)
+    check_start(terrain, start)
+    return start
 
 
 def check_out(out: Path) -> None:

@@ -21,8 +21,9 @@ def run_optimiser(args: argparse.Namespace, terrain, out: Path, quiet: bool
             print("ptinto-opt: compiling the optimiser's evaluations for this machine "
                   "(once, about a minute)", file=sys.stderr)
 
+    start = start_xy(args, terrain)  # checked before the compile it may need
     prepare(on_compile=note)
-    result = plan(terrain, start_xy=start_xy(args, terrain), goal_x=args.goal_x_m,
+    result = plan(terrain, start_xy=start, goal_x=args.goal_x_m,
                   max_paces=args.paces, progress=progress(quiet, "optimiser"))
     end_progress(quiet)
     return result, certify_and_export(result, terrain, out)

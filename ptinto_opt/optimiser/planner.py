@@ -18,7 +18,7 @@ import numpy as np
 
 from ..errors import NoSolutionFound
 from ..geometry import PTINTO, STEP, rest_angles
-from ..ground import Terrain, check_start, rest_feet_world
+from ..ground import Terrain, check_start, line_goal, rest_feet_world
 from ..paces import PaceEnd, StopRules, run_paces
 from ..run import RunResult
 from ..trajectory import State, Trajectory
@@ -123,11 +123,12 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
     """Plan from the start to the goal; never raises for a blocked terrain.
 
     Returns a :class:`RunResult` with ``method: optimised`` whose trajectory is certified
-    pace by pace by the invariant checker.
+    pace by pace by the invariant checker. Raises StartError or GoalError for a start or
+    goal it cannot walk from or to (:func:`~ptinto_opt.ground.line_goal`).
     """
     t0 = time.perf_counter()
     start_xy = terrain.start_xy if start_xy is None else start_xy
-    goal_x = terrain.goal_x if goal_x is None else goal_x
+    goal_x = line_goal(terrain, start_xy, goal_x)
     max_paces = params.search.max_paces if max_paces is None else max_paces
     floor_z = check_start(terrain, start_xy)
     feet = rest_feet_world(start_xy, floor_z)

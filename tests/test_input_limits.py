@@ -7,6 +7,7 @@ import os
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from ptinto_opt import limits
@@ -14,7 +15,7 @@ from ptinto_opt.cli import main
 from ptinto_opt.errors import MovementListError, TerrainError
 from ptinto_opt.fileio import read_text_file
 from ptinto_opt.ground import check_size, load_terrain
-from ptinto_opt.movement import Walk, parse_movement_list
+from ptinto_opt.movement import Walk, parse_movement_list, run_movement_list
 
 ZERO_ROWS = "0,0,0,0,0,0,0,0,0,0\n" * 14  # the flat 14 x 10 grid as a file
 
@@ -157,7 +158,7 @@ def test_the_documented_limits_are_the_code_s():
         assert str(value) in section or f"{value:,}" in section, value
 
 
-# --- 10: byte-order marks, Unicode digits ---------------------------------------------
+# --- 10: byte-order marks, Unicode digits, negative rows, a tripod left in the air ------
 
 def test_a_utf8_byte_order_mark_is_accepted_in_terrain_files_and_movement_lists(tmp_path):
     p = tmp_path / "bom.csv"
@@ -174,3 +175,25 @@ def test_a_utf8_byte_order_mark_is_accepted_in_terrain_files_and_movement_lists(
 def test_only_ascii_digits_are_numbers_in_movement_lists(text):
     with pytest.raises(MovementListError, match=r"^<movements>:1: "):
         parse_movement_list(text)
+
+
+def test_view_refuses_a_negative_row(tmp_path, capsys):
+    run = tmp_path / "run"
+    assert main(["baseline", "--terrain", "flat", "--paces", "1", "--out", str(run),
+                 "--quiet"]) == 0
+    capsys.readouterr()
+    png = tmp_path / "v.png"
+    assert main(["view", str(run / "trajectory.csv"), "--terrain", "flat", "--row", "-1",
+                 "--out", str(png)]) == 2
+    assert "--row counts from 0, got -1" in _one_error_line(capsys)
+    assert not png.exists()
+
+
+def test_a_list_ending_with_a_tripod_in_the_air_says_which_legs_are_raised():
+    r = run_movement_list(parse_movement_list("raise\nprogress\n"), load_terrain("flat"))
+    assert r.status == "completed"
+    assert r.reason.endswith("legs 1, 3, 5 are still raised (the list ends before their "
+                             "lower)")
+    down = run_movement_list(parse_movement_list("raise\nlower\n"), load_terrain("flat"))
+    assert "raised" not in down.reason
+    assert np.all(down.trajectory.supp[-1])

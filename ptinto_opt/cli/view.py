@@ -17,6 +17,8 @@ def cmd_view(args: argparse.Namespace) -> int:
     traj = read_csv(args.trajectory)
     if args.row is not None and args.pace is not None:
         raise PtintoError("give --row or --pace, not both")
+    if args.row is not None and args.row < 0:  # the viewer would count -1 from the end
+        raise PtintoError(f"--row counts from 0, got {args.row}")
     row = row_for_pace(traj, args.pace) if args.pace is not None else (
         len(traj) - 1 if args.row is None else args.row)
     out = render_views(traj, terrain, row, args.out)

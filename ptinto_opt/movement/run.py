@@ -163,6 +163,10 @@ class _Runner:
             else:
                 status = "completed"
                 reason = (f"all {done} commands ran; the body centre ended at x = {x:.3f} m")
+            up = np.flatnonzero(~np.asarray(self.state().supp, dtype=bool)) + 1
+            if up.size:  # a list may end between a raise and its lower
+                reason += (f"; legs {', '.join(str(j) for j in up)} are still raised (the "
+                           "list ends before their lower)")
         traj = Trajectory.concatenate(self.parts)
         source = commands[0].source
         extra = {"movement_list": source, "commands": len(commands), "commands_run": done,

@@ -13,7 +13,7 @@ Terrain specifications understood by :func:`load_terrain`:
 - any other string: a CSV file (no header, one line per block row, integer cm).
 
 A file or random terrain starts at x = 1.0 m and the middle of its width, with the goal
-1.0 m before its far end.
+1.0 m before its far end. Their sizes and heights are bounded by :mod:`ptinto_opt.limits`.
 """
 
 from __future__ import annotations
@@ -27,10 +27,20 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import StartError, TerrainError
+from .errors import GoalError, PtintoError, StartError, TerrainError
 from .fileio import read_text_file
 from .frames import to_world
 from .geometry import PTINTO, RobotGeometry, feet_local, rest_angles
+from .limits import (
+    MAX_COORD_M,
+    MAX_HEIGHT_CM,
+    MAX_SEED_DIGITS,
+    MAX_TERRAIN_BLOCKS,
+    MAX_TERRAIN_FILE_BYTES,
+    MAX_TERRAIN_SIDE,
+    count_digits,
+    quote,
+)
 
 BLOCK = 0.5  # [m] block side
 EDGE_DECIMALS = 9  # coordinates / BLOCK are rounded to this many decimals before flooring
@@ -50,8 +60,8 @@ def block_index(coord):
         return math.floor(round(scaled) / _SCALE)
     return np.floor((np.asarray(coord, dtype=float) / BLOCK).round(EDGE_DECIMALS)).astype(int)
 START_ROWS = 4  # rows of the flat start area in built-in and random terrains
-MAX_HEIGHT_CM = 100_000  # a terrain file's sanity bound on a block height [cm]
 _INTEGER = re.compile(r"[+-]?[0-9]+")
+_DIGITS = re.compile(r"[0-9]+")
 
 PAPER_ROWS = (
     (5, 5, 0, 0, 0, 0, 0, 0, 0, 0),
@@ -145,21 +155,34 @@ def flat_top(terrain: Terrain, i: int, j: int) -> tuple[float, float, float, flo
     foot can slip off), so a landing keeps its margin from real edges only. The run is
     grown along x in column j, then along y while the whole x-run keeps that height;
     outside the grid the floor is Z = 0, so a zero-height run that leaves the grid is
-    unbounded on that side (1 km).
+    unbounded on that side. The rectangle is cut to the 2 km window of :func:`_window`
+    around the block: far beyond a leg's reach, anywhere within the +-100 km.
     """
     rows, cols = terrain.heights_cm.shape
+    wx, wy = _window(i), _window(j)
     # Beyond the ring of zeros around the grid every block is floor alike: a block
     # further out has the flat top of the ring block in its row or column.
     i, j = min(max(i, -1), rows), min(max(j, -1), cols)
     lo_i, hi_i, lo_j, hi_j, top = _flat_run(terrain._padded, i + 1, j + 1)
     lo_i, hi_i, lo_j, hi_j = lo_i - 1, hi_i - 1, lo_j - 1, hi_j - 1
-    # Past the grid the floor is the endless plane Z = 0.
-    far = 1e3
-    x0 = -far if lo_i < 0 else lo_i * BLOCK
-    x1 = far if hi_i >= rows else (hi_i + 1) * BLOCK
-    y0 = -far if lo_j < 0 else lo_j * BLOCK
-    y1 = far if hi_j >= cols else (hi_j + 1) * BLOCK
+    x0 = wx[0] if lo_i < 0 else max(lo_i * BLOCK, wx[0])
+    x1 = wx[1] if hi_i >= rows else min((hi_i + 1) * BLOCK, wx[1])
+    y0 = wy[0] if lo_j < 0 else max(lo_j * BLOCK, wy[0])
+    y1 = wy[1] if hi_j >= cols else min((hi_j + 1) * BLOCK, wy[1])
     return x0, x1, y0, y1, top
+
+
+FLAT_WINDOW = 1e3  # [m] half the side of a flat top's window
+
+
+def _window(k: int) -> tuple[float, float]:
+    """The window [c - 1 km, c + 1 km] of block k along one axis, c the whole km nearest
+    the block's centre: the block lies at least 500 m inside it, and the optimiser's
+    slacks to the window's sides are of one size everywhere (a fixed bound lies behind a
+    distant start; one 1e5 m off would dominate the interior-point method's barrier
+    parameter). Within 500 m of the origin it is [-1 km, 1 km], the plans' old bound."""
+    c = FLAT_WINDOW * math.floor((k + 0.5) * BLOCK / FLAT_WINDOW + 0.5)
+    return c - FLAT_WINDOW, c + FLAT_WINDOW
 
 
 def _run(mask: np.ndarray, k: int) -> tuple[int, int]:
@@ -191,6 +214,7 @@ def flat_terrain() -> Terrain:
 
 def random_terrain(seed: int, rows: int = 14, cols: int = 10) -> Terrain:
     """Heights drawn uniformly from {0, 5, 10, 15, 20} cm; the first 4 rows flat (0)."""
+    check_size(rows, cols, f"random:{seed}:{rows}x{cols}")
     rng = np.random.default_rng(seed)
     h = 5 * rng.integers(0, 5, size=(rows, cols))
     h[:START_ROWS] = 0
@@ -203,10 +227,41 @@ def _with_default_start(h: np.ndarray, name: str) -> Terrain:
     return Terrain(h.astype(int), name, (1.0, cols * BLOCK / 2), rows * BLOCK - 1.0)
 
 
+def check_size(rows: int, cols: int, name: str) -> None:
+    """TerrainError unless a grid of rows x cols blocks is within the limits."""
+    if not (1 <= rows <= MAX_TERRAIN_SIDE and 1 <= cols <= MAX_TERRAIN_SIDE):
+        raise TerrainError(f"{name}: {rows} x {cols} blocks: rows and columns must be "
+                           f"1 to {MAX_TERRAIN_SIDE} (100 km)")
+    if rows * cols > MAX_TERRAIN_BLOCKS:
+        raise TerrainError(f"{name}: {rows} x {cols} blocks is more than the limit of "
+                           f"{MAX_TERRAIN_BLOCKS} blocks")
+
+
+def _height(cell: str, path: Path, r: int, c: int) -> int:
+    """The height [cm] in row r, column c (ASCII digits, within the limit), or
+    TerrainError."""
+    where = f"{path}: row {r}, column {c}"
+    if not _INTEGER.fullmatch(cell):  # int() would also take "1_0" and "١٠"
+        kind = "NaN" if cell.lower() in ("nan", "+nan", "-nan") else "non-integer"
+        raise TerrainError(f"{where}: {kind} height {quote(cell)} "
+                           "(heights are non-negative integers in cm)")
+    negative, digits = cell.startswith("-"), cell.lstrip("+-")
+    value = digits.lstrip("0") or "0"
+    if negative and value != "0":
+        raise TerrainError(f"{where}: negative height {quote(cell)} cm")
+    # Counted before int(), which refuses more than 4300 digits.
+    if len(value) > len(str(MAX_HEIGHT_CM)) or int(value) > MAX_HEIGHT_CM:
+        raise TerrainError(f"{where}: height {quote(value)} cm is beyond the limit of "
+                           f"{MAX_HEIGHT_CM} cm")
+    return int(value)
+
+
 def read_terrain_csv(path: str | Path) -> Terrain:
-    """Read a terrain CSV (no header, integer cm); errors name file, row and column."""
+    """Read a terrain CSV (no header, integer cm); errors name file, row and column.
+
+    The file, its size and its heights are bounded by :mod:`ptinto_opt.limits`."""
     path = Path(path)
-    text = read_text_file(path, "terrain file", TerrainError)
+    text = read_text_file(path, "terrain file", TerrainError, MAX_TERRAIN_FILE_BYTES)
     rows: list[list[int]] = []
     lines = text.splitlines()
     while lines and not lines[-1].strip():  # trailing blank lines, as editors leave them
@@ -214,21 +269,10 @@ def read_terrain_csv(path: str | Path) -> Terrain:
     for r, line in enumerate(csv.reader(lines), start=1):
         if not line or all(not c.strip() for c in line):
             raise TerrainError(f"{path}: row {r}: empty row")
-        values = []
-        for c, cell in enumerate(line, start=1):
-            cell = cell.strip()
-            if not _INTEGER.fullmatch(cell):  # int() would also take "1_0" and "١٠"
-                kind = "NaN" if cell.lower() in ("nan", "+nan", "-nan") else "non-integer"
-                raise TerrainError(
-                    f"{path}: row {r}, column {c}: {kind} height {cell!r} "
-                    "(heights are non-negative integers in cm)")
-            v = int(cell)
-            if v < 0:
-                raise TerrainError(f"{path}: row {r}, column {c}: negative height {v} cm")
-            if v > MAX_HEIGHT_CM:
-                raise TerrainError(f"{path}: row {r}, column {c}: height {v} cm is beyond "
-                                   f"{MAX_HEIGHT_CM} cm")
-            values.append(v)
+        check_size(r, len(line), f"{path}: row {r}")
+        values = [int(cell) if cell.isascii() and cell.isdigit() and len(cell) < 5
+                  else _height(cell.strip(), path, r, c)  # else the full check
+                  for c, cell in enumerate(line, start=1)]
         if rows and len(values) != len(rows[0]):
             raise TerrainError(f"{path}: row {r}: {len(values)} columns, expected "
                                f"{len(rows[0])} like row 1 (ragged rows)")
@@ -246,16 +290,20 @@ def load_terrain(spec: str) -> Terrain:
         return flat_terrain()
     if spec.startswith("random:"):
         parts = spec.split(":")
-        try:
-            seed = int(parts[1])
-            rows, cols = (14, 10)
-            if len(parts) == 3:
-                rows, cols = (int(v) for v in parts[2].lower().split("x"))
-            if len(parts) > 3 or rows < 1 or cols < 1 or seed < 0:
-                raise ValueError
-        except ValueError:
-            raise TerrainError(f"{spec}: expected random:SEED or random:SEED:ROWSxCOLS "
-                               "with non-negative integers") from None
+        sizes = parts[2].lower().split("x") if len(parts) == 3 else ["14", "10"]
+        # ASCII digits only, and counted before int(), which refuses more than 4300.
+        if (len(parts) > 3 or len(sizes) != 2
+                or not all(_DIGITS.fullmatch(v) for v in [parts[1], *sizes])):
+            raise TerrainError(f"{quote(spec)}: expected random:SEED or "
+                               "random:SEED:ROWSxCOLS with non-negative integers")
+        if count_digits(parts[1]) > MAX_SEED_DIGITS:
+            raise TerrainError(f"{quote(spec)}: SEED has more than {MAX_SEED_DIGITS} "
+                               "digits")
+        if any(count_digits(v) > len(str(MAX_TERRAIN_SIDE)) for v in sizes):
+            raise TerrainError(f"{quote(spec)}: rows and columns must be 1 to "
+                               f"{MAX_TERRAIN_SIDE} (100 km)")
+        seed, (rows, cols) = int(parts[1]), (int(v) for v in sizes)
+        check_size(rows, cols, spec)
         return random_terrain(seed, rows, cols)
     return read_terrain_csv(spec)
 
@@ -269,7 +317,9 @@ def rest_feet_world(start_xy: tuple[float, float], floor_z: float,
 
 def check_start(terrain: Terrain, start_xy: tuple[float, float],
                 geo: RobotGeometry = PTINTO) -> float:
-    """The floor height under the rest footprints, or StartError when they differ [m]."""
+    """The floor height under the rest footprints, or StartError when they differ or the
+    start is beyond the coordinate limit [m]."""
+    check_coordinates(start_xy, "start", StartError)
     feet = rest_feet_world(start_xy, 0.0, geo)
     floors = terrain.floor(feet)
     if np.ptp(floors) > 1e-12:
@@ -279,3 +329,38 @@ def check_start(terrain: Terrain, start_xy: tuple[float, float],
             f"the rest footprints of legs 1-6 stand on heights {heights} cm; the robot "
             "starts in the rest pose, so all six must be equal")
     return float(floors[0])
+
+
+def check_coordinates(xy, what: str, error: type[PtintoError]) -> tuple[float, float]:
+    """``xy`` as floats, or ``error`` unless both are finite and within +-100 km
+    (PTINTO.md section 3: float precision stays far below 0.1 mm there)."""
+    x, y = (float(v) for v in xy)
+    if not all(math.isfinite(v) and abs(v) <= MAX_COORD_M for v in (x, y)):
+        raise error(f"{what} ({x:g} m, {y:g} m) is beyond the coordinate limit: x and y "
+                    f"must lie within +-{MAX_COORD_M:g} m")
+    return x, y
+
+
+def line_goal(terrain: Terrain, start_xy: tuple[float, float],
+              goal_x: float | None = None) -> float:
+    """The line goal [m] of a run from ``start_xy``: ``goal_x``, or for None the
+    terrain's default; GoalError unless it lies ahead of the start (PTINTO.md section 7)
+    and within the coordinate limit. The planners call it before anything else."""
+    x = check_coordinates(start_xy, "start", StartError)[0]
+    if goal_x is None:
+        if terrain.goal_x > x:
+            return terrain.goal_x
+        rows = terrain.heights_cm.shape[0]
+        short = (f" (the terrain is too short: {rows} row{'s' * (rows != 1)} of 50 cm)"
+                 if tuple(start_xy) == tuple(terrain.start_xy) else "")
+        raise GoalError(f"{terrain.name}: the default goal x >= {terrain.goal_x:.3f} m is "
+                        f"not ahead of the start x = {x:.3f} m{short}; give a goal ahead "
+                        "of the start")
+    goal_x = float(goal_x)
+    if not (math.isfinite(goal_x) and abs(goal_x) <= MAX_COORD_M):
+        raise GoalError(f"goal x >= {goal_x:g} m is beyond the coordinate limit of "
+                        f"+-{MAX_COORD_M:g} m")
+    if goal_x <= x:
+        raise GoalError(f"goal x >= {goal_x:.3f} m is not ahead of the start x = {x:.3f} m "
+                        "(a line goal must lie ahead of the start)")
+    return goal_x

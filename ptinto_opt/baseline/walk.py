@@ -8,7 +8,7 @@ from collections.abc import Callable
 import numpy as np
 
 from ..geometry import PTINTO, TRIPODS, RobotGeometry
-from ..ground import Terrain, check_start
+from ..ground import Terrain, check_start, line_goal
 from ..paces import PaceEnd, StopRules, run_paces
 from ..run import RunResult
 from .stepwise import Walker
@@ -43,10 +43,11 @@ def walk_stepwise(terrain: Terrain, start_xy: tuple[float, float] | None = None,
 
     Raises:
         StartError: the six rest footprints at the start are not on one height.
+        GoalError: a goal at or behind the start (:func:`~ptinto_opt.ground.line_goal`).
     """
     t_start = time.perf_counter()
     start_xy = terrain.start_xy if start_xy is None else start_xy
-    goal_x = terrain.goal_x if goal_x is None else goal_x
+    goal_x = line_goal(terrain, start_xy, goal_x)
     floor_z = check_start(terrain, start_xy, geo)
     walker = Walker(terrain, geo, start_xy, floor_z)
     impasse: list[tuple[int, int]] = []  # consecutive paces whose progress hit a block

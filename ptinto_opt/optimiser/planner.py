@@ -18,7 +18,7 @@ import numpy as np
 
 from ..errors import NoSolutionFound
 from ..geometry import PTINTO, STEP, rest_angles
-from ..ground import Terrain, check_start, rest_feet_world
+from ..ground import Terrain, check_start, line_goal, rest_feet_world
 from ..paces import PaceEnd, StopRules, run_paces
 from ..run import RunResult
 from ..trajectory import State, Trajectory
@@ -127,10 +127,12 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
     pace by pace by the invariant checker. With a ``sink``, rows are handed to it, in
     order, once no re-plan can revisit them (``Search.window_paces`` paces back), so
     memory stays flat in the walk's length; the result's trajectory is then its last row.
+    Raises StartError or GoalError for a start or goal it cannot walk from or to
+    (:func:`~ptinto_opt.ground.line_goal`).
     """
     t0 = time.perf_counter()
     start_xy = terrain.start_xy if start_xy is None else start_xy
-    goal_x = terrain.goal_x if goal_x is None else goal_x
+    goal_x = line_goal(terrain, start_xy, goal_x)
     max_paces = params.search.max_paces if max_paces is None else max_paces
     floor_z = check_start(terrain, start_xy)
     feet = rest_feet_world(start_xy, floor_z)

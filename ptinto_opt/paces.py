@@ -45,18 +45,26 @@ class LoopEnd:
     short: int = 0
 
 
+def _paces(n: int) -> str:
+    return f"{n} pace" if n == 1 else f"{n} paces"
+
+
 def run_paces(pace: Callable[[int], PaceEnd], rules: StopRules, first: int = 1,
               short: int = 0, progress: Callable[[int], None] | None = None,
               start_x: float | None = None) -> LoopEnd:
     """Call ``pace(n)`` for n = first, first + 1, ... until a stop rule holds.
 
-    ``short``: consecutive short paces before the first; ``progress``: called with each
-    pace's number once it is done; ``start_x``: the body's x before the first pace (for the
-    reason of a run that begins no pace).
+    After each pace, in order: a blocked pace ends the run; the goal reached ends it (even
+    when that pace was short); then the short-pace rule; the pace limit last. ``short``:
+    consecutive short paces before the first (the count goes on in :attr:`LoopEnd.short`);
+    ``progress``: called with each pace's number once it is done; ``start_x``: the body's
+    x before the first pace: a goal already reached there takes no pace.
     """
     times: list[float] = []
     x = start_x
     n = first - 1
+    if rules.goal_x is not None and x is not None and x >= rules.goal_x:
+        return LoopEnd("reached", _reached(x, rules, None), n, (), short)
     for n in range(first, first + rules.max_paces):
         t = time.perf_counter()
         end = pace(n)
@@ -68,16 +76,20 @@ def run_paces(pace: Callable[[int], PaceEnd], rules: StopRules, first: int = 1,
         x = end.body_x
         if end.revised_short is not None:
             short = int(end.revised_short)
-        if rules.goal_x is not None and x >= rules.goal_x:
-            return LoopEnd("reached", f"the body centre reached x = {x:.3f} m >= goal "
-                           f"{rules.goal_x:.3f} m at the end of pace {n}{rules.where}",
-                           n, tuple(times), 0)
         short = short + 1 if end.short else 0
+        if rules.goal_x is not None and x >= rules.goal_x:
+            return LoopEnd("reached", _reached(x, rules, n), n, tuple(times), short)
         if rules.short_limit is not None and short >= rules.short_limit:
             return LoopEnd("blocked", f"pace {n} at body x = {x:.3f} m{rules.where}: "
-                           f"{rules.short_limit} consecutive paces advanced less than one "
+                           f"{_paces(rules.short_limit)} in a row advanced less than one "
                            "Step", n, tuple(times), short)
     where = "" if x is None else f": the body centre is at x = {x:.3f} m"
     goal = "" if rules.goal_x is None else f", goal {rules.goal_x:.3f} m"
-    return LoopEnd("paces_exhausted", f"{rules.max_paces} paces done without reaching the "
+    return LoopEnd("paces_exhausted", f"{_paces(rules.max_paces)} done without reaching the "
                    f"goal{where}{goal}{rules.where}", n, tuple(times), short)
+
+
+def _reached(x: float, rules: StopRules, pace: int | None) -> str:
+    when = "before the first pace" if pace is None else f"at the end of pace {pace}"
+    return (f"the body centre reached x = {x:.3f} m >= goal {rules.goal_x:.3f} m "
+            f"{when}{rules.where}")

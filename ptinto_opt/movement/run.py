@@ -181,8 +181,6 @@ class _Runner:
         if isinstance(cmd, Walk):
             return self._paces(cmd, self._optimiser_pace, StopRules(None, cmd.paces))
         if isinstance(cmd, PlanTo):
-            if self.state().body_pos[0] >= cmd.x_m:
-                return None
             return self._paces(cmd, self._optimiser_pace,
                                StopRules(cmd.x_m, self.params.search.max_paces))
         if isinstance(cmd, Baseline):

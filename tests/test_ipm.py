@@ -151,7 +151,7 @@ def test_problem_falls_back_to_ipopt_when_the_fast_try_fails(monkeypatch, tmp_pa
 def test_fast_planner_matches_the_ipopt_planner(terrain):
     t = load_terrain(terrain)
     fast = plan(t, max_paces=3)
-    slow = plan(t, max_paces=3, params=PlannerParams(solver=SolverParams(first="ipopt")))
+    slow = plan(t, max_paces=3, params=PlannerParams(solver=SolverParams(sequence=("ipopt",))))
     assert fast.extra["ipopt_solves"] < fast.extra["solves"]
     # Both solve the same problems to Ipopt's tolerance: the same paces, within 5 mm.
     assert fast.paces == slow.paces

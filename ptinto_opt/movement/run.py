@@ -222,7 +222,7 @@ class _Runner:
             self.planner = PacePlanner(self.terrain, self.params)
         try:
             plan = self.planner.plan_pace(pace, knot, self.last_row(),
-                                          self.planner.first_solver())
+                                          self.planner.first_solver)
         except NoSolutionFound as exc:
             self.pace_time[pace] = time.perf_counter() - t
             return PaceEnd(x, blocked=f"pace {pace} at body x = {x:.3f} m ({cmd.where}): "

@@ -155,8 +155,10 @@ def mirror_map(src: PaceProblem, dst: PaceProblem, mirror_leg: tuple[int, ...]
     return MirrorMap(mx, mp, perm)
 
 
-def build_pace_problem(swing: tuple[int, ...], form: Formulation,
-                       kin: SymbolicKinematics, ik: LegInverse) -> PaceProblem:
+def build_pace_problem(swing: tuple[int, ...], form: Formulation, kin: SymbolicKinematics,
+                       ik: LegInverse, dense_evals: bool = True) -> PaceProblem:
+    """The pace problem of swing tripod ``swing``; ``dense_evals``: with the compiled
+    evaluations the interior-point method needs."""
     stance = tuple(j for j in range(6) if j not in swing)
     nlp = NLPBuilder()
     ctx = StageContext(nlp, kin, ik, form.samples)
@@ -202,7 +204,7 @@ def build_pace_problem(swing: tuple[int, ...], form: Formulation,
                  + form.w_travel * travel
                  + form.w_lateral * ca.sumsqr(p5.body[1] - body0[1]))
     fast = (f"pace_{''.join(str(j) for j in swing)}_s{form.samples}"
-            if form.dense_evals else None)
+            if dense_evals else None)
     problem = nlp.build(fast_name=fast)
     missing = [n for n, r in problem.x_rules.items() if r.guess is None]
     missing += [n for n, r in problem.p_rules.items() if r.value is None]
@@ -213,22 +215,25 @@ def build_pace_problem(swing: tuple[int, ...], form: Formulation,
                        translation_matrix(problem.p_groups, problem.p_rules, len(problem.p)))
 
 
-_BUILT: dict[Formulation, dict[tuple[int, ...], PaceProblem]] = {}
+_BUILT: dict[tuple[Formulation, bool], dict[tuple[int, ...], PaceProblem]] = {}
 
 
-def pace_problems(form: Formulation) -> dict[tuple[int, ...], PaceProblem]:
-    """The pace problem of each swing tripod, built once per process and formulation."""
-    if form not in _BUILT:
-        _BUILT[form] = build_pace_problems(form)
-    return _BUILT[form]
+def pace_problems(form: Formulation, dense_evals: bool = True
+                  ) -> dict[tuple[int, ...], PaceProblem]:
+    """The pace problem of each swing tripod, built once per process, formulation and
+    whether they have compiled evaluations."""
+    key = (form, dense_evals)
+    if key not in _BUILT:
+        _BUILT[key] = build_pace_problems(form, dense_evals=dense_evals)
+    return _BUILT[key]
 
 
-def build_pace_problems(form: Formulation, kin: SymbolicKinematics | None = None
-                        ) -> dict[tuple[int, ...], PaceProblem]:
+def build_pace_problems(form: Formulation, kin: SymbolicKinematics | None = None,
+                        dense_evals: bool = True) -> dict[tuple[int, ...], PaceProblem]:
     """The pace problem of each swing tripod, with their mirror maps."""
     kin = kin or SymbolicKinematics()
     ik = LegInverse(kin.robot)
-    problems = {tri: build_pace_problem(tri, form, kin, ik) for tri in TRIPODS}
+    problems = {tri: build_pace_problem(tri, form, kin, ik, dense_evals) for tri in TRIPODS}
     legs = mirror_legs(PTINTO.edge_azimuths)
     for tri, pp in problems.items():
         other = next(t for t in TRIPODS if t != tri)

@@ -43,7 +43,7 @@ class Mode:
         """Whether solves may start from the last paces' solutions: on flat ground, with
         the interior-point method (a primal start alone, what Ipopt takes, converges
         slower than a fresh interior guess), and not while a landing is excluded."""
-        return not self.rough and self.solver.name == "ipm" and not self.exclude
+        return not self.rough and self.solver.takes_multipliers and not self.exclude
 
 
 @dataclass(frozen=True)
@@ -71,21 +71,23 @@ class PacePlanner:
     def __init__(self, terrain: Terrain, params: PlannerParams | None = None):
         self.terrain = terrain
         self.params = params = params or PlannerParams()
-        self.problems = pace_problems(params.formulation)
+        dense = params.solver.dense_evals
+        self.problems = pace_problems(params.formulation, dense)
         # Knots-only twins of the pace problems, for the free-landing solve that only
         # chooses the landing blocks (same variables, so its solution warm-starts the next).
-        self.coarse = pace_problems(replace(params.formulation, samples=1))
+        self.coarse = pace_problems(replace(params.formulation, samples=1), dense)
         self.chooser = LandingChooser(terrain, params.search)
         self.warm = WarmStarts()
-        self.fast: Solver = InteriorPoint()
-        self.ipopt: Solver = Ipopt(max_iter=params.solver.ipopt_max_iter)
+        made = {"ipm": InteriorPoint(), "ipopt": Ipopt(max_iter=params.solver.ipopt_max_iter)}
+        self.solvers: tuple[Solver, ...] = tuple(made[s] for s in params.solver.sequence)
         self.solves = 0
         self.ipopt_solves = 0  # solves Ipopt did
         self.warm_across = 0  # solves that started from the previous pace's solution
 
+    @property
     def first_solver(self) -> Solver:
-        """The solver a pace is first planned with (:attr:`SolverParams.first`)."""
-        return self.fast if self.params.solver.first == "ipm" else self.ipopt
+        """The solver a pace is first planned with."""
+        return self.solvers[0]
 
     # -- one solve -------------------------------------------------------------------
     def setting(self, pp: PaceProblem, start: Knot, landings: list[Landing],
@@ -106,7 +108,7 @@ class PacePlanner:
         lam0 = None
         if att.latest is not None:
             prob.x0 = att.latest.x.copy()
-        elif att.mode.warm_across and prob.evals is not None and (
+        elif att.mode.warm_across and (
                 across := self.warm.across(pp, s.start.body,
                                            self.params.search.warm_across_tol)) is not None:
             prob.x0, lam0 = across

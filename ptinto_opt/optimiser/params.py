@@ -16,8 +16,6 @@ class Formulation:
     w_lookahead: weight of the next pace's possible advance [1/m].
     w_travel: weight of the squared body and swing-foot travel [1/m^2].
     w_lateral: weight of the body's squared drift from its start y [1/m^2].
-    dense_evals: give the problem compiled dense evaluations (the interior-point
-        method's); without them only Ipopt can solve it.
     """
 
     samples: int = 2
@@ -25,7 +23,6 @@ class Formulation:
     w_lookahead: float = 1.0
     w_travel: float = 0.01
     w_lateral: float = 1.0
-    dense_evals: bool = True
 
     def __post_init__(self) -> None:
         if self.samples < 1:
@@ -121,21 +118,31 @@ class Search:
             raise ValueError(f"window_paces must be at least 2, got {self.window_paces}")
 
 
+SOLVER_NAMES = ("ipm", "ipopt")
+
+
 @dataclass(frozen=True)
 class SolverParams:
-    """first: ``"ipm"``: paces are solved by the dense interior-point method on compiled
-        evaluations, and a pace it cannot plan, or that advances less than
-        ``Search.retry_advance``, is planned again with Ipopt alone; ``"ipopt"``: Ipopt
-        for every solve.
+    """sequence: the solvers a pace is planned with, in turn (``"ipm"``: the dense
+        interior-point method on compiled evaluations; ``"ipopt"``): the next one plans
+        the pace again where the one before could not, or advanced less than
+        ``Search.retry_advance``, and the better plan is kept.
     ipopt_max_iter: iteration cap of one Ipopt solve.
     """
 
-    first: str = "ipm"
+    sequence: tuple[str, ...] = ("ipm", "ipopt")
     ipopt_max_iter: int = 100
 
     def __post_init__(self) -> None:
-        if self.first not in ("ipm", "ipopt"):
-            raise ValueError(f"solver must be 'ipm' or 'ipopt', got {self.first!r}")
+        bad = [s for s in self.sequence if s not in SOLVER_NAMES]
+        if bad or not self.sequence:
+            raise ValueError(f"solvers must be a non-empty sequence of {SOLVER_NAMES}, got "
+                             f"{self.sequence!r}")
+
+    @property
+    def dense_evals(self) -> bool:
+        """Whether the problems need the interior-point method's compiled evaluations."""
+        return "ipm" in self.sequence
 
 
 @dataclass(frozen=True)

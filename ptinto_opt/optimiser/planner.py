@@ -36,9 +36,9 @@ def prepare(params: PlannerParams = DEFAULT_PARAMS,
     (the first run on a machine compiles them, ~1 min; later runs load them from the
     cache). Calls ``on_compile`` first when something must be compiled. Returns whether
     the evaluations are compiled."""
-    form = params.formulation
+    form, dense = params.formulation, params.solver.dense_evals
     probs = [pp.problem for f in (form, replace(form, samples=1))
-             for pp in pace_problems(f).values()]
+             for pp in pace_problems(f, dense).values()]
     fast = [p.evals for p in probs if p.evals is not None]
     if on_compile is not None and any(ev.compiling for ev in fast):
         on_compile()
@@ -46,32 +46,35 @@ def prepare(params: PlannerParams = DEFAULT_PARAMS,
 
 
 def plan_pace(planner: PacePlanner, pace: int, knot: Knot, start_row: Trajectory,
-              exclude: frozenset = frozenset(), ipopt_on_failure: bool = True) -> PacePlan:
-    """A pace from the first solver; with the interior-point method first, re-planned with
-    Ipopt alone where that barely advances or (``ipopt_on_failure``) fails: the two
-    solvers' optima differ slightly, and the fast path gives up on candidates sooner."""
-    first_solver = planner.first_solver()
-    if first_solver is planner.ipopt:
-        return planner.plan_pace(pace, knot, start_row, first_solver, exclude)
-    try:
-        first = planner.plan_pace(pace, knot, start_row, first_solver, exclude)
-        if first.advance >= planner.params.search.retry_advance:
-            return first
-    except NoSolutionFound:
-        if not ipopt_on_failure:
-            raise
-        first = None
-    warm = planner.warm.snapshot()  # what the first plan left, should it be kept
-    try:
-        second = planner.plan_pace(pace, knot, start_row, planner.ipopt, exclude)
-    except NoSolutionFound:
-        if first is None:
-            raise
-        second = None
-    if second is None or (first is not None and second.advance <= first.advance):
-        planner.warm.restore(warm)
-        return first
-    return second
+              exclude: frozenset = frozenset(), retry_on_failure: bool = True) -> PacePlan:
+    """A pace planned with each of the planner's solvers in turn until one advances at
+    least ``retry_advance`` (the interior-point method, then Ipopt alone: their optima
+    differ slightly, and the fast path gives up on candidates sooner); the best plan is
+    kept. Without ``retry_on_failure`` a first solver that fails ends it (NoSolutionFound).
+    """
+    best: PacePlan | None = None
+    failure: NoSolutionFound | None = None
+    for k, solver in enumerate(planner.solvers):
+        if k and best is None and not retry_on_failure:
+            break
+        warm = planner.warm.snapshot()  # what the plans so far left, should they be kept
+        try:
+            plan = planner.plan_pace(pace, knot, start_row, solver, exclude)
+        except NoSolutionFound as exc:
+            failure = exc
+            if best is not None:
+                planner.warm.restore(warm)
+            continue
+        if best is None or plan.advance > best.advance:
+            best = plan
+        else:
+            planner.warm.restore(warm)
+        if best.advance >= planner.params.search.retry_advance:
+            break
+    if best is None:
+        assert failure is not None
+        raise failure
+    return best
 
 
 @dataclass
@@ -98,9 +101,9 @@ def _way_on(planner: PacePlanner, pace: int, knot: Knot, parts: list[Trajectory]
         warm = planner.warm.snapshot()
         try:
             redo = plan_pace(planner, pace - 1, prev.start, _last(parts[:prev.part]),
-                             frozenset({prev.plan.landing}), ipopt_on_failure=False)
+                             frozenset({prev.plan.landing}), retry_on_failure=False)
             nxt = plan_pace(planner, pace, redo.end, _last([redo.traj]),
-                            ipopt_on_failure=False)
+                            retry_on_failure=False)
         except NoSolutionFound:
             planner.warm.restore(warm)  # the failed tries' solutions are no hints
         else:
@@ -149,7 +152,7 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
         try:
             try:
                 result, redone = plan_pace(planner, pace, knot, _last(parts),
-                                           ipopt_on_failure=False), False
+                                           retry_on_failure=False), False
             except NoSolutionFound:
                 result, redone = _way_on(planner, pace, knot, parts, done)
         except NoSolutionFound as exc:

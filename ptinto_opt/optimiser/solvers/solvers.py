@@ -21,6 +21,7 @@ from .nlp import Problem, Solution
 
 class Solver(Protocol):
     name: str
+    takes_multipliers: bool  # whether ``lam0`` warm-starts it
 
     def solve(self, problem: Problem, lam0: np.ndarray | None = None) -> Solution: ...
 
@@ -39,6 +40,7 @@ class InteriorPoint:
     options: IPMOptions = field(default_factory=IPMOptions)
     feas_tol: float = 1e-6
     name: str = "ipm"
+    takes_multipliers: bool = True
 
     def solve(self, problem: Problem, lam0: np.ndarray | None = None) -> Solution:
         x0 = _start(problem)
@@ -68,6 +70,7 @@ class Ipopt:
     tol: float = 1e-5
     feas_tol: float = 1e-6
     name: str = "ipopt"
+    takes_multipliers: bool = False
 
     def options(self) -> dict:
         return {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
@@ -107,6 +110,10 @@ class Fallback:
     @property
     def name(self) -> str:
         return f"{self.first.name}+{self.then.name}"
+
+    @property
+    def takes_multipliers(self) -> bool:
+        return self.first.takes_multipliers
 
     def solve(self, problem: Problem, lam0: np.ndarray | None = None) -> Solution:
         try:

@@ -177,3 +177,21 @@ def test_a_group_declared_without_rules_is_an_error():
 def test_a_layout_that_does_not_fit_its_vector_is_an_error():
     with pytest.raises(ValueError, match="does not fit"):
         translation_matrix({"feet": slice(0, 12)}, {"feet": Var(points((0, 2, 4)))}, 12)
+
+
+def test_a_pace_group_without_a_guess_or_value_is_named_before_any_build():
+    from ptinto_opt.optimiser.variables import SCALAR, Param, missing_rules
+
+    rules_x = {"a": Var(SCALAR, lambda s: 0.0), "b": Var(SCALAR)}
+    rules_p = {"p": Param(SCALAR, lambda s: 1.0), "q": Param(SCALAR)}
+    assert missing_rules(rules_x, rules_p) == ["b", "q"]
+    assert missing_rules({"a": rules_x["a"]}, {"p": rules_p["p"]}) == []
+
+
+def test_constraint_groups_need_rules_of_a_known_kind():
+    from ptinto_opt.optimiser.sections import Group
+
+    with pytest.raises(ValueError, match="without rules"):
+        NLPBuilder().constrain("g", ca.SX.sym("x"), None)
+    with pytest.raises(ValueError, match="unknown constraint group kind"):
+        Group("friction", False)

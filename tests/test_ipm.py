@@ -76,7 +76,7 @@ def test_fast_and_ipopt_multipliers_agree_in_sign_and_size(monkeypatch):
     monkeypatch.setenv("PTINTO_OPT_COMPILE", "0")
     nlp = NLPBuilder()
     x = nlp.variable("x", 2, Var(SCALAR))
-    nlp.constrain("sum", x[0] + x[1])
+    nlp.constrain("sum", x[0] + x[1], "bounded per test")
     nlp.minimize(ca.sumsqr(x - ca.DM([-1.0, 3.0])))
     prob = nlp.build(fast_name="signs_case")
     # x0 >= 0 holds at a lower bound (x); x0 + x1 <= 2 at an upper bound (g).
@@ -123,7 +123,7 @@ def test_problem_falls_back_to_ipopt_when_the_fast_try_fails(monkeypatch, tmp_pa
     monkeypatch.setenv("PTINTO_OPT_COMPILE", "0")
     nlp = NLPBuilder()
     x = nlp.variable("x", 2, Var(SCALAR))
-    nlp.constrain("disc", ca.sumsqr(x))
+    nlp.constrain("disc", ca.sumsqr(x), "bounded per test")
     nlp.minimize(ca.sumsqr(x - ca.DM([2.0, 1.0])))
     prob = nlp.build(fast_name="fallback_case")
     prob.bound_constraint("disc", -INF, 1.0)

@@ -9,6 +9,10 @@ from ..lazy import lazy_exports
 _HOMES = {
     "Knot": "densify",
     "PlannerParams": "params",
+    "Formulation": "params",
+    "Limits": "params",
+    "Search": "params",
+    "SolverParams": "params",
     "PacePlanner": "pace",
     "plan": "planner",
     "prepare": "planner",

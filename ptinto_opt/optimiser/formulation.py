@@ -13,11 +13,14 @@ import numpy as np
 from ..geometry import PTINTO, TRIPODS, feet_local, rest_angles
 from .densify import Knot
 from .legik import LegInverse
-from .params import Formulation
+from .params import Formulation, Limits
 from .sections import (
+    START_BODY,
     StageContext,
+    ahead,
     angles_stage,
     height_stage,
+    landing_group,
     linear_stage,
     lower_stage,
     mid_range_cost,
@@ -25,10 +28,19 @@ from .sections import (
     raise_stage,
     set_limits,
 )
-from .setting import PaceSetting
+from .setting import Landing, PaceSetting
 from .solvers import NLPBuilder, Problem, Solution
 from .symbolic import SymbolicKinematics
-from .variables import POINT, SCALAR, Param, Var, mirror_matrix, per_leg, translation_matrix
+from .variables import (
+    POINT,
+    SCALAR,
+    Param,
+    Var,
+    mirror_matrix,
+    missing_rules,
+    per_leg,
+    translation_matrix,
+)
 
 
 @dataclass(frozen=True)
@@ -66,6 +78,22 @@ class PaceProblem:
     p_translation: np.ndarray
     mirror: MirrorMap | None = None  # the other tripod's solutions read as this one's
 
+    def start_body(self, p: np.ndarray) -> np.ndarray:
+        """The start's body centre in a parameter vector [m]."""
+        return p[self.problem.p_groups[START_BODY]]
+
+    def landing_xy(self, x: np.ndarray) -> np.ndarray:
+        """The swing feet's landing points (x, y per foot) in a solution vector [m]."""
+        return x[self.problem.x_groups[landing_group("progress")]]
+
+    @property
+    def p_exact(self) -> np.ndarray:
+        """Which parameters a warm start needs equal, not near (their rules say)."""
+        mask = np.zeros(len(self.problem.p), dtype=bool)
+        for name, rule in self.problem.p_rules.items():
+            mask[self.problem.p_groups[name]] = rule.exact
+        return mask
+
     def configure(self, s: PaceSetting) -> None:
         """Parameters and bounds of one solve, from every group's rules."""
         prob = self.problem
@@ -93,22 +121,19 @@ class PaceProblem:
 
 
 def _rest_pace(pp: PaceProblem, geo=PTINTO) -> tuple[np.ndarray, np.ndarray]:
-    """A point (x, p) of ``pp`` where its constraints are defined: a pace from the rest
-    pose at the origin, the swing feet 30 cm ahead, the body 20-30 cm on."""
-    prob, body = pp.problem, np.array([0.0, 0.0, geo.body_height])
+    """A point (x, p) of ``pp`` where its constraints are defined, from its rules: the
+    initial guess of a pace from the rest pose at the origin (slightly tilted), landing on
+    boxes 30 cm ahead of the swing feet at three heights."""
+    body = np.array([0.0, 0.0, geo.body_height])
     feet = feet_local(rest_angles(geo), geo) + body
-    values = {"start/body": body, "start/roll_pitch": [0.01, -0.02], "start/feet": feet,
-              "land/top": [0.0, 0.05, 0.1], "look/lift": [0.1] * 3, "w/mid": 0.01,
-              "raise/body": body, "raise/lift_z": [0.1] * 3,
-              "progress/body": body + [0.2, 0, 0], "lower/body": body + [0.3, 0, 0],
-              "progress/landing_xy": feet[list(pp.swing), :2] + [0.3, 0.0],
-              "angles/roll_pitch": [0.01, 0.02], "height/dz": 0.0,
-              "look/body": body + [0.3, 0, 0], "look/advance": 0.2}
-    x, p = np.zeros(len(prob.x0)), np.zeros(len(prob.p))
-    for vec, groups in ((x, prob.x_groups), (p, prob.p_groups)):
-        for name, sl in groups.items():
-            vec[sl] = np.ravel(values[name])
-    return x, p
+    landings = tuple(Landing((0, 0), (f[0] + 0.2, f[0] + 0.4, f[1] - 0.1, f[1] + 0.1), top,
+                             0.1 + top) for f, top in zip(feet[list(pp.swing)],
+                                                           (0.0, 0.05, 0.1), strict=True))
+    s = PaceSetting(Knot(body, 0.01, -0.02, feet), pp.swing, landings, np.full(3, 0.1), 0.01,
+                    0.0, Limits(), 0.2)
+    pp.configure(s)
+    pp.initial_guess(s)
+    return pp.problem.x0.copy(), pp.problem.p.copy()
 
 
 def mirror_legs(azimuths) -> tuple[int, ...]:
@@ -166,7 +191,7 @@ def build_pace_problem(swing: tuple[int, ...], form: Formulation, kin: SymbolicK
     body0, feet0 = start.body, start.feet
     top = ctx.landing_tops(swing)
     # Set per pace from the terrain's roughness.
-    w_mid = nlp.parameter("w/mid", 1, Param(SCALAR, lambda s: s.w_mid))
+    w_mid = nlp.parameter("w/mid", 1, Param(SCALAR, lambda s: s.w_mid, exact=True))
     stance_tri = ca.horzcat(*[feet0[:, j] for j in stance])
 
     p1, _, lift = raise_stage(ctx, "raise", start, swing, stance_tri)
@@ -180,21 +205,20 @@ def build_pace_problem(swing: tuple[int, ...], form: Formulation, kin: SymbolicK
     end_angles = ctx.last_angles
 
     # Look-ahead: the next pace lifts our stance feet and advances on the landed ones.
-    look_body = nlp.variable("look/body", 3, Var(
-        POINT, lambda s: s.start.body + [s.guess_advance, 0, 0]))
+    look_body = nlp.variable("look/body", 3, Var(POINT, ahead))
     look_lift = nlp.parameter("look/lift", 3, Param(per_leg(stance), lambda s: s.look_lift))
     cols = []
     for j in range(6):
         f = p5.feet[:, j]
         cols.append(f + ca.vertcat(0, 0, look_lift[stance.index(j)]) if j in stance else f)
     lifted = ca.horzcat(*cols)
-    q1 = linear_stage(ctx, "look_raise", p5, look_body, lifted, landed_tri)
+    q1 = linear_stage(ctx, "look_raise", p5, look_body, lifted, landed_tri, look=True)
     advance = nlp.variable("look/advance", 1, Var(
         SCALAR, lambda s: s.guess_advance, lambda s: (0.0, s.limits.max_look_advance)))
     body_end = look_body + advance * p5.rot[:, 0]
     moved = ca.horzcat(*[lifted[:, j] + (body_end - look_body) if j in stance
                          else lifted[:, j] for j in range(6)])
-    linear_stage(ctx, "look_progress", q1, body_end, moved, landed_tri)
+    linear_stage(ctx, "look_progress", q1, body_end, moved, landed_tri, look=True)
 
     travel = (ca.sumsqr(p1.body - body0) + ca.sumsqr(p2.body - p1.body)
               + ca.sumsqr(p3.body - p2.body) + ca.sumsqr(lift - feet0[2, list(swing)].T))
@@ -205,11 +229,10 @@ def build_pace_problem(swing: tuple[int, ...], form: Formulation, kin: SymbolicK
                  + form.w_lateral * ca.sumsqr(p5.body[1] - body0[1]))
     fast = (f"pace_{''.join(str(j) for j in swing)}_s{form.samples}"
             if dense_evals else None)
-    problem = nlp.build(fast_name=fast)
-    missing = [n for n, r in problem.x_rules.items() if r.guess is None]
-    missing += [n for n, r in problem.p_rules.items() if r.value is None]
-    if missing:
+    missing = missing_rules(nlp.x.rules, nlp.p.rules)
+    if missing:  # before the build, which may start a compilation
         raise ValueError(f"pace problem groups without a guess or value: {missing}")
+    problem = nlp.build(fast_name=fast)
     return PaceProblem(tuple(swing), stance, problem, ctx,
                        translation_matrix(problem.x_groups, problem.x_rules, len(problem.x0)),
                        translation_matrix(problem.p_groups, problem.p_rules, len(problem.p)))

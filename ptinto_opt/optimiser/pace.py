@@ -23,7 +23,7 @@ from .candidates import LandingChooser
 from .densify import Knot, linear_segment, pace_rows, turn_segment
 from .formulation import PaceProblem, pace_problems
 from .params import PlannerParams
-from .setting import Landing, PaceSetting
+from .setting import Landing, PaceSetting, guessed_landing
 from .solvers import InteriorPoint, Ipopt, Solution, Solver
 from .warmstart import WarmStarts
 
@@ -139,7 +139,7 @@ class PacePlanner:
         rough = self.chooser.rough_ahead(start.body)
         att = _Attempt(Mode(solver, frozenset(exclude), rough))
         search = self.params.search
-        guess_xy = (start.feet[list(swing), :2] + [2 * search.guess_advance, 0.0]).ravel()
+        guess_xy = guessed_landing(start, swing, search.guess_advance).ravel()
         if search.predict_landing and not rough:
             # One solve instead of two: on flat ground any point ahead lies on the same
             # block top, and the gait repeats the previous pace of this tripod.
@@ -150,7 +150,7 @@ class PacePlanner:
             try:
                 sol = self.solve(self.coarse[swing], self.setting(
                     pp, start, free, self.params.limits.angle_margin, rough), att)
-                free_xy = sol["progress/landing_xy"]
+                free_xy = pp.landing_xy(sol.x)
                 self.warm.remember(swing, sol)
             except NoSolutionFound as exc:
                 att.failures.append(f"free landing: {exc}")

@@ -22,6 +22,14 @@ from .symbolic import SymbolicKinematics, rot_rpy
 from .variables import ATTITUDE, POINT, SCALAR, Param, Var, ground_points, heights, points
 
 SECTION_KINDS = ("raise", "progress", "lower", "angles", "height")
+START_BODY = "start/body"  # the parameter of the start's body centre
+
+
+def landing_group(stage: str) -> str:
+    """The name of a progress stage's landing points."""
+    return f"{stage}/landing_xy"
+
+GROUP_KINDS = ("angles", "stability")
 
 
 @dataclass(frozen=True)
@@ -46,6 +54,10 @@ class Group:
 
     kind: str
     lookahead: bool
+
+    def __post_init__(self) -> None:
+        if self.kind not in GROUP_KINDS:
+            raise ValueError(f"unknown constraint group kind {self.kind!r}")
 
 
 @dataclass(frozen=True)
@@ -75,15 +87,16 @@ class StageContext:
         self.last_angles: ca.SX | None = None
         self.sample_function = _sample_function(kin, ik)
 
-    def constrain_pose(self, name: str, pose: Pose, support: ca.SX) -> ca.SX:
+    def constrain_pose(self, name: str, pose: Pose, support: ca.SX, look: bool = False
+                       ) -> ca.SX:
         """Angle-range and stability constraints of one path sample; returns its angles.
 
-        ``support`` is the 3x3 world positions (columns) of the supporting tripod.
+        ``support`` is the 3x3 world positions (columns) of the supporting tripod;
+        ``look``: a sample of the look-ahead (its constraints may be dropped per solve).
         """
         ang, margins = self.sample_function(pose.body, ca.vertcat(pose.roll, pose.pitch),
                                             pose.feet, support[:2, :])
         self.last_angles = ang
-        look = name.startswith("look_")
         self.nlp.constrain(f"{name}/angles", ang, Group("angles", look))
         # Their curvature (the CoM's second derivatives through every leg's inverse
         # geometry) is ~85% of the Hessian's code and is left out of the fast solver's:
@@ -96,7 +109,7 @@ class StageContext:
         """The start pose as parameters (``start/body``, ``start/roll_pitch``,
         ``start/feet`` (18, world, leg-major)), set from the setting's start knot."""
         nlp = self.nlp
-        body = nlp.parameter("start/body", 3, Param(POINT, lambda s: s.start.body))
+        body = nlp.parameter(START_BODY, 3, Param(POINT, lambda s: s.start.body))
         rp = nlp.parameter("start/roll_pitch", 2,
                            Param(ATTITUDE, lambda s: [s.start.roll, s.start.pitch]))
         feet = nlp.parameter("start/feet", 18, Param(points(tuple(range(6))),
@@ -147,14 +160,15 @@ def _lerp(a, b, t: float):
 
 
 def linear_stage(ctx: StageContext, name: str, start: Pose, body_end: ca.SX,
-                 feet_end: ca.SX, support: ca.SX) -> Pose:
-    """Straight-line body and feet from ``start`` to the end; orientation kept."""
+                 feet_end: ca.SX, support: ca.SX, look: bool = False) -> Pose:
+    """Straight-line body and feet from ``start`` to the end; orientation kept (``look``:
+    a look-ahead stage)."""
     end = Pose(body_end, start.roll, start.pitch, feet_end)
     for k in range(1, ctx.samples + 1):
         t = k / ctx.samples
         sample = Pose(_lerp(start.body, body_end, t), start.roll, start.pitch,
                       _lerp(start.feet, feet_end, t))
-        ctx.constrain_pose(f"{name}/{k}", sample, support)
+        ctx.constrain_pose(f"{name}/{k}", sample, support, look)
     return end
 
 
@@ -165,7 +179,7 @@ def _with_swing(feet: ca.SX, swing: tuple[int, ...], columns: list[ca.SX]) -> ca
     return ca.horzcat(*cols)
 
 
-def _ahead(s: PaceSetting) -> np.ndarray:
+def ahead(s: PaceSetting) -> np.ndarray:
     """The initial guess of a body position after the start: ``guess_advance`` ahead."""
     return s.start.body + [s.guess_advance, 0, 0]
 
@@ -204,8 +218,8 @@ def progress_stage(ctx: StageContext, name: str, start: Pose, swing: tuple[int, 
     Variables: ``{name}/body`` (3) [m], ``{name}/landing_xy`` (2 per swing foot) [m],
     bounded by the landing boxes.
     """
-    body = ctx.nlp.variable(f"{name}/body", 3, Var(POINT, _ahead))
-    land = ctx.nlp.variable(f"{name}/landing_xy", 2 * len(swing), Var(
+    body = ctx.nlp.variable(f"{name}/body", 3, Var(POINT, ahead))
+    land = ctx.nlp.variable(landing_group(name), 2 * len(swing), Var(
         ground_points(swing), lambda s: np.clip(s.guessed_landing().ravel(), *s.boxes()),
         lambda s: s.boxes()))
     cols = [ca.vertcat(land[2 * i], land[2 * i + 1], start.feet[2, j])
@@ -213,7 +227,7 @@ def progress_stage(ctx: StageContext, name: str, start: Pose, swing: tuple[int, 
     end = linear_stage(ctx, name, start, body, _with_swing(start.feet, swing, cols), support)
     ctx.stages.append(Stage("progress", lambda k, sol, s: Knot(
         sol[f"{name}/body"], k.roll, k.pitch,
-        _swing_feet(k, swing, slice(0, 2), sol[f"{name}/landing_xy"]))))
+        _swing_feet(k, swing, slice(0, 2), sol[landing_group(name)]))))
     return end, body, land
 
 
@@ -223,7 +237,7 @@ def lower_stage(ctx: StageContext, name: str, start: Pose, swing: tuple[int, ...
 
     Variables: ``{name}/body`` (3) [m].
     """
-    body = ctx.nlp.variable(f"{name}/body", 3, Var(POINT, _ahead))
+    body = ctx.nlp.variable(f"{name}/body", 3, Var(POINT, ahead))
     cols = [ca.vertcat(start.feet[0, j], start.feet[1, j], top[i]) for i, j in enumerate(swing)]
     end = linear_stage(ctx, name, start, body, _with_swing(start.feet, swing, cols), support)
     ctx.stages.append(Stage("lower", lambda k, sol, s: Knot(
@@ -282,13 +296,12 @@ def set_limits(problem: Problem, angle_margin: float, stability_margin: float,
     look-ahead's unbounded unless ``lookahead``."""
     lo = np.tile(np.asarray(geo.angle_min) + angle_margin, 6)
     hi = np.tile(np.asarray(geo.angle_max) - angle_margin, 6)
+    bounds = {"angles": (lo, hi), "stability": (stability_margin, np.inf)}
     for name, rule in problem.g_rules.items():
         if rule.lookahead and not lookahead:
             problem.bound_constraint(name, -np.inf, np.inf)
-        elif rule.kind == "angles":
-            problem.bound_constraint(name, lo, hi)
         else:
-            problem.bound_constraint(name, stability_margin, np.inf)
+            problem.bound_constraint(name, *bounds[rule.kind])
 
 
 @dataclass

@@ -47,6 +47,10 @@ class PaceSetting:
         return lo, hi
 
     def guessed_landing(self) -> np.ndarray:
-        """Where the swing feet land in the initial guess, (3, 2) [m]: twice the guessed
-        body advance ahead of their lift-off points."""
-        return self.start.feet[list(self.swing), :2] + [2 * self.guess_advance, 0.0]
+        return guessed_landing(self.start, self.swing, self.guess_advance)
+
+
+def guessed_landing(start: Knot, swing: tuple[int, ...], advance: float) -> np.ndarray:
+    """Where the swing feet land in the initial guess, (3, 2) [m]: twice the guessed body
+    ``advance`` ahead of their lift-off points."""
+    return start.feet[list(swing), :2] + [2 * advance, 0.0]

@@ -77,10 +77,18 @@ class Var:
 
 @dataclass(frozen=True)
 class Param:
-    """A parameter's rules: its layout and its value."""
+    """A parameter's rules: its layout and its value; ``exact``: a solve under other
+    parameters is a warm start for this one only where this one is equal (not near)."""
 
     layout: Layout
     value: Callable[[PaceSetting], object] | None = None
+    exact: bool = False
+
+
+def missing_rules(x_rules: dict, p_rules: dict) -> list[str]:
+    """The variables without a guess and the parameters without a value."""
+    return ([n for n, r in x_rules.items() if r.guess is None]
+            + [n for n, r in p_rules.items() if r.value is None])
 
 
 def translation_matrix(groups: dict[str, slice], rules: dict, n: int) -> np.ndarray:

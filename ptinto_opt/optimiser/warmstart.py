@@ -39,14 +39,12 @@ class WarmStarts:
         start parameter (feet, attitude, landing tops and look-ahead lifts around the
         body, the same posture weight) lies within ``tol`` of that pace's, moved: from
         another start the moved optimum is a worse start than a cold one."""
-        prob = pp.problem
-        groups, best = prob.p_groups, None
-        w = groups["w/mid"]
+        prob, best, exact = pp.problem, None, pp.p_exact
         for x, p, lam in self._sources(pp):
-            shift = start_body - p[groups["start/body"]]
+            shift = start_body - pp.start_body(p)
             moved = p + pp.p_translation @ shift
             dev = float(np.max(np.abs(prob.p - moved)))
-            if (moved[w] == prob.p[w]).all() and dev <= tol and (
+            if (moved[exact] == prob.p[exact]).all() and dev <= tol and (
                     best is None or dev < best[0]):
                 best = (dev, x + pp.translation @ shift, lam)
         return None if best is None else best[1:]
@@ -72,5 +70,5 @@ class WarmStarts:
         prev = self.last.get(pp.swing)
         if prev is None:
             return None
-        shift = start_body[:2] - prev.p[pp.problem.p_groups["start/body"]][:2]
-        return prev["progress/landing_xy"] + np.tile(shift, 3)
+        shift = start_body[:2] - pp.start_body(prev.p)[:2]
+        return pp.landing_xy(prev.x) + np.tile(shift, 3)

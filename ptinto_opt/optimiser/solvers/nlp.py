@@ -55,14 +55,13 @@ class NLPBuilder:
     def parameter(self, name: str, n: int, rules: Any) -> ca.SX:
         return self.p.push(name, ca.SX.sym(name, n), _required(name, rules))
 
-    def constrain(self, name: str, expr: ca.SX, rules: Any = None,
-                  in_hessian: bool = True) -> None:
-        """Add a constraint group ``lb <= expr <= ub`` (bounds set per solve, by ``rules``
-        where given).
+    def constrain(self, name: str, expr: ca.SX, rules: Any, in_hessian: bool = True) -> None:
+        """Add a constraint group ``lb <= expr <= ub``, its bounds set per solve from its
+        ``rules``.
 
         ``in_hessian=False``: the fast solver's Hessian of the Lagrangian leaves out this
         group's second derivatives (Ipopt's keeps them)."""
-        self.g.push(name, ca.vec(expr), rules)
+        self.g.push(name, ca.vec(expr), _required(name, rules))
         if not in_hessian:
             self.no_curvature.append(name)
 

@@ -23,5 +23,9 @@ class NoSolutionFound(PtintoError):
     """An optimisation problem the solver could not solve (infeasible or failed)."""
 
 
+class EvaluationError(PtintoError):
+    """A function evaluation of the optimiser that failed (not a numerical outcome)."""
+
+
 class MovementListError(PtintoError):
     """A movement list with an unknown command or bad arguments (names the line)."""

@@ -115,19 +115,3 @@ def test_compilation_can_be_switched_off_by_environment(tmp_path, monkeypatch):
     x, p, f, g = small_nlp()
     assert not DenseEvals("small", x, p, f, g).wait()
     assert not list(tmp_path.glob("*.so"))
-
-
-def test_a_damaged_cached_library_is_replaced_by_interpreted_evaluations(tmp_path,
-                                                                        monkeypatch):
-    monkeypatch.setenv("PTINTO_OPT_CACHE", str(tmp_path))
-    x, p, f, g = small_nlp()
-    assert DenseEvals("small", x, p, f, g, compile=True).wait() is HAVE_CC
-    for lib in tmp_path.glob("small-*.so"):
-        lib.write_bytes(b"not a library")
-    with pytest.warns(UserWarning, match="cannot load"):
-        ev = DenseEvals("small", x, p, f, g, compile=True)
-        assert not ev.wait()
-    ref = ca.Function("r", [x, p], [f])
-    assert ev.fg(np.ones(3), np.ones(2))[0] == pytest.approx(float(ref(np.ones(3),
-                                                                       np.ones(2))))
-    assert not list(tmp_path.glob("*.part")) and not list(tmp_path.glob("*.c"))

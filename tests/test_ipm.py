@@ -6,7 +6,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from ptinto_opt.errors import NoSolutionFound
+from ptinto_opt.errors import EvaluationError, NoSolutionFound
 from ptinto_opt.ground import load_terrain
 from ptinto_opt.optimiser.params import PlannerParams, SolverParams
 from ptinto_opt.optimiser.planner import plan
@@ -142,9 +142,30 @@ def test_problem_falls_back_to_ipopt_when_the_fast_try_fails(monkeypatch, tmp_pa
         raise ZeroDivisionError("inside the fast solver")
 
     monkeypatch.setattr(ipm_module.DenseIPM, "solve", crash)
-    # A crash is a failed fast try, not an error.
+    # An arithmetic failure of the method is a failed fast try, not an error.
     assert solve(prob, Fallback(InteriorPoint(), Ipopt())).solver == "ipopt"
     np.testing.assert_allclose(sol["x"], np.array([2.0, 1.0]) / np.sqrt(5.0), atol=1e-5)
+
+
+@pytest.mark.parametrize("error", [EvaluationError("fallback_case_all: broken"),
+                                   TypeError("a bug")])
+def test_a_broken_evaluation_is_an_error_not_a_fallback_to_ipopt(monkeypatch, error):
+    """It used to be swallowed: every fast solve 'failed' and Ipopt planned instead."""
+    monkeypatch.setenv("PTINTO_OPT_COMPILE", "0")
+    nlp = NLPBuilder()
+    x = nlp.variable("x", 2, Var(SCALAR))
+    nlp.constrain("disc", ca.sumsqr(x))
+    nlp.minimize(ca.sumsqr(x - ca.DM([2.0, 1.0])))
+    prob = nlp.build(fast_name="broken_case")
+    prob.bound_constraint("disc", -INF, 1.0)
+
+    def broken(*args):
+        raise error
+
+    monkeypatch.setattr(prob.evals, "derivatives", broken)
+    with pytest.raises(type(error), match=str(error)):
+        solve(prob, Fallback(InteriorPoint(), Ipopt()))
+    assert "fallbacks" not in prob.cache
 
 
 @pytest.mark.parametrize("terrain", ["flat", "paper"])

@@ -167,4 +167,8 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
                      {"solves": planner.solves, "ipopt_solves": planner.ipopt_solves,
                       "warm_across": planner.warm_across,
                       "build_time_s": round(build_time, 3),
-                      "median_pace_time_s": float(np.median(times)) if times else 0.0})
+                      "median_pace_time_s": float(np.median(times)) if times else 0.0,
+                      # compiled evaluations replaced by interpreted ones (this process)
+                      "solver_fallbacks": sum(pp.problem.evals.fallbacks for probs in (
+                          planner.problems, planner.coarse) for pp in probs.values()
+                          if pp.problem.evals is not None)})

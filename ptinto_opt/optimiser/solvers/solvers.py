@@ -47,16 +47,14 @@ class InteriorPoint:
         ipm = problem.cache.get(self)
         if ipm is None:
             ipm = problem.cache[self] = DenseIPM(problem.evals, self.options)
-        try:
+        try:  # an evaluation that fails is no numerical outcome: EvaluationError goes on
             r = ipm.solve(x0, problem.p, problem.lbx, problem.ubx, problem.lbg, problem.ubg,
                           lam0)
-            ok = (r.success and problem.violation(r.g) <= self.feas_tol
-                  and bool(np.all(np.isfinite(r.x))))
-            status = r.status
-        except Exception as exc:  # noqa: BLE001 - a failed fast try, whatever broke
-            ok, status = False, f"{type(exc).__name__}: {exc}"
-        if not ok:
-            raise NoSolutionFound(f"interior point: {status}")
+        except ArithmeticError as exc:  # a float overflowing in the method's own scalars
+            raise NoSolutionFound(f"interior point: {type(exc).__name__}: {exc}") from None
+        if not (r.success and problem.violation(r.g) <= self.feas_tol
+                and bool(np.all(np.isfinite(r.x)))):
+            raise NoSolutionFound(f"interior point: {r.status}")
         return problem.solution(r.x, r.f, r.iterations, self.name, r.lam)
 
 

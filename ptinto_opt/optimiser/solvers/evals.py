@@ -181,7 +181,7 @@ class DenseEvals:
         return None
 
     def _eval(self, which: int, *args: np.ndarray) -> list[np.ndarray]:
-        calls = self._ready()
+        calls = self._calls or self._ready()
         try:
             return calls[which](*args)
         except EvaluationError as exc:

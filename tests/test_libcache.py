@@ -237,6 +237,30 @@ def test_a_group_writable_library_or_record_is_never_loaded(cache, which):
                         "interpreted evaluations (slower)"]
 
 
+def test_a_library_reached_through_a_symbolic_link_is_never_loaded(cache, tmp_path):
+    record, lib = recorded(cache)
+    elsewhere = tmp_path / "elsewhere.so"
+    lib.rename(elsewhere)
+    lib.symlink_to(elsewhere)
+    ev, messages = caught(loaded)
+    assert not ev.compiled and ev.fallbacks == 1
+    assert messages == [f"not loading {lib}: it is a symbolic link; the optimiser uses "
+                        "interpreted evaluations (slower)"]
+
+
+def test_a_cache_named_through_a_link_is_used_at_its_real_place(tmp_path, monkeypatch,
+                                                                 later_run):
+    real = tmp_path / "real"
+    link = tmp_path / "link"
+    real.mkdir(mode=0o700)
+    link.symlink_to(real)
+    monkeypatch.setenv("PTINTO_OPT_CACHE", str(link))
+    assert small().wait()
+    link.unlink()  # turned elsewhere: this process keeps to where it checked
+    link.symlink_to(tmp_path / "elsewhere")
+    assert libcache.usable_dir(link) == real and recorded(real)[1].exists()
+
+
 def test_the_cache_is_created_private_whatever_the_umask(tmp_path, monkeypatch, later_run):
     path = tmp_path / "new" / "cache"
     monkeypatch.setenv("PTINTO_OPT_CACHE", str(path))

@@ -121,8 +121,8 @@ class DenseEvals:
         key = "|".join([fg.serialize(), ",".join(map(str, no_curvature)), _DERIVATION,
                         ca.__version__, sys.platform,
                         platform.machine(), cc])
-        cache = cache_dir()
-        if not libcache.usable_dir(cache):  # warned there, once per directory
+        cache = libcache.usable_dir(cache_dir())
+        if cache is None:  # warned there, once per directory
             self.fallbacks = 1
             return
         self._stem = cache / f"{name}-{hashlib.sha256(key.encode()).hexdigest()[:20]}"

@@ -21,7 +21,7 @@ import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
-_DIRS: dict[Path, str | None] = {}  # why each cache directory is refused (None: it is not)
+_DIRS: dict[Path, Path | None] = {}  # each cache directory's real path, None if refused
 _VERIFIED: dict[Path, Path] = {}  # per stem, the library verified or built in this process
 _SLOW = "the optimiser uses interpreted evaluations (slower)"
 
@@ -43,15 +43,17 @@ def untrusted(st: os.stat_result) -> str | None:
     return f"is writable by {' and '.join(by)}" if by else None
 
 
-def usable_dir(path: Path) -> bool:
-    """Whether compiled evaluations may be cached in ``path``, created 0700 if missing;
-    the first refusal of each directory in a process is one warning."""
+def usable_dir(path: Path) -> Path | None:
+    """The real path of ``path`` (created 0700 if missing) if compiled evaluations may be
+    cached there, else None; the first refusal of each directory in a process is one
+    warning. The real path: a symbolic link on the way cannot be turned elsewhere later."""
     if path not in _DIRS:
-        _DIRS[path] = _dir_problem(path)
-        if _DIRS[path] is not None:
-            warnings.warn(f"not using the compiled-evaluation cache {path}: it "
-                          f"{_DIRS[path]}; {_SLOW}", stacklevel=3)
-    return _DIRS[path] is None
+        refused = _dir_problem(path)
+        _DIRS[path] = None if refused else Path(os.path.realpath(path))
+        if refused:
+            warnings.warn(f"not using the compiled-evaluation cache {path}: it {refused}; "
+                          f"{_SLOW}", stacklevel=3)
+    return _DIRS[path]
 
 
 def _dir_problem(path: Path) -> str | None:

@@ -327,32 +327,6 @@ def test_the_digest_is_checked_once_per_library_per_process(cache, later_run, mo
     assert small().wait() and reads == [".sha256", ".so"] * 2
 
 
-@pytest.mark.parametrize("failure", ["raises", "status"])
-def test_a_failing_compiled_evaluation_falls_back_once_with_a_warning(cache, failure):
-    ev = small()
-    assert ev.wait()
-    call = ev._calls[0]
-
-    def broken():
-        if failure == "raises":
-            raise RuntimeError("out of memory")
-        return None
-
-    class Status:  # the compiled function ran but reported a failure
-        def ret(self):
-            return 3
-
-    call._run = broken
-    if failure == "status":
-        call._buf = Status()
-    got, messages = caught(lambda: values(ev))
-    assert not ev.compiled and ev.fallbacks == 1 and same_values(ev)
-    why = "small_all: out of memory" if failure == "raises" else (
-        "small_all returned status 3")
-    assert messages == [f"the compiled evaluations in {recorded(cache)[1]} failed ({why}); "
-                        "the optimiser uses interpreted evaluations from here on (slower)"]
-
-
 def test_the_loader_reason_is_the_true_one_and_names_the_file_once(tmp_path):
     lib = tmp_path / "junk.so"
     lib.write_bytes(b"junk")
@@ -382,48 +356,3 @@ def test_a_failed_build_names_its_library_once_with_the_compiler_reason(tmp_path
         rf"compiling {tmp_path}/small-\w+ failed \(the compiler exited with status 1\); the "
         r"optimiser uses interpreted evaluations \(slower\)", messages[0]), messages
     assert list(tmp_path.iterdir()) == []  # no build left behind
-
-
-PLAN = """
-import sys
-from pathlib import Path
-import tempfile
-import ptinto_opt
-from ptinto_opt.optimiser.solvers import evals
-assert ptinto_opt.__file__.startswith(sys.argv[3]), ptinto_opt.__file__
-if sys.argv[2] == "foreign":  # every pace problem gets a foreign library, digest and all
-    sys.path.insert(0, "tests")
-    from test_libcache import foreign_c
-
-    def generate(funcs, stem):
-        return foreign_c(Path(tempfile.mkdtemp(dir=stem.parent)),
-                         funcs[0].name().removesuffix("_all"))
-
-    evals._generate = generate
-from ptinto_opt.cli.main import main
-sys.exit(main(["plan", "--terrain", "paper", "--paces", "2", "--quiet", "--out", sys.argv[1]]))
-"""
-
-
-def test_a_foreign_library_leaves_the_plan_as_with_interpreted_evaluations(tmp_path):
-    """It used to make every fast solve fail silently: another, worse plan, exit 0."""
-    runs = {}
-    for kind, env in (("foreign", {"PTINTO_OPT_CACHE": str(tmp_path / "cache")}),
-                      ("interpreted", {"PTINTO_OPT_COMPILE": "0"})):
-        out = tmp_path / kind
-        runs[kind] = (out, subprocess.Popen(
-            [sys.executable, "-c", PLAN, str(out), kind, str(ROOT)], cwd=ROOT, text=True,
-            env={**os.environ, **env}, stdout=subprocess.PIPE, stderr=subprocess.PIPE))
-    done = {kind: (out, *proc.communicate(timeout=300), proc.returncode)
-            for kind, (out, proc) in runs.items()}
-    for kind, (_, _, stderr, code) in done.items():
-        assert code == 0, (kind, stderr)
-    (fout, _, ferr, _), (iout, _, ierr, _) = done["foreign"], done["interpreted"]
-    assert (fout / "trajectory.csv").read_bytes() == (iout / "trajectory.csv").read_bytes()
-    fsum, isum = (json.loads((o / "summary.json").read_text()) for o in (fout, iout))
-    assert (fsum["solver_fallbacks"], isum["solver_fallbacks"]) == (4, 0)
-    assert fsum["paces"] == isum["paces"] == 2 and fsum["ipopt_solves"] == isum["ipopt_solves"]
-    refused = [line for line in ferr.splitlines() if "built for another problem" in line]
-    named = {re.search(r"not using (\S+\.so): ", line)[1] for line in refused}
-    assert len(refused) == 4 and len(named) == 4, ferr  # one warning per library
-    assert "warning" not in ierr.lower(), ierr

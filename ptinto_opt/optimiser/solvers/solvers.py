@@ -15,6 +15,7 @@ import casadi as ca
 import numpy as np
 
 from ...errors import NoSolutionFound
+from ...interrupts import held_interrupts
 from .ipm import DenseIPM, IPMOptions
 from .nlp import Problem, Solution
 
@@ -81,8 +82,11 @@ class Ipopt:
         if fn is None:
             fn = problem.cache[self] = ca.nlpsol("pace", "ipopt", problem.nlp, self.options())
         try:
-            res = fn(x0=x0, p=problem.p, lbx=problem.lbx, ubx=problem.ubx, lbg=problem.lbg,
-                     ubg=problem.ubg)
+            # Ipopt reports Ctrl-C as a failed solve (NonIpopt_Exception_Thrown, like other
+            # errors): hold it until the solve returns, then raise KeyboardInterrupt.
+            with held_interrupts():
+                res = fn(x0=x0, p=problem.p, lbx=problem.lbx, ubx=problem.ubx,
+                         lbg=problem.lbg, ubg=problem.ubg)
         except RuntimeError as exc:  # casadi reports evaluation failures this way
             raise NoSolutionFound(f"solver error: {str(exc).splitlines()[-1]}") from None
         stats = fn.stats()

@@ -12,6 +12,7 @@ increments per second, so row k is at t = k / STEPS_PER_SECOND.
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -175,8 +176,21 @@ def axis_angle_rot(axis: np.ndarray, angle) -> np.ndarray:
 
 # --- files -----------------------------------------------------------------------------
 
+def _strict(value):
+    """``value`` with every non-finite float (NaN, infinities) replaced by None."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: _strict(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_strict(v) for v in value]
+    return value
+
+
 def write_json(path: str | Path, data: dict) -> None:
-    atomic_write_text(path, json.dumps(data, indent=2, sort_keys=False) + "\n")
+    """Write ``data`` as strict JSON (null where a figure is undefined, never NaN)."""
+    text = json.dumps(_strict(data), indent=2, sort_keys=False, allow_nan=False)
+    atomic_write_text(path, text + "\n")
 
 
 def trajectory_csv_text(traj: Trajectory, geo: RobotGeometry = PTINTO) -> str:

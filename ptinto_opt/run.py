@@ -7,9 +7,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .fileio import atomic_write_text
+from .fileio import atomic_write_text, output_set
 from .metrics import pace_advances
 from .trajectory import Trajectory, parse_csv_text, trajectory_csv_text, write_json
+
+RUN_FILES = ("trajectory.csv", "trajectory_rejected.csv", "summary.json")  # a run's --out
 
 
 @dataclass(frozen=True)
@@ -72,15 +74,22 @@ def summary(result: RunResult, min_margin_m: float, check_ok: bool,
     }
 
 
-def certify_and_export(result: RunResult, terrain, out_dir: str | Path) -> dict:
+def certify_and_export(result: RunResult, terrain, out_dir: str | Path,
+                       into: str | Path | None = None) -> dict:
     """Check what will be written with the invariant checker, then export it.
 
     The checker reads the CSV text exactly as it is written (10 decimals), so the file on
     disk is what was certified. A trajectory that passes is written as ``trajectory.csv``;
     one that fails is never exported as a success: its summary says ``status:
     check_failed`` with the broken invariants, and the states go to
-    ``trajectory_rejected.csv`` for inspection. The file of the other outcome left by an
-    earlier run in ``out_dir`` is removed. The record's ``files`` lists what was written.
+    ``trajectory_rejected.csv`` for inspection. The record's ``files`` lists what was
+    written.
+
+    ``out_dir`` is replaced as a unit (:func:`~ptinto_opt.fileio.output_set`): it holds
+    this run's files and nothing else, or, when the export fails or is interrupted, what it
+    held before. With ``into``, the files are written there instead, a staging directory
+    that the caller swaps in as ``out_dir`` (``compare`` writes three runs that way), and
+    are named as in ``out_dir``.
     """
     from .checker import check_trajectory  # deferred: pinocchio
 
@@ -88,14 +97,20 @@ def certify_and_export(result: RunResult, terrain, out_dir: str | Path) -> dict:
     report = check_trajectory(parse_csv_text(text, "the exported trajectory"), terrain)
     record = summary(result, report.min_margin_m, report.ok, report.problems)
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    name, stale = (("trajectory.csv", "trajectory_rejected.csv") if report.ok
-                   else ("trajectory_rejected.csv", "trajectory.csv"))
+    name = "trajectory.csv" if report.ok else "trajectory_rejected.csv"
     if not report.ok:
         record["planner_status"] = record["status"]
         record["status"] = "check_failed"
     record["files"] = [str(out / name), str(out / "summary.json")]
-    atomic_write_text(out / name, text)
-    write_json(out / "summary.json", record)
-    (out / stale).unlink(missing_ok=True)
+    if into is None:
+        with output_set(out, RUN_FILES) as stage:
+            _export(stage, name, text, record)
+    else:
+        Path(into).mkdir(parents=True, exist_ok=True)
+        _export(Path(into), name, text, record)
     return record
+
+
+def _export(where: Path, name: str, text: str, record: dict) -> None:
+    atomic_write_text(where / name, text)
+    write_json(where / "summary.json", record)

@@ -8,6 +8,7 @@ from pathlib import Path
 from ..errors import PtintoError
 from ..ground import load_terrain
 from ..trajectory import read_csv
+from .options import check_out_file, input_trajectory
 
 
 def cmd_animate(args: argparse.Namespace) -> int:
@@ -15,8 +16,9 @@ def cmd_animate(args: argparse.Namespace) -> int:
 
     if args.fps < 1 or args.max_frames < 2 or (args.every is not None and args.every < 1):
         raise PtintoError("--fps, --every must be >= 1 and --max-frames >= 2")
+    check_out_file(args.out)
     terrain = load_terrain(args.terrain)
-    traj = read_csv(args.trajectory)
+    traj = read_csv(input_trajectory(args.trajectory))
     out = render_animation(traj, terrain, args.out, fps=args.fps, every=args.every,
                            view=args.view, max_frames=args.max_frames,
                            progress=not args.quiet)

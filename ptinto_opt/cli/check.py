@@ -7,13 +7,14 @@ from pathlib import Path
 
 from ..ground import load_terrain
 from ..trajectory import read_csv
+from .options import input_trajectory
 
 
 def cmd_check(args: argparse.Namespace) -> int:
     from ..checker import check_trajectory  # deferred: pinocchio
 
     terrain = load_terrain(args.terrain)
-    traj = read_csv(args.trajectory)
+    traj = read_csv(input_trajectory(args.trajectory))
     report = check_trajectory(traj, terrain)
     for problem in report.problems:
         print(problem)

@@ -5,11 +5,11 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ..fileio import atomic_write_text
+from ..fileio import atomic_write_text, output_set
 from ..ground import load_terrain
 from ..methods import BASELINES, run_method
 from ..metrics import run_metrics
-from ..run import RunResult, certify_and_export
+from ..run import RUN_FILES, RunResult, certify_and_export
 from .options import add_run_options, check_paces, start_xy
 from .plan import run_optimiser
 
@@ -20,6 +20,9 @@ COMPARE_COLUMNS = ("method", "status", "paces", "distance_m", "mean_stride_m",
 HEADS = ("method", "status", "paces", "dist m", "mean stride m", "best stride m",
          "min margin cm", "mean |A-mid| deg", "act. travel m", "A1 travel deg",
          "plan s", "median s/pace", "s per m")
+# What compare writes in --out (the three runs in a directory each).
+COMPARE_FILES = ("comparison.csv", "comparison.txt", "compare_*.png",
+                 *(f"*/{name}" for name in RUN_FILES))
 
 
 def format_table(rows: list[dict]) -> str:
@@ -41,40 +44,48 @@ def format_table(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def compare(args: argparse.Namespace, terrain, out: Path, quiet: bool = False
-            ) -> tuple[list[dict], list[RunResult]]:
+def compare(args: argparse.Namespace, terrain, quiet: bool = False) -> list[RunResult]:
     """Run the optimiser, the literal baseline and the baseline with lift = 25 cm."""
     start = start_xy(args, terrain)
-    result, record = run_optimiser(args, terrain, out / "optimised", quiet)
-    runs, records = [result], [record]
+    runs = [run_optimiser(args, terrain, quiet)]
     kwargs = {} if args.paces is None else {"max_paces": args.paces}
     for method in BASELINES:  # the optimiser ran above, with its progress and notes
-        r = run_method(method, terrain, start_xy=start, goal_x=args.goal_x_m, **kwargs)
-        records.append(certify_and_export(r, terrain, out / r.method))
-        runs.append(r)
+        runs.append(run_method(method, terrain, start_xy=start, goal_x=args.goal_x_m,
+                               **kwargs))
+    return runs
+
+
+def export(runs: list[RunResult], terrain, out: Path, stage: Path
+           ) -> tuple[list[dict], str, list[str]]:
+    """Write the runs, the comparison table and the plots into ``stage`` (to become
+    ``out``); the comparison rows, the table and the plots' names."""
     rows = []
-    for r, rec in zip(runs, records, strict=True):
+    for r in runs:
+        rec = certify_and_export(r, terrain, out / r.method, into=stage / r.method)
         row = run_metrics(r, rec["min_stability_margin_m"])
         row["status"] = rec["status"]  # check_failed where the checker refused it
         rows.append(row)
-    return rows, runs
+    csv_lines = [",".join(COMPARE_COLUMNS)]
+    csv_lines += [",".join(str(r[k]) for k in COMPARE_COLUMNS) for r in rows]
+    atomic_write_text(stage / "comparison.csv", "\n".join(csv_lines) + "\n")
+    table = format_table(rows)
+    atomic_write_text(stage / "comparison.txt", table + "\n")
+    from ..viz import plot_comparison  # deferred: matplotlib
+
+    pictures = plot_comparison({r.method: r.trajectory for r in runs}, terrain, stage)
+    return rows, table, [p.name for p in pictures]
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
-    check_paces(args)
+    check_paces(args, COMPARE_FILES)
     terrain = load_terrain(args.terrain)
-    rows, runs = compare(args, terrain, args.out, args.quiet)
-    csv_lines = [",".join(COMPARE_COLUMNS)]
-    csv_lines += [",".join(str(r[k]) for k in COMPARE_COLUMNS) for r in rows]
-    atomic_write_text(args.out / "comparison.csv", "\n".join(csv_lines) + "\n")
-    table = format_table(rows)
-    atomic_write_text(args.out / "comparison.txt", table + "\n")
-    from ..viz import plot_comparison  # deferred: matplotlib
-
-    pictures = plot_comparison({r.method: r.trajectory for r in runs}, terrain, args.out)
+    runs = compare(args, terrain, args.quiet)
+    with output_set(args.out, COMPARE_FILES) as stage:  # the whole set, or nothing
+        rows, table, pictures = export(runs, terrain, args.out, stage)
     print(f"comparison on {terrain.name}:")
     print(table)
-    print(f"wrote {args.out / 'comparison.csv'}, " + ", ".join(str(p) for p in pictures))
+    print(f"wrote {args.out / 'comparison.csv'}, "
+          + ", ".join(str(args.out / p) for p in pictures))
     return 1 if any(r["status"] == "check_failed" for r in rows) else 0
 
 

@@ -1,7 +1,8 @@
 """The ``ptinto-opt`` command line: the parser and the dispatch.
 
 Every error the package raises on purpose (:class:`PtintoError`) and every bad argument
-becomes one line on stderr and exit code 2; ``check`` exits 1 when an invariant breaks.
+becomes one line on stderr and exit code 2; ``check`` exits 1 when an invariant breaks;
+Ctrl-C is one line and exit code 130, with --out as it was (docs/reliability.md).
 """
 
 from __future__ import annotations

@@ -4,11 +4,14 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from ..errors import PtintoError
+from ..fileio import check_output_dir, recover_output_dir
+from ..run import RUN_FILES
 
 TERRAIN_HELP = "paper | flat | random:SEED | FILE.csv (block heights in integer cm)"
 
@@ -50,17 +53,35 @@ def start_xy(args: argparse.Namespace, terrain) -> tuple[float, float]:
     return (args.start_x_m, args.start_y_m)
 
 
-def check_out(out: Path) -> None:
-    """An output directory must be one, or not exist yet (checked before any planning)."""
+def check_out(out: Path, names: Sequence[str] = RUN_FILES) -> None:
+    """An output directory must be new, empty or an earlier output set holding only
+    ``names``: it is replaced as a whole (checked before any planning)."""
     if out.exists() and not out.is_dir():
         raise PtintoError(f"--out {out}: exists and is not a directory")
+    recover_output_dir(out)
+    check_output_dir(out, names)
 
 
-def check_paces(args: argparse.Namespace) -> None:
+def check_out_file(out: Path) -> None:
+    """An output file must not be a directory (checked before any drawing)."""
+    if out.is_dir():
+        raise PtintoError(f"--out {out}: is a directory, give a file name")
+
+
+def input_trajectory(path: Path) -> Path:
+    """``path``, with its output directory put back where a killed swap left it missing."""
+    if not path.exists():
+        missing = [d for d in Path(os.path.abspath(path)).parents if not d.exists()]
+        for directory in reversed(missing):  # the outermost first: it holds the others
+            recover_output_dir(directory)
+    return path
+
+
+def check_paces(args: argparse.Namespace, names: Sequence[str] = RUN_FILES) -> None:
     """Validate what a run's arguments can say before any planning starts."""
     if args.paces is not None and args.paces < 1:
         raise PtintoError(f"--paces must be at least 1, got {args.paces}")
-    check_out(args.out)
+    check_out(args.out, names)
 
 
 def progress(quiet: bool, label: str) -> Callable[[int], None] | None:

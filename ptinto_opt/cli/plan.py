@@ -4,16 +4,14 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 from ..ground import load_terrain
 from ..run import RunResult, certify_and_export
 from .options import add_run_options, check_paces, end_progress, progress, report_run, start_xy
 
 
-def run_optimiser(args: argparse.Namespace, terrain, out: Path, quiet: bool
-                  ) -> tuple[RunResult, dict]:
-    """Plan ``terrain`` with the optimiser, certify and export to ``out``."""
+def run_optimiser(args: argparse.Namespace, terrain, quiet: bool) -> RunResult:
+    """Plan ``terrain`` with the optimiser."""
     from ..optimiser import plan, prepare  # deferred: casadi
 
     def note() -> None:
@@ -25,14 +23,14 @@ def run_optimiser(args: argparse.Namespace, terrain, out: Path, quiet: bool
     result = plan(terrain, start_xy=start_xy(args, terrain), goal_x=args.goal_x_m,
                   max_paces=args.paces, progress=progress(quiet, "optimiser"))
     end_progress(quiet)
-    return result, certify_and_export(result, terrain, out)
+    return result
 
 
 def cmd_plan(args: argparse.Namespace) -> int:
     check_paces(args)
     terrain = load_terrain(args.terrain)
-    _, record = run_optimiser(args, terrain, args.out, args.quiet)
-    return report_run(record)
+    result = run_optimiser(args, terrain, args.quiet)
+    return report_run(certify_and_export(result, terrain, args.out))
 
 
 def register(sub) -> None:

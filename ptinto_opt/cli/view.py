@@ -8,13 +8,15 @@ from pathlib import Path
 from ..errors import PtintoError
 from ..ground import load_terrain
 from ..trajectory import read_csv
+from .options import check_out_file, input_trajectory
 
 
 def cmd_view(args: argparse.Namespace) -> int:
     from ..viz import render_views, row_for_pace  # deferred: matplotlib
 
+    check_out_file(args.out)
     terrain = load_terrain(args.terrain)
-    traj = read_csv(args.trajectory)
+    traj = read_csv(input_trajectory(args.trajectory))
     if args.row is not None and args.pace is not None:
         raise PtintoError("give --row or --pace, not both")
     row = row_for_pace(traj, args.pace) if args.pace is not None else (

@@ -8,6 +8,7 @@ written atomically. ``t_s`` is nominal: one step-motor increment per row, at
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -115,8 +116,21 @@ class Trajectory:
 
 # --- files -----------------------------------------------------------------------------
 
+def _strict(value):
+    """``value`` with every non-finite float (NaN, infinities) replaced by None."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: _strict(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_strict(v) for v in value]
+    return value
+
+
 def write_json(path: str | Path, data: dict) -> None:
-    atomic_write_text(path, json.dumps(data, indent=2, sort_keys=False) + "\n")
+    """Write ``data`` as strict JSON (null where a figure is undefined, never NaN)."""
+    text = json.dumps(_strict(data), indent=2, sort_keys=False, allow_nan=False)
+    atomic_write_text(path, text + "\n")
 
 
 def trajectory_csv_text(traj: Trajectory, geo: RobotGeometry = PTINTO, first_row: int = 0,

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -53,21 +55,25 @@ class RunResult:
 
 
 def summary(result: RunResult, min_margin_m: float, check_ok: bool,
-            check_problems: list[str] | None = None) -> dict:
-    """The summary.json record of a run."""
-    adv = result.pace_advances()
+            check_problems: list[str] | None = None, streamed=None) -> dict:
+    """The summary.json record of a run; ``streamed``: the
+    :class:`~ptinto_opt.certify.StreamCertifier` its rows went through (the result then
+    holds only its last row)."""
+    adv = result.pace_advances() if streamed is None else streamed.pace_advances()
+    distance = result.distance_m if streamed is None else streamed.distance_m
+    rows = len(result.trajectory) if streamed is None else streamed.rows
     return {
         "method": result.method,
         "terrain": result.terrain,
         "status": result.status,
         "reason": result.reason,
         "paces": result.paces,
-        "distance_m": round(result.distance_m, 6),
+        "distance_m": round(distance, 6),
         "mean_stride_m": round(float(adv.mean()), 6) if len(adv) else 0.0,
         "best_stride_m": round(float(adv.max()), 6) if len(adv) else 0.0,
         "min_stability_margin_m": round(float(min_margin_m), 6),
         "wall_time_s": round(result.wall_time_s, 4),
-        "rows": len(result.trajectory),
+        "rows": rows,
         "checker_ok": bool(check_ok),
         "checker_problems": list(check_problems or []),
         **result.extra,
@@ -108,6 +114,33 @@ def certify_and_export(result: RunResult, terrain, out_dir: str | Path,
     else:
         Path(into).mkdir(parents=True, exist_ok=True)
         _export(Path(into), name, text, record)
+    return record
+
+
+def stream_and_export(run: Callable[[Callable[[Trajectory], None]], RunResult], terrain,
+                      out_dir: str | Path) -> dict:
+    """Run ``run(sink)``, a planner handing its final rows to ``sink`` as it goes, and
+    export it as :func:`certify_and_export` would: the rows are certified and written into
+    the output set part by part (:class:`~ptinto_opt.certify.StreamCertifier`), so memory
+    does not grow with the walk; a run that fails the checker is kept as
+    ``trajectory_rejected.csv`` and its summary says ``check_failed``."""
+    from .certify import StreamCertifier  # deferred: pinocchio
+
+    out = Path(out_dir)
+    with output_set(out, RUN_FILES) as stage:
+        part = stage / "trajectory.csv"
+        with open(part, "w", newline="") as fh:
+            cert = StreamCertifier(terrain, fh.write)
+            result = run(cert.add)
+        report = cert.report
+        record = summary(result, report.min_margin_m, report.ok, report.problems, cert)
+        name = "trajectory.csv" if report.ok else "trajectory_rejected.csv"
+        if not report.ok:
+            record["planner_status"] = record["status"]
+            record["status"] = "check_failed"
+            os.replace(part, stage / name)
+        record["files"] = [str(out / name), str(out / "summary.json")]
+        write_json(stage / "summary.json", record)
     return record
 
 

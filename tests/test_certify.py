@@ -71,3 +71,36 @@ def test_a_trajectory_streamed_in_parts_is_written_and_judged_as_the_whole(paper
 def test_nothing_streamed_is_no_states():
     cert = StreamCertifier(load_terrain("flat"), lambda text: None)
     assert not cert.report.ok and cert.rows == 0
+
+
+def test_a_streamed_export_writes_what_the_whole_export_writes(paper_run, tmp_path):
+    from ptinto_opt.run import certify_and_export, stream_and_export
+
+    terrain, _ = paper_run
+    whole = certify_and_export(plan(terrain, max_paces=4), terrain, tmp_path / "whole")
+    streamed = stream_and_export(lambda sink: plan(terrain, max_paces=4, sink=sink), terrain,
+                                 tmp_path / "streamed")
+    assert ((tmp_path / "whole" / "trajectory.csv").read_bytes()
+            == (tmp_path / "streamed" / "trajectory.csv").read_bytes())
+    timing = {"wall_time_s", "median_pace_time_s", "files", "build_time_s"}
+    assert {k: v for k, v in whole.items() if k not in timing} == {
+        k: v for k, v in streamed.items() if k not in timing}
+    assert streamed["status"] == "paces_exhausted" and streamed["rows"] > 100
+
+
+def test_a_streamed_run_that_breaks_an_invariant_is_kept_as_rejected(paper_run, tmp_path):
+    from ptinto_opt.run import RunResult, stream_and_export
+
+    terrain, traj = paper_run
+    broken = _broken(traj, np.random.default_rng(1))
+
+    def run(sink):
+        for a in range(0, len(broken), 100):
+            sink(broken.slice(a, a + 100))
+        return RunResult("optimised", "paper", "reached", "made up", 4, broken.slice(-1), 0.1)
+
+    record = stream_and_export(run, terrain, tmp_path / "out")
+    assert record["status"] == "check_failed" and record["planner_status"] == "reached"
+    assert (tmp_path / "out" / "trajectory_rejected.csv").exists()
+    assert not (tmp_path / "out" / "trajectory.csv").exists()
+    assert record["rows"] == len(broken) and record["checker_problems"]

@@ -6,12 +6,12 @@ import argparse
 import sys
 
 from ..ground import load_terrain
-from ..run import RunResult, certify_and_export
+from ..run import RunResult, stream_and_export
 from .options import add_run_options, check_paces, end_progress, progress, report_run, start_xy
 
 
-def run_optimiser(args: argparse.Namespace, terrain, quiet: bool) -> RunResult:
-    """Plan ``terrain`` with the optimiser."""
+def run_optimiser(args: argparse.Namespace, terrain, quiet: bool, sink=None) -> RunResult:
+    """Plan ``terrain`` with the optimiser (its final rows to ``sink`` as it goes)."""
     from ..optimiser import plan, prepare  # deferred: casadi
 
     def note() -> None:
@@ -22,7 +22,7 @@ def run_optimiser(args: argparse.Namespace, terrain, quiet: bool) -> RunResult:
     start = start_xy(args, terrain)  # checked before the compile it may need
     prepare(on_compile=note)
     result = plan(terrain, start_xy=start, goal_x=args.goal_x_m,
-                  max_paces=args.paces, progress=progress(quiet, "optimiser"))
+                  max_paces=args.paces, progress=progress(quiet, "optimiser"), sink=sink)
     end_progress(quiet)
     return result
 
@@ -30,8 +30,10 @@ def run_optimiser(args: argparse.Namespace, terrain, quiet: bool) -> RunResult:
 def cmd_plan(args: argparse.Namespace) -> int:
     check_paces(args)
     terrain = load_terrain(args.terrain)
-    result = run_optimiser(args, terrain, args.quiet)
-    return report_run(certify_and_export(result, terrain, args.out))
+    # Streamed: rows are certified and written as they become final (flat memory).
+    record = stream_and_export(lambda sink: run_optimiser(args, terrain, args.quiet, sink),
+                               terrain, args.out)
+    return report_run(record)
 
 
 def register(sub) -> None:

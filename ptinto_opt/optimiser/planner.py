@@ -129,7 +129,8 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
     Returns a :class:`RunResult` with ``method: optimised`` whose trajectory is certified
     pace by pace by the invariant checker. With a ``sink``, rows are handed to it, in
     order, once no re-plan can revisit them (``Search.window_paces`` paces back), so
-    memory stays flat in the walk's length; the result's trajectory is then its last row.
+    memory stays flat in the walk's length; the result's trajectory is then its last row,
+    and its wall time leaves out the sink's.
     Raises StartError or GoalError for a start or goal it cannot walk from or to
     (:func:`~ptinto_opt.ground.line_goal`).
     """
@@ -165,30 +166,37 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
         parts.append(result.traj)
         at[0] = result.end
         if sink is not None:
+            before = sink_time[0]
             flush(len(parts) - params.search.window_paces)
+            paces_sink.append(sink_time[0] - before)
         return PaceEnd(float(result.end.body[0]), result.advance < STEP,
                        revised_short=revised)
 
     flushed = [0]  # parts before this index went to the sink (each keeps its last row)
+    sink_time = [0.0]  # what the sink took: the caller's export, not planning
+    paces_sink: list[float] = []  # of it, during each pace
 
     def flush(upto: int) -> None:
+        t = time.perf_counter()
         for i in range(flushed[0], max(upto, 0)):
             if len(parts[i]):
                 sink(parts[i])
                 parts[i] = _last([parts[i]])
+        sink_time[0] += time.perf_counter() - t
         flushed[0] = max(flushed[0], upto)
         del done[:-params.search.window_paces]
 
     end = run_paces(one_pace, StopRules(goal_x, max_paces), progress=progress,
                     start_x=float(body[0]))
-    times = end.pace_times
+    sunk = paces_sink + [0.0] * (len(end.pace_times) - len(paces_sink))  # a blocked pace
+    times = tuple(t - s for t, s in zip(end.pace_times, sunk, strict=True))
     if sink is None:
         traj = Trajectory.concatenate(parts)
     else:
         flush(len(parts))
         traj = _last(parts)
     return RunResult("optimised", terrain.name, end.status, end.reason, end.paces,
-                     traj, time.perf_counter() - t0, times,
+                     traj, time.perf_counter() - t0 - sink_time[0], times,
                      {"solves": planner.solves, "ipopt_solves": planner.ipopt_solves,
                       "warm_across": planner.warm_across,
                       "build_time_s": round(build_time, 3),

@@ -8,8 +8,11 @@ Terrain specifications understood by :func:`load_terrain`:
 - ``paper``: the paper's ground (4 rows of zeros, the 6 published rows, 4 rows of zeros);
   start above (1.0 m, 2.5 m), goal x >= 6.0 m.
 - ``flat``: the same 14 x 10 grid, all zeros, same start and goal.
-- ``random:SEED`` (optionally ``random:SEED:ROWSxCOLS``): a seeded random terrain, heights
-  0-20 cm in 5 cm steps, the first 4 rows flat (zero) as the start area.
+- ``random:SEED`` (optionally ``random:SEED:ROWSxCOLS``, ``random:SEED:ROWSxCOLS:AMP``): a
+  seeded random terrain, heights 0-20 cm (0-AMP cm) in 5 cm steps, the first 4 rows flat
+  (zero) as the start area.
+- ``step-up:H``, ``step-down:H``, ``bump:H``, ``trench:H``: the obstacle families of
+  :mod:`ptinto_opt.families`, each named by its spec.
 - any other string: a CSV file (no header, one line per block row, integer cm).
 
 A file or random terrain starts at x = 1.0 m and the middle of its width, with the goal
@@ -28,17 +31,23 @@ from pathlib import Path
 import numpy as np
 
 from .errors import GoalError, PtintoError, StartError, TerrainError
+from .families import (
+    FAMILY_GOAL_X,
+    FAMILY_START,
+    RANDOM_AMP_CM,
+    parse_family,
+    parse_random,
+    random_heights,
+)
 from .fileio import read_text_file
 from .frames import to_world
 from .geometry import PTINTO, RobotGeometry, feet_local, rest_angles
 from .limits import (
     MAX_COORD_M,
     MAX_HEIGHT_CM,
-    MAX_SEED_DIGITS,
     MAX_TERRAIN_BLOCKS,
     MAX_TERRAIN_FILE_BYTES,
     MAX_TERRAIN_SIDE,
-    count_digits,
     quote,
 )
 
@@ -61,7 +70,6 @@ def block_index(coord):
     return np.floor((np.asarray(coord, dtype=float) / BLOCK).round(EDGE_DECIMALS)).astype(int)
 START_ROWS = 4  # rows of the flat start area in built-in and random terrains
 _INTEGER = re.compile(r"[+-]?[0-9]+")
-_DIGITS = re.compile(r"[0-9]+")
 
 PAPER_ROWS = (
     (5, 5, 0, 0, 0, 0, 0, 0, 0, 0),
@@ -212,14 +220,17 @@ def flat_terrain() -> Terrain:
     return Terrain(np.zeros((14, 10), dtype=int), "flat", (1.0, 2.5), 6.0)
 
 
-def random_terrain(seed: int, rows: int = 14, cols: int = 10) -> Terrain:
-    """Heights drawn uniformly from {0, 5, 10, 15, 20} cm; the first 4 rows flat (0)."""
-    check_size(rows, cols, f"random:{seed}:{rows}x{cols}")
-    rng = np.random.default_rng(seed)
-    h = 5 * rng.integers(0, 5, size=(rows, cols))
-    h[:START_ROWS] = 0
-    return _with_default_start(h, f"random:{seed}" + ("" if (rows, cols) == (14, 10)
-                                                      else f":{rows}x{cols}"))
+def random_terrain(seed: int, rows: int = 14, cols: int = 10,
+                   amp_cm: int | None = None) -> Terrain:
+    """Heights drawn uniformly from {0, 5, ..., amp_cm} cm (None: 0-20 cm, named as
+    before); the first 4 rows flat (0)."""
+    name = f"random:{seed}" + ("" if (rows, cols) == (14, 10) else f":{rows}x{cols}")
+    if amp_cm is not None:
+        name = f"random:{seed}:{rows}x{cols}:{amp_cm}"
+    check_size(rows, cols, name)
+    h = random_heights(seed, rows, cols, RANDOM_AMP_CM if amp_cm is None else amp_cm,
+                       START_ROWS)
+    return _with_default_start(h, name)
 
 
 def _with_default_start(h: np.ndarray, name: str) -> Terrain:
@@ -289,22 +300,11 @@ def load_terrain(spec: str) -> Terrain:
     if spec == "flat":
         return flat_terrain()
     if spec.startswith("random:"):
-        parts = spec.split(":")
-        sizes = parts[2].lower().split("x") if len(parts) == 3 else ["14", "10"]
-        # ASCII digits only, and counted before int(), which refuses more than 4300.
-        if (len(parts) > 3 or len(sizes) != 2
-                or not all(_DIGITS.fullmatch(v) for v in [parts[1], *sizes])):
-            raise TerrainError(f"{quote(spec)}: expected random:SEED or "
-                               "random:SEED:ROWSxCOLS with non-negative integers")
-        if count_digits(parts[1]) > MAX_SEED_DIGITS:
-            raise TerrainError(f"{quote(spec)}: SEED has more than {MAX_SEED_DIGITS} "
-                               "digits")
-        if any(count_digits(v) > len(str(MAX_TERRAIN_SIDE)) for v in sizes):
-            raise TerrainError(f"{quote(spec)}: rows and columns must be 1 to "
-                               f"{MAX_TERRAIN_SIDE} (100 km)")
-        seed, (rows, cols) = int(parts[1]), (int(v) for v in sizes)
-        check_size(rows, cols, spec)
-        return random_terrain(seed, rows, cols)
+        r = parse_random(spec)
+        check_size(r.rows, r.cols, spec)
+        return random_terrain(r.seed, r.rows, r.cols, r.amp_cm)
+    if (family := parse_family(spec)) is not None:
+        return Terrain(family.heights_cm, family.name, FAMILY_START, FAMILY_GOAL_X)
     return read_terrain_csv(spec)
 
 

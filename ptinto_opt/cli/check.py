@@ -7,7 +7,7 @@ from pathlib import Path
 
 from ..ground import load_terrain
 from ..trajectory import read_csv
-from .options import input_trajectory
+from .options import TERRAIN_HELP, input_trajectory
 
 
 def cmd_check(args: argparse.Namespace) -> int:
@@ -27,5 +27,5 @@ def cmd_check(args: argparse.Namespace) -> int:
 def register(sub) -> None:
     p = sub.add_parser("check", help="check a trajectory CSV against PTINTO.md section 5")
     p.add_argument("trajectory", type=Path)
-    p.add_argument("--terrain", required=True)
+    p.add_argument("--terrain", required=True, help=TERRAIN_HELP)
     p.set_defaults(func=cmd_check)

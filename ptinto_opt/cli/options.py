@@ -15,7 +15,10 @@ from ..ground import check_start, line_goal
 from ..limits import MAX_PACES
 from ..run import RUN_FILES
 
-TERRAIN_HELP = "paper | flat | random:SEED | FILE.csv (block heights in integer cm)"
+TERRAIN_HELP = ("paper | flat | random:SEED[:ROWSxCOLS[:AMP]] (0-20 cm, or 0-AMP cm, in "
+                "5 cm steps) | step-up:H | step-down:H | bump:H | trench:H (H in cm, "
+                "20 x 10 blocks, the feature at row 6; docs/terrains.md) | FILE.csv "
+                "(block heights in integer cm)")
 
 
 def finite_float(text: str) -> float:

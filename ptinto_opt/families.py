@@ -1,0 +1,124 @@
+"""Generated terrains (docs/terrains.md): the obstacle families and the random terrains.
+
+- ``step-up:H``, ``step-down:H``, ``bump:H``, ``trench:H`` (H in integer cm): 20 x 10
+  blocks with one feature at row 6 (x from 3.0 m); rows 0-5 at the start level, which is
+  0 for a step-up and a bump, H (a plateau) for a step-down and a trench.
+  Start (1.0 m, 2.5 m), goal x >= 7.0 m.
+- ``random:SEED``, ``random:SEED:ROWSxCOLS``: heights 0-20 cm in 5 cm steps;
+  ``random:SEED:ROWSxCOLS:AMP``: heights 0-AMP cm (AMP a multiple of 5). The first 4
+  rows are flat (0) as the start area.
+
+Only the grids and the parsing live here; :mod:`ptinto_opt.ground` makes them terrains.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import TerrainError
+from .limits import MAX_HEIGHT_CM, MAX_SEED_DIGITS, MAX_TERRAIN_SIDE, count_digits, quote
+
+FAMILY_SHAPE = (20, 10)  # blocks: 10 m along x, 5 m across
+FEATURE_ROW = 6  # the step, bump or trench: x in [3.0, 3.5) m, 2 m ahead of the start
+FAMILY_START = (1.0, 2.5)  # [m]
+FAMILY_GOAL_X = 7.0  # [m] 3.5 m past the feature: the whole robot is across it
+RANDOM_AMP_CM = 20  # the largest height of random:SEED and random:SEED:ROWSxCOLS
+AMP_STEP_CM = 5
+_DIGITS = re.compile(r"[0-9]+")
+
+
+def _step_up(h: int) -> np.ndarray:
+    grid = np.zeros(FAMILY_SHAPE, dtype=int)
+    grid[FEATURE_ROW:] = h
+    return grid
+
+
+def _step_down(h: int) -> np.ndarray:
+    return h - _step_up(h)
+
+
+def _bump(h: int) -> np.ndarray:
+    grid = np.zeros(FAMILY_SHAPE, dtype=int)
+    grid[FEATURE_ROW] = h
+    return grid
+
+
+def _trench(h: int) -> np.ndarray:
+    return h - _bump(h)
+
+
+FAMILIES = {"step-up": _step_up, "step-down": _step_down, "bump": _bump,
+            "trench": _trench}
+
+
+@dataclass(frozen=True)
+class FamilyGrid:
+    """A family terrain's grid and name (its canonical spec, e.g. ``step-up:20``)."""
+
+    heights_cm: np.ndarray
+    name: str
+
+
+def _height_cm(token: str, spec: str, what: str) -> int:
+    """``token`` as a height in cm within the limit, or TerrainError naming ``spec``."""
+    if not _DIGITS.fullmatch(token):
+        raise TerrainError(f"{quote(spec)}: {what} must be a non-negative integer in cm")
+    # Counted before int(), which refuses more than 4300 digits.
+    if count_digits(token) > len(str(MAX_HEIGHT_CM)) or int(token) > MAX_HEIGHT_CM:
+        raise TerrainError(f"{quote(spec)}: {what} is beyond the limit of "
+                           f"{MAX_HEIGHT_CM} cm")
+    return int(token)
+
+
+def parse_family(spec: str) -> FamilyGrid | None:
+    """The grid of a family spec ``NAME:H``; None when ``spec`` names no family."""
+    name, sep, value = spec.partition(":")
+    if not sep or name not in FAMILIES:
+        return None
+    h = _height_cm(value, spec, "H")
+    return FamilyGrid(FAMILIES[name](h), f"{name}:{h}")
+
+
+@dataclass(frozen=True)
+class RandomSpec:
+    """A parsed ``random:`` spec; ``amp_cm`` None when the spec gives none (0-20 cm)."""
+
+    seed: int
+    rows: int
+    cols: int
+    amp_cm: int | None
+
+
+def parse_random(spec: str) -> RandomSpec:
+    """``random:SEED[:ROWSxCOLS[:AMP]]`` (the size is checked by the caller)."""
+    parts = spec.split(":")
+    sizes = parts[2].lower().split("x") if len(parts) >= 3 else ["14", "10"]
+    # ASCII digits only, and counted before int(), which refuses more than 4300.
+    if (len(parts) > 4 or len(sizes) != 2
+            or not all(_DIGITS.fullmatch(v) for v in [parts[1], *sizes])):
+        raise TerrainError(f"{quote(spec)}: expected random:SEED, random:SEED:ROWSxCOLS "
+                           "or random:SEED:ROWSxCOLS:AMP with non-negative integers")
+    if count_digits(parts[1]) > MAX_SEED_DIGITS:
+        raise TerrainError(f"{quote(spec)}: SEED has more than {MAX_SEED_DIGITS} digits")
+    if any(count_digits(v) > len(str(MAX_TERRAIN_SIDE)) for v in sizes):
+        raise TerrainError(f"{quote(spec)}: rows and columns must be 1 to "
+                           f"{MAX_TERRAIN_SIDE} (100 km)")
+    amp = _height_cm(parts[3], spec, "AMP") if len(parts) == 4 else None
+    if amp is not None and amp % AMP_STEP_CM:
+        raise TerrainError(f"{quote(spec)}: AMP must be a multiple of {AMP_STEP_CM} cm "
+                           "(heights come in 5 cm steps)")
+    return RandomSpec(int(parts[1]), int(sizes[0]), int(sizes[1]), amp)
+
+
+def random_heights(seed: int, rows: int, cols: int, amp_cm: int = RANDOM_AMP_CM,
+                   start_rows: int = 4) -> np.ndarray:
+    """Heights drawn uniformly from {0, 5, ..., amp_cm} cm, the first ``start_rows`` flat.
+
+    For amp_cm = 20 the draws are those random terrains have always had."""
+    rng = np.random.default_rng(seed)
+    h = AMP_STEP_CM * rng.integers(0, amp_cm // AMP_STEP_CM + 1, size=(rows, cols))
+    h[:start_rows] = 0
+    return h

@@ -191,3 +191,19 @@ def rotation_angle(a, b=None) -> np.ndarray:
     else:
         tr = np.einsum("...ij,...ij->...", a, np.asarray(b, dtype=float))
     return np.arccos(np.clip((tr - 1.0) / 2.0, -1.0, 1.0))
+
+
+FRONT_BACK = np.array([-1.0, 1.0, 1.0])  # the diagonal of M, the mirror x -> -x
+
+
+def mirror_x(points, length: float) -> np.ndarray:
+    """Points (..., 3) mirrored front to back about x = length / 2: x -> length - x."""
+    out = np.array(points, dtype=float)
+    out[..., 0] = length - out[..., 0]
+    return out
+
+
+def mirror_rot_x(rot) -> np.ndarray:
+    """The rotation of a body mirrored front to back, M B M with M = diag(-1, 1, 1), (..., 3,
+    3): world and local x both flip, so the result is again a rotation (det +1)."""
+    return np.asarray(rot, dtype=float) * FRONT_BACK[:, None] * FRONT_BACK[None, :]

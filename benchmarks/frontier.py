@@ -1,0 +1,204 @@
+"""Frontier: how high a step, bump, trench or random relief each method can cross.
+
+Runs the terrain families of docs/terrains.md (``step-up:H``, ``step-down:H``, ``bump:H``,
+``trench:H``; one terrain per H, the families being deterministic) and random terrains
+``random:SEED:14x10:AMP`` (seeds 1..N per AMP) with the optimiser and both baselines, and
+records per family x value x method the success rate (status reached and the checker
+passing), the mean paces and the planning time per metre (total time over total x
+advance). Writes a markdown table, a CSV and a plot (success rate vs value, one panel per
+family) next to ``--out``.
+
+    python benchmarks/frontier.py                          # H 10..50, AMP 20..40, 50 seeds
+    python benchmarks/frontier.py --seeds 3 --quick        # a short look
+    python benchmarks/frontier.py --seeds 2 --values 10,20,30 --out results/frontier_quick.md
+
+(``python -m benchmarks.frontier ...`` from a checkout plans with that checkout's package.)
+
+Runs go to a process pool (``--jobs``); each process builds the optimiser's problems
+once, on its first optimised run (included in that run's time, as in a fresh CLI run).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import os
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+
+from ptinto_opt import COMPARED, check_trajectory, load_terrain, run_method
+from ptinto_opt.fileio import atomic_write_text
+
+ROOT = Path(__file__).resolve().parent.parent
+FAMILIES = ("step-up", "step-down", "bump", "trench")
+RANDOM = "random"
+H_VALUES = tuple(range(10, 55, 5))  # [cm]
+AMP_VALUES = tuple(range(20, 45, 5))  # [cm]
+QUICK_H, QUICK_AMP = (10, 30, 50), (20, 30, 40)
+COLUMNS = ("family", "value_cm", "terrain", "method", "status", "checker_ok", "paces",
+           "distance_m", "wall_time_s")
+
+
+def specs(values: tuple[int, ...], amps: tuple[int, ...], seeds: int
+          ) -> list[tuple[str, int, str]]:
+    """(family, value, terrain spec) of every terrain of the sweep."""
+    out = [(f, h, f"{f}:{h}") for f in FAMILIES for h in values]
+    return out + [(RANDOM, a, f"random:{s}:14x10:{a}") for a in amps
+                  for s in range(1, seeds + 1)]
+
+
+def run_one(family: str, value: int, spec: str, method: str) -> dict:
+    """One method on one terrain, checked (in a worker process)."""
+    terrain = load_terrain(spec)
+    result = run_method(method, terrain)
+    ok = check_trajectory(result.trajectory, terrain).ok
+    return {"family": family, "value_cm": value, "terrain": spec, "method": method,
+            "status": result.status, "checker_ok": ok, "paces": result.paces,
+            "distance_m": round(result.distance_m, 4),
+            "wall_time_s": round(result.wall_time_s, 4)}
+
+
+def aggregate(rows: list[dict]) -> list[dict]:
+    """Per family x value x method: runs, success rate, mean paces, time per metre."""
+    groups: dict[tuple, list[dict]] = {}
+    for r in rows:
+        groups.setdefault((r["family"], r["value_cm"], r["method"]), []).append(r)
+    order = {f: k for k, f in enumerate(FAMILIES + (RANDOM,))}
+    out = []
+    for (family, value, method), rs in sorted(
+            groups.items(), key=lambda kv: (order[kv[0][0]], kv[0][1],
+                                            COMPARED.index(kv[0][2]))):
+        wins = sum(r["status"] == "reached" and r["checker_ok"] for r in rs)
+        dist = sum(max(r["distance_m"], 0.0) for r in rs)
+        out.append({"family": family, "value_cm": value, "method": method, "runs": len(rs),
+                    "success": wins / len(rs),
+                    "checker_failed": sum(not r["checker_ok"] for r in rs),
+                    "mean_paces": sum(r["paces"] for r in rs) / len(rs),
+                    "time_per_m_s": sum(r["wall_time_s"] for r in rs) / dist
+                    if dist > 0.01 else float("nan")})
+    return out
+
+
+def markdown(stats: list[dict], title: str, note: str) -> str:
+    values = {}
+    for s in stats:
+        values.setdefault((s["family"], s["value_cm"]), {})[s["method"]] = s
+    head = " | ".join(f"{m} success | paces | s/m" for m in COMPARED)
+    lines = [f"# {title}", "", note, "",
+             "Success: status reached and the invariant checker passing; paces: mean paces "
+             "begun; s/m: planning time over x advance, all runs together.", "",
+             f"| family | value cm | runs | {head} |",
+             "|---|---:|---:|" + "---:|---:|---:|" * len(COMPARED)]
+    for (family, value), by in values.items():
+        cells = []
+        for m in COMPARED:
+            s = by.get(m)
+            cells += (["-"] * 3 if s is None else
+                      [f"{100 * s['success']:.0f}%", f"{s['mean_paces']:.1f}",
+                       f"{s['time_per_m_s']:.3f}"])
+        runs = max(s["runs"] for s in by.values())
+        lines.append(f"| {family} | {value} | {runs} | " + " | ".join(cells) + " |")
+    failed = sum(s["checker_failed"] for s in stats)
+    lines += ["", f"Runs the checker refused: {failed}."]
+    return "\n".join(lines) + "\n"
+
+
+def plot(stats: list[dict], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    families = [f for f in FAMILIES + (RANDOM,) if any(s["family"] == f for s in stats)]
+    fig, axes = plt.subplots(1, len(families), figsize=(3.2 * len(families), 3.2),
+                             sharey=True, squeeze=False)
+    for ax, family in zip(axes[0], families, strict=True):
+        for method in COMPARED:
+            pts = [(s["value_cm"], 100 * s["success"]) for s in stats
+                   if s["family"] == family and s["method"] == method]
+            if pts:
+                ax.plot(*zip(*pts, strict=True), marker="o", label=method)
+        ax.set_title(family if family != RANDOM else "random (AMP)")
+        ax.set_xlabel("H [cm]" if family != RANDOM else "AMP [cm]")
+        ax.set_ylim(-5, 105)
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel("success [%]")
+    axes[0][0].legend(fontsize=7)
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    plt.close(fig)
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    tmp.write_bytes(buf.getvalue())
+    os.replace(tmp, path)  # atomic, as every other result file
+
+
+def _ints(text: str) -> tuple[int, ...]:
+    try:
+        values = tuple(int(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected integers like 10,20,30: {text!r}") from None
+    if any(v < 0 or v % 5 for v in values):
+        raise argparse.ArgumentTypeError(f"values are cm in 5 cm steps: {text!r}")
+    return values
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, default=50, help="random terrains per AMP")
+    ap.add_argument("--values", type=_ints, default=None,
+                    help="family heights H [cm], e.g. 10,20,30 (default 10..50 by 5)")
+    ap.add_argument("--amps", type=_ints, default=None,
+                    help="random AMP values [cm] (default 20..40 by 5)")
+    ap.add_argument("--quick", action="store_true",
+                    help=f"H {QUICK_H} and AMP {QUICK_AMP} unless given")
+    ap.add_argument("--methods", default=",".join(COMPARED))
+    ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--out", type=Path, default=ROOT / "results" / "frontier.md")
+    args = ap.parse_args(argv)
+    values = args.values or (QUICK_H if args.quick else H_VALUES)
+    amps = args.amps or (QUICK_AMP if args.quick else AMP_VALUES)
+    methods = [m for m in args.methods.split(",") if m]
+    if args.seeds < 0 or args.jobs < 1 or not set(methods) <= set(COMPARED):
+        ap.error(f"--seeds >= 0, --jobs >= 1, --methods from {','.join(COMPARED)}")
+    jobs = [(*s, m) for s in specs(values, amps, args.seeds) for m in methods]
+
+    t0 = time.perf_counter()
+    rows: list[dict] = []
+    with ProcessPoolExecutor(max_workers=args.jobs) as pool:
+        futures = [pool.submit(run_one, *job) for job in jobs]
+        for k, fut in enumerate(as_completed(futures), start=1):
+            rows.append(fut.result())
+            print(f"\rfrontier: {k}/{len(jobs)} runs, {time.perf_counter() - t0:.0f} s",
+                  end="", file=sys.stderr, flush=True)
+    print(file=sys.stderr)
+    elapsed = time.perf_counter() - t0
+    rows.sort(key=lambda r: (r["family"], r["value_cm"], r["terrain"], r["method"]))
+
+    stats = aggregate(rows)
+    out = args.out
+    out.parent.mkdir(parents=True, exist_ok=True)
+    text = io.StringIO()
+    writer = csv.DictWriter(text, fieldnames=COLUMNS, lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(rows)
+    atomic_write_text(out.with_suffix(".csv"), text.getvalue())
+    quick = args.quick or args.values is not None or args.amps is not None or args.seeds < 50
+    title = "Frontier" + (" (quick run: a small setting, not the full sweep)" if quick else "")
+    given = " ".join(argv if argv is not None else sys.argv[1:])
+    note = (f"`python -m benchmarks.frontier {given}`: H {list(values)} cm, AMP "
+            f"{list(amps)} cm with {args.seeds} seeds each (random:SEED:14x10:AMP), "
+            f"{len(jobs)} runs on {args.jobs} processes in {elapsed:.0f} s. Plot: "
+            f"`{out.with_suffix('.png').name}`, runs: `{out.with_suffix('.csv').name}`. "
+            "Each method has its default pace limit (the baselines' is 400 paces).")
+    atomic_write_text(out, markdown(stats, title, note))
+    plot(stats, out.with_suffix(".png"))
+    print(markdown(stats, title, note))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

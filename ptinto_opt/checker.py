@@ -1,13 +1,16 @@
-"""The invariant checker of PTINTO.md section 5, and the static stability margin.
+"""The invariant checker of PTINTO.md section 5, and the static stability margin
+(:mod:`ptinto_opt.margins`).
 
 :data:`INVARIANTS` holds one small check per invariant, keyed by its number; each sees all
 rows at once and reports a broken invariant with its first offending row (0-based, the
-CSV's ``step``). :func:`check_trajectory` runs them in order.
+CSV's ``step``). :func:`check_trajectory` runs them in order. Invariant 8's depths are
+exact (:mod:`ptinto_opt.solids`), each block taken on its own: a point within 1 mm of a
+side face shared with an equally tall block counts as on the face.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -25,7 +28,11 @@ from .geometry import (
     leg_points_local,
 )
 from .ground import Terrain
-from .model import com_from_points, com_local
+from .margins import convex_hull as convex_hull
+from .margins import stability_margins
+from .margins import support_margin as support_margin
+from .model import com_from_points
+from .solids import BLOCK_TOL, SEGMENTS, intrusions
 from .trajectory import Trajectory
 
 ANGLE_TOL = 1e-9 * DEG  # [rad] invariant 1
@@ -74,106 +81,6 @@ class CheckReport:
         return [str(v) for v in self.violations]
 
 
-# --- support polygon and stability margin ----------------------------------------------
-
-Point = Sequence[float]  # (x, y) [m]
-
-
-def _hull_points(points: list[Point]) -> list[Point]:
-    """Convex hull (counter-clockwise, Andrew's monotone chain) of 2-D points.
-
-    In plain Python floats: a support polygon has at most six corners, too few for numpy
-    to pay off, and the arithmetic is the same IEEE double arithmetic either way.
-    """
-    pts = sorted(points)
-    if len(pts) <= 2:
-        return pts
-    return _half_hull(pts)[:-1] + _half_hull(pts[::-1])[:-1]
-
-
-def _half_hull(pts: list[Point]) -> list[Point]:
-    """One chain of Andrew's algorithm over sorted points: a corner is dropped while the
-    turn o-a-p is not counter-clockwise (cross product <= 0; NaN keeps it)."""
-    chain: list[Point] = []
-    for p in pts:
-        while len(chain) >= 2:
-            o, a = chain[-2], chain[-1]
-            cross = (a[0] - o[0]) * (p[1] - o[1]) - (a[1] - o[1]) * (p[0] - o[0])
-            if not cross <= 0:
-                break
-            chain.pop()
-        chain.append(p)
-    return chain
-
-
-def convex_hull(points: np.ndarray) -> np.ndarray:
-    """Convex hull of 2-D points (k, 2), counter-clockwise, no repeated end, (m, 2);
-    m < 3 when the points are fewer than three or collinear."""
-    hull = _hull_points([tuple(p) for p in np.asarray(points, dtype=float).tolist()])
-    return np.array(hull, dtype=float).reshape(-1, 2)
-
-
-def support_margin(com_xy: np.ndarray, feet_xy: np.ndarray) -> float:
-    """Signed distance from ``com_xy`` to the nearest edge of the feet's hull [m].
-
-    Positive inside the hull; with fewer than three non-collinear feet, -inf. (The
-    margin of :func:`stability_margins`, for one point and one polygon.)
-    """
-    feet = np.asarray(feet_xy, dtype=float).reshape(-1, 2)
-    return float(_margins(np.asarray(com_xy, dtype=float)[None], feet[None],
-                          np.ones((1, len(feet)), dtype=bool))[0])
-
-
-def stability_margins(traj: Trajectory, geo: RobotGeometry = PTINTO,
-                      com: np.ndarray | None = None) -> np.ndarray:
-    """Static stability margin of every row [m], (N,): CoM from the URDF masses.
-
-    ``com``: the local centre of mass of every row, (N, 3), when the caller has it.
-    """
-    com = com_local(traj.angles, geo) if com is None else com
-    return _margins(to_world(traj.body_pos, traj.body_rot, com), traj.feet_world, traj.supp)
-
-
-def _margins(com_w: np.ndarray, feet: np.ndarray, supp: np.ndarray) -> np.ndarray:
-    """Static stability margin of every row [m], (N,), from the world CoM (N, 2 or 3), the
-    world feet (N, k, 2 or 3) and the supports (N, k)."""
-    n = len(supp)
-    if n == 0:
-        return np.empty(0)
-    # Supported feet are fixed within a section: one hull per run of equal supports.
-    feet_xy = np.where(supp[..., None], feet[..., :2], np.inf)  # unsupported: inf
-    change = np.ones(n, dtype=bool)
-    change[1:] = (feet_xy[1:] != feet_xy[:-1]).any(axis=(1, 2))
-    starts = np.flatnonzero(change).tolist()
-    hulls = [_hull_points([f for f, s in zip(row, on, strict=True) if s])
-             for row, on in zip(feet_xy[starts].tolist(), supp[starts].tolist(), strict=True)]
-    # One table of every run's edges (start corner x, y; inward normal x, y), padded to
-    # the most edges by repeating the first edge, which leaves the minimum unchanged. A
-    # run without a polygon gets a dummy edge, and -inf at the end. The inward normal of
-    # the edge a -> b of a counter-clockwise polygon is b - a turned by +90 deg.
-    width = max(1, *(len(h) for h in hulls))
-    table = []
-    for h in hulls:
-        if len(h) < 3:
-            table.append([(0.0, 0.0, 1.0, 0.0)] * width)
-        else:
-            edges = [(*a, -(b[1] - a[1]), b[0] - a[0])
-                     for a, b in zip(h, h[1:] + h[:1], strict=True)]
-            table.append(edges + edges[:1] * (width - len(h)))
-    edge = np.array(table)  # (run, edge, corner x y / normal x y)
-    edge[..., 2:] /= np.sqrt(edge[..., 2] ** 2 + edge[..., 3] ** 2)[..., None]
-    # Each row against its run's edges: the signed distances of its CoM along the normals.
-    lengths = [b - a for a, b in zip(starts, [*starts[1:], n], strict=True)]
-    e = np.repeat(edge, lengths, axis=0)  # (row, edge, 4)
-    d = ((com_w[:, None, 0] - e[..., 0]) * e[..., 2]
-         + (com_w[:, None, 1] - e[..., 1]) * e[..., 3])
-    out = d.min(axis=1)
-    no_polygon = np.array([len(h) < 3 for h in hulls])
-    if no_polygon.any():
-        out[np.repeat(no_polygon, lengths)] = -np.inf
-    return out
-
-
 # --- the invariants --------------------------------------------------------------------
 
 class _Rows:
@@ -219,6 +126,19 @@ def _norm(x: np.ndarray) -> np.ndarray:
 
 
 Found = Iterator[Violation]
+
+
+def _through_blocks(r: _Rows) -> Found:
+    hit = intrusions(r.traj.body_pos, r.traj.body_rot, r.pts, r.terrain, r.geo)
+    for kind, (depth, block) in enumerate([(hit.legs, hit.leg_block), (hit.body, hit.body_block)]):
+        bad = depth > BLOCK_TOL  # (row, leg, segment) or (row,)
+        if bad.any():
+            at = _first(bad)
+            what = f"leg {at[1] + 1} {SEGMENTS[at[2]]}" if kind == 0 else "the body prism"
+            i, j = (int(v) for v in block[at])
+            yield _violation(r, 8, bad.reshape(r.n, -1).any(axis=1), kind=kind, detail=(
+                f"{what} {100 * depth[at]:.2f} cm deep in block ({i}, {j}) (top "
+                f"{100 * r.terrain.block_bounds(i, j)[4]:g} cm)"))
 
 
 def _rest_pose(r: _Rows) -> Found:
@@ -379,19 +299,21 @@ INVARIANTS: dict[int, Invariant] = {
     6: Invariant("per state: body moves <= Step, turns <= Deg; feet move locally <= Step + "
                  "|f| turn", _step_sizes),
     7: Invariant("body rigid (B orthonormal, det +1) and each leg planar", _rigid),
+    8: Invariant("no femur, tibia or body point inside a block", _through_blocks),
 }
 
 
 def check_trajectory(traj: Trajectory, terrain: Terrain, geo: RobotGeometry = PTINTO,
-                     check_start: bool = True, first_row: int = 0) -> CheckReport:
+                     check_start: bool = True, first_row: int = 0,
+                     skip: frozenset[int] = frozenset()) -> CheckReport:
     """Check every invariant of PTINTO.md section 5 on ``traj`` over ``terrain``
-    (invariant 0, the start in the rest pose, only with ``check_start``); rows are
-    reported from ``first_row`` on (``traj`` a part of a longer run)."""
+    (invariant 0, the start in the rest pose, only with ``check_start``; none in ``skip``);
+    rows are reported from ``first_row`` on (``traj`` a part of a longer run)."""
     if len(traj) == 0:
         return CheckReport((Violation(0, 0, 0, "no states"),), -np.inf, 0, 0)
     rows = _Rows(traj, terrain, geo, first_row)
-    found = tuple(v for number, inv in INVARIANTS.items() if number or check_start
-                  for v in inv.check(rows))
+    found = tuple(v for number, inv in INVARIANTS.items()
+                  if (number or check_start) and number not in skip for v in inv.check(rows))
     margins = stability_margins(traj, geo, com=com_from_points(rows.pts, geo))
     k = int(np.argmin(margins))
     return CheckReport(found, float(margins[k]), k + first_row, rows.n)

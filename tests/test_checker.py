@@ -153,7 +153,7 @@ def test_invariant_4_supported_foot_off_floor():
 def test_invariant_4_uses_the_terrain_floor():
     # On a 10 cm plateau the same feet (at z = 0) are below Floor from row 0.
     terrain = Terrain(np.full((14, 10), 10, dtype=int), "plateau", (1.0, 2.5), 6.0)
-    assert broken(valid_raise(), terrain) == {4: 0}
+    assert broken(valid_raise(), terrain) == {4: 0, 8: 0}  # and the tibias sink in it
     lifted = [state(s.feet_world + [0, 0, 0.1], s.supp, pos=START + [0, 0, 0.1])
               for s in valid_raise()]
     assert broken(lifted, terrain) == {}

@@ -97,6 +97,11 @@ class _Rows:
         return leg_points_local(self.traj.angles, self.geo)
 
     @cached_property
+    def feet_from_angles(self) -> np.ndarray:
+        """The feet in the world from the recorded angles and body pose, (N, 6, 3)."""
+        return to_world(self.traj.body_pos, self.traj.body_rot, self.pts.foot)
+
+    @cached_property
     def feet_local(self) -> np.ndarray:
         """The recorded feet in the local frame, (N, 6, 3)."""
         return self.traj.feet_local
@@ -128,8 +133,29 @@ def _norm(x: np.ndarray) -> np.ndarray:
 Found = Iterator[Violation]
 
 
+# How far from the body centre any point of the robot can be horizontally, whatever its
+# angles: the leg edges' radius, the femur and the tibia (0.49 + 0.70 + 1.43), and a
+# margin [m].
+_REACH = 2.7
+# How far below the body centre the body prism and V1 can reach, whatever the tilt
+# (sqrt(0.2^2 + 0.49^2) = 0.53) [m].
+_BODY_DEPTH = 0.6
+
+
 def _through_blocks(r: _Rows) -> Found:
-    hit = intrusions(r.traj.body_pos, r.traj.body_rot, r.pts, r.terrain, r.geo)
+    t = r.traj
+    # Every point it checks lies no lower than the lowest foot or knee (from the recorded
+    # angles, as the points checked) or the body's reach below its centre, and within
+    # the body's reach around its centre: no block top above that level there, and no
+    # point can be inside a block. On flat ground that is every row, for one lookup.
+    knees = to_world(t.body_pos, t.body_rot, r.pts.knee)
+    lo = t.body_pos.min(axis=0) - _REACH
+    hi = t.body_pos.max(axis=0) + _REACH
+    lowest = min(float(r.feet_from_angles[..., 2].min()), float(knees[..., 2].min()),
+                 lo[2] + _REACH - _BODY_DEPTH)
+    if r.terrain.max_height_in(lo[0], hi[0], lo[1], hi[1]) <= lowest + BLOCK_TOL:
+        return
+    hit = intrusions(t.body_pos, t.body_rot, r.pts, r.terrain, r.geo)
     for kind, (depth, block) in enumerate([(hit.legs, hit.leg_block), (hit.body, hit.body_block)]):
         bad = depth > BLOCK_TOL  # (row, leg, segment) or (row,)
         if bad.any():
@@ -169,7 +195,7 @@ def _direct_geometry(r: _Rows) -> Found:
         for x in recorded:
             finite &= np.isfinite(x.reshape(n, -1)).all(axis=1)
         yield _violation(r, 2, ~finite, "non-finite angles, pose, feet or actuator lengths")
-    err = _norm(to_world(t.body_pos, t.body_rot, r.pts.foot) - t.feet_world)  # (row, leg)
+    err = _norm(r.feet_from_angles - t.feet_world)  # (row, leg)
     bad = (err > POS_TOL).any(axis=1)
     if bad.any():
         yield _violation(r, 2, bad, f"foot off its direct geometry by "

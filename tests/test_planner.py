@@ -16,8 +16,8 @@ from ptinto_opt.trajectory import Trajectory
 MARGIN = PlannerParams().limits.stability_margin
 
 
-def _certified(result, terrain, skip=frozenset()):
-    report = check_trajectory(result.trajectory, terrain, skip=skip)
+def _certified(result, terrain):
+    report = check_trajectory(result.trajectory, terrain)
     assert report.ok, report.problems
     assert report.min_margin_m >= MARGIN - 1e-9
     return report
@@ -76,10 +76,8 @@ def test_a_wall_too_high_to_climb_ends_blocked_not_in_an_exception():
     assert result.status == "blocked"
     assert "pace" in result.reason and "body x" in result.reason
     assert result.trajectory.body_pos[:, 0].max() < 2.5  # never beyond the wall's face
-    # A known break (issue 11): the planner does not yet keep its tibias out of the wall.
-    broken = check_trajectory(result.trajectory, terrain).violations
-    assert {v.invariant for v in broken} <= {8}
-    _certified(result, terrain, skip=frozenset({8}))
+    # Its legs stay out of the wall too (invariant 8, certified pace by pace).
+    _certified(result, terrain)
 
 
 def test_a_start_that_is_not_flat_is_rejected():

@@ -192,9 +192,8 @@ class PacePlanner:
                 att.failures.append(f"blocks {[ld.block for ld in landings]}: {exc}")
                 return None
             rows, end = self.densify(pace, pp, sol, s)
-            # Invariant 8 is not yet the planner's: some plans graze block edges (issue 11).
             report = check_trajectory(Trajectory.concatenate([start_row, rows]),
-                                      self.terrain, check_start=False, skip=frozenset({8}))
+                                      self.terrain, check_start=False)
             if report.ok and report.min_margin_m >= (self.params.limits.stability_margin
                                                      - 1e-9):
                 self.warm.remember(pp.swing, sol)

@@ -181,7 +181,8 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
         for i in range(flushed[0], max(upto, 0)):
             if len(parts[i]):
                 sink(parts[i])
-                parts[i] = _last([parts[i]])
+                # A copy: a slice would keep the whole pace's arrays alive.
+                parts[i] = Trajectory.concatenate([_last([parts[i]])])
         sink_time[0] += time.perf_counter() - t
         flushed[0] = max(flushed[0], upto)
         del done[:-params.search.window_paces]

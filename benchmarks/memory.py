@@ -1,11 +1,12 @@
 """Peak memory and planning time per metre of long flat walks (the streamed export).
 
-    python benchmarks/memory.py [--distances 100,1000,10000] [--out results/memory.md]
+    python benchmarks/memory.py [--distances 100,1000,10000] [--repeats 3] [--out FILE.md]
 
 Each walk is one ``ptinto-opt plan --terrain flat --goal-x-m X`` under ``/usr/bin/time -v``
 (its peak resident set) in a fresh process, written to a temporary directory; the time per
-metre is the summary's ``wall_time_s`` over its ``distance_m``. Targets (issue 10): a
-10 km walk under 300 MB, time per metre within 20% from 100 m to 10 km.
+metre is the summary's ``wall_time_s`` over its ``distance_m``, the median of the repeats
+(the walks taking turns), the peak the largest. Targets (issue 10): a 10 km walk under
+300 MB, time per metre within 20% from 100 m to 10 km.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from __future__ import annotations
 import argparse
 import json
 import re
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -45,12 +47,21 @@ def walk(distance: float) -> dict:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--distances", default="100,1000,10000", help="walk lengths [m]")
+    ap.add_argument("--repeats", type=int, default=3, help="walks of each length")
     ap.add_argument("--out", type=Path, default=None, help="write the table here (markdown)")
     args = ap.parse_args()
+    distances = [float(v) for v in args.distances.split(",")]
+    runs: dict[float, list[dict]] = {d: [] for d in distances}
+    for k in range(args.repeats):
+        for d in distances:
+            print(f"walking {d:g} m ({k + 1}/{args.repeats}) ...", file=sys.stderr, flush=True)
+            runs[d].append(walk(d))
     rows = []
-    for d in (float(v) for v in args.distances.split(",")):
-        print(f"walking {d:g} m ...", file=sys.stderr, flush=True)
-        rows.append(walk(d))
+    for d in distances:
+        one = dict(runs[d][0])
+        one["s_per_m"] = statistics.median(r["s_per_m"] for r in runs[d])
+        one["peak_mb"] = max(r["peak_mb"] for r in runs[d])
+        rows.append(one)
     base = rows[0]["s_per_m"]
     lines = ["| walk | status | paces | rows | CSV MB | peak RSS MB | planning s/m | "
              "vs first |", "|---|---|---|---|---|---|---|---|"]

@@ -2,7 +2,7 @@
 method, Ipopt, and their composition."""
 
 from .nlp import NLPBuilder, Problem, Solution
-from .solvers import Fallback, InteriorPoint, Ipopt, Solver, default_solver, solve
+from .solvers import Fallback, InteriorPoint, IPMFailure, Ipopt, Solver, default_solver, solve
 
-__all__ = ["Fallback", "InteriorPoint", "Ipopt", "NLPBuilder", "Problem", "Solution",
-           "Solver", "default_solver", "solve"]
+__all__ = ["Fallback", "IPMFailure", "InteriorPoint", "Ipopt", "NLPBuilder", "Problem",
+           "Solution", "Solver", "default_solver", "solve"]

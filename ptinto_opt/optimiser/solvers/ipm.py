@@ -30,6 +30,9 @@ class IPMOptions:
     mu_warm: least initial slack and least complementarity product of a warm start
         (multipliers given): small, since the start is meant to be near an optimum.
     max_backtracks: step halvings a line search may take before the solve fails.
+    stall_violation: a solve that stalls (line search or iteration limit) at an iterate
+        violating a constraint or bound by more than this is reported ``infeasible``
+        (see :class:`IPMResult`).
     """
 
     tol: float = 1e-5
@@ -40,13 +43,21 @@ class IPMOptions:
     mu_init: float = 1e-1
     mu_warm: float = 1e-3
     max_backtracks: int = 12
+    stall_violation: float = 1e-5
 
 
 @dataclass(frozen=True)
 class IPMResult:
     """The last iterate (``x``, objective ``f``, constraints ``g``) and how it ended;
     ``lam``: the multipliers of (g, x) in CasADi's sign convention (negative where a
-    lower bound holds), what :meth:`DenseIPM.solve` takes back as a warm start."""
+    lower bound holds), what :meth:`DenseIPM.solve` takes back as a warm start.
+
+    ``infeasible``: the failure is evidence that the problem has no feasible point: empty
+    bounds, or the method stalled with its last iterate still violating the constraints
+    (``violation``, the largest, > ``IPMOptions.stall_violation``). It is no certificate
+    (the method has no feasibility restoration), but on the planner's captured problems
+    (tests/data) Ipopt solved none of those; the others (a stall at a feasible point,
+    non-finite values, a singular Newton system) are worth a second solver."""
 
     x: np.ndarray
     f: float
@@ -55,6 +66,8 @@ class IPMResult:
     success: bool
     status: str
     lam: np.ndarray | None = None
+    infeasible: bool = False
+    violation: float = float("nan")
 
 
 def _finite(f: float, *arrays: np.ndarray) -> bool:
@@ -91,7 +104,8 @@ class DenseIPM:
         lo, hi = np.concatenate([lbg, lbx]), np.concatenate([ubg, ubx])
         if np.any(lo >= hi):
             return IPMResult(x, np.nan, np.full(ng, np.nan), 0, False,
-                             "equality or empty bounds (not handled)")
+                             "equality or empty bounds (not handled)",
+                             infeasible=bool(np.any(lo > hi)))
         # Every finite bound of y = (g(x), x) is one inequality c_i = sign_i y[idx_i] +
         # off_i >= 0 (sign +1, off -lo for a lower bound; -1, +hi for an upper one), with
         # Jacobian A = sign * dy/dx[idx]. Few numpy calls per iteration: at this size
@@ -194,9 +208,9 @@ class DenseIPM:
                             break
                 ap *= 0.5
             else:
-                return IPMResult(x, f, g, it, False, f"line search failed (dual "
-                                 f"{np.max(np.abs(rd)) / sd:.1e}, primal "
-                                 f"{np.max(np.abs(rp)):.1e}, complementarity {mu:.1e})")
+                return self._stalled(x, f, g, it, c, f"line search failed (dual "
+                                     f"{np.max(np.abs(rd)) / sd:.1e}, primal "
+                                     f"{np.max(np.abs(rp)):.1e}, complementarity {mu:.1e})")
             x, s = xt, st
             z = z + ad * dz
             # Keep the multipliers within a band of the barrier's (Ipopt's kappa_sigma).
@@ -205,7 +219,14 @@ class DenseIPM:
             if not _finite(f, g, gf, jg, h):
                 return IPMResult(x, f, g, it, False, "non-finite derivatives")
             c = cons(g, x)
-        return IPMResult(x, f, g, o.max_iter, False, "iteration limit")
+        return self._stalled(x, f, g, o.max_iter, c, "iteration limit")
+
+    def _stalled(self, x, f, g, it: int, c: np.ndarray, why: str) -> IPMResult:
+        """A failure where the method stopped making progress at ``x`` (constraints c)."""
+        viol = max(0.0, -float(c.min()))
+        infeasible = viol > self.opt.stall_violation
+        return IPMResult(x, f, g, it, False, f"{why}, violation {viol:.1e}", None,
+                         infeasible, viol)
 
     @staticmethod
     def _factor(kkt: np.ndarray, last: float) -> tuple[np.ndarray | None, float]:

@@ -27,6 +27,16 @@ class Solver(Protocol):
     def solve(self, problem: Problem, lam0: np.ndarray | None = None) -> Solution: ...
 
 
+class IPMFailure(NoSolutionFound):
+    """The interior-point method's failure; ``infeasible``: whether it is evidence that
+    the problem has no feasible point (:attr:`.ipm.IPMResult.infeasible`), else another
+    solver may still solve it."""
+
+    def __init__(self, message: str, infeasible: bool):
+        super().__init__(message)
+        self.infeasible = infeasible
+
+
 def _start(problem: Problem) -> np.ndarray:
     if np.any(problem.lbx > problem.ubx) or np.any(problem.lbg > problem.ubg):
         raise NoSolutionFound("empty bounds (a landing box smaller than the footprint)")
@@ -54,10 +64,10 @@ class InteriorPoint:
             r = ipm.solve(x0, problem.p, problem.lbx, problem.ubx, problem.lbg, problem.ubg,
                           lam0)
         except ArithmeticError as exc:  # a float overflowing in the method's own scalars
-            raise NoSolutionFound(f"interior point: {type(exc).__name__}: {exc}") from None
+            raise IPMFailure(f"interior point: {type(exc).__name__}: {exc}", False) from None
         if not (r.success and problem.violation(r.g) <= self.feas_tol
                 and bool(np.all(np.isfinite(r.x)))):
-            raise NoSolutionFound(f"interior point: {r.status}")
+            raise IPMFailure(f"interior point: {r.status}", r.infeasible)
         return problem.solution(r.x, r.f, r.iterations, self.name, r.lam)
 
 

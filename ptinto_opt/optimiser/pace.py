@@ -24,7 +24,7 @@ from .densify import Knot, linear_segment, pace_rows, turn_segment
 from .formulation import PaceProblem, pace_problems
 from .params import PlannerParams
 from .setting import Landing, PaceSetting, guessed_landing
-from .solvers import InteriorPoint, Ipopt, Solution, Solver
+from .solvers import InteriorPoint, IPMFailure, Ipopt, Problem, Solution, Solver
 from .warmstart import WarmStarts
 
 
@@ -63,6 +63,7 @@ class _Attempt:
     mode: Mode
     latest: Solution | None = None
     failures: list[str] = field(default_factory=list)
+    second_opinions: int = 0  # Ipopt solves of the method's failures (Search's budget)
 
 
 class PacePlanner:
@@ -78,10 +79,13 @@ class PacePlanner:
         self.coarse = pace_problems(replace(params.formulation, samples=1), dense)
         self.chooser = LandingChooser(terrain, params.search)
         self.warm = WarmStarts()
-        made = {"ipm": InteriorPoint(), "ipopt": Ipopt(max_iter=params.solver.ipopt_max_iter)}
+        self.ipopt = Ipopt(max_iter=params.solver.ipopt_max_iter)
+        made = {"ipm": InteriorPoint(), "ipopt": self.ipopt}
         self.solvers: tuple[Solver, ...] = tuple(made[s] for s in params.solver.sequence)
         self.solves = 0
-        self.ipopt_solves = 0  # solves Ipopt did
+        self.ipopt_solves = 0  # solves Ipopt did (second opinions included)
+        self.second_opinions = 0  # of those, on the interior-point method's failures
+        self.second_successes = 0
         self.warm_across = 0  # solves that started from the previous pace's solution
 
     @property
@@ -102,7 +106,8 @@ class PacePlanner:
         """One solve with the attempt's solver, from the attempt's latest solution (its
         free-landing solve, or the try before a retry), else from the last paces' moved
         (flat ground), else from the rules' initial guess; a warm start that fails is
-        solved once more cold."""
+        solved once more cold. A failure of the interior-point method without evidence of
+        infeasibility gets Ipopt's second opinion, within the attempt's budget."""
         prob = pp.problem
         pp.configure(s)
         lam0 = None
@@ -120,13 +125,35 @@ class PacePlanner:
         try:
             sol = solver.solve(prob, lam0)
             self.warm_across += lam0 is not None
-        except NoSolutionFound:
+        except NoSolutionFound as exc:
             if lam0 is None:
-                raise
-            pp.initial_guess(s)
-            self.solves += 1
-            sol = solver.solve(prob)
+                sol = self.second_opinion(prob, exc, att)
+            else:
+                pp.initial_guess(s)
+                self.solves += 1
+                try:
+                    sol = solver.solve(prob)
+                except NoSolutionFound as again:
+                    sol = self.second_opinion(prob, again, att)
         att.latest = sol
+        return sol
+
+    def second_opinion(self, prob: Problem, exc: NoSolutionFound, att: _Attempt
+                       ) -> Solution:
+        """Ipopt from the failed solve's start, where ``exc`` is an interior-point
+        failure that does not show infeasibility and the budget allows; else ``exc``."""
+        if not (isinstance(exc, IPMFailure) and not exc.infeasible
+                and att.second_opinions < self.params.search.second_opinions):
+            raise exc
+        att.second_opinions += 1
+        self.second_opinions += 1
+        self.solves += 1
+        self.ipopt_solves += 1
+        try:
+            sol = self.ipopt.solve(prob)
+        except NoSolutionFound as other:
+            raise NoSolutionFound(f"{exc}; Ipopt's second opinion: {other}") from None
+        self.second_successes += 1
         return sol
 
     # -- a pace ----------------------------------------------------------------------

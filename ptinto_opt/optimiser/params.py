@@ -91,6 +91,11 @@ class Search:
         free-landing solve.
     window_paces: the recent paces a run keeps in memory, which a re-plan may still
         revisit; older rows are final (streamed out when the run has a sink). At least 2.
+    second_opinions: Ipopt solves, per attempt at a pace with the interior-point method,
+        of problems the method failed on without evidence of infeasibility
+        (:attr:`~.solvers.ipm.IPMResult.infeasible`), from the same start. Such failures
+        are rare (7 of 478 solves on paper and random:1..20, none on flat or paper), so
+        the budget only caps a pathological pace (~60 ms per Ipopt solve). 0: none.
     """
 
     landing_edge_margin: float = 0.03
@@ -112,8 +117,12 @@ class Search:
     warm_across_tol: float = 0.15
     predict_landing: bool = True
     window_paces: int = 10
+    second_opinions: int = 2
 
     def __post_init__(self) -> None:
+        if self.second_opinions < 0:
+            raise ValueError(f"second_opinions must be at least 0, got "
+                             f"{self.second_opinions}")
         if self.window_paces < 2:
             raise ValueError(f"window_paces must be at least 2, got {self.window_paces}")
 

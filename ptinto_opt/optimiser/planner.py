@@ -199,6 +199,8 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
                      traj, time.perf_counter() - t0 - sink_time[0], times,
                      {"solves": planner.solves, "ipopt_solves": planner.ipopt_solves,
                       "warm_across": planner.warm_across,
+                      "second_opinions": planner.second_opinions,
+                      "second_opinion_successes": planner.second_successes,
                       "build_time_s": round(build_time, 3),
                       "median_pace_time_s": float(np.median(times)) if times else 0.0,
                       # compiled evaluations replaced by interpreted ones (this process)

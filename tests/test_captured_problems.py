@@ -1,0 +1,96 @@
+"""The planner's real pace problems (tests/data/pace_problems.npz, captured by
+benchmarks/capture_pace_problems.py): the interior-point method succeeds where it did,
+Ipopt agrees with its optima, and every failure Ipopt solves is one the planner sends to
+Ipopt for a second opinion (none lost)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ptinto_opt.errors import NoSolutionFound
+from ptinto_opt.geometry import TRIPODS
+from ptinto_opt.optimiser.formulation import pace_problems
+from ptinto_opt.optimiser.params import Formulation, PlannerParams
+from ptinto_opt.optimiser.solvers import InteriorPoint, IPMFailure, Ipopt
+
+DATA = Path(__file__).parent / "data" / "pace_problems.npz"
+VECTORS = ("p", "lbx", "ubx", "lbg", "ubg", "x0", "lam0")
+
+
+def _records() -> list[dict]:
+    d = np.load(DATA)
+    cut = {k: np.concatenate([[0], np.cumsum(d[f"{k}_n"])]) for k in VECTORS}
+    out = []
+    for i in range(len(d["ok"])):
+        r = {k: d[k][cut[k][i]:cut[k][i + 1]] for k in VECTORS}
+        r.update({k: d[k][i].item() for k in ("tripod", "samples", "ok", "f", "infeasible",
+                                              "ipopt_ok", "ipopt_f", "terrain")})
+        out.append(r)
+    return out
+
+
+def _problem(r: dict):
+    tri = next(t for t in TRIPODS if t[0] == r["tripod"])
+    prob = pace_problems(Formulation(samples=r["samples"]))[tri].problem
+    for key in VECTORS[:-1]:
+        setattr(prob, key, r[key].copy())
+    return prob
+
+
+@pytest.fixture(scope="module")
+def outcomes() -> list[dict]:
+    ipm = InteriorPoint()
+    ipopt = Ipopt(max_iter=PlannerParams().solver.ipopt_max_iter)
+    rows = []
+    for r in _records():
+        prob = _problem(r)
+        lam0 = r["lam0"] if len(r["lam0"]) else None
+        row = {"rec": r}
+        try:
+            row["ipm"] = ipm.solve(prob, lam0).objective
+        except IPMFailure as exc:
+            row["ipm"], row["infeasible"] = None, exc.infeasible
+        try:
+            row["ipopt"] = ipopt.solve(prob).objective
+        except NoSolutionFound:
+            row["ipopt"] = None
+        rows.append(row)
+    return rows
+
+
+def test_the_set_holds_failures_of_both_kinds(outcomes):
+    fails = [o for o in outcomes if o["ipm"] is None]
+    assert len(outcomes) >= 40
+    assert sum(o["infeasible"] for o in fails) >= 20
+    assert sum(o["ipopt"] is not None for o in fails) >= 3
+
+
+def test_ipm_succeeds_exactly_where_it_did(outcomes):
+    # Equal, not a superset: the method is unchanged; an improvement updates the set.
+    assert [o["ipm"] is not None for o in outcomes] == [o["rec"]["ok"] for o in outcomes]
+    for o in outcomes:
+        if o["ipm"] is not None:
+            assert o["ipm"] == pytest.approx(o["rec"]["f"], rel=1e-9, abs=1e-12)
+
+
+def test_ipopt_reaches_the_ipm_optima(outcomes):
+    for o in outcomes:
+        if o["ipm"] is not None:
+            assert o["ipopt"] is not None, o["rec"]["terrain"]
+            # Both stop at tol 1e-5: their optima agree to about that, scaled.
+            assert o["ipopt"] == pytest.approx(o["ipm"], rel=1e-4, abs=1e-4)
+
+
+def test_ipopt_outcomes_as_recorded(outcomes):
+    assert [o["ipopt"] is not None for o in outcomes] == [o["rec"]["ipopt_ok"]
+                                                         for o in outcomes]
+
+
+def test_no_failure_ipopt_solves_is_taken_as_infeasible(outcomes):
+    fails = [o for o in outcomes if o["ipm"] is None]
+    assert [o["infeasible"] for o in fails] == [o["rec"]["infeasible"] for o in fails]
+    solved = [o for o in fails if o["ipopt"] is not None]
+    assert solved and not any(o["infeasible"] for o in solved)

@@ -94,3 +94,9 @@ def test_no_failure_ipopt_solves_is_taken_as_infeasible(outcomes):
     assert [o["infeasible"] for o in fails] == [o["rec"]["infeasible"] for o in fails]
     solved = [o for o in fails if o["ipopt"] is not None]
     assert solved and not any(o["infeasible"] for o in solved)
+
+
+def test_the_budget_is_not_negative():
+    from ptinto_opt.optimiser.params import Search
+    with pytest.raises(ValueError, match="second_opinions"):
+        Search(second_opinions=-1)

@@ -13,7 +13,7 @@ import pytest
 from ptinto_opt.errors import NoSolutionFound
 from ptinto_opt.geometry import TRIPODS
 from ptinto_opt.optimiser.formulation import pace_problems
-from ptinto_opt.optimiser.params import Formulation, PlannerParams
+from ptinto_opt.optimiser.params import Formulation, PlannerParams, Search
 from ptinto_opt.optimiser.solvers import InteriorPoint, IPMFailure, Ipopt
 
 DATA = Path(__file__).parent / "data" / "pace_problems.npz"
@@ -97,6 +97,5 @@ def test_no_failure_ipopt_solves_is_taken_as_infeasible(outcomes):
 
 
 def test_the_budget_is_not_negative():
-    from ptinto_opt.optimiser.params import Search
     with pytest.raises(ValueError, match="second_opinions"):
         Search(second_opinions=-1)

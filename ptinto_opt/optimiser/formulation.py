@@ -6,6 +6,7 @@ translation and mirror maps, configuration and decoding come from the declared r
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import casadi as ca
 import numpy as np
@@ -86,7 +87,7 @@ class PaceProblem:
         """The swing feet's landing points (x, y per foot) in a solution vector [m]."""
         return x[self.problem.x_groups[landing_group("progress")]]
 
-    @property
+    @cached_property
     def p_exact(self) -> np.ndarray:
         """Which parameters a warm start needs equal, not near (their rules say)."""
         mask = np.zeros(len(self.problem.p), dtype=bool)

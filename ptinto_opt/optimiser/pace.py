@@ -61,6 +61,7 @@ class _Attempt:
     """One attempt's mode and the latest solution of its pace (the next solve's start)."""
 
     mode: Mode
+    look_lift: np.ndarray  # the look-ahead lift of each stance foot [m]: one per pace
     latest: Solution | None = None
     failures: list[str] = field(default_factory=list)
     second_opinions: int = 0  # Ipopt solves of the method's failures (Search's budget)
@@ -95,12 +96,10 @@ class PacePlanner:
 
     # -- one solve -------------------------------------------------------------------
     def setting(self, pp: PaceProblem, start: Knot, landings: list[Landing],
-                angle_margin: float, rough: bool, lookahead: bool = True) -> PaceSetting:
-        return PaceSetting(
-            start, pp.swing, tuple(landings),
-            np.array([self.chooser.look_lift(start.feet[j], rough) for j in pp.stance]),
-            self.chooser.w_mid(rough), angle_margin, self.params.limits,
-            self.params.search.guess_advance, lookahead)
+                angle_margin: float, att: _Attempt, lookahead: bool = True) -> PaceSetting:
+        return PaceSetting(start, pp.swing, tuple(landings), att.look_lift,
+                           self.chooser.w_mid(att.mode.rough), angle_margin,
+                           self.params.limits, self.params.search.guess_advance, lookahead)
 
     def solve(self, pp: PaceProblem, s: PaceSetting, att: _Attempt) -> Solution:
         """One solve with the attempt's solver, from the attempt's latest solution (its
@@ -164,7 +163,8 @@ class PacePlanner:
         swing = TRIPODS[(pace - 1) % 2]
         pp = self.problems[swing]
         rough = self.chooser.rough_ahead(start.body)
-        att = _Attempt(Mode(solver, frozenset(exclude), rough))
+        att = _Attempt(Mode(solver, frozenset(exclude), rough), np.array(
+            [self.chooser.look_lift(start.feet[j], rough) for j in pp.stance]))
         search = self.params.search
         guess_xy = guessed_landing(start, swing, search.guess_advance).ravel()
         if search.predict_landing and not rough:
@@ -176,7 +176,7 @@ class PacePlanner:
             free = [self.chooser.free_landing(start.feet[j], rough) for j in swing]
             try:
                 sol = self.solve(self.coarse[swing], self.setting(
-                    pp, start, free, self.params.limits.angle_margin, rough), att)
+                    pp, start, free, self.params.limits.angle_margin, att), att)
                 free_xy = pp.landing_xy(sol.x)
                 self.warm.remember(swing, sol)
             except NoSolutionFound as exc:
@@ -212,7 +212,7 @@ class PacePlanner:
         for k, problem in enumerate(attempts):
             if k > len(first):
                 margin *= 3.0
-            s = self.setting(pp, start, landings, margin, att.mode.rough, lookahead)
+            s = self.setting(pp, start, landings, margin, att, lookahead)
             try:
                 sol = self.solve(problem, s, att)
             except NoSolutionFound as exc:

@@ -146,10 +146,13 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
     planner = PacePlanner(terrain, params)
     build_time = time.perf_counter() - t0
     done: list[_Done] = []
-    at = [Knot(body, 0.0, 0.0, feet)]  # where the next pace starts
+    at = Knot(body, 0.0, 0.0, feet)  # where the next pace starts
+    flushed = 0  # parts before this index went to the sink (each keeps its last row)
+    sink_times: list[float] = []  # what the sink took in each pace: export, not planning
 
     def one_pace(pace: int) -> PaceEnd:
-        knot = at[0]
+        nonlocal at
+        knot = at
         try:
             try:
                 result, redone = plan_pace(planner, pace, knot, _last(parts),
@@ -164,40 +167,36 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
             knot = done[-1].plan.end
         done.append(_Done(knot, len(parts), result))
         parts.append(result.traj)
-        at[0] = result.end
+        at = result.end
         if sink is not None:
-            before = sink_time[0]
-            flush(len(parts) - params.search.window_paces)
-            paces_sink.append(sink_time[0] - before)
+            sink_times.append(flush(len(parts) - params.search.window_paces))
         return PaceEnd(float(result.end.body[0]), result.advance < STEP,
                        revised_short=revised)
 
-    flushed = [0]  # parts before this index went to the sink (each keeps its last row)
-    sink_time = [0.0]  # what the sink took: the caller's export, not planning
-    paces_sink: list[float] = []  # of it, during each pace
-
-    def flush(upto: int) -> None:
+    def flush(upto: int) -> float:
+        """Parts before ``upto`` to the sink; the time it took [s]."""
+        nonlocal flushed
         t = time.perf_counter()
-        for i in range(flushed[0], max(upto, 0)):
+        for i in range(flushed, max(upto, 0)):
             if len(parts[i]):
                 sink(parts[i])
                 # A copy: a slice would keep the whole pace's arrays alive.
                 parts[i] = Trajectory.concatenate([_last([parts[i]])])
-        sink_time[0] += time.perf_counter() - t
-        flushed[0] = max(flushed[0], upto)
+        flushed = max(flushed, upto)
         del done[:-params.search.window_paces]
+        return time.perf_counter() - t
 
     end = run_paces(one_pace, StopRules(goal_x, max_paces), progress=progress,
                     start_x=float(body[0]))
-    sunk = paces_sink + [0.0] * (len(end.pace_times) - len(paces_sink))  # a blocked pace
+    sunk = sink_times + [0.0] * (len(end.pace_times) - len(sink_times))  # a blocked pace
     times = tuple(t - s for t, s in zip(end.pace_times, sunk, strict=True))
     if sink is None:
         traj = Trajectory.concatenate(parts)
     else:
-        flush(len(parts))
+        sink_times.append(flush(len(parts)))
         traj = _last(parts)
     return RunResult("optimised", terrain.name, end.status, end.reason, end.paces,
-                     traj, time.perf_counter() - t0 - sink_time[0], times,
+                     traj, time.perf_counter() - t0 - sum(sink_times), times,
                      {"solves": planner.solves, "ipopt_solves": planner.ipopt_solves,
                       "warm_across": planner.warm_across,
                       "second_opinions": planner.second_opinions,

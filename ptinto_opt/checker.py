@@ -16,7 +16,7 @@ from functools import cached_property
 
 import numpy as np
 
-from .frames import rotation_angle, to_world
+from .frames import rotation_angle
 from .geometry import (
     DEG,
     DEG_STEP,
@@ -32,7 +32,7 @@ from .margins import convex_hull as convex_hull
 from .margins import stability_margins
 from .margins import support_margin as support_margin
 from .model import com_from_points
-from .solids import BLOCK_TOL, SEGMENTS, intrusions
+from .solids import BLOCK_TOL, SEGMENTS, intrusions, leg_points_world
 from .trajectory import Trajectory
 
 ANGLE_TOL = 1e-9 * DEG  # [rad] invariant 1
@@ -97,9 +97,13 @@ class _Rows:
         return leg_points_local(self.traj.angles, self.geo)
 
     @cached_property
+    def legs_world(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """V1, K and F in the world from the recorded angles and body pose, (N, 6, 3)."""
+        return leg_points_world(self.traj.body_pos, self.traj.body_rot, self.pts)
+
+    @property
     def feet_from_angles(self) -> np.ndarray:
-        """The feet in the world from the recorded angles and body pose, (N, 6, 3)."""
-        return to_world(self.traj.body_pos, self.traj.body_rot, self.pts.foot)
+        return self.legs_world[2]
 
     @cached_property
     def feet_local(self) -> np.ndarray:
@@ -148,14 +152,14 @@ def _through_blocks(r: _Rows) -> Found:
     # angles, as the points checked) or the body's reach below its centre, and within
     # the body's reach around its centre: no block top above that level there, and no
     # point can be inside a block. On flat ground that is every row, for one lookup.
-    knees = to_world(t.body_pos, t.body_rot, r.pts.knee)
+    knees = r.legs_world[1]
     lo = t.body_pos.min(axis=0) - _REACH
     hi = t.body_pos.max(axis=0) + _REACH
     lowest = min(float(r.feet_from_angles[..., 2].min()), float(knees[..., 2].min()),
                  lo[2] + _REACH - _BODY_DEPTH)
     if r.terrain.max_height_in(lo[0], hi[0], lo[1], hi[1]) <= lowest + BLOCK_TOL:
         return
-    hit = intrusions(t.body_pos, t.body_rot, r.pts, r.terrain, r.geo)
+    hit = intrusions(t.body_pos, t.body_rot, r.legs_world, r.terrain, r.geo)
     for kind, (depth, block) in enumerate([(hit.legs, hit.leg_block), (hit.body, hit.body_block)]):
         bad = depth > BLOCK_TOL  # (row, leg, segment) or (row,)
         if bad.any():

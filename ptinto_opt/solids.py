@@ -69,6 +69,15 @@ def _bbox_top(terrain: Terrain, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     return top
 
 
+def _side_lines(lo: np.ndarray, hi: np.ndarray, tol: float) -> np.ndarray:
+    """The block sides (grid lines +- ``tol``) along one axis from below ``lo`` to above
+    ``hi`` (M,) [m], (M, 2n)."""
+    k0 = np.floor(lo / BLOCK).astype(int)
+    n = int((np.floor(hi / BLOCK).astype(int) - k0).max()) + 2
+    line = (k0[:, None] + np.arange(n)) * BLOCK
+    return np.concatenate([line - tol, line + tol], axis=1)
+
+
 def segment_depths(a: np.ndarray, b: np.ndarray, terrain: Terrain, tol: float = BLOCK_TOL
                    ) -> tuple[np.ndarray, np.ndarray]:
     """For world segments a-b (M, 3): the depth of the deepest point below the top of a
@@ -93,16 +102,13 @@ def segment_depths(a: np.ndarray, b: np.ndarray, terrain: Terrain, tol: float = 
         up = d[:, 2:] > 0  # z rises from p to q: keep p to the top, else the top to q
         cut = p + t[:, None] * d
         p, q = np.where(up, p, cut), np.where(up, cut, q)
-    p, d = p, q - p
+    d = q - p
     lo, hi = np.minimum(p, q), np.maximum(p, q)
     # The segment's parameters t where it crosses a shrunk square's side (x or y = a grid
     # line +- tol), clipped to [0, 1]; between two of them it lies over one square or a gap.
     cuts = [np.zeros((len(p), 1)), np.ones((len(p), 1))]
     for ax in (0, 1):
-        k0 = np.floor(lo[:, ax] / BLOCK).astype(int)
-        n = int((np.floor(hi[:, ax] / BLOCK).astype(int) - k0).max()) + 2
-        line = (k0[:, None] + np.arange(n)) * BLOCK
-        lines = np.concatenate([line - tol, line + tol], axis=1)
+        lines = _side_lines(lo[:, ax], hi[:, ax], tol)
         with np.errstate(divide="ignore", invalid="ignore"):
             t = (lines - p[:, ax, None]) / d[:, ax, None]
         cuts.append(np.clip(np.nan_to_num(t, nan=0.0, posinf=0.0, neginf=0.0), 0.0, 1.0))
@@ -148,10 +154,7 @@ def _corner_depths(body_pos: np.ndarray, body_rot: np.ndarray, lo: np.ndarray,
     that block (M, 2)."""
     axes = []
     for ax in (0, 1):
-        k0 = np.floor(lo[:, ax] / BLOCK).astype(int)
-        n = int((np.floor(hi[:, ax] / BLOCK).astype(int) - k0).max()) + 2
-        line = (k0[:, None] + np.arange(n)) * BLOCK
-        axes.append(np.concatenate([line - tol, line + tol], axis=1))  # (M, 2n)
+        axes.append(_side_lines(lo[:, ax], hi[:, ax], tol))  # (M, 2n)
     cx = np.repeat(axes[0][:, :, None], axes[1].shape[1], axis=2).reshape(len(lo), -1)
     cy = np.repeat(axes[1][:, None, :], axes[0].shape[1], axis=1).reshape(len(lo), -1)
     # The line (cx, cy, 0) + s e_z in the local frame: r0 + s v, v = B^T e_z; Cyrus-Beck.
@@ -173,12 +176,21 @@ def _corner_depths(body_pos: np.ndarray, body_rot: np.ndarray, lo: np.ndarray,
     return dep[rows, best], np.stack([i[rows, best], j[rows, best]], axis=1)
 
 
-def intrusions(body_pos: np.ndarray, body_rot: np.ndarray, pts: LegPoints, terrain: Terrain,
-               geo: RobotGeometry = PTINTO, tol: float = BLOCK_TOL) -> Intrusion:
-    """Invariant 8's depths of every row (body pose (N, 3), (N, 3, 3); leg points local)."""
-    n = len(body_pos)
+def leg_points_world(body_pos: np.ndarray, body_rot: np.ndarray, pts: LegPoints
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """V1, K and F of every leg in the world, (N, 6, 3) each (body pose (N, 3), (N, 3, 3))."""
     v1, knee, foot = to_world(body_pos, body_rot, np.stack([pts.v1, pts.knee, pts.foot],
                                                            axis=1)).transpose(1, 0, 2, 3)
+    return v1, knee, foot
+
+
+def intrusions(body_pos: np.ndarray, body_rot: np.ndarray,
+               legs_world: tuple[np.ndarray, np.ndarray, np.ndarray], terrain: Terrain,
+               geo: RobotGeometry = PTINTO, tol: float = BLOCK_TOL) -> Intrusion:
+    """Invariant 8's depths of every row (body pose (N, 3), (N, 3, 3); V1, K, F in the
+    world, as :func:`leg_points_world` gives them)."""
+    n = len(body_pos)
+    v1, knee, foot = legs_world
     end = foot + FOOT_END / geo.tibia * (knee - foot)
     a = np.stack([v1, knee], axis=2).reshape(-1, 3)  # (row, leg, segment) flattened
     b = np.stack([knee, end], axis=2).reshape(-1, 3)

@@ -54,30 +54,34 @@ class RunResult:
         return pace_advances(self.trajectory)
 
 
-def summary(result: RunResult, min_margin_m: float, check_ok: bool,
-            check_problems: list[str] | None = None, streamed=None) -> dict:
-    """The summary.json record of a run; ``streamed``: the
-    :class:`~ptinto_opt.certify.StreamCertifier` its rows went through (the result then
-    holds only its last row)."""
-    adv = result.pace_advances() if streamed is None else streamed.pace_advances()
-    distance = result.distance_m if streamed is None else streamed.distance_m
-    rows = len(result.trajectory) if streamed is None else streamed.rows
-    return {
+def summary(result: RunResult, report, advances: np.ndarray, distance_m: float, rows: int,
+            out: Path) -> tuple[dict, str]:
+    """The summary.json record of a run whose rows (``rows`` of them, the body advancing
+    ``advances`` per pace and ``distance_m`` in all) got the checker's ``report``, and the
+    name of its trajectory file in ``out``: a run that fails the checker is
+    ``check_failed`` and its rows go to ``trajectory_rejected.csv``."""
+    record = {
         "method": result.method,
         "terrain": result.terrain,
         "status": result.status,
         "reason": result.reason,
         "paces": result.paces,
-        "distance_m": round(distance, 6),
-        "mean_stride_m": round(float(adv.mean()), 6) if len(adv) else 0.0,
-        "best_stride_m": round(float(adv.max()), 6) if len(adv) else 0.0,
-        "min_stability_margin_m": round(float(min_margin_m), 6),
+        "distance_m": round(distance_m, 6),
+        "mean_stride_m": round(float(advances.mean()), 6) if len(advances) else 0.0,
+        "best_stride_m": round(float(advances.max()), 6) if len(advances) else 0.0,
+        "min_stability_margin_m": round(float(report.min_margin_m), 6),
         "wall_time_s": round(result.wall_time_s, 4),
         "rows": rows,
-        "checker_ok": bool(check_ok),
-        "checker_problems": list(check_problems or []),
+        "checker_ok": bool(report.ok),
+        "checker_problems": list(report.problems),
         **result.extra,
     }
+    name = "trajectory.csv" if report.ok else "trajectory_rejected.csv"
+    if not report.ok:
+        record["planner_status"] = record["status"]
+        record["status"] = "check_failed"
+    record["files"] = [str(out / name), str(out / "summary.json")]
+    return record, name
 
 
 def certify_and_export(result: RunResult, terrain, out_dir: str | Path,
@@ -101,13 +105,9 @@ def certify_and_export(result: RunResult, terrain, out_dir: str | Path,
 
     text = trajectory_csv_text(result.trajectory)
     report = check_trajectory(parse_csv_text(text, "the exported trajectory"), terrain)
-    record = summary(result, report.min_margin_m, report.ok, report.problems)
     out = Path(out_dir)
-    name = "trajectory.csv" if report.ok else "trajectory_rejected.csv"
-    if not report.ok:
-        record["planner_status"] = record["status"]
-        record["status"] = "check_failed"
-    record["files"] = [str(out / name), str(out / "summary.json")]
+    record, name = summary(result, report, result.pace_advances(), result.distance_m,
+                           len(result.trajectory), out)
     if into is None:
         with output_set(out, RUN_FILES) as stage:
             _export(stage, name, text, record)
@@ -133,13 +133,10 @@ def stream_and_export(run: Callable[[Callable[[Trajectory], None]], RunResult], 
             cert = StreamCertifier(terrain, fh.write)
             result = run(cert.add)
         report = cert.report
-        record = summary(result, report.min_margin_m, report.ok, report.problems, cert)
-        name = "trajectory.csv" if report.ok else "trajectory_rejected.csv"
-        if not report.ok:
-            record["planner_status"] = record["status"]
-            record["status"] = "check_failed"
+        record, name = summary(result, report, cert.pace_advances(), cert.distance_m,
+                               cert.rows, out)
+        if name != part.name:
             os.replace(part, stage / name)
-        record["files"] = [str(out / name), str(out / "summary.json")]
         write_json(stage / "summary.json", record)
     return record
 

@@ -22,7 +22,7 @@ DEFAULT_MAX_PACES = 400
 
 
 def walk_stepwise(terrain: Terrain, start_xy: tuple[float, float] | None = None,
-                  goal_x: float | None = None, max_paces: int = DEFAULT_MAX_PACES,
+                  goal_x: float | None = None, max_paces: int | None = None,
                   lift: float | None = None, geo: RobotGeometry = PTINTO,
                   progress: Callable[[int], None] | None = None) -> RunResult:
     """Walk with the paper's stepwise method until the goal, a block, or ``max_paces``.
@@ -31,7 +31,7 @@ def walk_stepwise(terrain: Terrain, start_xy: tuple[float, float] | None = None,
         terrain: the ground.
         start_xy: the body centre's start above the ground [m]; default ``terrain.start_xy``.
         goal_x: the goal: the body centre's x at least this [m]; default ``terrain.goal_x``.
-        max_paces: paces to try at most.
+        max_paces: paces to try at most; default :data:`DEFAULT_MAX_PACES`.
         lift: None for the paper's literal method; otherwise the documented deviation: the
             raise ends as soon as every swing foot is at least ``lift`` [m] above its
             height at the start of the section.
@@ -58,6 +58,7 @@ def walk_stepwise(terrain: Terrain, start_xy: tuple[float, float] | None = None,
         return PaceEnd(float(walker.pos[0]), blocked=stop)
 
     # The paper's impasse rule is part of its pace (it ends the pace before the lower).
+    max_paces = DEFAULT_MAX_PACES if max_paces is None else max_paces
     end = run_paces(pace, StopRules(goal_x, max_paces, short_limit=None), progress=progress,
                     start_x=float(walker.pos[0]))
     method = "baseline" if lift is None else f"baseline_lift{round(lift * 100)}"

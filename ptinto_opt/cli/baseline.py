@@ -23,11 +23,9 @@ from .options import (
 def run_baseline(args: argparse.Namespace, terrain, lift: float | None, out: Path,
                  quiet: bool) -> dict:
     """Walk ``terrain`` with the stepwise method, certify and export to ``out``."""
-    kwargs = {}
-    if args.paces is not None:
-        kwargs["max_paces"] = args.paces
     result = walk_stepwise(terrain, start_xy=start_xy(args, terrain), goal_x=args.goal_x_m,
-                           lift=lift, progress=progress(quiet, "baseline"), **kwargs)
+                           max_paces=args.paces, lift=lift,
+                           progress=progress(quiet, "baseline"))
     end_progress(quiet)
     return certify_and_export(result, terrain, out)
 

@@ -47,11 +47,10 @@ def format_table(rows: list[dict]) -> str:
 def compare(args: argparse.Namespace, terrain, quiet: bool = False) -> list[RunResult]:
     """Run the optimiser, the literal baseline and the baseline with lift = 25 cm."""
     start = start_xy(args, terrain)
-    runs = [run_optimiser(args, terrain, quiet)]
-    kwargs = {} if args.paces is None else {"max_paces": args.paces}
+    runs = [run_optimiser(args, terrain, quiet, start=start)]
     for method in BASELINES:  # the optimiser ran above, with its progress and notes
         runs.append(run_method(method, terrain, start_xy=start, goal_x=args.goal_x_m,
-                               **kwargs))
+                               max_paces=args.paces))
     return runs
 
 

@@ -10,8 +10,10 @@ from ..run import RunResult, stream_and_export
 from .options import add_run_options, check_paces, end_progress, progress, report_run, start_xy
 
 
-def run_optimiser(args: argparse.Namespace, terrain, quiet: bool, sink=None) -> RunResult:
-    """Plan ``terrain`` with the optimiser (its final rows to ``sink`` as it goes)."""
+def run_optimiser(args: argparse.Namespace, terrain, quiet: bool, sink=None,
+                  start: tuple[float, float] | None = None) -> RunResult:
+    """Plan ``terrain`` with the optimiser (its final rows to ``sink`` as it goes) from
+    ``start`` (default: the checked start of ``args``)."""
     from ..optimiser import plan, prepare  # deferred: casadi
 
     def note() -> None:
@@ -19,7 +21,8 @@ def run_optimiser(args: argparse.Namespace, terrain, quiet: bool, sink=None) -> 
             print("ptinto-opt: compiling the optimiser's evaluations for this machine "
                   "(once, about a minute)", file=sys.stderr)
 
-    start = start_xy(args, terrain)  # checked before the compile it may need
+    if start is None:
+        start = start_xy(args, terrain)  # checked before the compile it may need
     prepare(on_compile=note)
     result = plan(terrain, start_xy=start, goal_x=args.goal_x_m,
                   max_paces=args.paces, progress=progress(quiet, "optimiser"), sink=sink)

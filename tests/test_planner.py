@@ -205,10 +205,7 @@ def test_a_run_with_a_sink_streams_the_same_rows_in_order_keeping_only_its_windo
     np.testing.assert_array_equal(rows.body_pos, whole.trajectory.body_pos)
     np.testing.assert_array_equal(rows.angles, whole.trajectory.angles)
     np.testing.assert_array_equal(rows.pace, whole.trajectory.pace)
-    # Rows reach the sink once they are final: those of pace k (0: the rest pose) while
-    # pace k + window is planned, the last `window` paces' at the end.
+    # Rows reach the sink once they are final: the rest pose's before the first pace,
+    # those of pace k once pace k + window is planned, the last `window` paces' at the end.
     n = whole.paces
-    if window < n:
-        assert arrived[0] == window - 1 and arrived.count(n) == window
-    else:
-        assert arrived == [n] * (n + 1)
+    assert arrived == [0] + [min(k + window, n) for k in range(1, n + 1)]

@@ -162,7 +162,7 @@ class PacePlanner:
         :attr:`PacePlan.landing`) not to take again. Raises NoSolutionFound."""
         swing = TRIPODS[(pace - 1) % 2]
         pp = self.problems[swing]
-        rough = self.chooser.rough_ahead(start.body)
+        rough = self.chooser.rough_ahead(start.body, start.feet)
         att = _Attempt(Mode(solver, frozenset(exclude), rough), np.array(
             [self.chooser.look_lift(start.feet[j], rough) for j in pp.stance]))
         search = self.params.search

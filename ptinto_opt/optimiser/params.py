@@ -96,6 +96,17 @@ class Search:
         (:attr:`~.solvers.ipm.IPMResult.infeasible`), from the same start. Such failures
         are rare (7 of 478 solves on paper and random:1..20, none on flat or paper), so
         the budget only caps a pathological pace (~60 ms per Ipopt solve). 0: none.
+    alternatives: paces with other landings the search may plan from one pace state,
+        after its first (docs/optimiser.md, "Search").
+    short_limit: consecutive paces advancing less than one Step that make a dead end.
+    solve_budget: solves the search may spend without getting ``budget_progress``
+        further than it ever was; then the run ends ``blocked``.
+    budget_progress: the advance of the furthest body x that renews the budget [m].
+    ipopt_delay: how far behind [m] an attempt with Ipopt alone (after the first solver
+        failed) waits in the search's queue: alternatives starting less than this behind
+        it (a pace back, ~0.7 m) are tried first, being ~6x cheaper per solve.
+    time_limit_s: optional wall-clock cap of the search [s] (None: none; when it ends a
+        run, the reason says so; the plan then depends on the machine's speed).
     """
 
     landing_edge_margin: float = 0.03
@@ -118,11 +129,20 @@ class Search:
     predict_landing: bool = True
     window_paces: int = 10
     second_opinions: int = 2
+    alternatives: int = 2
+    short_limit: int = 2
+    solve_budget: int = 600
+    budget_progress: float = 0.1
+    ipopt_delay: float = 1.0
+    time_limit_s: float | None = None
 
     def __post_init__(self) -> None:
         if self.second_opinions < 0:
             raise ValueError(f"second_opinions must be at least 0, got "
                              f"{self.second_opinions}")
+        if self.alternatives < 0 or self.short_limit < 1 or self.solve_budget < 0:
+            raise ValueError("alternatives and solve_budget must be at least 0, "
+                             "short_limit at least 1")
         if self.window_paces < 2:
             raise ValueError(f"window_paces must be at least 2, got {self.window_paces}")
 

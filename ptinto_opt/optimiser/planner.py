@@ -1,31 +1,28 @@
 """The optimising planner: pace after pace from the start to the goal, certified.
 
-Each pace is planned by :class:`~.pace.PacePlanner` with the interior-point method; a pace
-it cannot plan, or that barely advances, is planned again with Ipopt alone, and a pace
-with no way on first sends the run one pace back, to re-plan the previous pace with
-another landing. The stop rules are the shared ones of :mod:`ptinto_opt.paces`; a pace
-that cannot be planned ends the run ``blocked`` with the reason (nothing here raises for
-a blocked terrain).
+Each pace is planned by :class:`~.pace.PacePlanner`; which pace is planned next, and from
+where, is the search's (:mod:`.search`): greedy where every first plan works, back to an
+earlier pace where none does. A run that cannot go on ends ``blocked`` with the search's
+report (nothing here raises for a blocked terrain).
 """
 
 from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import numpy as np
 
-from ..errors import NoSolutionFound
-from ..geometry import PTINTO, STEP, rest_angles
+from ..geometry import PTINTO, rest_angles
 from ..ground import Terrain, check_start, line_goal, rest_feet_world
-from ..paces import PaceEnd, StopRules, run_paces
 from ..run import RunResult
 from ..trajectory import State, Trajectory
 from .densify import Knot
 from .formulation import pace_problems
-from .pace import PacePlan, PacePlanner
+from .pace import PacePlanner
 from .params import PlannerParams
+from .search import Node, PaceSearch
 
 DEFAULT_PARAMS = PlannerParams()
 
@@ -43,80 +40,6 @@ def prepare(params: PlannerParams = DEFAULT_PARAMS,
     if on_compile is not None and any(ev.compiling for ev in fast):
         on_compile()
     return all([ev.wait() for ev in fast]) and bool(fast)
-
-
-def plan_pace(planner: PacePlanner, pace: int, knot: Knot, start_row: Trajectory,
-              exclude: frozenset = frozenset(), retry_on_failure: bool = True) -> PacePlan:
-    """A pace planned with each of the planner's solvers in turn until one advances at
-    least ``retry_advance`` (the interior-point method, then Ipopt alone: their optima
-    differ slightly, and the fast path gives up on candidates sooner); the best plan is
-    kept. Without ``retry_on_failure`` a first solver that fails ends it (NoSolutionFound).
-    """
-    best: PacePlan | None = None
-    failure: NoSolutionFound | None = None
-    for k, solver in enumerate(planner.solvers):
-        if k and best is None and not retry_on_failure:
-            break
-        warm = planner.warm.snapshot()  # what the plans so far left, should they be kept
-        try:
-            plan = planner.plan_pace(pace, knot, start_row, solver, exclude)
-        except NoSolutionFound as exc:
-            failure = exc
-            if best is not None:
-                planner.warm.restore(warm)
-            continue
-        if best is None or plan.advance > best.advance:
-            best = plan
-        else:
-            planner.warm.restore(warm)
-        if best.advance >= planner.params.search.retry_advance:
-            break
-    if best is None:
-        assert failure is not None
-        raise failure
-    return best
-
-
-@dataclass
-class _Done:
-    """A planned pace: where it started, its index in the run's parts, its plan."""
-
-    start: Knot
-    part: int
-    plan: PacePlan
-
-
-def _way_on(planner: PacePlanner, pace: int, knot: Knot, parts: list[Trajectory],
-            done: list[_Done]) -> tuple[PacePlan, bool]:
-    """A pace after the fast solver found no way on from ``knot``, and whether the
-    previous pace was re-planned for it.
-
-    First one pace back: the previous pace without the landing it took may leave this one
-    a way (the look-ahead only approximates the next pace); if both plan, the previous
-    pace's rows are replaced in ``parts`` and ``done``. Otherwise Ipopt alone on this
-    pace from where it starts. Raises NoSolutionFound when neither works.
-    """
-    if done:
-        prev = done[-1]
-        warm = planner.warm.snapshot()
-        try:
-            redo = plan_pace(planner, pace - 1, prev.start, _last(parts[:prev.part]),
-                             frozenset({prev.plan.landing}), retry_on_failure=False)
-            nxt = plan_pace(planner, pace, redo.end, _last([redo.traj]),
-                            retry_on_failure=False)
-        except NoSolutionFound:
-            planner.warm.restore(warm)  # the failed tries' solutions are no hints
-        else:
-            parts[prev.part:] = [redo.traj]
-            done[-1] = _Done(prev.start, prev.part, redo)
-            return nxt, True
-    return plan_pace(planner, pace, knot, _last(parts)), False
-
-
-def _last(parts: list[Trajectory]) -> Trajectory:
-    """The last row of the last non-empty part (where the next pace starts)."""
-    traj = next(p for p in reversed(parts) if len(p))
-    return traj.slice(len(traj) - 1)
 
 
 def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
@@ -142,65 +65,36 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
     feet = rest_feet_world(start_xy, floor_z)
     body = np.array([start_xy[0], start_xy[1], floor_z + PTINTO.body_height])
     first = State(1, "raise", body, np.eye(3), rest_angles(), feet, np.ones(6, dtype=bool))
-    parts = [Trajectory.from_states([first])]  # the rest pose, then one part per pace
+    root = Node(0, Knot(body, 0.0, 0.0, feet), Trajectory.from_states([first]))
     planner = PacePlanner(terrain, params)
     build_time = time.perf_counter() - t0
-    done: list[_Done] = []
-    at = Knot(body, 0.0, 0.0, feet)  # where the next pace starts
-    flushed = 0  # parts before this index went to the sink (each keeps its last row)
-    sink_times: list[float] = []  # what the sink took in each pace: export, not planning
+    final: list[Trajectory] = []  # the rows no re-plan can revisit, without a sink
+    sink_time = 0.0  # what the sink took: export, not planning
 
-    def one_pace(pace: int) -> PaceEnd:
-        nonlocal at
-        knot = at
-        try:
-            try:
-                result, redone = plan_pace(planner, pace, knot, _last(parts),
-                                           retry_on_failure=False), False
-            except NoSolutionFound:
-                result, redone = _way_on(planner, pace, knot, parts, done)
-        except NoSolutionFound as exc:
-            return PaceEnd(float(knot.body[0]),
-                           blocked=f"pace {pace} at body x = {knot.body[0]:.3f} m: {exc}")
-        revised = done[-1].plan.advance < STEP if redone else None
-        if redone:
-            knot = done[-1].plan.end
-        done.append(_Done(knot, len(parts), result))
-        parts.append(result.traj)
-        at = result.end
-        if sink is not None:
-            sink_times.append(flush(len(parts) - params.search.window_paces))
-        return PaceEnd(float(result.end.body[0]), result.advance < STEP,
-                       revised_short=revised)
-
-    def flush(upto: int) -> float:
-        """Parts before ``upto`` to the sink; the time it took [s]."""
-        nonlocal flushed
+    def on_final(node: Node) -> None:
+        nonlocal sink_time
+        if sink is None:
+            final.append(node.rows)
+            return
         t = time.perf_counter()
-        for i in range(flushed, max(upto, 0)):
-            if len(parts[i]):
-                sink(parts[i])
-                # A copy: a slice would keep the whole pace's arrays alive.
-                parts[i] = Trajectory.concatenate([_last([parts[i]])])
-        flushed = max(flushed, upto)
-        del done[:-params.search.window_paces]
-        return time.perf_counter() - t
+        sink(node.rows)
+        sink_time += time.perf_counter() - t
 
-    end = run_paces(one_pace, StopRules(goal_x, max_paces), progress=progress,
-                    start_x=float(body[0]))
-    sunk = sink_times + [0.0] * (len(end.pace_times) - len(sink_times))  # a blocked pace
-    times = tuple(t - s for t, s in zip(end.pace_times, sunk, strict=True))
-    if sink is None:
-        traj = Trajectory.concatenate(parts)
-    else:
-        sink_times.append(flush(len(parts)))
-        traj = _last(parts)
-    return RunResult("optimised", terrain.name, end.status, end.reason, end.paces,
-                     traj, time.perf_counter() - t0 - sum(sink_times), times,
+    on_final(root)
+    search = PaceSearch(planner, terrain, root, goal_x, max_paces, progress, on_final)
+    end = search.run()
+    path = end.node.path()
+    for node in path[1:]:
+        on_final(node)
+    times = tuple(n.time for n in path[1:])
+    traj = Trajectory.concatenate(final) if sink is None else end.node.last_row()
+    return RunResult("optimised", terrain.name, end.status, end.reason, end.node.depth,
+                     traj, time.perf_counter() - t0 - sink_time, times,
                      {"solves": planner.solves, "ipopt_solves": planner.ipopt_solves,
                       "warm_across": planner.warm_across,
                       "second_opinions": planner.second_opinions,
                       "second_opinion_successes": planner.second_successes,
+                      **end.counters,
                       "build_time_s": round(build_time, 3),
                       "median_pace_time_s": float(np.median(times)) if times else 0.0,
                       # compiled evaluations replaced by interpreted ones (this process)

@@ -1,0 +1,301 @@
+"""Best-first search over pace sequences: every planned pace is a node, and what may still
+follow it (the next pace planned, again with Ipopt alone, or with other landings) waits in
+one queue ordered by how far ahead it starts; a dead end sends the search back to the best
+alternative left, up to ``Search.window_paces`` paces back (docs/optimiser.md, "Search").
+
+Where every first plan works (flat, paper) the search takes exactly the greedy paces:
+alternatives wait in the queue and are never tried.
+"""
+
+from __future__ import annotations
+
+import heapq
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import NoSolutionFound
+from ..geometry import STEP
+from ..ground import Terrain, block_index
+from ..trajectory import Trajectory
+from .densify import Knot
+from .pace import PacePlan, PacePlanner
+
+FIRST, IPOPT, OTHER = "first", "ipopt", "other"  # the kinds of attempt at a next pace
+
+
+@dataclass(eq=False)
+class Node:
+    """A pace state: the end of pace ``depth`` (0: the rest pose before the first pace).
+
+    ``rows``: the pace's states (the root's: the rest pose); ``short``: consecutive paces up
+    to this one that advanced less than one Step; ``taken``: the landings of the paces
+    planned from here so far (an alternative may not take them again); ``time``: what
+    planning this pace took [s] (its failed tries included).
+    """
+
+    depth: int
+    end: Knot
+    rows: Trajectory
+    parent: Node | None = None
+    plan: PacePlan | None = None
+    short: int = 0
+    time: float = 0.0
+    taken: set = field(default_factory=set)
+    others: int = 0  # alternatives tried from here
+    failure: str | None = None  # why the latest attempt from here failed
+
+    @property
+    def x(self) -> float:
+        return float(self.end.body[0])
+
+    def last_row(self) -> Trajectory:
+        return self.rows.slice(len(self.rows) - 1)
+
+    def path(self) -> list[Node]:
+        """The nodes from the root to this one."""
+        out, n = [], self
+        while n is not None:
+            out.append(n)
+            n = n.parent
+        return out[::-1]
+
+    def descends_from(self, other: Node) -> bool:
+        n: Node | None = self
+        while n is not None and n.depth > other.depth:
+            n = n.parent
+        return n is other
+
+
+@dataclass(frozen=True)
+class SearchEnd:
+    """How the search ended: ``status`` (reached, blocked or paces_exhausted), ``reason``,
+    the node whose path is the plan, and the search's counters."""
+
+    status: str
+    reason: str
+    node: Node
+    counters: dict
+
+
+def plan_pace(planner: PacePlanner, pace: int, knot: Knot, start_row: Trajectory,
+              exclude: frozenset = frozenset(), retry_on_failure: bool = True,
+              solvers: tuple | None = None) -> PacePlan:
+    """A pace planned with each of ``solvers`` (default: the planner's) in turn until one
+    advances at least ``retry_advance`` (the interior-point method, then Ipopt alone: their
+    optima differ slightly, and the fast path gives up on candidates sooner); the best plan
+    is kept. Without ``retry_on_failure`` a first solver that fails ends it
+    (NoSolutionFound)."""
+    best: PacePlan | None = None
+    failure: NoSolutionFound | None = None
+    for k, solver in enumerate(planner.solvers if solvers is None else solvers):
+        if k and best is None and not retry_on_failure:
+            break
+        warm = planner.warm.snapshot()  # what the plans so far left, should they be kept
+        try:
+            plan = planner.plan_pace(pace, knot, start_row, solver, exclude)
+        except NoSolutionFound as exc:
+            failure = exc
+            if best is not None:
+                planner.warm.restore(warm)
+            continue
+        if best is None or plan.advance > best.advance:
+            best = plan
+        else:
+            planner.warm.restore(warm)
+        if best.advance >= planner.params.search.retry_advance:
+            break
+    if best is None:
+        assert failure is not None
+        raise failure
+    return best
+
+
+def state_key(knot: Knot, depth: int, grid: float = 0.01) -> tuple:
+    """Pace states closer than ``grid`` [m] in body position and every foot, with the same
+    tripod to swing next, are one state (the search plans from the first only)."""
+    q = np.round(np.concatenate([knot.body, knot.feet.ravel()]) / grid).astype(int)
+    return (depth % 2, *q.tolist())
+
+
+class PaceSearch:
+    """The search of one run on one terrain (deterministic: the same terrain, start and
+    parameters give the same plan on the same machine and BLAS)."""
+
+    def __init__(self, planner: PacePlanner, terrain: Terrain, root: Node,
+                 goal_x: float, max_paces: int,
+                 on_pace: Callable[[int], None] | None = None,
+                 on_final: Callable[[Node], None] | None = None):
+        self.planner, self.terrain = planner, terrain
+        self.params = planner.params.search
+        self.goal_x, self.max_paces = goal_x, max_paces
+        self.on_pace, self.on_final = on_pace, on_final
+        self.queue: list[tuple[float, int, Node, str]] = []
+        self.seq = 0  # queue tie-break: first come, first served
+        self.floor = root  # the newest node no re-plan may leave (its rows are final)
+        self.best = root  # the node furthest ahead
+        self.seen = {state_key(root.end, 0)}
+        self.solves_at_best = planner.solves  # when the search last got a Step further
+        self.x_at_best = root.x
+        self.t0 = time.perf_counter()
+        self.counters = {"search_nodes": 1, "search_dead_ends": 0, "search_duplicates": 0,
+                         "search_backtracks": 0}
+        self.push(root, FIRST)
+
+    # -- the queue -----------------------------------------------------------------
+    def push(self, node: Node, kind: str) -> None:
+        """Queue an attempt at the pace after ``node``: the further ahead it starts, the
+        sooner it is tried; Ipopt alone waits ``ipopt_delay`` behind, so that a cheaper
+        alternative a pace back goes first."""
+        delay = {FIRST: 0.0, OTHER: 0.0, IPOPT: self.params.ipopt_delay}[kind]
+        heapq.heappush(self.queue, (-(node.x - delay), self.seq, node, kind))
+        self.seq += 1
+
+    def pop(self) -> tuple[Node, str] | None:
+        while self.queue:
+            _, _, node, kind = heapq.heappop(self.queue)
+            if node is self.floor or node.descends_from(self.floor):
+                return node, kind
+        return None
+
+    # -- one attempt -----------------------------------------------------------------
+    def attempt(self, node: Node, kind: str) -> Node | None:
+        """Plan the pace after ``node`` as ``kind`` says; the new node, or None (failed,
+        a dead end or a state already planned from). Queues what may follow."""
+        planner, pace = self.planner, node.depth + 1
+        t = time.perf_counter()
+        plan = None
+        try:
+            if kind == FIRST:
+                plan = plan_pace(planner, pace, node.end, node.last_row(),
+                                 retry_on_failure=False)
+            elif kind == IPOPT:
+                plan = plan_pace(planner, pace, node.end, node.last_row(),
+                                 solvers=planner.solvers[1:])
+            else:
+                node.others += 1
+                plan = plan_pace(planner, pace, node.end, node.last_row(),
+                                 frozenset(node.taken), retry_on_failure=False)
+        except NoSolutionFound as exc:
+            node.failure = str(exc)
+        if kind == FIRST and plan is None and len(planner.solvers) > 1:
+            self.push(node, IPOPT)
+        if plan is None:
+            return None
+        node.taken.add(plan.landing)
+        if node.others < self.params.alternatives:
+            self.push(node, OTHER)
+        short = node.short + 1 if plan.advance < STEP else 0
+        child = Node(pace, plan.end, plan.traj, node, plan, short, time.perf_counter() - t)
+        if short >= self.params.short_limit:
+            self.counters["search_dead_ends"] += 1
+            node.failure = (f"{short} paces in a row advanced less than one Step")
+            return None
+        key = state_key(child.end, pace)
+        if key in self.seen:
+            self.counters["search_duplicates"] += 1
+            return None
+        self.seen.add(key)
+        self.counters["search_nodes"] += 1
+        return child
+
+    # -- the run ---------------------------------------------------------------------
+    def run(self) -> SearchEnd:
+        if self.best.x >= self.goal_x:
+            return self.end("reached", self.best, "before the first pace")
+        tip: Node | None = self.floor
+        while True:
+            got = self.pop()
+            if got is None:
+                return self.end("blocked", self.best, self.blocked_reason(
+                    "every alternative within the window failed"))
+            node, kind = got
+            if node is not tip:  # not the pace just planned: the search went back
+                self.counters["search_backtracks"] += 1
+            child = self.attempt(node, kind)
+            if child is None:
+                if self.stuck_solves() > self.params.solve_budget:
+                    return self.end("blocked", self.best, self.blocked_reason(
+                        f"the search's budget of {self.params.solve_budget} solves without "
+                        f"getting {100 * self.params.budget_progress:g} cm further ran out"))
+                limit = self.params.time_limit_s
+                if limit is not None and time.perf_counter() - self.t0 > limit:
+                    return self.end("blocked", self.best, self.blocked_reason(
+                        f"the wall-clock cap of {limit:g} s ran out"))
+                continue
+            tip = child
+            if self.on_pace is not None:
+                self.on_pace(child.depth)
+            if child.x > self.best.x:
+                self.best = child
+            if child.x >= self.x_at_best + self.params.budget_progress:
+                self.solves_at_best, self.x_at_best = self.planner.solves, child.x
+            if child.x >= self.goal_x:
+                return self.end("reached", child, f"at the end of pace {child.depth}")
+            if child.depth >= self.max_paces:
+                return self.end("paces_exhausted", child, None)
+            self.advance_floor(child)
+            self.push(child, FIRST)
+
+    def stuck_solves(self) -> int:
+        """Solves since the search last got ``budget_progress`` further ahead."""
+        return self.planner.solves - self.solves_at_best
+
+    def advance_floor(self, tip: Node) -> None:
+        """Make final the paces more than ``window_paces`` behind ``tip``."""
+        depth = tip.depth - self.params.window_paces
+        if depth <= self.floor.depth:
+            return
+        n = tip
+        while n.depth > depth:
+            n = n.parent
+        final = n.path()[1:]  # the floor itself went out when it became the floor
+        for m in final:
+            if self.on_final is not None:
+                self.on_final(m)
+        # The rows before the new floor are out: only its last row stays, for the next
+        # pace's continuity, and the queue forgets what lies outside the window.
+        n.rows = Trajectory.concatenate([n.last_row()])  # a copy: a slice keeps all
+        n.parent = None
+        self.floor = n
+        if not (self.best is n or self.best.descends_from(n)):
+            self.best = tip
+        self.queue = [e for e in self.queue if e[2] is n or e[2].descends_from(n)]
+        heapq.heapify(self.queue)
+
+    def end(self, status: str, node: Node, reason: str | None) -> SearchEnd:
+        if status == "reached":
+            reason = (f"the body centre reached x = {node.x:.3f} m >= goal "
+                      f"{self.goal_x:.3f} m {reason}")
+        elif status == "paces_exhausted":
+            reason = (f"{self.max_paces} paces done without reaching the goal: the body "
+                      f"centre is at x = {node.x:.3f} m, goal {self.goal_x:.3f} m")
+        counters = dict(self.counters, search_solves_since_best=self.stuck_solves())
+        return SearchEnd(status, reason, node, counters)
+
+    def blocked_reason(self, why: str) -> str:
+        """Where the search got furthest, what lies there, and why it stopped."""
+        n = self.best
+        last = f"; last failure there: {n.failure}" if n.failure else ""
+        return (f"{why}: furthest body x = {n.x:.3f} m (pace {n.depth}); "
+                f"{blocks_ahead(self.terrain, n.end)}; {self.stuck_solves()} solves since "
+                f"the search last got further (budget {self.params.solve_budget}), "
+                f"{self.planner.solves} in all{last}")
+
+
+def blocks_ahead(terrain: Terrain, knot: Knot) -> str:
+    """The block rows under and just ahead of the front feet, with their heights [cm]."""
+    front = float(knot.feet[:, 0].max())
+    rows = range(int(block_index(front)), int(block_index(front)) + 2)
+    y0, y1 = knot.feet[:, 1].min(), knot.feet[:, 1].max()
+    parts = []
+    for i in rows:
+        cols = range(int(block_index(y0)), int(block_index(y1)) + 1)
+        h = [terrain.height_at(np.array([0.5 * i + 0.25]), np.array([0.5 * j + 0.25]))[0]
+             for j in cols]
+        lo, hi = round(100 * min(h)), round(100 * max(h))
+        span = f"{lo} cm" if lo == hi else f"{lo}-{hi} cm"
+        parts.append(f"row {i} (blocks {cols.start}-{cols.stop - 1}): {span}")
+    return "under and ahead of the front feet " + ", ".join(parts)

@@ -1,0 +1,123 @@
+"""The search over pace sequences: greedy where that works, back to any pace within the
+window where it does not, duplicates merged, a budget in solves, verdicts that say where."""
+
+import numpy as np
+import pytest
+
+from ptinto_opt.checker import check_trajectory
+from ptinto_opt.errors import NoSolutionFound
+from ptinto_opt.ground import load_terrain
+from ptinto_opt.optimiser import pace as pace_module
+from ptinto_opt.optimiser.densify import Knot
+from ptinto_opt.optimiser.params import PlannerParams, Search
+from ptinto_opt.optimiser.planner import plan
+from ptinto_opt.optimiser.search import state_key
+
+MARGIN = PlannerParams().limits.stability_margin
+
+
+def _certified(result, terrain):
+    report = check_trajectory(result.trajectory, terrain)
+    assert report.ok, report.problems
+    assert report.min_margin_m >= MARGIN - 1e-9
+
+
+@pytest.mark.parametrize("spec", ["flat", "paper"])
+def test_where_every_first_plan_works_the_search_never_goes_back(spec):
+    result = plan(load_terrain(spec))
+    assert result.status == "reached"
+    assert result.extra["search_backtracks"] == 0
+    assert result.extra["search_nodes"] == result.paces + 1  # the rest pose and each pace
+
+
+def _fail_pace_unless_replanned(monkeypatch, fail_pace, replan_pace):
+    """Make ``fail_pace`` fail on every path whose pace ``replan_pace`` is a first plan
+    (one planned without excluded landings); returns the (pace, excluded?) calls."""
+    original = pace_module.PacePlanner.plan_pace
+    calls, tainted = [], set()
+
+    def end(traj):
+        return tuple(np.round(traj.body_pos[-1], 9))
+
+    def plan_pace(self, pace, start, start_row, solver, exclude=frozenset()):
+        calls.append((pace, bool(exclude)))
+        after_first = end(start_row) in tainted
+        if pace == fail_pace and after_first:
+            raise NoSolutionFound("made to fail")
+        out = original(self, pace, start, start_row, solver, exclude)
+        if (pace == replan_pace and not exclude) or replan_pace < pace < fail_pace \
+                and after_first:
+            tainted.add(end(out.traj))
+        return out
+
+    monkeypatch.setattr(pace_module.PacePlanner, "plan_pace", plan_pace)
+    return calls
+
+
+def test_a_dead_end_is_left_by_going_back_several_paces(monkeypatch):
+    """Pace 6 fails after any path whose pace 3 is the first plan of pace 3: the search
+    tries the alternatives of paces 5 and 4 in vain, then re-plans pace 3 with another
+    landing and goes on to the goal, the plan certified."""
+    calls = _fail_pace_unless_replanned(monkeypatch, fail_pace=6, replan_pace=3)
+    terrain = load_terrain("paper")
+    result = plan(terrain)
+    assert result.status == "reached", result.reason
+    assert (3, True) in calls and result.extra["search_backtracks"] >= 1
+    later = calls.index((3, True))
+    assert (5, True) in calls[:later] and (4, True) in calls[:later]
+    _certified(result, terrain)
+
+
+def test_the_search_does_not_go_back_beyond_its_window(monkeypatch):
+    """The same dead end with a window of 2 paces: pace 3 is final once pace 5 is
+    planned, so the run ends blocked with the search's report."""
+    _fail_pace_unless_replanned(monkeypatch, fail_pace=6, replan_pace=3)
+    terrain = load_terrain("paper")
+    result = plan(terrain, params=PlannerParams(search=Search(window_paces=2)))
+    assert result.status == "blocked"
+    assert "every alternative within the window failed" in result.reason
+    assert result.paces == 5
+    _certified(result, terrain)
+
+
+def test_the_same_terrain_and_options_give_the_same_plan():
+    terrain = load_terrain("step-down:20")
+    a, b = plan(terrain), plan(terrain)
+    assert a.status == b.status == "reached" and a.paces == b.paces
+    np.testing.assert_array_equal(a.trajectory.body_pos, b.trajectory.body_pos)
+    np.testing.assert_array_equal(a.trajectory.angles, b.trajectory.angles)
+
+
+def test_a_run_that_gets_no_further_ends_blocked_within_its_budget_saying_where():
+    terrain = load_terrain("step-up:60")
+    params = PlannerParams(search=Search(solve_budget=40))
+    result = plan(terrain, params=params)
+    assert result.status == "blocked"
+    assert result.extra["search_solves_since_best"] <= 40 + 60  # one attempt may overrun
+    x = result.trajectory.body_pos[:, 0].max()
+    assert f"furthest body x = {x:.3f} m" in result.reason
+    assert "row 6" in result.reason and "60 cm" in result.reason
+    assert "solves" in result.reason
+    _certified(result, terrain)
+
+
+def test_pace_states_within_a_centimetre_and_the_same_next_tripod_are_one_state():
+    feet = np.arange(18, dtype=float).reshape(6, 3) / 10
+    a = Knot(np.array([1.0, 2.0, 1.14]), 0.0, 0.0, feet)
+    b = Knot(np.array([1.001, 2.0, 1.14]), 0.0, 0.0, feet + 0.001)
+    c = Knot(np.array([1.03, 2.0, 1.14]), 0.0, 0.0, feet)
+    assert state_key(a, 2) == state_key(b, 4)
+    assert state_key(a, 2) != state_key(a, 3)  # the other tripod swings next
+    assert state_key(a, 2) != state_key(c, 2)
+
+
+def test_a_twenty_centimetre_step_down_is_descended_without_a_posture_dead_end():
+    """The issue's case: after the descent the body sank to 1.03 m with knees near 90 deg
+    and no pace could follow; the posture weight of rough ground now holds while the
+    feet stand at different heights."""
+    terrain = load_terrain("step-down:20")
+    result = plan(terrain)
+    assert result.status == "reached", result.reason
+    _certified(result, terrain)
+    end = result.trajectory.body_pos[-1]
+    assert end[2] - terrain.height_at(end[:1], end[1:2])[0] > 1.05

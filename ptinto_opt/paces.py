@@ -1,5 +1,6 @@
-"""The pace loop every method shares: pace after pace until the goal, a blocked pace, two
-consecutive short paces, or the pace limit (PTINTO.md section 4's goal and impasse rules)."""
+"""The pace loop of the baseline and the movement lists: pace after pace until the goal, a
+blocked pace, two consecutive short paces, or the pace limit (PTINTO.md section 4's goal
+and impasse rules). The optimiser's run is a search instead (optimiser/search.py)."""
 
 from __future__ import annotations
 
@@ -11,13 +12,11 @@ from dataclasses import dataclass
 @dataclass(frozen=True)
 class PaceEnd:
     """How one pace ended: the body centre's x [m]; ``short``: it advanced less than one
-    Step; ``blocked``: why no pace can follow (the run ends); ``revised_short``: the
-    previous pace was re-planned, and whether its new version is short."""
+    Step; ``blocked``: why no pace can follow (the run ends)."""
 
     body_x: float
     short: bool = False
     blocked: str | None = None
-    revised_short: bool | None = None
 
 
 @dataclass(frozen=True)
@@ -74,8 +73,6 @@ def run_paces(pace: Callable[[int], PaceEnd], rules: StopRules, first: int = 1,
         if end.blocked is not None:
             return LoopEnd("blocked", end.blocked, n, tuple(times), short)
         x = end.body_x
-        if end.revised_short is not None:
-            short = int(end.revised_short)
         short = short + 1 if end.short else 0
         if rules.goal_x is not None and x >= rules.goal_x:
             return LoopEnd("reached", _reached(x, rules, n), n, tuple(times), short)

@@ -31,12 +31,11 @@ def test_two_short_paces_in_a_row_block_the_run_but_the_goal_comes_first():
     assert reached.status == "reached" and reached.short == 2
 
 
-def test_the_short_count_goes_on_across_calls_and_a_revision_resets_it():
+def test_the_short_count_goes_on_across_calls():
     end = run_paces(_walk([PaceEnd(1.0, short=True)]), StopRules(None, 1), short=1)
     assert end.status == "blocked"
-    revised = run_paces(_walk([PaceEnd(1.0, short=True, revised_short=False)]),
-                        StopRules(None, 1), short=1)
-    assert revised.status == "paces_exhausted" and revised.short == 1
+    fresh = run_paces(_walk([PaceEnd(1.0, short=True)]), StopRules(None, 1), short=0)
+    assert fresh.status == "paces_exhausted" and fresh.short == 1
 
 
 def test_a_method_with_its_own_impasse_rule_has_no_short_limit():

@@ -2,11 +2,11 @@
 
 Runs the terrain families of docs/terrains.md (``step-up:H``, ``step-down:H``, ``bump:H``,
 ``trench:H``; one terrain per H, the families being deterministic) and random terrains
-``random:SEED:14x10:AMP`` (seeds 1..N per AMP) with the optimiser and both baselines, and
-records per family x value x method the success rate (status reached and the checker
-passing), the mean paces and the planning time per metre (total time over total x
-advance). Writes a markdown table, a CSV and a plot (success rate vs value, one panel per
-family) next to ``--out``.
+``random:SEED:20x10:AMP`` (seeds 1..N per AMP, goal x >= 8 m) with the optimiser and both
+baselines, and records per family x value x method the success rate (status reached and
+the checker passing), the verdicts of the other runs, the mean paces and the planning time
+per metre (total time over total x advance). Writes a markdown table, a CSV and a plot
+(success rate vs value, one panel per family) next to ``--out``.
 
     python benchmarks/frontier.py                          # H 10..50, AMP 20..40, 50 seeds
     python benchmarks/frontier.py --seeds 3 --quick        # a short look
@@ -38,27 +38,30 @@ RANDOM = "random"
 H_VALUES = tuple(range(10, 55, 5))  # [cm]
 AMP_VALUES = tuple(range(20, 45, 5))  # [cm]
 QUICK_H, QUICK_AMP = (10, 30, 50), (20, 30, 40)
+RANDOM_SHAPE, RANDOM_GOAL_X = "20x10", 8.0  # [blocks], [m]
+VERDICTS = ("reached", "impassable", "blocked", "paces_exhausted", "check_failed")
 COLUMNS = ("family", "value_cm", "terrain", "method", "status", "checker_ok", "paces",
-           "distance_m", "wall_time_s")
+           "distance_m", "wall_time_s", "reason")
 
 
 def specs(values: tuple[int, ...], amps: tuple[int, ...], seeds: int
           ) -> list[tuple[str, int, str]]:
     """(family, value, terrain spec) of every terrain of the sweep."""
     out = [(f, h, f"{f}:{h}") for f in FAMILIES for h in values]
-    return out + [(RANDOM, a, f"random:{s}:14x10:{a}") for a in amps
+    return out + [(RANDOM, a, f"random:{s}:{RANDOM_SHAPE}:{a}") for a in amps
                   for s in range(1, seeds + 1)]
 
 
 def run_one(family: str, value: int, spec: str, method: str) -> dict:
     """One method on one terrain, checked (in a worker process)."""
     terrain = load_terrain(spec)
-    result = run_method(method, terrain)
+    goal = {"goal_x": RANDOM_GOAL_X} if family == RANDOM else {}
+    result = run_method(method, terrain, **goal)
     ok = check_trajectory(result.trajectory, terrain).ok
     return {"family": family, "value_cm": value, "terrain": spec, "method": method,
-            "status": result.status, "checker_ok": ok, "paces": result.paces,
-            "distance_m": round(result.distance_m, 4),
-            "wall_time_s": round(result.wall_time_s, 4)}
+            "status": result.status if ok else "check_failed", "checker_ok": ok,
+            "paces": result.paces, "distance_m": round(result.distance_m, 4),
+            "wall_time_s": round(result.wall_time_s, 4), "reason": result.reason}
 
 
 def aggregate(rows: list[dict]) -> list[dict]:
@@ -75,6 +78,7 @@ def aggregate(rows: list[dict]) -> list[dict]:
         dist = sum(max(r["distance_m"], 0.0) for r in rs)
         out.append({"family": family, "value_cm": value, "method": method, "runs": len(rs),
                     "success": wins / len(rs),
+                    "verdicts": {v: sum(r["status"] == v for r in rs) for v in VERDICTS},
                     "checker_failed": sum(not r["checker_ok"] for r in rs),
                     "mean_paces": sum(r["paces"] for r in rs) / len(rs),
                     "time_per_m_s": sum(r["wall_time_s"] for r in rs) / dist
@@ -86,24 +90,33 @@ def markdown(stats: list[dict], title: str, note: str) -> str:
     values = {}
     for s in stats:
         values.setdefault((s["family"], s["value_cm"]), {})[s["method"]] = s
-    head = " | ".join(f"{m} success | paces | s/m" for m in COMPARED)
+    head = " | ".join(f"{m} success | others | paces | s/m" for m in COMPARED)
     lines = [f"# {title}", "", note, "",
-             "Success: status reached and the invariant checker passing; paces: mean paces "
-             "begun; s/m: planning time over x advance, all runs together.", "",
+             "Success: status reached and the invariant checker passing; others: the verdicts "
+             "of the runs that did not reach (i impassable, b blocked, p paces_exhausted, "
+             "c check_failed); paces: mean paces; s/m: planning time over x advance, all "
+             "runs together.", "",
              f"| family | value cm | runs | {head} |",
-             "|---|---:|---:|" + "---:|---:|---:|" * len(COMPARED)]
+             "|---|---:|---:|" + "---:|---|---:|---:|" * len(COMPARED)]
     for (family, value), by in values.items():
         cells = []
         for m in COMPARED:
             s = by.get(m)
-            cells += (["-"] * 3 if s is None else
-                      [f"{100 * s['success']:.0f}%", f"{s['mean_paces']:.1f}",
-                       f"{s['time_per_m_s']:.3f}"])
+            cells += (["-"] * 4 if s is None else
+                      [f"{100 * s['success']:.0f}%", _others(s["verdicts"]),
+                       f"{s['mean_paces']:.1f}", f"{s['time_per_m_s']:.3f}"])
         runs = max(s["runs"] for s in by.values())
         lines.append(f"| {family} | {value} | {runs} | " + " | ".join(cells) + " |")
     failed = sum(s["checker_failed"] for s in stats)
     lines += ["", f"Runs the checker refused: {failed}."]
     return "\n".join(lines) + "\n"
+
+
+def _others(verdicts: dict) -> str:
+    """The verdicts other than reached, e.g. ``2b 1p`` (or ``-``)."""
+    short = {"impassable": "i", "blocked": "b", "paces_exhausted": "p", "check_failed": "c"}
+    text = " ".join(f"{n}{short[v]}" for v, n in verdicts.items() if v != "reached" and n)
+    return text or "-"
 
 
 def plot(stats: list[dict], path: Path) -> None:
@@ -190,7 +203,8 @@ def main(argv: list[str] | None = None) -> int:
     title = "Frontier" + (" (quick run: a small setting, not the full sweep)" if quick else "")
     given = " ".join(argv if argv is not None else sys.argv[1:])
     note = (f"`python -m benchmarks.frontier {given}`: H {list(values)} cm, AMP "
-            f"{list(amps)} cm with {args.seeds} seeds each (random:SEED:14x10:AMP), "
+            f"{list(amps)} cm with {args.seeds} seeds each (random:SEED:{RANDOM_SHAPE}:AMP, "
+            f"goal x >= {RANDOM_GOAL_X:g} m), "
             f"{len(jobs)} runs on {args.jobs} processes in {elapsed:.0f} s. Plot: "
             f"`{out.with_suffix('.png').name}`, runs: `{out.with_suffix('.csv').name}`. "
             "Each method has its default pace limit (the baselines' is 400 paces).")

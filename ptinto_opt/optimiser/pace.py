@@ -32,11 +32,13 @@ from .warmstart import WarmStarts
 class Mode:
     """How one attempt at a pace solves: ``solver`` for every solve, ``exclude``: the
     landings (as in :attr:`PacePlan.landing`) it may not take; ``rough``: blocks of
-    different heights lie ahead (set from the terrain)."""
+    different heights lie ahead (set from the terrain); ``posture``: the factor of the
+    posture weight (the search's posture variants)."""
 
     solver: Solver
     exclude: frozenset = frozenset()
     rough: bool = False
+    posture: float = 1.0
 
     @property
     def warm_across(self) -> bool:
@@ -98,7 +100,7 @@ class PacePlanner:
     def setting(self, pp: PaceProblem, start: Knot, landings: list[Landing],
                 angle_margin: float, att: _Attempt, lookahead: bool = True) -> PaceSetting:
         return PaceSetting(start, pp.swing, tuple(landings), att.look_lift,
-                           self.chooser.w_mid(att.mode.rough), angle_margin,
+                           att.mode.posture * self.chooser.w_mid(att.mode.rough), angle_margin,
                            self.params.limits, self.params.search.guess_advance, lookahead)
 
     def solve(self, pp: PaceProblem, s: PaceSetting, att: _Attempt) -> Solution:
@@ -157,13 +159,14 @@ class PacePlanner:
 
     # -- a pace ----------------------------------------------------------------------
     def plan_pace(self, pace: int, start: Knot, start_row: Trajectory, solver: Solver,
-                  exclude: frozenset = frozenset()) -> PacePlan:
+                  exclude: frozenset = frozenset(), posture: float = 1.0) -> PacePlan:
         """Plan and certify one pace with ``solver``; ``exclude``: landings (as in
-        :attr:`PacePlan.landing`) not to take again. Raises NoSolutionFound."""
+        :attr:`PacePlan.landing`) not to take again; ``posture``: the posture weight's
+        factor. Raises NoSolutionFound."""
         swing = TRIPODS[(pace - 1) % 2]
         pp = self.problems[swing]
         rough = self.chooser.rough_ahead(start.body, start.feet)
-        att = _Attempt(Mode(solver, frozenset(exclude), rough), np.array(
+        att = _Attempt(Mode(solver, frozenset(exclude), rough, posture), np.array(
             [self.chooser.look_lift(start.feet[j], rough) for j in pp.stance]))
         search = self.params.search
         guess_xy = guessed_landing(start, swing, search.guess_advance).ravel()

@@ -98,6 +98,9 @@ class Search:
         the budget only caps a pathological pace (~60 ms per Ipopt solve). 0: none.
     alternatives: paces with other landings the search may plan from one pace state,
         after its first (docs/optimiser.md, "Search").
+    posture_factors: the posture variants the search may plan from one pace state after
+        the alternatives: the pace again with ``w_mid``/``w_mid_rough`` times each factor
+        (more reserve in the angles, or a longer stride).
     short_limit: consecutive paces advancing less than one Step that make a dead end.
     solve_budget: solves the search may spend without getting ``budget_progress``
         further than it ever was; then the run ends ``blocked``.
@@ -130,6 +133,7 @@ class Search:
     window_paces: int = 10
     second_opinions: int = 2
     alternatives: int = 2
+    posture_factors: tuple[float, ...] = (4.0, 0.2)
     short_limit: int = 2
     solve_budget: int = 600
     budget_progress: float = 0.1

@@ -23,7 +23,8 @@ from ..trajectory import Trajectory
 from .densify import Knot
 from .pace import PacePlan, PacePlanner
 
-FIRST, IPOPT, OTHER = "first", "ipopt", "other"  # the kinds of attempt at a next pace
+# The kinds of attempt at the pace after a node, in the order a node tries them.
+FIRST, IPOPT, OTHER, POSTURE = "first", "ipopt", "other", "posture"
 
 
 @dataclass(eq=False)
@@ -44,7 +45,7 @@ class Node:
     short: int = 0
     time: float = 0.0
     taken: set = field(default_factory=set)
-    others: int = 0  # alternatives tried from here
+    tried: int = 0  # attempts made from here
     failure: str | None = None  # why the latest attempt from here failed
 
     @property
@@ -82,12 +83,12 @@ class SearchEnd:
 
 def plan_pace(planner: PacePlanner, pace: int, knot: Knot, start_row: Trajectory,
               exclude: frozenset = frozenset(), retry_on_failure: bool = True,
-              solvers: tuple | None = None) -> PacePlan:
+              solvers: tuple | None = None, posture: float = 1.0) -> PacePlan:
     """A pace planned with each of ``solvers`` (default: the planner's) in turn until one
     advances at least ``retry_advance`` (the interior-point method, then Ipopt alone: their
     optima differ slightly, and the fast path gives up on candidates sooner); the best plan
     is kept. Without ``retry_on_failure`` a first solver that fails ends it
-    (NoSolutionFound)."""
+    (NoSolutionFound). ``exclude`` and ``posture``: as in PacePlanner.plan_pace."""
     best: PacePlan | None = None
     failure: NoSolutionFound | None = None
     for k, solver in enumerate(planner.solvers if solvers is None else solvers):
@@ -95,7 +96,7 @@ def plan_pace(planner: PacePlanner, pace: int, knot: Knot, start_row: Trajectory
             break
         warm = planner.warm.snapshot()  # what the plans so far left, should they be kept
         try:
-            plan = planner.plan_pace(pace, knot, start_row, solver, exclude)
+            plan = planner.plan_pace(pace, knot, start_row, solver, exclude, posture)
         except NoSolutionFound as exc:
             failure = exc
             if best is not None:
@@ -140,33 +141,51 @@ class PaceSearch:
         self.solves_at_best = planner.solves  # when the search last got a Step further
         self.x_at_best = root.x
         self.t0 = time.perf_counter()
+        # search_most_stuck: the most solves the search spent before getting further.
         self.counters = {"search_nodes": 1, "search_dead_ends": 0, "search_duplicates": 0,
-                         "search_backtracks": 0}
+                         "search_backtracks": 0, "search_most_stuck": 0}
         self.push(root, FIRST)
 
     # -- the queue -----------------------------------------------------------------
-    def push(self, node: Node, kind: str) -> None:
+    def push(self, node: Node, kind: str, variant: int = 0) -> None:
         """Queue an attempt at the pace after ``node``: the further ahead it starts, the
         sooner it is tried; Ipopt alone waits ``ipopt_delay`` behind, so that a cheaper
         alternative a pace back goes first."""
-        delay = {FIRST: 0.0, OTHER: 0.0, IPOPT: self.params.ipopt_delay}[kind]
-        heapq.heappush(self.queue, (-(node.x - delay), self.seq, node, kind))
+        delay = self.params.ipopt_delay if kind == IPOPT else 0.0
+        heapq.heappush(self.queue, (-(node.x - delay), self.seq, node, (kind, variant)))
         self.seq += 1
 
-    def pop(self) -> tuple[Node, str] | None:
+    def push_next(self, node: Node, kind: str, variant: int, failed: bool) -> None:
+        """Queue the attempt that follows ``kind`` (``variant``) from ``node``: Ipopt alone
+        after a first attempt that failed, then the other landings (while some were
+        taken), then the posture variants."""
+        p = self.params
+        order = [(FIRST, 0), (IPOPT, 0)] + [(OTHER, k) for k in range(p.alternatives)] + [
+            (POSTURE, k) for k in range(len(p.posture_factors))]
+        for nxt in order[order.index((kind, variant)) + 1:]:
+            if nxt[0] == IPOPT and not (kind == FIRST and failed
+                                        and len(self.planner.solvers) > 1):
+                continue
+            if nxt[0] == OTHER and not node.taken:
+                continue
+            self.push(node, *nxt)
+            return
+
+    def pop(self) -> tuple[Node, str, int] | None:
         while self.queue:
-            _, _, node, kind = heapq.heappop(self.queue)
+            _, _, node, (kind, variant) = heapq.heappop(self.queue)
             if node is self.floor or node.descends_from(self.floor):
-                return node, kind
+                return node, kind, variant
         return None
 
     # -- one attempt -----------------------------------------------------------------
-    def attempt(self, node: Node, kind: str) -> Node | None:
+    def attempt(self, node: Node, kind: str, variant: int) -> Node | None:
         """Plan the pace after ``node`` as ``kind`` says; the new node, or None (failed,
         a dead end or a state already planned from). Queues what may follow."""
         planner, pace = self.planner, node.depth + 1
         t = time.perf_counter()
         plan = None
+        node.tried += 1
         try:
             if kind == FIRST:
                 plan = plan_pace(planner, pace, node.end, node.last_row(),
@@ -174,19 +193,20 @@ class PaceSearch:
             elif kind == IPOPT:
                 plan = plan_pace(planner, pace, node.end, node.last_row(),
                                  solvers=planner.solvers[1:])
-            else:
-                node.others += 1
+            elif kind == OTHER:
                 plan = plan_pace(planner, pace, node.end, node.last_row(),
                                  frozenset(node.taken), retry_on_failure=False)
+            else:
+                plan = plan_pace(planner, pace, node.end, node.last_row(),
+                                 retry_on_failure=False,
+                                 posture=self.params.posture_factors[variant])
         except NoSolutionFound as exc:
             node.failure = str(exc)
-        if kind == FIRST and plan is None and len(planner.solvers) > 1:
-            self.push(node, IPOPT)
+        if plan is not None:
+            node.taken.add(plan.landing)
+        self.push_next(node, kind, variant, plan is None)
         if plan is None:
             return None
-        node.taken.add(plan.landing)
-        if node.others < self.params.alternatives:
-            self.push(node, OTHER)
         short = node.short + 1 if plan.advance < STEP else 0
         child = Node(pace, plan.end, plan.traj, node, plan, short, time.perf_counter() - t)
         if short >= self.params.short_limit:
@@ -211,10 +231,10 @@ class PaceSearch:
             if got is None:
                 return self.end("blocked", self.best, self.blocked_reason(
                     "every alternative within the window failed"))
-            node, kind = got
+            node, kind, variant = got
             if node is not tip:  # not the pace just planned: the search went back
                 self.counters["search_backtracks"] += 1
-            child = self.attempt(node, kind)
+            child = self.attempt(node, kind, variant)
             if child is None:
                 if self.stuck_solves() > self.params.solve_budget:
                     return self.end("blocked", self.best, self.blocked_reason(
@@ -231,6 +251,8 @@ class PaceSearch:
             if child.x > self.best.x:
                 self.best = child
             if child.x >= self.x_at_best + self.params.budget_progress:
+                self.counters["search_most_stuck"] = max(self.counters["search_most_stuck"],
+                                                         self.stuck_solves())
                 self.solves_at_best, self.x_at_best = self.planner.solves, child.x
             if child.x >= self.goal_x:
                 return self.end("reached", child, f"at the end of pace {child.depth}")

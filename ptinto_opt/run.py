@@ -23,7 +23,8 @@ class RunResult:
     Attributes:
         method: ``baseline``, ``baseline_lift25`` style names or ``optimised``.
         terrain: the terrain's name.
-        status: ``reached``, ``blocked`` or ``paces_exhausted`` (movement lists also
+        status: ``reached``, ``impassable`` (proven: docs/passability.md), ``blocked``
+            or ``paces_exhausted`` (movement lists also
             ``completed``); an export that fails the checker becomes ``check_failed``.
         reason: a sentence saying why the run ended (where and why when blocked).
         paces: paces begun.

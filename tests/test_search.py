@@ -121,3 +121,30 @@ def test_a_twenty_centimetre_step_down_is_descended_without_a_posture_dead_end()
     _certified(result, terrain)
     end = result.trajectory.body_pos[-1]
     assert end[2] - terrain.height_at(end[:1], end[1:2])[0] > 1.05
+
+
+def test_a_wall_the_bound_proves_uncrossable_ends_impassable_at_once_with_its_proof(
+        tmp_path):
+    import json
+
+    from ptinto_opt.cli.main import main
+
+    terrain = load_terrain("step-up:300")
+    result = plan(terrain)
+    assert result.status == "impassable" and result.paces == 0
+    assert "rows 6-19" in result.reason and "251.6 cm" in result.reason
+    assert result.extra["impassable_rows"] == [6, 19]
+    assert result.extra["impassable_bound_m"] < result.extra["impassable_needed_m"]
+    _certified(result, terrain)  # the rest pose, nothing else
+    assert main(["plan", "--terrain", "step-up:300", "--out", str(tmp_path / "o"),
+                 "--quiet"]) == 0
+    record = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert record["status"] == "impassable" and record["reason"] == result.reason
+
+
+def test_a_sixty_cm_wall_is_not_called_impassable_the_bound_does_not_prove_it():
+    """docs/passability.md: a checked state stands a foot on top of it, so no bound of
+    the kind proves it; the search reports how far it got instead."""
+    terrain = load_terrain("bump:60")
+    result = plan(terrain, params=PlannerParams(search=Search(solve_budget=30)))
+    assert result.status == "blocked" and "furthest body x" in result.reason

@@ -3,7 +3,8 @@
 Each pace is planned by :class:`~.pace.PacePlanner`; which pace is planned next, and from
 where, is the search's (:mod:`.search`): greedy where every first plan works, back to an
 earlier pace where none does. A run that cannot go on ends ``blocked`` with the search's
-report (nothing here raises for a blocked terrain).
+report, or at once ``impassable`` where :mod:`ptinto_opt.passability` proves that no
+motion over the grid can cross a band ahead (nothing here raises for either).
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import numpy as np
 
 from ..geometry import PTINTO, rest_angles
 from ..ground import Terrain, check_start, line_goal, rest_feet_world
+from ..passability import impassable_ahead
 from ..run import RunResult
 from ..trajectory import State, Trajectory
 from .densify import Knot
@@ -53,7 +55,8 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
     pace by pace by the invariant checker. With a ``sink``, rows are handed to it, in
     order, once no re-plan can revisit them (``Search.window_paces`` paces back), so
     memory stays flat in the walk's length; the result's trajectory is then its last row,
-    and its wall time leaves out the sink's.
+    and its wall time leaves out the sink's. Status ``impassable`` (the proof's rows and
+    bound in ``extra``) comes with the rest pose alone.
     Raises StartError or GoalError for a start or goal it cannot walk from or to
     (:func:`~ptinto_opt.ground.line_goal`).
     """
@@ -66,6 +69,15 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
     body = np.array([start_xy[0], start_xy[1], floor_z + PTINTO.body_height])
     first = State(1, "raise", body, np.eye(3), rest_angles(), feet, np.ones(6, dtype=bool))
     root = Node(0, Knot(body, 0.0, 0.0, feet), Trajectory.from_states([first]))
+    proof = impassable_ahead(terrain, start_xy, goal_x, feet=feet)
+    if proof is not None:  # no search can cross it: say so at once
+        if sink is not None:
+            sink(root.rows)
+        return RunResult("optimised", terrain.name, "impassable", proof.reason, 0,
+                         root.rows, time.perf_counter() - t0, (),
+                         {"impassable_rows": list(proof.rows),
+                          "impassable_needed_m": round(proof.needed, 6),
+                          "impassable_bound_m": round(proof.bound, 6)})
     planner = PacePlanner(terrain, params)
     build_time = time.perf_counter() - t0
     final: list[Trajectory] = []  # the rows no re-plan can revisit, without a sink

@@ -1,7 +1,8 @@
 """The planner's real pace problems (tests/data/pace_problems.npz, captured by
 benchmarks/capture_pace_problems.py): the interior-point method succeeds where it did,
-Ipopt agrees with its optima, and every failure Ipopt solves is one the planner sends to
-Ipopt for a second opinion (none lost)."""
+Ipopt agrees with its optima, Ipopt on compiled evaluations solves exactly as on
+interpreted ones, and every failure Ipopt solves is one the planner sends to Ipopt for a
+second opinion (none lost)."""
 
 from __future__ import annotations
 
@@ -14,7 +15,7 @@ from ptinto_opt.errors import NoSolutionFound
 from ptinto_opt.geometry import TRIPODS
 from ptinto_opt.optimiser.formulation import pace_problems
 from ptinto_opt.optimiser.params import Formulation, PlannerParams, Search
-from ptinto_opt.optimiser.solvers import InteriorPoint, IPMFailure, Ipopt
+from ptinto_opt.optimiser.solvers import InteriorPoint, IPMFailure, Ipopt, evals
 
 DATA = Path(__file__).parent / "data" / "pace_problems.npz"
 VECTORS = ("p", "lbx", "ubx", "lbg", "ubg", "x0", "lam0")
@@ -44,6 +45,7 @@ def _problem(r: dict):
 def outcomes() -> list[dict]:
     ipm = InteriorPoint()
     ipopt = Ipopt(max_iter=PlannerParams().solver.ipopt_max_iter)
+    interpreted = Ipopt(max_iter=ipopt.max_iter, compiled=False)
     rows = []
     for r in _records():
         prob = _problem(r)
@@ -53,10 +55,13 @@ def outcomes() -> list[dict]:
             row["ipm"] = ipm.solve(prob, lam0).objective
         except IPMFailure as exc:
             row["ipm"], row["infeasible"] = None, exc.infeasible
-        try:
-            row["ipopt"] = ipopt.solve(prob).objective
-        except NoSolutionFound:
-            row["ipopt"] = None
+        # Compiled where a compiler exists: waited for, not solved on interpreted meanwhile.
+        row["compiled"] = prob.ipopt_evals.wait()
+        for key, solver in (("ipopt", ipopt), ("ipopt_interpreted", interpreted)):
+            try:
+                row[key] = solver.solve(prob).objective
+            except NoSolutionFound:
+                row[key] = None
         rows.append(row)
     return rows
 
@@ -87,6 +92,16 @@ def test_ipopt_reaches_the_ipm_optima(outcomes):
 def test_ipopt_outcomes_as_recorded(outcomes):
     assert [o["ipopt"] is not None for o in outcomes] == [o["rec"]["ipopt_ok"]
                                                          for o in outcomes]
+
+
+def test_compiled_ipopt_solves_as_interpreted_ipopt(outcomes):
+    compiling = evals.compile_enabled() and evals._compiler() is not None
+    assert all(o["compiled"] is compiling for o in outcomes)
+    assert ([o["ipopt"] is not None for o in outcomes]
+            == [o["ipopt_interpreted"] is not None for o in outcomes])
+    for o in outcomes:
+        if o["ipopt"] is not None:
+            assert o["ipopt"] == pytest.approx(o["ipopt_interpreted"], rel=1e-6, abs=1e-12)
 
 
 def test_no_failure_ipopt_solves_is_taken_as_infeasible(outcomes):

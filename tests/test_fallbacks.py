@@ -1,9 +1,9 @@
 """A broken evaluation is a logged fallback or an error, never a silently other plan.
 
-A compiled evaluation that fails falls back to the interpreted one with a warning; a
-foreign library makes the planner plan exactly as with interpreted evaluations, with
-``solver_fallbacks`` in summary.json (it used to make every fast solve fail silently:
-another, worse plan, exit 0).
+A compiled evaluation that fails falls back to the interpreted one with a warning; foreign
+libraries (the interior-point method's and Ipopt's) make the planner plan exactly as with
+interpreted evaluations, with ``solver_fallbacks`` in summary.json (a foreign library
+used to make every fast solve fail silently: another, worse plan, exit 0).
 """
 
 from __future__ import annotations
@@ -56,13 +56,16 @@ import tempfile
 import ptinto_opt
 from ptinto_opt.optimiser.solvers import evals
 assert ptinto_opt.__file__.startswith(sys.argv[3]), ptinto_opt.__file__
-if sys.argv[2] == "foreign":  # every pace problem gets a foreign library, digest and all
+if sys.argv[2] == "foreign":  # every pace problem gets foreign libraries, digests and all
     sys.path.insert(0, "tests")
+    from test_ipopt_evals import foreign_nlp_c
     from test_libcache import foreign_c
 
     def generate(funcs, stem):
-        return foreign_c(Path(tempfile.mkdtemp(dir=stem.parent)),
-                         funcs[0].name().removesuffix("_all"))
+        where = Path(tempfile.mkdtemp(dir=stem.parent))
+        name = funcs[0].name()
+        return foreign_nlp_c(where) if name == "nlp" else foreign_c(where,
+                                                                    name.removesuffix("_all"))
 
     evals._generate = generate
 from ptinto_opt.cli.main import main
@@ -86,9 +89,11 @@ def test_a_foreign_library_leaves_the_plan_as_with_interpreted_evaluations(tmp_p
     (fout, _, ferr, _), (iout, _, ierr, _) = done["foreign"], done["interpreted"]
     assert (fout / "trajectory.csv").read_bytes() == (iout / "trajectory.csv").read_bytes()
     fsum, isum = (json.loads((o / "summary.json").read_text()) for o in (fout, iout))
-    assert (fsum["solver_fallbacks"], isum["solver_fallbacks"]) == (4, 0)
+    # Four pace problems, each with the interior-point method's library and Ipopt's.
+    assert (fsum["solver_fallbacks"], isum["solver_fallbacks"]) == (8, 0)
     assert fsum["paces"] == isum["paces"] == 2 and fsum["ipopt_solves"] == isum["ipopt_solves"]
     refused = [line for line in ferr.splitlines() if "built for another problem" in line]
     named = {re.search(r"not using (\S+\.so): ", line)[1] for line in refused}
-    assert len(refused) == 4 and len(named) == 4, ferr  # one warning per library
+    assert len(refused) == 8 and len(named) == 8, ferr  # one warning per library
+    assert sum("_ipopt-" in name for name in named) == 4
     assert "warning" not in ierr.lower(), ierr

@@ -152,11 +152,16 @@ def test_prepare_loads_compiled_evaluations_for_every_pace_problem(monkeypatch):
     assert problems  # the loop below checks something
     for pp in problems.values():
         assert pp.problem.evals is not None and pp.problem.evals.wait() is prepare()
+        # Ipopt's too: after prepare() no Ipopt solve runs interpreted for want of waiting.
+        ipopt = pp.problem.ipopt_evals
+        assert ipopt is not None and not ipopt.compiling and ipopt.wait() is prepare()
     # The caller hears about a compilation still running (as the CLI then says).
-    monkeypatch.setattr(evals_module.DenseEvals, "compiling", property(lambda self: True))
-    notes = []
-    prepare(on_compile=lambda: notes.append(1))
-    assert notes == [1]
+    for kind in (evals_module.DenseEvals, evals_module.IpoptEvals):
+        with monkeypatch.context() as patch:
+            patch.setattr(kind, "compiling", property(lambda self: True))
+            notes = []
+            prepare(on_compile=lambda notes=notes: notes.append(1))
+            assert notes == [1]
 
 
 def test_steady_paces_on_flat_ground_start_from_the_previous_pace_moved():

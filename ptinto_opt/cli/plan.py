@@ -19,7 +19,7 @@ def run_optimiser(args: argparse.Namespace, terrain, quiet: bool, sink=None,
     def note() -> None:
         if not quiet:
             print("ptinto-opt: compiling the optimiser's evaluations for this machine "
-                  "(once, about a minute)", file=sys.stderr)
+                  "(once, a few minutes)", file=sys.stderr)
 
     if start is None:
         start = start_xy(args, terrain)  # checked before the compile it may need

@@ -183,8 +183,8 @@ def mirror_map(src: PaceProblem, dst: PaceProblem, mirror_leg: tuple[int, ...]
 
 def build_pace_problem(swing: tuple[int, ...], form: Formulation, kin: SymbolicKinematics,
                        ik: LegInverse, dense_evals: bool = True) -> PaceProblem:
-    """The pace problem of swing tripod ``swing``; ``dense_evals``: with the compiled
-    evaluations the interior-point method needs."""
+    """The pace problem of swing tripod ``swing``, with compiled evaluations for Ipopt;
+    ``dense_evals``: and with those the interior-point method needs."""
     stance = tuple(j for j in range(6) if j not in swing)
     nlp = NLPBuilder()
     ctx = StageContext(nlp, kin, ik, form.samples)
@@ -228,12 +228,13 @@ def build_pace_problem(swing: tuple[int, ...], form: Formulation, kin: SymbolicK
                  + w_mid * mid_range_cost(end_angles)
                  + form.w_travel * travel
                  + form.w_lateral * ca.sumsqr(p5.body[1] - body0[1]))
-    fast = (f"pace_{''.join(str(j) for j in swing)}_s{form.samples}"
-            if dense_evals else None)
+    name = f"pace_{''.join(str(j) for j in swing)}_s{form.samples}"
     missing = missing_rules(nlp.x.rules, nlp.p.rules)
     if missing:  # before the build, which may start a compilation
         raise ValueError(f"pace problem groups without a guess or value: {missing}")
-    problem = nlp.build(fast_name=fast)
+    # Ipopt's evaluations whatever the solver sequence: Ipopt plans or gives second
+    # opinions in each.
+    problem = nlp.build(fast_name=name if dense_evals else None, ipopt_name=f"{name}_ipopt")
     return PaceProblem(tuple(swing), stance, problem, ctx,
                        translation_matrix(problem.x_groups, problem.x_rules, len(problem.x0)),
                        translation_matrix(problem.p_groups, problem.p_rules, len(problem.p)))

@@ -32,17 +32,17 @@ DEFAULT_PARAMS = PlannerParams()
 
 def prepare(params: PlannerParams = DEFAULT_PARAMS,
             on_compile: Callable[[], None] | None = None) -> bool:
-    """Build every pace problem the planner uses and wait for their compiled evaluations
-    (the first run on a machine compiles them, ~1 min; later runs load them from the
-    cache). Calls ``on_compile`` first when something must be compiled. Returns whether
-    the evaluations are compiled."""
+    """Build every pace problem the planner uses and wait for their compiled evaluations,
+    the interior-point method's and Ipopt's (the first run on a machine compiles them,
+    2-3 min; later runs load them from the cache). Calls ``on_compile`` first when
+    something must be compiled. Returns whether the evaluations are compiled."""
     form, dense = params.formulation, params.solver.dense_evals
     probs = [pp.problem for f in (form, replace(form, samples=1))
              for pp in pace_problems(f, dense).values()]
-    fast = [p.evals for p in probs if p.evals is not None]
-    if on_compile is not None and any(ev.compiling for ev in fast):
+    libs = [ev for p in probs for ev in (p.evals, p.ipopt_evals) if ev is not None]
+    if on_compile is not None and any(ev.compiling for ev in libs):
         on_compile()
-    return all([ev.wait() for ev in fast]) and bool(fast)
+    return all([ev.wait() for ev in libs]) and bool(libs)
 
 
 def plan_pace(planner: PacePlanner, pace: int, knot: Knot, start_row: Trajectory,
@@ -204,6 +204,8 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
                       "build_time_s": round(build_time, 3),
                       "median_pace_time_s": float(np.median(times)) if times else 0.0,
                       # compiled evaluations replaced by interpreted ones (this process)
-                      "solver_fallbacks": sum(pp.problem.evals.fallbacks for probs in (
-                          planner.problems, planner.coarse) for pp in probs.values()
-                          if pp.problem.evals is not None)})
+                      "solver_fallbacks": sum(
+                          ev.fallbacks for probs in (planner.problems, planner.coarse)
+                          for pp in probs.values()
+                          for ev in (pp.problem.evals, pp.problem.ipopt_evals)
+                          if ev is not None)})

@@ -1,19 +1,22 @@
-"""Dense function evaluations of an NLP for :mod:`.ipm`, compiled once.
+"""Compiled function evaluations of an NLP: dense ones for :mod:`.ipm`, and Ipopt's.
 
-From the problem's CasADi expressions this builds two functions (values, dense first
-derivatives and the dense Hessian of the Lagrangian, without the constraints declared
-curvature-free, in one pass; values only, for line searches) and, where a C compiler is
-available, generates their C code and compiles it into a shared library cached on disk:
-with CasADi's interpreted SX evaluations a solve takes 2-3 times as long. The cache is
-keyed by a hash of the serialised values function and the curvature-free constraints
-(which determine the derived ones), a tag of this module's derivation, the CasADi version,
-the platform and the compiler, so a changed problem never loads a stale library; it lives
-in ``$PTINTO_OPT_CACHE`` (default ``~/.cache/ptinto-opt``), trusted as :mod:`.libcache`
-says. ``PTINTO_OPT_COMPILE=0`` keeps the interpreted functions of the same problems; so
-does a missing compiler, a failed compilation, a refused cache, or a library that cannot
-be loaded or does not fit the problem, each with a warning. A compiled evaluation that
-fails falls back to the interpreted one once, with a warning (counted in
-:attr:`DenseEvals.fallbacks`); an interpreted one that fails raises EvaluationError.
+From the problem's CasADi expressions :class:`DenseEvals` builds two functions (values,
+dense first derivatives and the dense Hessian of the Lagrangian, without the constraints
+declared curvature-free, in one pass; values only, for line searches) and
+:class:`IpoptEvals` takes the functions a CasADi Ipopt solver of it evaluates (the exact
+Hessian of the Lagrangian among them). Where a C compiler is available, each generates
+their C code and compiles it into a shared library cached on disk: with CasADi's
+interpreted SX evaluations an interior-point solve takes 2-3 times as long, an Ipopt one
+~1.3 times (its own work weighs more: benchmarks/ipopt_compiled.py). The cache is keyed
+by a hash of the serialised problem (with, for DenseEvals, the curvature-free
+constraints), a tag of this module's derivation, the CasADi version, the platform and the
+compiler, so a changed problem never loads a stale library; it lives in
+``$PTINTO_OPT_CACHE`` (default ``~/.cache/ptinto-opt``), trusted as :mod:`.libcache` says.
+``PTINTO_OPT_COMPILE=0`` keeps the interpreted functions of the same problems; so does a
+missing compiler, a failed compilation, a refused cache, or a library that cannot be
+loaded or does not fit the problem, each with a warning (counted in ``fallbacks``). A
+compiled dense evaluation that fails falls back to the interpreted one once, with a
+warning (counted too); an interpreted one that fails raises EvaluationError.
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ import subprocess
 import sys
 import tempfile
 import warnings
+from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 
@@ -38,6 +42,9 @@ from .libcache import cache_dir
 
 # Bumped whenever the derived functions below change, so old libraries are not loaded.
 _DERIVATION = "dense-evals-3"
+_NLP_DERIVATION = "ipopt-evals-1"
+# The functions an Ipopt nlpsol evaluates, by CasADi's names (a test checks them).
+_NLP_FUNCTIONS = ("nlp", "nlp_f", "nlp_g", "nlp_grad", "nlp_grad_f", "nlp_hess_l", "nlp_jac_g")
 _PENDING: dict[Path, Future] = {}  # compilations in flight (the library or None), per stem
 _LOADED: dict[Path, list[ca.Function] | None] = {}  # per library: loaded or refused
 _POOLS: list[ThreadPoolExecutor] = []  # the compilers' pool, made on first use
@@ -82,6 +89,90 @@ class _Call:
         return [r.T.copy() for r in self.res]
 
 
+class _Library:
+    """One problem's library of compiled functions: a verified one from the cache, else one
+    generated here from ``derive()`` and compiled in the background, waited for only when
+    it is loaded. ``key()`` names what the library is made of (the cache key adds CasADi's
+    version, the platform and the compiler). ``fallbacks``: 1 where compilation was wanted
+    but there is no library (a refused cache or file, a failed build), plus one for each
+    library refused on loading; ``derived``: what was derived for a build (reusable as the
+    interpreted functions), else None."""
+
+    def __init__(self, name: str, key: Callable[[], str],
+                 derive: Callable[[], list[ca.Function]], compile: bool | None):
+        self.fallbacks = 0
+        self.stem: Path | None = None  # cache_dir() / NAME-KEY, with compilation wanted
+        self.lib: Path | None = None  # the library to load, verified or just built
+        self.pending: Future | None = None
+        self.derived: list[ca.Function] | None = None
+        if not (compile_enabled() if compile is None else compile):
+            return
+        cc = _compiler()
+        if cc is None:
+            warnings.warn(f"no C compiler found: {_SLOW}", stacklevel=3)
+            return
+        cache = libcache.usable_dir(cache_dir())
+        if cache is None:  # warned there, once per directory
+            self.fallbacks = 1
+            return
+        full = "|".join([key(), ca.__version__, sys.platform, platform.machine(), cc])
+        self.stem = cache / f"{name}-{hashlib.sha256(full.encode()).hexdigest()[:20]}"
+        self.pending = _PENDING.get(self.stem)
+        if self.pending is not None:
+            return
+        found = libcache.lookup(self.stem)
+        if found.lib is not None or not found.rebuild:
+            self.lib = found.lib
+            self.fallbacks = int(found.lib is None)  # a file in the way, not ours: warned
+            return
+        self.derived = derive()
+        try:  # C generated here: CasADi's symbolics are not safe across threads
+            source = _generate(self.derived, self.stem)
+        except (RuntimeError, OSError) as exc:
+            warnings.warn(f"generating the C code of {self.stem} failed ({_reason(exc)}); "
+                          f"{_SLOW}", stacklevel=3)
+            self.fallbacks = 1
+            return
+        # Only gcc runs in the background: the problems built next compile alongside.
+        self.pending = _PENDING[self.stem] = _pool().submit(_compile, cc, source, self.stem)
+
+    @property
+    def compiling(self) -> bool:
+        return self.pending is not None and not self.pending.done()
+
+    def load(self, open_lib: Callable[[Path], list], misfit: Callable[[list], str | None]
+             ) -> list | None:
+        """The library's functions (``open_lib``), waiting for a compilation still running;
+        loaded once per process and checked by ``misfit`` (how they differ from the
+        problem's, or None). None when there is no library, or, with a warning, when it
+        cannot be used (it is then removed, so that the next run builds it)."""
+        if self.pending is not None:
+            self.lib = self.pending.result()
+            self.fallbacks = int(self.lib is None)  # the build failed: warned
+            self.pending = None
+        lib = self.lib
+        if lib is None:
+            return None
+        if lib in _LOADED:  # checked and, if refused, warned about already
+            self.fallbacks += _LOADED[lib] is None
+            return _LOADED[lib]
+        try:
+            funcs = open_lib(lib)
+        except RuntimeError as exc:
+            why = f"cannot load {lib}: {libcache.load_error(exc, lib)}"
+        else:
+            bad = misfit(funcs)
+            if bad is None:
+                _LOADED[lib] = funcs
+                return funcs
+            why = f"not using {lib}: {bad}, so it was built for another problem"
+        warnings.warn(f"{why}; {_SLOW}, and the next run rebuilds it", stacklevel=5)
+        self.fallbacks += 1
+        _LOADED[lib] = None
+        libcache.forget(self.stem, lib)
+        return None
+
+
 class DenseEvals:
     """``derivatives(x, p, lam) -> (f, g, grad f, dg/dx, H)`` with H the Hessian of
     f + lam.g over the constraints not in ``no_curvature``, and
@@ -101,84 +192,36 @@ class DenseEvals:
         fg = ca.Function(f"{name}_fg", [x, p], [f, g], {"cse": True})
         self._symbols = (name, x, p, f, g, fg, tuple(no_curvature))
         self.compiled = False
-        self.fallbacks = 0
+        self._failed = 0  # compiled evaluations that failed
         self._names = [f"{name}_{k}" for k in ("all", "fg")]
-        self._stem: Path | None = None  # cache_dir() / NAME-KEY, with compilation wanted
-        self._lib: Path | None = None  # the library to load, verified or just built
-        self._pending: Future | None = None
-        self._funcs: list[ca.Function] | None = None
         self._calls: list[_Call] | None = None
-        if not (compile_enabled() if compile is None else compile):
-            return
-        cc = _compiler()
-        if cc is None:
-            warnings.warn("no C compiler found: the optimiser uses interpreted evaluations "
-                          "(slower)", stacklevel=2)
-            return
         # The values function determines the derived ones: its serialisation (with what
         # else shapes the library) keys the cache, so a cached library loads without
         # differentiating anything.
-        key = "|".join([fg.serialize(), ",".join(map(str, no_curvature)), _DERIVATION,
-                        ca.__version__, sys.platform,
-                        platform.machine(), cc])
-        cache = libcache.usable_dir(cache_dir())
-        if cache is None:  # warned there, once per directory
-            self.fallbacks = 1
-            return
-        self._stem = cache / f"{name}-{hashlib.sha256(key.encode()).hexdigest()[:20]}"
-        self._pending = _PENDING.get(self._stem)
-        if self._pending is not None:
-            return
-        found = libcache.lookup(self._stem)
-        if found.lib is not None or not found.rebuild:
-            self._lib = found.lib
-            self.fallbacks = int(found.lib is None)  # a file in the way, not ours: warned
-            return
-        self._funcs = _derived(*self._symbols)
-        try:  # C generated here: CasADi's symbolics are not safe across threads
-            source = _generate(self._funcs, self._stem)
-        except (RuntimeError, OSError) as exc:
-            warnings.warn(f"generating the C code of {self._stem} failed ({_reason(exc)}); "
-                          f"{_SLOW}", stacklevel=2)
-            self.fallbacks = 1
-            return
-        # Only gcc runs in the background: the problems built next compile alongside.
-        self._pending = _PENDING[self._stem] = _pool().submit(_compile, cc, source,
-                                                            self._stem)
+        self._library = _Library(
+            name, lambda: "|".join([fg.serialize(), ",".join(map(str, no_curvature)),
+                                    _DERIVATION]),
+            lambda: _derived(*self._symbols), compile)
+
+    @property
+    def fallbacks(self) -> int:
+        return self._library.fallbacks + self._failed
+
+    def _interpreted(self) -> list[ca.Function]:
+        return self._library.derived or _derived(*self._symbols)
 
     def _ready(self) -> list[_Call]:
         if self._calls is None:
-            if self._pending is not None:
-                self._lib = self._pending.result()
-                self.fallbacks = int(self._lib is None)  # the build failed: warned
-            funcs = self._load(self._lib) if self._lib is not None else None
+            funcs = self._library.load(self._open, self._misfit)
             self.compiled = funcs is not None
-            if funcs is None:
-                funcs = self._funcs or _derived(*self._symbols)
-            self._calls = [_Call(fn) for fn in funcs]
+            self._calls = [_Call(fn) for fn in funcs or self._interpreted()]
         return self._calls
 
-    def _load(self, lib: Path) -> list[ca.Function] | None:
-        """The library's functions, loaded once per process and checked against the
-        problem; None, with a warning, when they cannot be used."""
-        if lib in _LOADED:  # checked and, if refused, warned about already
-            self.fallbacks += _LOADED[lib] is None
-            return _LOADED[lib]
-        try:
-            funcs = [ca.external(n, str(lib)) for n in self._names]
-        except RuntimeError as exc:
-            why = f"cannot load {lib}: {libcache.load_error(exc, lib)}"
-        else:
-            misfit = _misfit(funcs, self._symbols[5], self._symbols[4].numel())
-            if misfit is None:
-                _LOADED[lib] = funcs
-                return funcs
-            why = f"not using {lib}: {misfit}, so it was built for another problem"
-        warnings.warn(f"{why}; {_SLOW}, and the next run rebuilds it", stacklevel=4)
-        self.fallbacks += 1
-        _LOADED[lib] = None
-        libcache.forget(self._stem, lib)
-        return None
+    def _open(self, lib: Path) -> list[ca.Function]:
+        return [ca.external(n, str(lib)) for n in self._names]
+
+    def _misfit(self, funcs: list[ca.Function]) -> str | None:
+        return _misfit(funcs, self._symbols[5], self._symbols[4].numel())
 
     def _eval(self, which: int, *args: np.ndarray) -> list[np.ndarray]:
         calls = self._calls or self._ready()
@@ -187,18 +230,18 @@ class DenseEvals:
         except EvaluationError as exc:
             if not self.compiled:
                 raise
-            warnings.warn(f"the compiled evaluations in {self._lib} failed ({exc}); the "
-                          "optimiser uses interpreted evaluations from here on (slower)",
+            warnings.warn(f"the compiled evaluations in {self._library.lib} failed ({exc}); "
+                          "the optimiser uses interpreted evaluations from here on (slower)",
                           stacklevel=3)
-            self.fallbacks += 1
+            self._failed += 1
             self.compiled = False
-            self._calls = [_Call(fn) for fn in self._funcs or _derived(*self._symbols)]
+            self._calls = [_Call(fn) for fn in self._interpreted()]
             return self._calls[which](*args)
 
     @property
     def compiling(self) -> bool:
         """Whether a compilation of these evaluations is still running."""
-        return self._pending is not None and not self._pending.done()
+        return self._library.compiling
 
     def wait(self) -> bool:
         """Block until the evaluations are loaded; whether they are compiled."""
@@ -212,6 +255,70 @@ class DenseEvals:
     def fg(self, x: np.ndarray, p: np.ndarray):
         f, g = self._eval(1, x, p)
         return float(f[0, 0]), g.ravel()
+
+
+class IpoptEvals:
+    """Ipopt's evaluations of an NLP ``{x, p, f, g}`` (CasADi's own: f, g, their
+    derivatives and the exact Hessian of the Lagrangian, what ``generate_dependencies``
+    writes), compiled once into a library cached like :class:`DenseEvals`'s.
+    :meth:`nlpsol` is Ipopt on them, :attr:`compiling` says whether that has to wait.
+
+    ``fallbacks``: as :attr:`DenseEvals.fallbacks` (no evaluation falls back: inside
+    Ipopt a failed one is a failed solve, whichever evaluations made it).
+    """
+
+    def __init__(self, name: str, nlp: dict, compile: bool | None = None):
+        self._nlp = nlp
+        self._oracle = ca.Function("nlp", [nlp["x"], nlp["p"]], [nlp["f"], nlp["g"]])
+        self.compiled = False
+        # The problem determines the derived functions, as for DenseEvals.
+        self._library = _Library(name, lambda: f"{self._oracle.serialize()}|{_NLP_DERIVATION}",
+                                 self._derived, compile)
+
+    @property
+    def fallbacks(self) -> int:
+        return self._library.fallbacks
+
+    @property
+    def compiling(self) -> bool:
+        """Whether the compilation of the library is still running."""
+        return self._library.compiling
+
+    def _derived(self) -> list[ca.Function]:
+        solver = ca.nlpsol("nlp", "ipopt", self._nlp)  # Ipopt's options shape none of them
+        return [solver.oracle()] + [solver.get_function(n) for n in solver.get_function()]
+
+    def _open(self, lib: Path) -> list[ca.Function | None]:
+        found = ca.Importer(str(lib), "dll")
+        return [ca.external(n, found) if found.has_function(n) else None
+                for n in _NLP_FUNCTIONS]
+
+    def _misfit(self, funcs: list[ca.Function | None]) -> str | None:
+        return _nlp_misfit(funcs, self._oracle)
+
+    def wait(self) -> bool:
+        """Block until the library is loaded; whether :meth:`nlpsol` runs on it."""
+        return self._load() is not None
+
+    def _load(self) -> ca.Function | None:
+        funcs = self._library.load(self._open, self._misfit)
+        self.compiled = funcs is not None
+        return funcs[0] if funcs else None
+
+    def nlpsol(self, name: str, options: dict) -> ca.Function | None:
+        """Ipopt with ``options`` on the compiled evaluations (waiting for a compilation
+        still running); None where there are none (not wanted, or warned and counted)."""
+        oracle = self._load()
+        if oracle is None:
+            return None
+        try:  # its derivatives come from the same library (CasADi looks them up by name)
+            return ca.nlpsol(name, "ipopt", oracle, options)
+        except RuntimeError as exc:
+            warnings.warn(f"Ipopt cannot run on {self._library.lib} ({_reason(exc)}); {_SLOW}",
+                          stacklevel=3)
+            self._library.fallbacks += 1
+            self.compiled = False
+            return None
 
 
 def _derived(name: str, x, p, f, g, fg: ca.Function, no_curvature: tuple[int, ...] = ()
@@ -253,6 +360,44 @@ def _misfit(funcs: list[ca.Function], fg: ca.Function, ng: int) -> str | None:
                 if have(i) != sp:
                     return (f"{kind} {i} of its {fn.name()} is {have(i).dim()} with "
                             f"{have(i).nnz()} nonzeros, not {sp.dim()} with {sp.nnz()}")
+    return None
+
+
+def _nlp_signature(oracle: ca.Function) -> dict[str, tuple[list, list]]:
+    """(input, output) sizes of each function of :data:`_NLP_FUNCTIONS` for the problem
+    ``oracle`` (x, p) -> (f, g), known without differentiating anything."""
+    nx, ng = oracle.size1_in(0), oracle.size1_out(1)
+    x, p, f, g = (oracle.size_in(0), oracle.size_in(1), oracle.size_out(0),
+                  oracle.size_out(1))
+    lam = [(1, 1), (ng, 1)]
+    return {"nlp": ([x, p], [f, g]), "nlp_f": ([x, p], [f]), "nlp_g": ([x, p], [g]),
+            "nlp_grad": ([x, p, *lam], [f, g, x, p]), "nlp_grad_f": ([x, p], [f, x]),
+            "nlp_jac_g": ([x, p], [g, (ng, nx)]), "nlp_hess_l": ([x, p, *lam], [(nx, nx)])}
+
+
+def _nlp_misfit(funcs: list[ca.Function | None], oracle: ca.Function) -> str | None:
+    """How the functions loaded for an Ipopt library differ from the problem's: a missing
+    one, other sizes, or a problem function ``nlp`` of other sparsity; or None."""
+    want = _nlp_signature(oracle)
+    for name, fn in zip(_NLP_FUNCTIONS, funcs, strict=True):
+        if fn is None:
+            return f"it has no function {name}"
+        ins, outs = want[name]
+        if (fn.n_in(), fn.n_out()) != (len(ins), len(outs)):
+            return (f"its {name} has {fn.n_in()} inputs and {fn.n_out()} outputs, not "
+                    f"{len(ins)} and {len(outs)}")
+        for kind, have, sizes in (("input", fn.size_in, ins), ("output", fn.size_out, outs)):
+            for i, size in enumerate(sizes):
+                if have(i) != size:
+                    return (f"{kind} {i} of its {name} is {have(i)[0]}x{have(i)[1]}, not "
+                            f"{size[0]}x{size[1]}")
+    nlp = funcs[0]
+    for kind, n, have, want_sp in (("input", 2, nlp.sparsity_in, oracle.sparsity_in),
+                                   ("output", 2, nlp.sparsity_out, oracle.sparsity_out)):
+        for i in range(n):
+            if have(i) != want_sp(i):
+                return (f"{kind} {i} of its nlp has {have(i).nnz()} nonzeros, not "
+                        f"{want_sp(i).nnz()}")
     return None
 
 

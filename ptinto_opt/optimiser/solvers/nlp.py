@@ -15,7 +15,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from .evals import DenseEvals
+from .evals import DenseEvals, IpoptEvals
 
 
 @dataclass
@@ -68,19 +68,23 @@ class NLPBuilder:
     def minimize(self, expr: ca.SX) -> None:
         self.objective = self.objective + expr
 
-    def build(self, fast_name: str | None = None) -> Problem:
+    def build(self, fast_name: str | None = None, ipopt_name: str | None = None) -> Problem:
         """The unsolved problem; ``fast_name`` (a C identifier naming its compiled
-        evaluations) gives it the dense evaluations the interior-point method needs."""
+        evaluations) gives it the dense evaluations the interior-point method needs,
+        ``ipopt_name`` (likewise) compiled evaluations for Ipopt."""
         x, p = ca.vertcat(*self.x.exprs), ca.vertcat(*self.p.exprs)
         g = ca.vertcat(*self.g.exprs)
+        nlp = {"x": x, "p": p, "f": self.objective, "g": g}
         evals = None
         if fast_name is not None:
             rows = np.arange(len(self.g))
             skip = tuple(int(i) for n in self.no_curvature for i in rows[self.g.slices[n]])
             evals = DenseEvals(fast_name, x, p, self.objective, g, no_curvature=skip)
-        return Problem({"x": x, "p": p, "f": self.objective, "g": g}, dict(self.x.slices),
-                       dict(self.p.slices), dict(self.g.slices), evals,
-                       dict(self.x.rules), dict(self.p.rules), dict(self.g.rules))
+        # Built second: the interior-point method's library, used first, compiles first.
+        ipopt = None if ipopt_name is None else IpoptEvals(ipopt_name, nlp)
+        return Problem(nlp, dict(self.x.slices), dict(self.p.slices), dict(self.g.slices),
+                       evals, dict(self.x.rules), dict(self.p.rules), dict(self.g.rules),
+                       ipopt)
 
 
 def _required(name: str, rules: Any) -> Any:
@@ -117,6 +121,7 @@ class Problem:
     x_rules: dict[str, Any] = field(default_factory=dict)
     p_rules: dict[str, Any] = field(default_factory=dict)
     g_rules: dict[str, Any] = field(default_factory=dict)
+    ipopt_evals: IpoptEvals | None = None  # for Ipopt; without, CasADi's interpreted ones
 
     def __post_init__(self) -> None:
         nx, ng = self.nlp["x"].numel(), self.nlp["g"].numel()

@@ -73,13 +73,18 @@ class InteriorPoint:
 
 @dataclass(frozen=True)
 class Ipopt:
-    """CasADi's Ipopt (built once per problem and options); it takes no multipliers."""
+    """CasADi's Ipopt (built once per problem and options); it takes no multipliers.
+
+    ``compiled``: on the problem's compiled evaluations (:attr:`.nlp.Problem.ipopt_evals`)
+    where it has them, else on CasADi's interpreted ones. While they compile (a first run
+    on a machine) it solves on the interpreted ones rather than wait."""
 
     max_iter: int = 300
     tol: float = 1e-5
     feas_tol: float = 1e-6
     name: str = "ipopt"
     takes_multipliers: bool = False
+    compiled: bool = True
 
     def options(self) -> dict:
         return {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
@@ -87,11 +92,23 @@ class Ipopt:
                 "ipopt.constr_viol_tol": 1e-8, "ipopt.mu_strategy": "adaptive",
                 "ipopt.mu_init": 1e-2, "error_on_fail": False}
 
+    def function(self, problem: Problem) -> ca.Function:
+        """The solver of ``problem``: on its compiled evaluations once they are ready."""
+        fn, provisional = problem.cache.get(self, (None, True))
+        if provisional:  # not built yet, or interpreted while the library compiles
+            ev = problem.ipopt_evals if self.compiled else None
+            provisional = ev is not None and ev.compiling
+            compiled = None if ev is None or provisional else ev.nlpsol("pace", self.options())
+            if compiled is not None:
+                fn = compiled
+            elif fn is None:
+                fn = ca.nlpsol("pace", "ipopt", problem.nlp, self.options())
+            problem.cache[self] = (fn, provisional)
+        return fn
+
     def solve(self, problem: Problem, lam0: np.ndarray | None = None) -> Solution:
         x0 = _start(problem)
-        fn = problem.cache.get(self)
-        if fn is None:
-            fn = problem.cache[self] = ca.nlpsol("pace", "ipopt", problem.nlp, self.options())
+        fn = self.function(problem)
         try:
             # Ipopt reports Ctrl-C as a failed solve (NonIpopt_Exception_Thrown, like other
             # errors): hold it until the solve returns, then raise KeyboardInterrupt.

@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 from test_libcache import caught, forge, fresh_name, later_run
 
-from ptinto_opt.optimiser.solvers import Ipopt, NLPBuilder, evals
-from ptinto_opt.optimiser.solvers.evals import IpoptEvals
+from ptinto_opt.optimiser.solvers import Ipopt, NLPBuilder, evals, ipopt_evals
+from ptinto_opt.optimiser.solvers.ipopt_evals import IpoptEvals
 
 pytestmark = pytest.mark.skipif(evals._compiler() is None, reason="needs a C compiler")
 __all__ = ["later_run"]  # a fixture, used by name
@@ -81,12 +81,12 @@ def test_the_expected_functions_are_those_an_ipopt_solver_evaluates(cache):
     prob = small()
     nlp = prob.nlp
     solver = ca.nlpsol("s", "ipopt", nlp)
-    assert evals._NLP_FUNCTIONS == ("nlp", *sorted(solver.get_function()))
+    assert ipopt_evals.FUNCTIONS == ("nlp", *sorted(solver.get_function()))
     oracle = ca.Function("nlp", [nlp["x"], nlp["p"]], [nlp["f"], nlp["g"]])
     derived = IpoptEvals("small_ipopt", nlp, compile=False)._derived()
-    assert [fn.name() for fn in derived] == list(evals._NLP_FUNCTIONS)
-    assert evals._nlp_misfit(derived, oracle) is None
-    assert evals._nlp_misfit(derived[:-1] + [None], oracle) == "it has no function nlp_jac_g"
+    assert [fn.name() for fn in derived] == list(ipopt_evals.FUNCTIONS)
+    assert ipopt_evals.misfit(derived, oracle) is None
+    assert ipopt_evals.misfit(derived[:-1] + [None], oracle) == "it has no function nlp_jac_g"
 
 
 def test_while_the_library_compiles_ipopt_solves_interpreted_without_waiting(cache,

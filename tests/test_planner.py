@@ -146,6 +146,7 @@ def test_prepare_loads_compiled_evaluations_for_every_pace_problem(monkeypatch):
     from ptinto_opt.optimiser.formulation import pace_problems
     from ptinto_opt.optimiser.planner import prepare
     from ptinto_opt.optimiser.solvers import evals as evals_module
+    from ptinto_opt.optimiser.solvers.ipopt_evals import IpoptEvals
 
     assert prepare() is (evals_module._compiler() is not None)
     problems = pace_problems(DEFAULT_PARAMS.formulation)
@@ -156,7 +157,7 @@ def test_prepare_loads_compiled_evaluations_for_every_pace_problem(monkeypatch):
         ipopt = pp.problem.ipopt_evals
         assert ipopt is not None and not ipopt.compiling and ipopt.wait() is prepare()
     # The caller hears about a compilation still running (as the CLI then says).
-    for kind in (evals_module.DenseEvals, evals_module.IpoptEvals):
+    for kind in (evals_module.DenseEvals, IpoptEvals):
         with monkeypatch.context() as patch:
             patch.setattr(kind, "compiling", property(lambda self: True))
             notes = []

@@ -1,11 +1,11 @@
-"""Compiled function evaluations of an NLP: dense ones for :mod:`.ipm`, and Ipopt's.
+"""Compiled function evaluations of an NLP, cached on disk: dense ones for :mod:`.ipm`.
 
 From the problem's CasADi expressions :class:`DenseEvals` builds two functions (values,
 dense first derivatives and the dense Hessian of the Lagrangian, without the constraints
-declared curvature-free, in one pass; values only, for line searches) and
-:class:`IpoptEvals` takes the functions a CasADi Ipopt solver of it evaluates (the exact
-Hessian of the Lagrangian among them). Where a C compiler is available, each generates
-their C code and compiles it into a shared library cached on disk: with CasADi's
+declared curvature-free, in one pass; values only, for line searches);
+:class:`.ipopt_evals.IpoptEvals` takes those a CasADi Ipopt solver of it evaluates. Where
+a C compiler is available, each (:class:`CompiledLibrary`) generates their C code and
+compiles it into a shared library cached on disk: with CasADi's
 interpreted SX evaluations an interior-point solve takes 2-3 times as long, an Ipopt one
 ~1.3 times (its own work weighs more: benchmarks/ipopt_compiled.py). The cache is keyed
 by a hash of the serialised problem (with, for DenseEvals, the curvature-free
@@ -42,9 +42,6 @@ from .libcache import cache_dir
 
 # Bumped whenever the derived functions below change, so old libraries are not loaded.
 _DERIVATION = "dense-evals-3"
-_NLP_DERIVATION = "ipopt-evals-1"
-# The functions an Ipopt nlpsol evaluates, by CasADi's names (a test checks them).
-_NLP_FUNCTIONS = ("nlp", "nlp_f", "nlp_g", "nlp_grad", "nlp_grad_f", "nlp_hess_l", "nlp_jac_g")
 _PENDING: dict[Path, Future] = {}  # compilations in flight (the library or None), per stem
 _LOADED: dict[Path, list[ca.Function] | None] = {}  # per library: loaded or refused
 _POOLS: list[ThreadPoolExecutor] = []  # the compilers' pool, made on first use
@@ -89,7 +86,7 @@ class _Call:
         return [r.T.copy() for r in self.res]
 
 
-class _Library:
+class CompiledLibrary:
     """One problem's library of compiled functions: a verified one from the cache, else one
     generated here from ``derive()`` and compiled in the background, waited for only when
     it is loaded. ``key()`` names what the library is made of (the cache key adds CasADi's
@@ -166,11 +163,15 @@ class _Library:
                 _LOADED[lib] = funcs
                 return funcs
             why = f"not using {lib}: {bad}, so it was built for another problem"
-        warnings.warn(f"{why}; {_SLOW}, and the next run rebuilds it", stacklevel=5)
-        self.fallbacks += 1
+        self.fall_back(why, ", and the next run rebuilds it", stacklevel=5)
         _LOADED[lib] = None
         libcache.forget(self.stem, lib)
         return None
+
+    def fall_back(self, why: str, then: str = "", stacklevel: int = 3) -> None:
+        """Warn that interpreted evaluations are used instead (``why``), and count it."""
+        warnings.warn(f"{why}; {_SLOW}{then}", stacklevel=stacklevel)
+        self.fallbacks += 1
 
 
 class DenseEvals:
@@ -198,7 +199,7 @@ class DenseEvals:
         # The values function determines the derived ones: its serialisation (with what
         # else shapes the library) keys the cache, so a cached library loads without
         # differentiating anything.
-        self._library = _Library(
+        self._library = CompiledLibrary(
             name, lambda: "|".join([fg.serialize(), ",".join(map(str, no_curvature)),
                                     _DERIVATION]),
             lambda: _derived(*self._symbols), compile)
@@ -257,70 +258,6 @@ class DenseEvals:
         return float(f[0, 0]), g.ravel()
 
 
-class IpoptEvals:
-    """Ipopt's evaluations of an NLP ``{x, p, f, g}`` (CasADi's own: f, g, their
-    derivatives and the exact Hessian of the Lagrangian, what ``generate_dependencies``
-    writes), compiled once into a library cached like :class:`DenseEvals`'s.
-    :meth:`nlpsol` is Ipopt on them, :attr:`compiling` says whether that has to wait.
-
-    ``fallbacks``: as :attr:`DenseEvals.fallbacks` (no evaluation falls back: inside
-    Ipopt a failed one is a failed solve, whichever evaluations made it).
-    """
-
-    def __init__(self, name: str, nlp: dict, compile: bool | None = None):
-        self._nlp = nlp
-        self._oracle = ca.Function("nlp", [nlp["x"], nlp["p"]], [nlp["f"], nlp["g"]])
-        self.compiled = False
-        # The problem determines the derived functions, as for DenseEvals.
-        self._library = _Library(name, lambda: f"{self._oracle.serialize()}|{_NLP_DERIVATION}",
-                                 self._derived, compile)
-
-    @property
-    def fallbacks(self) -> int:
-        return self._library.fallbacks
-
-    @property
-    def compiling(self) -> bool:
-        """Whether the compilation of the library is still running."""
-        return self._library.compiling
-
-    def _derived(self) -> list[ca.Function]:
-        solver = ca.nlpsol("nlp", "ipopt", self._nlp)  # Ipopt's options shape none of them
-        return [solver.oracle()] + [solver.get_function(n) for n in solver.get_function()]
-
-    def _open(self, lib: Path) -> list[ca.Function | None]:
-        found = ca.Importer(str(lib), "dll")
-        return [ca.external(n, found) if found.has_function(n) else None
-                for n in _NLP_FUNCTIONS]
-
-    def _misfit(self, funcs: list[ca.Function | None]) -> str | None:
-        return _nlp_misfit(funcs, self._oracle)
-
-    def wait(self) -> bool:
-        """Block until the library is loaded; whether :meth:`nlpsol` runs on it."""
-        return self._load() is not None
-
-    def _load(self) -> ca.Function | None:
-        funcs = self._library.load(self._open, self._misfit)
-        self.compiled = funcs is not None
-        return funcs[0] if funcs else None
-
-    def nlpsol(self, name: str, options: dict) -> ca.Function | None:
-        """Ipopt with ``options`` on the compiled evaluations (waiting for a compilation
-        still running); None where there are none (not wanted, or warned and counted)."""
-        oracle = self._load()
-        if oracle is None:
-            return None
-        try:  # its derivatives come from the same library (CasADi looks them up by name)
-            return ca.nlpsol(name, "ipopt", oracle, options)
-        except RuntimeError as exc:
-            warnings.warn(f"Ipopt cannot run on {self._library.lib} ({_reason(exc)}); {_SLOW}",
-                          stacklevel=3)
-            self._library.fallbacks += 1
-            self.compiled = False
-            return None
-
-
 def _derived(name: str, x, p, f, g, fg: ca.Function, no_curvature: tuple[int, ...] = ()
              ) -> list[ca.Function]:
     lam = ca.SX.sym("lam", g.numel())
@@ -360,44 +297,6 @@ def _misfit(funcs: list[ca.Function], fg: ca.Function, ng: int) -> str | None:
                 if have(i) != sp:
                     return (f"{kind} {i} of its {fn.name()} is {have(i).dim()} with "
                             f"{have(i).nnz()} nonzeros, not {sp.dim()} with {sp.nnz()}")
-    return None
-
-
-def _nlp_signature(oracle: ca.Function) -> dict[str, tuple[list, list]]:
-    """(input, output) sizes of each function of :data:`_NLP_FUNCTIONS` for the problem
-    ``oracle`` (x, p) -> (f, g), known without differentiating anything."""
-    nx, ng = oracle.size1_in(0), oracle.size1_out(1)
-    x, p, f, g = (oracle.size_in(0), oracle.size_in(1), oracle.size_out(0),
-                  oracle.size_out(1))
-    lam = [(1, 1), (ng, 1)]
-    return {"nlp": ([x, p], [f, g]), "nlp_f": ([x, p], [f]), "nlp_g": ([x, p], [g]),
-            "nlp_grad": ([x, p, *lam], [f, g, x, p]), "nlp_grad_f": ([x, p], [f, x]),
-            "nlp_jac_g": ([x, p], [g, (ng, nx)]), "nlp_hess_l": ([x, p, *lam], [(nx, nx)])}
-
-
-def _nlp_misfit(funcs: list[ca.Function | None], oracle: ca.Function) -> str | None:
-    """How the functions loaded for an Ipopt library differ from the problem's: a missing
-    one, other sizes, or a problem function ``nlp`` of other sparsity; or None."""
-    want = _nlp_signature(oracle)
-    for name, fn in zip(_NLP_FUNCTIONS, funcs, strict=True):
-        if fn is None:
-            return f"it has no function {name}"
-        ins, outs = want[name]
-        if (fn.n_in(), fn.n_out()) != (len(ins), len(outs)):
-            return (f"its {name} has {fn.n_in()} inputs and {fn.n_out()} outputs, not "
-                    f"{len(ins)} and {len(outs)}")
-        for kind, have, sizes in (("input", fn.size_in, ins), ("output", fn.size_out, outs)):
-            for i, size in enumerate(sizes):
-                if have(i) != size:
-                    return (f"{kind} {i} of its {name} is {have(i)[0]}x{have(i)[1]}, not "
-                            f"{size[0]}x{size[1]}")
-    nlp = funcs[0]
-    for kind, n, have, want_sp in (("input", 2, nlp.sparsity_in, oracle.sparsity_in),
-                                   ("output", 2, nlp.sparsity_out, oracle.sparsity_out)):
-        for i in range(n):
-            if have(i) != want_sp(i):
-                return (f"{kind} {i} of its nlp has {have(i).nnz()} nonzeros, not "
-                        f"{want_sp(i).nnz()}")
     return None
 
 

@@ -15,7 +15,8 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from .evals import DenseEvals, IpoptEvals
+from .evals import DenseEvals
+from .ipopt_evals import IpoptEvals
 
 
 @dataclass

@@ -7,7 +7,7 @@ declared curvature-free, in one pass; values only, for line searches);
 a C compiler is available, each (:class:`CompiledLibrary`) generates their C code and
 compiles it into a shared library cached on disk: with CasADi's
 interpreted SX evaluations an interior-point solve takes 2-3 times as long, an Ipopt one
-~1.3 times (its own work weighs more: benchmarks/ipopt_compiled.py). The cache is keyed
+1.2-1.3 times (its own work weighs more: benchmarks/ipopt_compiled.py). The cache is keyed
 by a hash of the serialised problem (with, for DenseEvals, the curvature-free
 constraints), a tag of this module's derivation, the CasADi version, the platform and the
 compiler, so a changed problem never loads a stale library; it lives in

@@ -105,6 +105,8 @@ class Search:
     solve_budget: solves the search may spend without getting ``budget_progress``
         further than it ever was; then the run ends ``blocked``.
     budget_progress: the advance of the furthest body x that renews the budget [m].
+    ipopt_solve_cost: what one Ipopt solve counts in the budget (it takes 3-5 times an
+        interior-point solve's time), so that the budget bounds the time too.
     ipopt_delay: how far behind [m] an attempt with Ipopt alone (after the first solver
         failed) waits in the search's queue: alternatives starting less than this behind
         it (a pace back, ~0.7 m) are tried first, being ~6x cheaper per solve.
@@ -137,6 +139,7 @@ class Search:
     short_limit: int = 2
     solve_budget: int = 600
     budget_progress: float = 0.1
+    ipopt_solve_cost: int = 3
     ipopt_delay: float = 1.0
     time_limit_s: float | None = None
 
@@ -144,9 +147,10 @@ class Search:
         if self.second_opinions < 0:
             raise ValueError(f"second_opinions must be at least 0, got "
                              f"{self.second_opinions}")
-        if self.alternatives < 0 or self.short_limit < 1 or self.solve_budget < 0:
+        if self.alternatives < 0 or self.short_limit < 1 or self.solve_budget < 0 \
+                or self.ipopt_solve_cost < 1:
             raise ValueError("alternatives and solve_budget must be at least 0, "
-                             "short_limit at least 1")
+                             "short_limit and ipopt_solve_cost at least 1")
         if self.window_paces < 2:
             raise ValueError(f"window_paces must be at least 2, got {self.window_paces}")
 

@@ -138,7 +138,7 @@ class PaceSearch:
         self.floor = root  # the newest node no re-plan may leave (its rows are final)
         self.best = root  # the node furthest ahead
         self.seen = {state_key(root.end, 0)}
-        self.solves_at_best = planner.solves  # when the search last got a Step further
+        self.solves_at_best = self.spent()  # when the search last got further
         self.x_at_best = root.x
         self.t0 = time.perf_counter()
         # search_most_stuck: the most solves the search spent before getting further.
@@ -253,7 +253,7 @@ class PaceSearch:
             if child.x >= self.x_at_best + self.params.budget_progress:
                 self.counters["search_most_stuck"] = max(self.counters["search_most_stuck"],
                                                          self.stuck_solves())
-                self.solves_at_best, self.x_at_best = self.planner.solves, child.x
+                self.solves_at_best, self.x_at_best = self.spent(), child.x
             if child.x >= self.goal_x:
                 return self.end("reached", child, f"at the end of pace {child.depth}")
             if child.depth >= self.max_paces:
@@ -261,9 +261,15 @@ class PaceSearch:
             self.advance_floor(child)
             self.push(child, FIRST)
 
+    def spent(self) -> int:
+        """Solves so far as the budget counts them: an Ipopt solve as
+        ``ipopt_solve_cost``."""
+        p = self.planner
+        return p.solves + (self.params.ipopt_solve_cost - 1) * p.ipopt_solves
+
     def stuck_solves(self) -> int:
         """Solves since the search last got ``budget_progress`` further ahead."""
-        return self.planner.solves - self.solves_at_best
+        return self.spent() - self.solves_at_best
 
     def advance_floor(self, tip: Node) -> None:
         """Make final the paces more than ``window_paces`` behind ``tip``."""
@@ -302,8 +308,9 @@ class PaceSearch:
         n = self.best
         last = f"; last failure there: {n.failure}" if n.failure else ""
         return (f"{why}: furthest body x = {n.x:.3f} m (pace {n.depth}); "
-                f"{blocks_ahead(self.terrain, n.end)}; {self.stuck_solves()} solves since "
-                f"the search last got further (budget {self.params.solve_budget}), "
+                f"{blocks_ahead(self.terrain, n.end)}; {self.stuck_solves()} solves (an "
+                f"Ipopt solve counting {self.params.ipopt_solve_cost}) since the search last "
+                f"got further (budget {self.params.solve_budget}), "
                 f"{self.planner.solves} in all{last}")
 
 

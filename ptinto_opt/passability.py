@@ -353,6 +353,11 @@ def impassable_ahead(terrain: Terrain, body_xy: tuple[float, float],
     highest = np.maximum.accumulate(np.r_[0.0, heights.max(axis=1)])
     if max_foot_move(geo) >= BLOCK:
         return None  # a foot could step over a whole row between two states
+    # Every bound is at least the level body's vertical leg span, which a real pose
+    # attains: walls no higher than that above their ground need no bound computed.
+    lo, hi = leg_height_range(np.array([0.0, 0.0, 1.0]), geo)
+    if float(np.max(heights.min(axis=1) - highest[:-1])) <= float(np.min(hi - lo)):
+        return None
     least = climb_bound(0.0, max_tilt, geo)  # the bound grows with the spread
     for r0 in range(rows):
         x0 = r0 * BLOCK

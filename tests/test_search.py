@@ -148,3 +148,21 @@ def test_a_sixty_cm_wall_is_not_called_impassable_the_bound_does_not_prove_it():
     terrain = load_terrain("bump:60")
     result = plan(terrain, params=PlannerParams(search=Search(solve_budget=30)))
     assert result.status == "blocked" and "furthest body x" in result.reason
+
+
+def test_a_wall_clock_cap_ends_the_search_and_says_so():
+    terrain = load_terrain("bump:60")
+    result = plan(terrain, params=PlannerParams(search=Search(time_limit_s=0.0)))
+    assert result.status == "blocked" and "the wall-clock cap of 0 s ran out" in result.reason
+
+
+def test_the_thirty_cm_step_up_is_climbed_with_every_leg_out_of_the_step():
+    """Only the posture variants find a way: with the default posture weight every pace
+    onto the step puts a tibia into its face (invariant 8)."""
+    terrain = load_terrain("step-up:30")
+    result = plan(terrain)
+    assert result.status == "reached", result.reason
+    assert result.extra["search_backtracks"] > 0
+    _certified(result, terrain)
+    bare = plan(terrain, params=PlannerParams(search=Search(posture_factors=())))
+    assert bare.status == "blocked"

@@ -80,13 +80,23 @@ def run_paces(pace: Callable[[int], PaceEnd], rules: StopRules, first: int = 1,
             return LoopEnd("blocked", f"pace {n} at body x = {x:.3f} m{rules.where}: "
                            f"{_paces(rules.short_limit)} in a row advanced less than one "
                            "Step", n, tuple(times), short)
-    where = "" if x is None else f": the body centre is at x = {x:.3f} m"
-    goal = "" if rules.goal_x is None else f", goal {rules.goal_x:.3f} m"
-    return LoopEnd("paces_exhausted", f"{_paces(rules.max_paces)} done without reaching the "
-                   f"goal{where}{goal}{rules.where}", n, tuple(times), short)
+    return LoopEnd("paces_exhausted", exhausted_reason(rules.max_paces, x, rules.goal_x)
+                   + rules.where, n, tuple(times), short)
 
 
 def _reached(x: float, rules: StopRules, pace: int | None) -> str:
+    return reached_reason(x, rules.goal_x, pace) + rules.where
+
+
+def reached_reason(x: float, goal_x: float, pace: int | None) -> str:
+    """Why a run reached its goal: the body centre's x [m] at the end of ``pace`` (None:
+    before the first)."""
     when = "before the first pace" if pace is None else f"at the end of pace {pace}"
-    return (f"the body centre reached x = {x:.3f} m >= goal {rules.goal_x:.3f} m "
-            f"{when}{rules.where}")
+    return f"the body centre reached x = {x:.3f} m >= goal {goal_x:.3f} m {when}"
+
+
+def exhausted_reason(max_paces: int, x: float | None, goal_x: float | None) -> str:
+    """Why a run ended after its pace limit: where the body centre is (None: unknown)."""
+    where = "" if x is None else f": the body centre is at x = {x:.3f} m"
+    goal = "" if goal_x is None else f", goal {goal_x:.3f} m"
+    return f"{_paces(max_paces)} done without reaching the goal{where}{goal}"

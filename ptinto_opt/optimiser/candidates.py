@@ -29,15 +29,17 @@ class LandingChooser:
         self.search = search
         self._tops: dict[tuple[int, int], tuple[float, ...]] = {}  # flat_top per block
 
-    def rough_ahead(self, body: np.ndarray, feet: np.ndarray | None = None) -> bool:
-        """Whether blocks of different heights lie around and up to 2 m ahead of ``body``.
+    def rough_ahead(self, body: np.ndarray, feet: np.ndarray) -> bool:
+        """Whether blocks of different heights lie around and up to 2 m ahead of ``body``,
+        or the ``feet`` (world, (6, 3)) stand at different heights (after a step: the
+        ground ahead may look flat while the posture still has to recover).
 
         Rough ground ahead asks for more reserve: a larger weight on mid-range angles
         (the robot keeps the reach it will need there) and a higher least swing lift.
         """
-        h = self.terrain.height_at(body[0] + _AHEAD[0], body[1] + _AHEAD[1])
-        if feet is not None and np.ptp(feet[:, 2]) > 1e-9:
+        if np.ptp(feet[:, 2]) > 1e-9:
             return True
+        h = self.terrain.height_at(body[0] + _AHEAD[0], body[1] + _AHEAD[1])
         return bool(np.ptp(h) > 1e-9)
 
     def min_lift(self, rough: bool) -> float:

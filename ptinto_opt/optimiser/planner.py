@@ -69,17 +69,6 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
     body = np.array([start_xy[0], start_xy[1], floor_z + PTINTO.body_height])
     first = State(1, "raise", body, np.eye(3), rest_angles(), feet, np.ones(6, dtype=bool))
     root = Node(0, Knot(body, 0.0, 0.0, feet), Trajectory.from_states([first]))
-    proof = impassable_ahead(terrain, start_xy, goal_x, feet=feet)
-    if proof is not None:  # no search can cross it: say so at once
-        if sink is not None:
-            sink(root.rows)
-        return RunResult("optimised", terrain.name, "impassable", proof.reason, 0,
-                         root.rows, time.perf_counter() - t0, (),
-                         {"impassable_rows": list(proof.rows),
-                          "impassable_needed_m": round(proof.needed, 6),
-                          "impassable_bound_m": round(proof.bound, 6)})
-    planner = PacePlanner(terrain, params)
-    build_time = time.perf_counter() - t0
     final: list[Trajectory] = []  # the rows no re-plan can revisit, without a sink
     sink_time = 0.0  # what the sink took: export, not planning
 
@@ -93,6 +82,15 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
         sink_time += time.perf_counter() - t
 
     on_final(root)
+    proof = impassable_ahead(terrain, start_xy, goal_x, feet=feet)
+    if proof is not None:  # no search can cross it: say so at once
+        return RunResult("optimised", terrain.name, "impassable", proof.reason, 0,
+                         root.rows, time.perf_counter() - t0 - sink_time, (),
+                         {"impassable_rows": list(proof.rows),
+                          "impassable_needed_m": round(proof.needed, 6),
+                          "impassable_bound_m": round(proof.bound, 6)})
+    planner = PacePlanner(terrain, params)
+    build_time = time.perf_counter() - t0 - sink_time
     search = PaceSearch(planner, terrain, root, goal_x, max_paces, progress, on_final)
     end = search.run()
     path = end.node.path()

@@ -19,6 +19,7 @@ import numpy as np
 from ..errors import NoSolutionFound
 from ..geometry import STEP
 from ..ground import Terrain, block_index
+from ..paces import exhausted_reason, reached_reason
 from ..trajectory import Trajectory
 from .densify import Knot
 from .pace import PacePlan, PacePlanner
@@ -41,11 +42,9 @@ class Node:
     end: Knot
     rows: Trajectory
     parent: Node | None = None
-    plan: PacePlan | None = None
     short: int = 0
     time: float = 0.0
     taken: set = field(default_factory=set)
-    tried: int = 0  # attempts made from here
     failure: str | None = None  # why the latest attempt from here failed
 
     @property
@@ -133,7 +132,10 @@ class PaceSearch:
         self.params = planner.params.search
         self.goal_x, self.max_paces = goal_x, max_paces
         self.on_pace, self.on_final = on_pace, on_final
-        self.queue: list[tuple[float, int, Node, str]] = []
+        self.queue: list[tuple[float, int, Node, tuple[str, int]]] = []
+        p = self.params  # the attempts a node makes, in order (push_next skips some)
+        self.order = [(FIRST, 0), (IPOPT, 0)] + [(OTHER, k) for k in range(p.alternatives)] \
+            + [(POSTURE, k) for k in range(len(p.posture_factors))]
         self.seq = 0  # queue tie-break: first come, first served
         self.floor = root  # the newest node no re-plan may leave (its rows are final)
         self.best = root  # the node furthest ahead
@@ -159,10 +161,7 @@ class PaceSearch:
         """Queue the attempt that follows ``kind`` (``variant``) from ``node``: Ipopt alone
         after a first attempt that failed, then the other landings (while some were
         taken), then the posture variants."""
-        p = self.params
-        order = [(FIRST, 0), (IPOPT, 0)] + [(OTHER, k) for k in range(p.alternatives)] + [
-            (POSTURE, k) for k in range(len(p.posture_factors))]
-        for nxt in order[order.index((kind, variant)) + 1:]:
+        for nxt in self.order[self.order.index((kind, variant)) + 1:]:
             if nxt[0] == IPOPT and not (kind == FIRST and failed
                                         and len(self.planner.solvers) > 1):
                 continue
@@ -185,21 +184,14 @@ class PaceSearch:
         planner, pace = self.planner, node.depth + 1
         t = time.perf_counter()
         plan = None
-        node.tried += 1
+        how: dict = {"solvers": planner.solvers[1:]} if kind == IPOPT else {
+            "retry_on_failure": False}
+        if kind == OTHER:
+            how["exclude"] = frozenset(node.taken)
+        elif kind == POSTURE:
+            how["posture"] = self.params.posture_factors[variant]
         try:
-            if kind == FIRST:
-                plan = plan_pace(planner, pace, node.end, node.last_row(),
-                                 retry_on_failure=False)
-            elif kind == IPOPT:
-                plan = plan_pace(planner, pace, node.end, node.last_row(),
-                                 solvers=planner.solvers[1:])
-            elif kind == OTHER:
-                plan = plan_pace(planner, pace, node.end, node.last_row(),
-                                 frozenset(node.taken), retry_on_failure=False)
-            else:
-                plan = plan_pace(planner, pace, node.end, node.last_row(),
-                                 retry_on_failure=False,
-                                 posture=self.params.posture_factors[variant])
+            plan = plan_pace(planner, pace, node.end, node.last_row(), **how)
         except NoSolutionFound as exc:
             node.failure = str(exc)
         if plan is not None:
@@ -208,7 +200,7 @@ class PaceSearch:
         if plan is None:
             return None
         short = node.short + 1 if plan.advance < STEP else 0
-        child = Node(pace, plan.end, plan.traj, node, plan, short, time.perf_counter() - t)
+        child = Node(pace, plan.end, plan.traj, node, short, time.perf_counter() - t)
         if short >= self.params.short_limit:
             self.counters["search_dead_ends"] += 1
             node.failure = (f"{short} paces in a row advanced less than one Step")
@@ -224,7 +216,7 @@ class PaceSearch:
     # -- the run ---------------------------------------------------------------------
     def run(self) -> SearchEnd:
         if self.best.x >= self.goal_x:
-            return self.end("reached", self.best, "before the first pace")
+            return self.end("reached", self.best)
         tip: Node | None = self.floor
         while True:
             got = self.pop()
@@ -255,9 +247,9 @@ class PaceSearch:
                                                          self.stuck_solves())
                 self.solves_at_best, self.x_at_best = self.spent(), child.x
             if child.x >= self.goal_x:
-                return self.end("reached", child, f"at the end of pace {child.depth}")
+                return self.end("reached", child)
             if child.depth >= self.max_paces:
-                return self.end("paces_exhausted", child, None)
+                return self.end("paces_exhausted", child)
             self.advance_floor(child)
             self.push(child, FIRST)
 
@@ -293,13 +285,11 @@ class PaceSearch:
         self.queue = [e for e in self.queue if e[2] is n or e[2].descends_from(n)]
         heapq.heapify(self.queue)
 
-    def end(self, status: str, node: Node, reason: str | None) -> SearchEnd:
+    def end(self, status: str, node: Node, reason: str | None = None) -> SearchEnd:
         if status == "reached":
-            reason = (f"the body centre reached x = {node.x:.3f} m >= goal "
-                      f"{self.goal_x:.3f} m {reason}")
+            reason = reached_reason(node.x, self.goal_x, node.depth or None)
         elif status == "paces_exhausted":
-            reason = (f"{self.max_paces} paces done without reaching the goal: the body "
-                      f"centre is at x = {node.x:.3f} m, goal {self.goal_x:.3f} m")
+            reason = exhausted_reason(self.max_paces, node.x, self.goal_x)
         counters = dict(self.counters, search_solves_since_best=self.stuck_solves())
         return SearchEnd(status, reason, node, counters)
 

@@ -30,7 +30,7 @@ from tqdm import tqdm
 from ptinto_opt import COMPARED, check_trajectory, load_terrain, prepare, run_method
 from ptinto_opt.fileio import atomic_write_text
 from ptinto_opt.methods import BASELINES
-from ptinto_opt.metrics import run_metrics
+from ptinto_opt.metrics import path_length_m, per_metre, run_metrics
 
 ROOT = Path(__file__).resolve().parent.parent
 COLUMNS = ("terrain", "method", "status", "checker_ok", "paces", "distance_m",
@@ -75,8 +75,8 @@ def main(argv: list[str] | None = None) -> int:
             m.update(terrain=name, checker_ok=report.ok,
                      ipopt_solves=result.extra.get("ipopt_solves", ""),
                      solves=result.extra.get("solves", ""),
-                     time_per_m_exact=result.wall_time_s / result.distance_m
-                     if result.distance_m > 1e-9 else float("inf"))
+                     time_per_m_exact=per_metre(result.wall_time_s,
+                                                path_length_m(result.trajectory)))
             rows.append(m)
     limit_path = ROOT / "results" / "kinematic_limit.json"
     limit = None
@@ -90,6 +90,10 @@ def main(argv: list[str] | None = None) -> int:
                                                                 compiled, args.repeats))
     print(markdown(rows, names, limit, build_time, compiled, args.repeats))
     return 0
+
+
+def _num(v: float | None) -> str:
+    return "-" if v is None else f"{v:.4f}"
 
 
 def markdown(rows: list[dict], names: list[str], limit: float | None,
@@ -106,7 +110,7 @@ def markdown(rows: list[dict], names: list[str], limit: float | None,
                 out.append(f"| {name} | {method} | {r['status']} | {r['paces']} | "
                            f"{r['distance_m']:.3f} | {r['mean_stride_m']:.3f} | "
                            f"{100 * r['min_margin_m']:.1f} | {r['median_pace_time_s']:.4f} | "
-                           f"{r['time_per_m_s']:.4f} |")
+                           f"{_num(r['time_per_m_s'])} |")
     randoms = [n for n in names if n.startswith("random:")]
     title = (f"Random terrains ({len(randoms)} of them, {randoms[0]} .. {randoms[-1]}):"
              if randoms else "")
@@ -118,7 +122,7 @@ def markdown(rows: list[dict], names: list[str], limit: float | None,
             continue
         reached = sum(r["status"] == "reached" for r in rs)
         ok = sum(bool(r["checker_ok"]) for r in rs)
-        tpm = [r["time_per_m_s"] for r in rs if np.isfinite(r["time_per_m_s"])]
+        tpm = [r["time_per_m_s"] for r in rs if r["time_per_m_s"] is not None]
         out.append(f"| {method} | {reached}/{len(rs)} | {ok}/{len(rs)} | "
                    f"{100 * min(r['min_margin_m'] for r in rs):.1f} | "
                    f"{np.mean([r['mean_stride_m'] for r in rs]):.3f} | "
@@ -140,8 +144,8 @@ def markdown(rows: list[dict], names: list[str], limit: float | None,
     for name in names:
         opt = pick("optimised", name)
         base = [per_m(r) for m in BASELINES for r in pick(m, name)
-                if np.isfinite(per_m(r))]
-        if opt and base:
+                if per_m(r) is not None]
+        if opt and base and per_m(opt[0]) is not None:
             verdicts[name] = (per_m(opt[0]), min(base))
     for name in ("flat", "paper"):
         if name in verdicts:

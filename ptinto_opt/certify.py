@@ -12,6 +12,7 @@ import numpy as np
 from .checker import CheckReport, Violation, check_trajectory
 from .geometry import PTINTO, RobotGeometry
 from .ground import Terrain
+from .metrics import heading_deg, path_length_m
 from .trajectory import Trajectory, parse_csv_text, trajectory_csv_text
 
 
@@ -22,7 +23,8 @@ class StreamCertifier:
     :attr:`report` is the checker's report of the whole trajectory, as
     :func:`~ptinto_opt.checker.check_trajectory` would give it for the rows at once
     (the same broken invariants with their first rows, counts and the minimum margin),
-    and :meth:`pace_advances`, :attr:`rows` and :attr:`distance_m` what a summary needs.
+    and :meth:`pace_advances`, :attr:`rows`, :attr:`distance_m`, :attr:`path_length_m` and
+    :attr:`heading_deg` what a summary needs.
     """
 
     def __init__(self, terrain: Terrain, write: Callable[[str], None],
@@ -33,6 +35,8 @@ class StreamCertifier:
         self._found: dict[tuple[int, int], Violation] = {}
         self._margin = (np.inf, 0)
         self._x0 = self._x1 = 0.0
+        self.path_length_m = 0.0  # horizontal length of the body centre's path [m]
+        self.heading_deg = 0.0  # of the last row [deg]
         self._pace_x: dict[int, float] = {}  # x at the last row of each pace
 
     def add(self, part: Trajectory) -> None:
@@ -58,6 +62,9 @@ class StreamCertifier:
         if self._last is None:
             self._x0 = float(x[0])
         self._x1 = float(x[-1])
+        both = rows if self._last is None else checked
+        self.path_length_m += path_length_m(both)
+        self.heading_deg = heading_deg(rows)
         for p in np.unique(rows.pace):
             self._pace_x[int(p)] = float(x[np.flatnonzero(rows.pace == p)[-1]])
         self.write(text)

@@ -16,7 +16,7 @@ from functools import cached_property
 
 import numpy as np
 
-from .frames import rotation_angle
+from .frames import heading, rot_z, rotation_angle
 from .geometry import (
     DEG,
     DEG_STEP,
@@ -173,8 +173,10 @@ def _through_blocks(r: _Rows) -> Found:
 
 def _rest_pose(r: _Rows) -> Found:
     t, geo = r.traj, r.geo
+    # B = Rz(psi0) for the start heading psi0 (PTINTO.md section 7).
+    turned = rot_z(heading(t.body_rot[0]))
     rest_err = max(np.abs(t.angles[0] - np.asarray(geo.rest_angles)).max(),
-                   np.abs(t.body_rot[0] - np.eye(3)).max())
+                   np.abs(t.body_rot[0] - turned).max())
     if not (rest_err < 1e-6 and t.supp[0].all()):
         yield Violation(0, 0, 1, "the first row is not the rest pose")
 
@@ -317,8 +319,8 @@ class Invariant:
 
 
 INVARIANTS: dict[int, Invariant] = {
-    0: Invariant("first row is the rest pose (angles 0/75/75 deg, B = I, all feet supported)",
-                 _rest_pose),
+    0: Invariant("first row is the rest pose (angles 0/75/75 deg, B = Rz(start heading), "
+                 "all feet supported)", _rest_pose),
     1: Invariant("all 18 angles inside Table I", _angle_ranges),
     2: Invariant("feet, actuators and body pose agree with the direct geometry",
                  _direct_geometry),

@@ -40,7 +40,7 @@ from .families import (
     random_heights,
 )
 from .fileio import read_text_file
-from .frames import to_world
+from .frames import rot_z, to_world
 from .geometry import PTINTO, RobotGeometry, feet_local, rest_angles
 from .limits import (
     MAX_COORD_M,
@@ -309,18 +309,19 @@ def load_terrain(spec: str) -> Terrain:
 
 
 def rest_feet_world(start_xy: tuple[float, float], floor_z: float,
-                    geo: RobotGeometry = PTINTO) -> np.ndarray:
-    """World feet of the rest pose with the body centre above ``start_xy`` [m], (6, 3)."""
+                    geo: RobotGeometry = PTINTO, heading: float = 0.0) -> np.ndarray:
+    """World feet of the rest pose with the body centre above ``start_xy`` [m], turned to
+    ``heading`` [rad] (B = Rz(heading), PTINTO.md section 7), (6, 3)."""
     body = np.array([start_xy[0], start_xy[1], floor_z + geo.body_height])
-    return to_world(body, np.eye(3), feet_local(rest_angles(geo), geo))
+    return to_world(body, rot_z(heading), feet_local(rest_angles(geo), geo))
 
 
 def check_start(terrain: Terrain, start_xy: tuple[float, float],
-                geo: RobotGeometry = PTINTO) -> float:
-    """The floor height under the rest footprints, or StartError when they differ or the
-    start is beyond the coordinate limit [m]."""
+                geo: RobotGeometry = PTINTO, heading: float = 0.0) -> float:
+    """The floor height under the rest footprints (turned to ``heading`` [rad]), or
+    StartError when they differ or the start is beyond the coordinate limit [m]."""
     check_coordinates(start_xy, "start", StartError)
-    feet = rest_feet_world(start_xy, 0.0, geo)
+    feet = rest_feet_world(start_xy, 0.0, geo, heading)
     floors = terrain.floor(feet)
     if np.ptp(floors) > 1e-12:
         heights = ", ".join(f"{100 * z:g}" for z in floors)

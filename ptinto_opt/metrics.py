@@ -4,8 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from .frames import heading
 from .geometry import PTINTO, RobotGeometry
 from .trajectory import Trajectory
+
+MIN_PATH_M = 0.01  # figures per metre are null below this much path [m]
 
 
 def pace_advances(traj: Trajectory) -> np.ndarray:
@@ -22,6 +25,22 @@ def pace_advances(traj: Trajectory) -> np.ndarray:
         out.append(float(x[idx[-1]] - prev))
         prev = x[idx[-1]]
     return np.array(out)
+
+
+def path_length_m(traj: Trajectory) -> float:
+    """Horizontal length of the body centre's path [m] (PTINTO.md section 7)."""
+    step = np.diff(traj.body_pos[:, :2], axis=0)
+    return float(np.hypot(step[:, 0], step[:, 1]).sum())
+
+
+def heading_deg(traj: Trajectory) -> float:
+    """The heading of the last state [deg], in (-180, 180] (PTINTO.md section 7)."""
+    return float(np.degrees(heading(traj.body_rot[-1])))
+
+
+def per_metre(value: float, path_m: float) -> float | None:
+    """``value`` per metre of path, None below 1 cm of path (PTINTO.md section 7)."""
+    return value / path_m if path_m >= MIN_PATH_M else None
 
 
 def mean_angle_offset_deg(traj: Trajectory, geo: RobotGeometry = PTINTO) -> float:
@@ -42,6 +61,7 @@ def run_metrics(result, margins_min_m: float) -> dict:
     adv = pace_advances(result.trajectory)
     linear, rotary = motor_travel(result.trajectory)
     dist = result.distance_m
+    path = path_length_m(result.trajectory)
     times = np.asarray(result.pace_times_s) if result.pace_times_s else np.zeros(0)
     return {
         "method": result.method,
@@ -56,5 +76,8 @@ def run_metrics(result, margins_min_m: float) -> dict:
         "a1_travel_deg": round(rotary, 1),
         "wall_time_s": round(result.wall_time_s, 3),
         "median_pace_time_s": round(float(np.median(times)), 4) if len(times) else 0.0,
-        "time_per_m_s": round(result.wall_time_s / dist, 4) if dist > 1e-9 else float("inf"),
+        "path_length_m": round(path, 4),
+        "heading_deg": round(heading_deg(result.trajectory), 4),
+        "time_per_m_s": (None if (per_m := per_metre(result.wall_time_s, path)) is None
+                         else round(per_m, 4)),
     }

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from .fileio import atomic_write_text, output_set
-from .metrics import pace_advances
+from .metrics import heading_deg, pace_advances, path_length_m
 from .trajectory import Trajectory, parse_csv_text, trajectory_csv_text, write_json
 
 RUN_FILES = ("trajectory.csv", "trajectory_rejected.csv", "summary.json")  # a run's --out
@@ -50,15 +50,26 @@ class RunResult:
         x = self.trajectory.body_pos[:, 0]
         return float(x[-1] - x[0])
 
+    @property
+    def path_length_m(self) -> float:
+        """Horizontal length of the body centre's path [m]."""
+        return path_length_m(self.trajectory)
+
+    @property
+    def heading_deg(self) -> float:
+        """The final heading [deg] (PTINTO.md section 7)."""
+        return heading_deg(self.trajectory)
+
     def pace_advances(self) -> np.ndarray:
         """Body x advance of each pace [m]."""
         return pace_advances(self.trajectory)
 
 
 def summary(result: RunResult, report, advances: np.ndarray, distance_m: float, rows: int,
-            out: Path) -> tuple[dict, str]:
+            out: Path, path_m: float, heading: float) -> tuple[dict, str]:
     """The summary.json record of a run whose rows (``rows`` of them, the body advancing
-    ``advances`` per pace and ``distance_m`` in all) got the checker's ``report``, and the
+    ``advances`` per pace and ``distance_m`` in all, along a path of ``path_m``, ending at
+    ``heading`` [deg]) got the checker's ``report``, and the
     name of its trajectory file in ``out``: a run that fails the checker is
     ``check_failed`` and its rows go to ``trajectory_rejected.csv``."""
     record = {
@@ -68,6 +79,8 @@ def summary(result: RunResult, report, advances: np.ndarray, distance_m: float, 
         "reason": result.reason,
         "paces": result.paces,
         "distance_m": round(distance_m, 6),
+        "path_length_m": round(path_m, 6),
+        "heading_deg": round(heading, 6),
         "mean_stride_m": round(float(advances.mean()), 6) if len(advances) else 0.0,
         "best_stride_m": round(float(advances.max()), 6) if len(advances) else 0.0,
         "min_stability_margin_m": round(float(report.min_margin_m), 6),
@@ -108,7 +121,8 @@ def certify_and_export(result: RunResult, terrain, out_dir: str | Path,
     report = check_trajectory(parse_csv_text(text, "the exported trajectory"), terrain)
     out = Path(out_dir)
     record, name = summary(result, report, result.pace_advances(), result.distance_m,
-                           len(result.trajectory), out)
+                           len(result.trajectory), out, result.path_length_m,
+                           result.heading_deg)
     if into is None:
         with output_set(out, RUN_FILES) as stage:
             _export(stage, name, text, record)
@@ -135,7 +149,7 @@ def stream_and_export(run: Callable[[Callable[[Trajectory], None]], RunResult], 
             result = run(cert.add)
         report = cert.report
         record, name = summary(result, report, cert.pace_advances(), cert.distance_m,
-                               cert.rows, out)
+                               cert.rows, out, cert.path_length_m, cert.heading_deg)
         if name != part.name:
             os.replace(part, stage / name)
         write_json(stage / "summary.json", record)

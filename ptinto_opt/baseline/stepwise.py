@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from ..frames import axis_angle_rot, quat_from_rot, to_local, to_world
+from ..frames import axis_angle_rot, quat_from_rot, rot_z, to_local, to_world
 from ..geometry import (
     DEG_STEP,
     STEP,
@@ -45,6 +45,9 @@ class Walker:
     hand-built states. The state (``pos``, ``rot``, ``feet``, ``angles``, ``supp``) is the
     last recorded row; ``feet`` are world positions, the source of truth for supported
     feet, whose local positions are always derived from them (eq. 6), so they never drift.
+    ``heading`` [rad] is the run's heading (PTINTO.md section 7): the start's plus every
+    turn a ``rotate`` made; the adapt-angles section keeps it, and removes any other yaw
+    (a partial turn leaves a little), so a straight run is exactly section 4's.
 
     ``Supp`` (1 leaned on the ground, 0 lifted), ``Adv`` (+1 forward, -1 backward, 0
     motionless, in the progress) and ``GoUp`` (+1 up, -1 down, 0 motionless, in the raise
@@ -61,19 +64,21 @@ class Walker:
     """
 
     def __init__(self, terrain: Terrain, geo: RobotGeometry, start_xy: tuple[float, float],
-                 floor_z: float) -> None:
+                 floor_z: float, heading: float = 0.0) -> None:
         self.terrain = terrain
         self.geo = geo
         self.floor = terrain.floor
         self.pace = 1
-        # Rest pose (PTINTO.md section 2): B = I, body H above the floor, angles (0,75,75).
+        # Rest pose (PTINTO.md sections 2, 7): B = Rz(heading), body H above the floor,
+        # angles (0, 75, 75).
         self.pos = np.array([start_xy[0], start_xy[1], floor_z + geo.body_height])
-        self.rot = np.eye(3)
-        self.feet = rest_feet_world(start_xy, floor_z, geo)
+        self.rot = rot_z(heading)
+        self.heading = float(heading)
+        self.feet = rest_feet_world(start_xy, floor_z, geo, heading)
         self.angles = rest_angles(geo)
         self.supp = np.ones(6, dtype=bool)
         self._rows: list[tuple] = []
-        self._record("raise", self.pos[None], self.rot, self.feet[None], self.angles[None],
+        self.record("raise", self.pos[None], self.rot, self.feet[None], self.angles[None],
                      self.supp)
 
     def restart_from(self, pos: np.ndarray, rot: np.ndarray, feet: np.ndarray,
@@ -85,7 +90,7 @@ class Walker:
         self.rot = np.array(rot, dtype=float)
         self.feet = np.array(feet, dtype=float)
         self.angles = angles_from_feet_local(self.local(), self.geo)
-        self._record(section, self.pos[None], self.rot, self.feet[None], self.angles[None],
+        self.record(section, self.pos[None], self.rot, self.feet[None], self.angles[None],
                      np.array(supp, dtype=bool))
 
     # --- bookkeeping -------------------------------------------------------------------
@@ -94,7 +99,7 @@ class Walker:
         """Local foot positions f = B^T (F - Ol) (eq. 6), shape (6, 3)."""
         return to_local(self.pos, self.rot, self.feet)
 
-    def _record(self, section: str, pos: np.ndarray, rot: np.ndarray, feet: np.ndarray,
+    def record(self, section: str, pos: np.ndarray, rot: np.ndarray, feet: np.ndarray,
                 angles: np.ndarray, supp: np.ndarray) -> None:
         """Append n accepted steps (pos (n,3), rot (3,3) or (n,3,3), feet and angles
         (n,6,3), supp (6,)) and make the last one the current state."""
@@ -170,7 +175,7 @@ class Walker:
                 m = _first(high)
                 if m < e:
                     n, finished = m + 1, True
-            self._record("raise", pos[:n], self.rot, feet[:n], ang[:n], supp)
+            self.record("raise", pos[:n], self.rot, feet[:n], ang[:n], supp)
             steps += n
             if finished:
                 break
@@ -222,7 +227,7 @@ class Walker:
             stance_bad = bad[:, supp].any(axis=1)
             swing_bad = bad[:, is_swing].any(axis=1)
             e = _first(stance_bad | swing_bad | under.any(axis=1))
-            self._record("progress", pos[:e], self.rot, feet[:e], ang[:e], supp)
+            self.record("progress", pos[:e], self.rot, feet[:e], ang[:e], supp)
             steps += e
             if e == batch:
                 batch = min(2 * batch, _BATCH_MAX)
@@ -269,7 +274,7 @@ class Walker:
             supp_bad = (~ok[:, supp] & (GoUp[supp] != 0)).any(axis=1)
             free_bad = ~ok[:, free]
             e = _first(supp_bad | touch.any(axis=1) | free_bad.any(axis=1))
-            self._record("lower", pos[:e], self.rot, feet[:e], ang[:e], supp)
+            self.record("lower", pos[:e], self.rot, feet[:e], ang[:e], supp)
             steps += e
             if e == batch:
                 batch = min(2 * batch, _BATCH_MAX)
@@ -309,7 +314,7 @@ class Walker:
             # From now on a landed foot shrinks with the stance legs while the body comes
             # down (GoUp = +1), so it stays where it landed.
             GoUp[land] = 1 if body_down else 0
-            self._record("lower", pos_e[None], self.rot, feet_e[None], ang_e[None], supp)
+            self.record("lower", pos_e[None], self.rot, feet_e[None], ang_e[None], supp)
             steps += 1
         return steps, None
 
@@ -324,8 +329,10 @@ class Walker:
         n_vec /= np.linalg.norm(n_vec)
         if n_vec[2] < 0:
             n_vec = -n_vec
-        # eq. (16): X = (N_z, 0, -N_x) normalised, in the global XZ plane.
-        x_vec = np.array([n_vec[2], 0.0, -n_vec[0]])
+        # eq. (16) with a heading (PTINTO.md section 7): X = N_z h - (h . N) Z normalised,
+        # h the run's heading's horizontal unit vector; at heading 0, (N_z, 0, -N_x).
+        h = np.array([math.cos(self.heading), math.sin(self.heading), 0.0])
+        x_vec = n_vec[2] * h - float(h @ n_vec) * _E_Z
         x_vec /= np.linalg.norm(x_vec)
         # eq. (17): Y = N x X;  eq. (18): B' = {X, Y, N}.
         y_vec = np.cross(n_vec, x_vec)
@@ -353,7 +360,7 @@ class Walker:
         e = _first(~ok.all(axis=1))
         pos = np.broadcast_to(self.pos, (e, 3)).copy()
         feet_rows = np.broadcast_to(self.feet, (e, 6, 3)).copy()
-        self._record("angles", pos, rot[:e], feet_rows, ang[:e], self.supp)
+        self.record("angles", pos, rot[:e], feet_rows, ang[:e], self.supp)
         return e
 
     # --- 5. relocate height (paper 4.5) ------------------------------------------------
@@ -374,5 +381,5 @@ class Walker:
         ang, ok = self._angles(f)
         e = _first(~ok.all(axis=1))
         feet_rows = np.broadcast_to(self.feet, (e, 6, 3)).copy()
-        self._record("height", pos[:e], self.rot, feet_rows, ang[:e], self.supp)
+        self.record("height", pos[:e], self.rot, feet_rows, ang[:e], self.supp)
         return e

@@ -24,7 +24,8 @@ DEFAULT_MAX_PACES = 400
 def walk_stepwise(terrain: Terrain, start_xy: tuple[float, float] | None = None,
                   goal_x: float | None = None, max_paces: int | None = None,
                   lift: float | None = None, geo: RobotGeometry = PTINTO,
-                  progress: Callable[[int], None] | None = None) -> RunResult:
+                  progress: Callable[[int], None] | None = None,
+                  start_heading: float = 0.0) -> RunResult:
     """Walk with the paper's stepwise method until the goal, a block, or ``max_paces``.
 
     Args:
@@ -37,6 +38,8 @@ def walk_stepwise(terrain: Terrain, start_xy: tuple[float, float] | None = None,
             height at the start of the section.
         geo: the robot.
         progress: called with the pace number at the end of each pace.
+        start_heading: the rest pose's heading [rad] (PTINTO.md section 7); the method
+            walks straight along it (its progress is along Lx), toward the line goal.
 
     Returns:
         The run; a blocked run returns the trajectory up to the stop (never raises).
@@ -48,8 +51,8 @@ def walk_stepwise(terrain: Terrain, start_xy: tuple[float, float] | None = None,
     t_start = time.perf_counter()
     start_xy = terrain.start_xy if start_xy is None else start_xy
     goal_x = line_goal(terrain, start_xy, goal_x)
-    floor_z = check_start(terrain, start_xy, geo)
-    walker = Walker(terrain, geo, start_xy, floor_z)
+    floor_z = check_start(terrain, start_xy, geo, start_heading)
+    walker = Walker(terrain, geo, start_xy, floor_z, start_heading)
     impasse: list[tuple[int, int]] = []  # consecutive paces whose progress hit a block
 
     def pace(n: int) -> PaceEnd:

@@ -10,12 +10,14 @@ from ..errors import PtintoError
 from ..ground import load_terrain
 from ..run import certify_and_export
 from .options import (
+    add_heading_option,
     add_run_options,
     check_paces,
     end_progress,
     finite_float,
     progress,
     report_run,
+    start_heading,
     start_xy,
 )
 
@@ -25,7 +27,8 @@ def run_baseline(args: argparse.Namespace, terrain, lift: float | None, out: Pat
     """Walk ``terrain`` with the stepwise method, certify and export to ``out``."""
     result = walk_stepwise(terrain, start_xy=start_xy(args, terrain), goal_x=args.goal_x_m,
                            max_paces=args.paces, lift=lift,
-                           progress=progress(quiet, "baseline"))
+                           progress=progress(quiet, "baseline"),
+                           start_heading=start_heading(args))
     end_progress(quiet)
     return certify_and_export(result, terrain, out)
 
@@ -42,6 +45,7 @@ def cmd_baseline(args: argparse.Namespace) -> int:
 def register(sub) -> None:
     p = sub.add_parser("baseline", help="walk with the paper's stepwise method")
     add_run_options(p)
+    add_heading_option(p)
     p.add_argument("--lift-cm", type=finite_float, default=None,
                    help="documented deviation: end the raise once every swing foot is this "
                         "high [cm] (default: the paper's literal raise to the range limits)")

@@ -32,7 +32,9 @@ def format_table(rows: list[dict]) -> str:
         vals = []
         for k in COMPARE_COLUMNS:
             v = r[k]
-            if k == "min_margin_m":
+            if v is None:  # a figure per metre of less than 1 cm of path
+                v = "-"
+            elif k == "min_margin_m":
                 v = f"{100 * v:.1f}"
             elif isinstance(v, float):
                 v = f"{v:.3f}" if abs(v) < 100 else f"{v:.0f}"

@@ -49,6 +49,24 @@ def add_run_options(p: argparse.ArgumentParser) -> None:
     add_start_and_output_options(p)
 
 
+MAX_HEADING_DEG = 360.0
+
+
+def add_heading_option(p: argparse.ArgumentParser) -> None:
+    """``--start-heading-deg``: the rest pose turned about the vertical (PTINTO.md 7)."""
+    p.add_argument("--start-heading-deg", type=finite_float, default=0.0,
+                   help="start heading [deg], counter-clockwise from +x (default 0)")
+
+
+def start_heading(args: argparse.Namespace) -> float:
+    """The start heading [rad] from ``--start-heading-deg`` (0 where a command has none)."""
+    deg = getattr(args, "start_heading_deg", 0.0)
+    if abs(deg) > MAX_HEADING_DEG:
+        raise PtintoError(f"--start-heading-deg must be within +-{MAX_HEADING_DEG:g}, got "
+                          f"{deg:g}")
+    return math.radians(deg)
+
+
 def start_xy(args: argparse.Namespace, terrain) -> tuple[float, float]:
     """The start from ``--start-x-m``/``--start-y-m``, or the terrain's default; checked
     with the run's goal (``--goal-x-m``, where the command has it) as the planners will,
@@ -58,7 +76,7 @@ def start_xy(args: argparse.Namespace, terrain) -> tuple[float, float]:
     start = terrain.start_xy if args.start_x_m is None else (args.start_x_m, args.start_y_m)
     if hasattr(args, "goal_x_m"):
         line_goal(terrain, start, args.goal_x_m)
-    check_start(terrain, start)
+    check_start(terrain, start, heading=start_heading(args))
     return start
 
 

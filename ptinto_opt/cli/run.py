@@ -13,11 +13,13 @@ from ..movement import parse_movement_list, run_movement_list
 from ..run import certify_and_export
 from .options import (
     TERRAIN_HELP,
+    add_heading_option,
     add_start_and_output_options,
     check_out,
     end_progress,
     progress,
     report_run,
+    start_heading,
     start_xy,
 )
 
@@ -29,7 +31,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     commands = parse_movement_list(text, str(path))
     terrain = load_terrain(args.terrain)
     result = run_movement_list(commands, terrain, start_xy(args, terrain),
-                               progress=progress(args.quiet, "movements"))
+                               progress=progress(args.quiet, "movements"),
+                               start_heading=start_heading(args))
     end_progress(args.quiet)
     return report_run(certify_and_export(result, terrain, args.out))
 
@@ -40,4 +43,5 @@ def register(sub) -> None:
                    help="movement list file (one command a line)")
     p.add_argument("--terrain", required=True, help=TERRAIN_HELP)
     add_start_and_output_options(p)
+    add_heading_option(p)
     p.set_defaults(func=cmd_run)

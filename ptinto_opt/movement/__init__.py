@@ -14,6 +14,7 @@ from .parse import (
     PlanTo,
     Progress,
     Raise,
+    Rotate,
     Walk,
     check_sequence,
     parse_movement_list,
@@ -21,5 +22,5 @@ from .parse import (
 from .run import MAX_YAW, knot_from_state, run_movement_list
 
 __all__ = ["MAX_YAW", "USAGE", "Angles", "Baseline", "Command", "Height", "Lower", "PlanTo",
-           "Progress", "Raise", "Walk", "check_sequence", "knot_from_state",
+           "Progress", "Raise", "Rotate", "Walk", "check_sequence", "knot_from_state",
            "parse_movement_list", "run_movement_list"]

@@ -92,6 +92,16 @@ class PlanTo(Command):
     name: ClassVar[str] = "plan-to"
 
 
+@dataclass(frozen=True)
+class Rotate(Command):
+    """``rotate A [lift=CM]``: turn in place by A degrees, counter-clockwise positive, in
+    rotating paces of the paper's method (PTINTO.md section 7)."""
+
+    angle_deg: float
+    lift_cm: float | None = None
+    name: ClassVar[str] = "rotate"
+
+
 USAGE = {
     "walk": "walk N",
     "baseline": "baseline N [lift=CM]",
@@ -101,11 +111,13 @@ USAGE = {
     "angles": "angles",
     "height": "height",
     "plan-to": "plan-to X",
+    "rotate": "rotate A [lift=CM]",
 }
 _CLASSES = {c.name: c for c in (Walk, Baseline, Raise, Progress, Lower, Angles, Height,
-                                PlanTo)}
-_POSITIONAL = {"walk": 1, "baseline": 1, "plan-to": 1}
-_OPTIONS = {"baseline": ("lift",), "raise": ("lift",)}
+                                PlanTo, Rotate)}
+_POSITIONAL = {"walk": 1, "baseline": 1, "plan-to": 1, "rotate": 1}
+_OPTIONS = {"baseline": ("lift",), "raise": ("lift",), "rotate": ("lift",)}
+MAX_ROTATE_DEG = 3600.0  # ten turns: more is surely a typo
 # ASCII digits only (\d and int() would take "١٠"), as the terrain parser does.
 _INT = re.compile(r"\+?[0-9]+\Z")
 _FLOAT = re.compile(r"[+-]?([0-9]+(\.[0-9]*)?|\.[0-9]+)([eE][+-]?[0-9]+)?\Z")
@@ -175,6 +187,13 @@ def _parse_line(name: str, args: list[str], source: str, line: int) -> Command:
             raise fail(f"plan-to: X (body centre x [m]) must be a finite number within "
                        f"+-{MAX_COORD_M:g} m, got {quote(tok)}")
         fields["x_m"] = x
+    if name == "rotate":
+        tok = positional[0]
+        a = float(tok) if _FLOAT.match(tok) else math.nan
+        if not (math.isfinite(a) and 0 < abs(a) <= MAX_ROTATE_DEG):
+            raise fail(f"rotate: A (degrees, counter-clockwise positive) must be a finite "
+                       f"number, not 0, within +-{MAX_ROTATE_DEG:g}, got {quote(tok)}")
+        fields["angle_deg"] = a
     if "lift" in options:
         tok = options["lift"]
         lift = float(tok) if _FLOAT.match(tok) else math.nan

@@ -12,7 +12,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..baseline import Walker, lower_blocked_reason, one_pace
+from ..baseline import DEFAULT_MAX_PACES, Walker, lower_blocked_reason, one_pace, rotate
 from ..errors import MovementListError, NoSolutionFound
 from ..frames import rpy_from_rot
 from ..geometry import PTINTO, STEP, TRIPODS
@@ -29,6 +29,7 @@ from .parse import (
     PlanTo,
     Progress,
     Raise,
+    Rotate,
     Walk,
     check_sequence,
 )
@@ -38,7 +39,8 @@ MAX_YAW = math.radians(0.5)  # [rad] the most yaw an optimiser start may drop (h
 
 def run_movement_list(commands: Sequence[Command], terrain: Terrain,
                       start_xy: tuple[float, float] | None = None, *, params=None,
-                      progress: Callable[[int], None] | None = None) -> RunResult:
+                      progress: Callable[[int], None] | None = None,
+                      start_heading: float = 0.0) -> RunResult:
     """Run the commands as one trajectory from the rest pose at ``start_xy``.
 
     Pace numbers continue across commands and the swing tripod alternates with them
@@ -54,6 +56,7 @@ def run_movement_list(commands: Sequence[Command], terrain: Terrain,
         start_xy: the body centre's start [m]; default ``terrain.start_xy``.
         params: the optimiser's ``PlannerParams`` (default ones).
         progress: called with the pace number after each pace or section.
+        start_heading: the rest pose's heading [rad] (PTINTO.md section 7).
 
     Returns:
         A RunResult with ``method: movements`` and status ``reached`` (every ``plan-to``
@@ -68,7 +71,7 @@ def run_movement_list(commands: Sequence[Command], terrain: Terrain,
     check_sequence(commands)
     if not commands:
         raise MovementListError("<movements>: no commands")
-    return _Runner(terrain, start_xy, params, progress).run(commands)
+    return _Runner(terrain, start_xy, params, progress, start_heading).run(commands)
 
 
 def knot_from_state(state: State):
@@ -92,7 +95,7 @@ def knot_from_state(state: State):
 class _Runner:
     """One run of a movement list: the rows so far, the walker, the planner, counters."""
 
-    def __init__(self, terrain, start_xy, params, progress) -> None:
+    def __init__(self, terrain, start_xy, params, progress, heading: float = 0.0) -> None:
         from ..optimiser import PlannerParams  # deferred: casadi
 
         self.t0 = time.perf_counter()
@@ -100,15 +103,16 @@ class _Runner:
         self.params = PlannerParams() if params is None else params
         self.progress = progress
         start_xy = terrain.start_xy if start_xy is None else start_xy
-        floor_z = check_start(terrain, start_xy)
-        self.walker = Walker(terrain, PTINTO, start_xy, floor_z)
+        floor_z = check_start(terrain, start_xy, PTINTO, heading)
+        self.walker = Walker(terrain, PTINTO, start_xy, floor_z, heading)
         self.parts = [self.walker.trajectory()]  # the rest row: pace 1, raise, step 0
         self.last_pace = 0  # paces begun
         self.planner = None  # built at the first optimiser pace
         self.pace_time: dict[int, float] = {}
         self.impasse: list[tuple[int, int]] = []  # consecutive baseline paces stuck at once
         self.short = 0  # consecutive optimiser paces that advanced less than one Step
-        self.counts = {"optimiser_paces": 0, "baseline_paces": 0, "sections": 0}
+        self.counts = {"optimiser_paces": 0, "baseline_paces": 0, "rotating_paces": 0,
+                       "sections": 0}
 
     # -- bookkeeping ---------------------------------------------------------------------
     def last_row(self) -> Trajectory:
@@ -187,6 +191,8 @@ class _Runner:
             # The paper's impasse rule is the baseline pace's own.
             return self._paces(cmd, self._baseline_pace,
                                StopRules(None, cmd.paces, short_limit=None))
+        if isinstance(cmd, Rotate):
+            return self._rotate(cmd)
         return self._section(cmd)
 
     def _paces(self, cmd: Command, pace: Callable[[Command, int], PaceEnd],
@@ -242,6 +248,25 @@ class _Runner:
         self._append(self._walker_rows(), pace, t)
         return PaceEnd(float(w.pos[0]), blocked=None if stop is None
                        else f"{stop} ({cmd.where})")
+
+    def _rotate(self, cmd: Rotate) -> tuple[str, str] | None:
+        """Rotating paces of the paper's method until the turn is made or blocked."""
+        began = [0.0]
+
+        def walker_at(pace: int) -> Walker:
+            began[0] = time.perf_counter()
+            self.last_pace = pace
+            return self._walker(pace)
+
+        def after(pace: int) -> None:
+            self.counts["rotating_paces"] += 1
+            self._append(self._walker_rows(), pace, began[0])
+
+        lift = None if cmd.lift_cm is None else cmd.lift_cm / 100.0
+        end = rotate(walker_at, math.radians(cmd.angle_deg), lift, self.last_pace + 1,
+                     DEFAULT_MAX_PACES, after)
+        return None if end.status == "completed" else (end.status,
+                                                       f"{end.reason} ({cmd.where})")
 
     def _section(self, cmd: Command) -> tuple[str, str] | None:
         t = time.perf_counter()

@@ -163,3 +163,27 @@ def test_bad_start_heading_is_one_error_line(tmp_path, capsys, value):
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and "error" in err[0]
     assert not out.exists()
+
+
+def test_top_view_draws_the_heading_arrow_and_the_title_names_the_heading():
+    import matplotlib.pyplot as plt
+
+    from ptinto_opt.viz.draw import HEADING_ARROW, Robot2D
+    from ptinto_opt.viz.scene import robot_frames
+    from ptinto_opt.viz.views import frame_title
+
+    traj = walk_stepwise(FLAT, lift=0.25, max_paces=1,
+                         start_heading=math.radians(120.0)).trajectory
+    frame = robot_frames(traj, [0])[0]
+    assert math.degrees(frame.heading) == pytest.approx(120.0)
+    assert "heading 120.0 deg" in frame_title(frame, FLAT, len(traj))
+    fig, ax = plt.subplots()
+    try:
+        top = Robot2D(ax, "top")
+        top.update(frame)
+        tip = top.heading.get_xy() - frame.body_pos[:2]
+        far = tip[np.argmax(np.hypot(tip[:, 0], tip[:, 1]))]
+        assert np.hypot(*far) == pytest.approx(HEADING_ARROW, abs=1e-6)
+        assert math.degrees(math.atan2(far[1], far[0])) == pytest.approx(120.0, abs=1e-6)
+    finally:
+        plt.close(fig)

@@ -16,7 +16,7 @@ import numpy as np  # noqa: E402
 from matplotlib.collections import PatchCollection  # noqa: E402
 from matplotlib.colors import ListedColormap, Normalize  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
-from matplotlib.patches import Patch, Polygon, Rectangle  # noqa: E402
+from matplotlib.patches import FancyArrow, Patch, Polygon, Rectangle  # noqa: E402
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
 
 from ..ground import BLOCK, Terrain  # noqa: E402
@@ -35,7 +35,9 @@ COLORS = {
     "com": "#e6007e",
     "support": "#008b8b",
     "floor_mark": "#3b2a10",
+    "heading": "#5a2d82",
 }
+HEADING_ARROW = 0.45  # [m] the top view's heading arrow
 LEG_PARTS = (  # (colour key, start point, end point, label, line width)
     ("femur", "v1", "knee", "femur V1-K", 2.4),
     ("tibia", "knee", "foot", "tibia K-F", 2.4),
@@ -83,7 +85,9 @@ def legend_handles() -> list:
           Line2D([], [], ls="none", marker="*", ms=12, color=COLORS["com"], mec="black",
                  label="centre of mass"),
           Line2D([], [], color=COLORS["floor_mark"], lw=2.2,
-                 label="block top under each foot (front/side)")]
+                 label="block top under each foot (front/side)"),
+          Line2D([], [], color=COLORS["heading"], lw=2.0, marker=">", ms=7,
+                 label="heading (top)")]
     return h
 
 
@@ -117,6 +121,12 @@ class Robot2D:
             ax.add_patch(self.support)
             (self.com,) = ax.plot([], [], ls="none", marker="*", ms=14, color=COLORS["com"],
                                   mec="black", zorder=10)
+            # The heading: Lx's horizontal direction from the body centre.
+            self.heading = FancyArrow(0.0, 0.0, HEADING_ARROW, 0.0, width=0.012,
+                                      head_width=0.07, head_length=0.08,
+                                      length_includes_head=True, color=COLORS["heading"],
+                                      zorder=10)
+            ax.add_patch(self.heading)
         if leg_labels:
             self.labels = [ax.text(0, 0, str(k + 1), fontsize=9, ha="center", va="center",
                                    zorder=11, color="black",
@@ -141,6 +151,9 @@ class Robot2D:
             hull = support_hull(frame.supported_feet[:, :2])
             self.support.set_xy(hull if len(hull) >= 3 else np.zeros((3, 2)))
             self.com.set_data([frame.com[0]], [frame.com[1]])
+            self.heading.set_data(x=frame.body_pos[0], y=frame.body_pos[1],
+                                  dx=HEADING_ARROW * math.cos(frame.heading),
+                                  dy=HEADING_ARROW * math.sin(frame.heading))
         if self.labels:
             # Put each number just outside its foot, away from the body centre.
             c = frame.body_pos[self.ij]
@@ -153,7 +166,7 @@ class Robot2D:
     def artists(self) -> list:
         out = [self.fill, self.edges, *self.parts.values(), self.feet, self.crosses]
         if self.support is not None:
-            out += [self.support, self.com]
+            out += [self.support, self.com, self.heading]
         return out + self.labels
 
     def margin_text(self, frame: RobotFrame) -> str:

@@ -10,7 +10,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from ..frames import to_world
+from ..frames import heading, to_world
 from ..geometry import PTINTO, LegPoints, RobotGeometry, leg_points_local
 from ..model import com_from_points
 from ..trajectory import STEPS_PER_SECOND, Trajectory
@@ -29,6 +29,7 @@ class RobotFrame:
         legs: the leg points V1, V2, knee, S, T and foot, in the world, each (6, 3).
         supp: supported feet, (6,) bool.
         com: centre of mass (3,).
+        heading: the body's heading [rad] (PTINTO.md section 7).
     """
 
     row: int
@@ -40,6 +41,7 @@ class RobotFrame:
     legs: LegPoints
     supp: np.ndarray
     com: np.ndarray
+    heading: float = 0.0
 
     @property
     def t_s(self) -> float:
@@ -69,8 +71,10 @@ def robot_frames(traj: Trajectory, rows: np.ndarray | list[int],
     body_top, body_bottom = (to_world(pos, rot, arr) for arr in (top, bottom))
     legs = {f.name: to_world(pos, rot, getattr(pts, f.name)) for f in fields(LegPoints)}
     com = to_world(pos, rot, com_from_points(pts, geo))
+    psi = heading(rot)
     return [RobotFrame(row=int(r), pace=int(traj.pace[r]), section=str(traj.section[r]),
                        body_pos=pos[k], body_top=body_top[k], body_bottom=body_bottom[k],
                        legs=LegPoints(**{name: arr[k] for name, arr in legs.items()}),
-                       supp=np.asarray(traj.supp[r], dtype=bool), com=com[k])
+                       supp=np.asarray(traj.supp[r], dtype=bool), com=com[k],
+                       heading=float(psi[k]))
             for k, r in enumerate(rows)]

@@ -6,6 +6,7 @@ to scale (one metre is the same length on every axis of a panel).
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import matplotlib
@@ -55,7 +56,8 @@ def frame_title(frame: RobotFrame, terrain: Terrain, n_rows: int) -> str:
     x, y, z = frame.body_pos
     return (f"PTinto on terrain '{terrain.name}': pace {frame.pace}, section "
             f"{frame.section}, step {frame.row} of {n_rows - 1} (t = {frame.t_s:.1f} s)\n"
-            f"body centre at x = {x:.3f} m, y = {y:.3f} m, z = {z:.3f} m")
+            f"body centre at x = {x:.3f} m, y = {y:.3f} m, z = {z:.3f} m, heading "
+            f"{math.degrees(frame.heading):.1f} deg")
 
 
 def render_views(traj: Trajectory, terrain: Terrain, row: int, out: Path) -> Path:

@@ -33,3 +33,8 @@ class MovementListError(PtintoError):
 
 class GoalError(PtintoError):
     """A goal that cannot be walked to: behind the start, or beyond the coordinate limit."""
+
+
+class SweepError(PtintoError):
+    """A sweep that cannot start or go on: bad options, a directory holding another sweep,
+    a scheduler that does not answer."""

@@ -56,11 +56,12 @@ class RunResult:
 
 
 def summary(result: RunResult, report, advances: np.ndarray, distance_m: float, rows: int,
-            out: Path) -> tuple[dict, str]:
+            out: Path | None) -> tuple[dict, str]:
     """The summary.json record of a run whose rows (``rows`` of them, the body advancing
     ``advances`` per pace and ``distance_m`` in all) got the checker's ``report``, and the
     name of its trajectory file in ``out``: a run that fails the checker is
-    ``check_failed`` and its rows go to ``trajectory_rejected.csv``."""
+    ``check_failed`` and its rows go to ``trajectory_rejected.csv``. With ``out`` None the
+    record lists no files (a run kept as numbers only, as a sweep's row)."""
     record = {
         "method": result.method,
         "terrain": result.terrain,
@@ -81,7 +82,8 @@ def summary(result: RunResult, report, advances: np.ndarray, distance_m: float, 
     if not report.ok:
         record["planner_status"] = record["status"]
         record["status"] = "check_failed"
-    record["files"] = [str(out / name), str(out / "summary.json")]
+    if out is not None:
+        record["files"] = [str(out / name), str(out / "summary.json")]
     return record, name
 
 
@@ -115,6 +117,19 @@ def certify_and_export(result: RunResult, terrain, out_dir: str | Path,
     else:
         Path(into).mkdir(parents=True, exist_ok=True)
         _export(Path(into), name, text, record)
+    return record
+
+
+def certified_summary(result: RunResult, terrain) -> dict:
+    """The summary record :func:`certify_and_export` would write for ``result``, without
+    writing anything: the checker reads the CSV text the export would write, so the numbers
+    and the status (``check_failed`` included) are those of ``plan``'s summary.json."""
+    from .checker import check_trajectory  # deferred: pinocchio
+
+    text = trajectory_csv_text(result.trajectory)
+    report = check_trajectory(parse_csv_text(text, "the exported trajectory"), terrain)
+    record, _ = summary(result, report, result.pace_advances(), result.distance_m,
+                        len(result.trajectory), None)
     return record
 
 

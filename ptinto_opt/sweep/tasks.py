@@ -1,0 +1,129 @@
+"""What a sweep runs: its options (family, values, seeds, methods), checked, and the tasks,
+one per method x value x seed, in the order of the table."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..errors import PtintoError, SweepError
+from ..families import FAMILIES, parse_family, parse_random
+from ..limits import quote
+from ..methods import COMPARED
+
+RANDOM = "random"
+SWEEP_FAMILIES = (*FAMILIES, RANDOM)
+RANDOM_SHAPE = "20x10"  # [blocks] random terrains of a sweep, as in benchmarks/frontier.py
+RANDOM_GOAL_X = 8.0  # [m] their goal: body centre x >= 8 m (2 m before the far end)
+MAX_RUNS = 1_000_000  # method x value x seed: a sweep's rows
+
+
+@dataclass(frozen=True)
+class Task:
+    """One run of a sweep: ``method`` on the family's terrain for ``value`` [cm] (and
+    ``seed``, random terrains only; None for the others)."""
+
+    method: str
+    family: str
+    value: int
+    seed: int | None
+
+    @property
+    def terrain_spec(self) -> str:
+        if self.family == RANDOM:
+            return f"{RANDOM}:{self.seed}:{RANDOM_SHAPE}:{self.value}"
+        return f"{self.family}:{self.value}"
+
+    @property
+    def goal_x(self) -> float | None:
+        """The goal given to the planner (None: the terrain's own, x >= 7 m)."""
+        return RANDOM_GOAL_X if self.family == RANDOM else None
+
+    @property
+    def key(self) -> tuple[str, str, str]:
+        """The row's identity as written in sweep.csv: method, value, seed ('' if none)."""
+        return self.method, str(self.value), "" if self.seed is None else str(self.seed)
+
+
+@dataclass(frozen=True)
+class SweepOptions:
+    """A sweep's identity: the same options resume it, others make a different sweep.
+
+    ``values`` sorted and without repeats, ``methods`` in the order of
+    :data:`~ptinto_opt.methods.COMPARED`, ``seeds`` None for the families other than
+    random (one terrain per value)."""
+
+    family: str
+    values: tuple[int, ...]
+    seeds: int | None
+    methods: tuple[str, ...]
+
+    def tasks(self) -> list[Task]:
+        """Every run, ordered by value, seed, method (the rows of the final sweep.csv)."""
+        seeds = [None] if self.seeds is None else range(1, self.seeds + 1)
+        return [Task(m, self.family, v, s) for v in self.values for s in seeds
+                for m in self.methods]
+
+    def as_json(self) -> dict:
+        return {"family": self.family, "values": list(self.values), "seeds": self.seeds,
+                "methods": list(self.methods)}
+
+    def describe(self) -> str:
+        """One line, e.g. ``random AMP 20,30 cm x 5 seeds, methods optimised,baseline``."""
+        what = "AMP" if self.family == RANDOM else "H"
+        seeds = f" x {self.seeds} seeds" if self.seeds is not None else ""
+        return (f"{self.family} {what} {','.join(map(str, self.values))} cm{seeds}, methods "
+                f"{','.join(self.methods)}")
+
+
+def parse_values(text: str) -> tuple[int, ...]:
+    """``--values``: comma-separated integer cm, sorted, repeats dropped."""
+    tokens = [t.strip() for t in text.split(",")]
+    if not text.strip() or any(not t for t in tokens):
+        raise SweepError(f"--values {quote(text)}: give integer cm separated by commas, "
+                         "e.g. 10,20,30")
+    bad = next((t for t in tokens if not (t.isascii() and t.isdigit())), None)
+    if bad is not None:
+        raise SweepError(f"--values: {quote(bad)} is not a non-negative integer (cm)")
+    return tuple(sorted({int(t) for t in tokens}))
+
+
+def parse_methods(text: str) -> tuple[str, ...]:
+    """``--methods``: comma-separated names of :data:`COMPARED`, put in that order."""
+    names = [t.strip() for t in text.split(",")]
+    if not text.strip() or any(not n for n in names):
+        raise SweepError(f"--methods {quote(text)}: give methods separated by commas, from "
+                         f"{','.join(COMPARED)}")
+    unknown = next((n for n in names if n not in COMPARED), None)
+    if unknown is not None:
+        raise SweepError(f"--methods: unknown method {quote(unknown)}; the methods are "
+                         f"{', '.join(COMPARED)}")
+    return tuple(m for m in COMPARED if m in names)
+
+
+def sweep_options(family: str, values: str, seeds: int | None, methods: str
+                  ) -> SweepOptions:
+    """The checked options of a sweep from what the user gave (``seeds`` None: not given);
+    a :class:`SweepError` or :class:`TerrainError` naming the bad one."""
+    if family not in SWEEP_FAMILIES:
+        raise SweepError(f"--family: unknown family {quote(family)}; the families are "
+                         f"{', '.join(SWEEP_FAMILIES)}")
+    vals = parse_values(values)
+    meths = parse_methods(methods)
+    if family == RANDOM:
+        seeds = 1 if seeds is None else seeds
+        if seeds < 1:
+            raise SweepError(f"--seeds must be at least 1, got {seeds}")
+    elif seeds is not None:
+        raise SweepError(f"--seeds applies to --family {RANDOM} only: {family} is one "
+                         "terrain per value")
+    options = SweepOptions(family, vals, seeds, meths)
+    runs = len(vals) * (seeds or 1) * len(meths)
+    if runs > MAX_RUNS:
+        raise SweepError(f"the sweep has {runs} runs, more than the limit of {MAX_RUNS}")
+    for v in vals:  # the family's own rules (limits, AMP in 5 cm steps), before any run
+        spec = Task(meths[0], family, v, 1 if family == RANDOM else None).terrain_spec
+        try:
+            parse_random(spec) if family == RANDOM else parse_family(spec)
+        except PtintoError as exc:
+            raise SweepError(f"--values: {exc}") from None
+    return options

@@ -14,8 +14,10 @@ per metre (total time over total x advance). Writes a markdown table, a CSV and 
 
 (``python -m benchmarks.frontier ...`` from a checkout plans with that checkout's package.)
 
-Runs go to a process pool (``--jobs``); each process builds the optimiser's problems
-once, on its first optimised run (included in that run's time, as in a fresh CLI run).
+Runs are those of ``ptinto-opt sweep`` (``ptinto_opt.sweep``: each certified as ``plan``
+certifies it), on its local process pool (``--jobs``); each process builds the
+optimiser's problems once, before its first optimised run (not in that run's time). For a
+single family with resumable output, use ``ptinto-opt sweep``.
 """
 
 from __future__ import annotations
@@ -26,42 +28,45 @@ import io
 import os
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
-from ptinto_opt import COMPARED, check_trajectory, load_terrain, run_method
+from ptinto_opt import COMPARED
 from ptinto_opt.fileio import atomic_write_text
+from ptinto_opt.sweep import LocalPool, SweepOptions, Task
+from ptinto_opt.sweep.row import STATUSES, run_task
+from ptinto_opt.sweep.tasks import RANDOM, RANDOM_GOAL_X, RANDOM_SHAPE
 
 ROOT = Path(__file__).resolve().parent.parent
 FAMILIES = ("step-up", "step-down", "bump", "trench")
-RANDOM = "random"
 H_VALUES = tuple(range(10, 55, 5))  # [cm]
 AMP_VALUES = tuple(range(20, 45, 5))  # [cm]
 QUICK_H, QUICK_AMP = (10, 30, 50), (20, 30, 40)
-RANDOM_SHAPE, RANDOM_GOAL_X = "20x10", 8.0  # [blocks], [m]
-VERDICTS = ("reached", "impassable", "blocked", "paces_exhausted", "check_failed")
+VERDICTS = STATUSES  # reached, impassable, blocked, paces_exhausted, check_failed, error
 COLUMNS = ("family", "value_cm", "terrain", "method", "status", "checker_ok", "paces",
            "distance_m", "wall_time_s", "reason")
 
 
-def specs(values: tuple[int, ...], amps: tuple[int, ...], seeds: int
-          ) -> list[tuple[str, int, str]]:
-    """(family, value, terrain spec) of every terrain of the sweep."""
-    out = [(f, h, f"{f}:{h}") for f in FAMILIES for h in values]
-    return out + [(RANDOM, a, f"random:{s}:{RANDOM_SHAPE}:{a}") for a in amps
-                  for s in range(1, seeds + 1)]
+def tasks(values: tuple[int, ...], amps: tuple[int, ...], seeds: int,
+          methods: tuple[str, ...]) -> list[Task]:
+    """The runs: each family for every H, random terrains for every AMP and seed (the
+    tasks of ``ptinto-opt sweep``, one sweep per family)."""
+    out = [t for f in FAMILIES for t in SweepOptions(f, values, None, methods).tasks()]
+    if seeds > 0:
+        out += SweepOptions(RANDOM, amps, seeds, methods).tasks()
+    return out
 
 
-def run_one(family: str, value: int, spec: str, method: str) -> dict:
-    """One method on one terrain, checked (in a worker process)."""
-    terrain = load_terrain(spec)
-    goal = {"goal_x": RANDOM_GOAL_X} if family == RANDOM else {}
-    result = run_method(method, terrain, **goal)
-    ok = check_trajectory(result.trajectory, terrain).ok
-    return {"family": family, "value_cm": value, "terrain": spec, "method": method,
-            "status": result.status if ok else "check_failed", "checker_ok": ok,
-            "paces": result.paces, "distance_m": round(result.distance_m, 4),
-            "wall_time_s": round(result.wall_time_s, 4), "reason": result.reason}
+def frontier_row(task: Task, row: dict) -> dict:
+    """A sweep row (:func:`ptinto_opt.sweep.row.run_task`: planned and certified as
+    ``plan`` certifies) as a row of this table."""
+    def num(key: str, kind: type):
+        return kind(row[key]) if row[key] else 0  # empty: undefined, an error row
+
+    return {"family": task.family, "value_cm": task.value, "terrain": task.terrain_spec,
+            "method": task.method, "status": row["status"],
+            "checker_ok": row["status"] not in ("check_failed", "error"),
+            "paces": num("paces", int), "distance_m": num("distance_m", float),
+            "wall_time_s": num("wall_time_s", float), "reason": row["reason"]}
 
 
 def aggregate(rows: list[dict]) -> list[dict]:
@@ -114,7 +119,8 @@ def markdown(stats: list[dict], title: str, note: str) -> str:
 
 def _others(verdicts: dict) -> str:
     """The verdicts other than reached, e.g. ``2b 1p`` (or ``-``)."""
-    short = {"impassable": "i", "blocked": "b", "paces_exhausted": "p", "check_failed": "c"}
+    short = {"impassable": "i", "blocked": "b", "paces_exhausted": "p", "check_failed": "c",
+             "error": "e"}
     text = " ".join(f"{n}{short[v]}" for v, n in verdicts.items() if v != "reached" and n)
     return text or "-"
 
@@ -174,17 +180,16 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     values = args.values or (QUICK_H if args.quick else H_VALUES)
     amps = args.amps or (QUICK_AMP if args.quick else AMP_VALUES)
-    methods = [m for m in args.methods.split(",") if m]
-    if args.seeds < 0 or args.jobs < 1 or not set(methods) <= set(COMPARED):
+    methods = tuple(m for m in COMPARED if m in args.methods.split(","))
+    if args.seeds < 0 or args.jobs < 1 or not set(args.methods.split(",")) <= set(COMPARED):
         ap.error(f"--seeds >= 0, --jobs >= 1, --methods from {','.join(COMPARED)}")
-    jobs = [(*s, m) for s in specs(values, amps, args.seeds) for m in methods]
+    jobs = tasks(values, amps, args.seeds, methods)
 
     t0 = time.perf_counter()
     rows: list[dict] = []
-    with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-        futures = [pool.submit(run_one, *job) for job in jobs]
-        for k, fut in enumerate(as_completed(futures), start=1):
-            rows.append(fut.result())
+    with LocalPool(args.jobs) as pool:
+        for k, (task, row) in enumerate(pool.run(run_task, jobs), start=1):
+            rows.append(frontier_row(task, row))
             print(f"\rfrontier: {k}/{len(jobs)} runs, {time.perf_counter() - t0:.0f} s",
                   end="", file=sys.stderr, flush=True)
     print(file=sys.stderr)

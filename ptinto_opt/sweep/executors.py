@@ -110,9 +110,15 @@ class LocalPool:
                 yield task, error_row(task, DIED)
 
 
-def _quiet_distributed() -> None:
-    """The client's own log lines (reconnecting, ...) would break the one-line rule."""
-    logging.getLogger("distributed").setLevel(logging.CRITICAL)
+def _quiet_distributed() -> dict[str, int]:
+    """Silence Dask's loggers (their lines on a lost connection, tracebacks included, would
+    break the one-line rule; the sweep says what happened); their levels before."""
+    names = ["distributed", *(n for n in logging.root.manager.loggerDict
+                              if n.startswith("distributed."))]
+    levels = {n: logging.getLogger(n).level for n in names}
+    for n in names:
+        logging.getLogger(n).setLevel(logging.CRITICAL + 1)
+    return levels
 
 
 class DaskCluster:
@@ -122,11 +128,15 @@ class DaskCluster:
     def __init__(self, address: str, timeout_s: float = SCHEDULER_TIMEOUT_S) -> None:
         from distributed import Client  # deferred: dask
 
-        _quiet_distributed()
+        self._levels = _quiet_distributed()
         try:
             self.client = Client(address, timeout=timeout_s, set_as_default=False)
         except (OSError, ValueError, TypeError) as exc:  # TimeoutError is an OSError
+            self._restore_logging()
             raise SweepError(f"--scheduler {address}: {_first_line(exc)}") from None
+        except BaseException:
+            self._restore_logging()
+            raise
         self.address = address
         self._futures: list = []
 
@@ -144,7 +154,14 @@ class DaskCluster:
             if self._futures:
                 self.client.cancel(self._futures)
         finally:
-            self.client.close()
+            try:
+                self.client.close()
+            finally:
+                self._restore_logging()
+
+    def _restore_logging(self) -> None:
+        for name, level in self._levels.items():
+            logging.getLogger(name).setLevel(level)
 
     def run(self, fn: RunFn, tasks: Sequence[Task]) -> Iterator[tuple[Task, dict]]:
         from distributed import as_completed  # deferred: dask
@@ -155,7 +172,7 @@ class DaskCluster:
         keys = [f"{key}-{self.client.id}" for key in keys]
         self._futures = self.client.map(fn, list(tasks), key=keys, pure=False)
         by_key = {f.key: t for f, t in zip(self._futures, tasks, strict=True)}
-        for fut in as_completed(self._futures):
+        for fut in as_completed(self._futures, loop=self.client.loop):
             task = by_key[fut.key]
             if fut.status == "cancelled":
                 raise SweepError(f"--scheduler {self.address}: the run of {task.method} on "

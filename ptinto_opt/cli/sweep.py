@@ -55,8 +55,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                                   "the sweep waits for them")
             from tqdm import tqdm
 
-            with tqdm(total=len(store.tasks), desc="sweep", unit="run", file=sys.stderr,
-                      disable=args.quiet, dynamic_ncols=True) as bar:
+            with tqdm(total=len(store.tasks), initial=len(store.kept), desc="sweep",
+                      unit="run", file=sys.stderr, disable=args.quiet,
+                      dynamic_ncols=True) as bar:
                 outcome = run_sweep(store, pool, lambda done, total: bar.update(done - bar.n))
     finally:
         store.close()

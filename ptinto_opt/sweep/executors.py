@@ -33,7 +33,7 @@ def _ignore_sigint() -> None:
 
 class LocalPool:
     """``jobs`` worker processes (spawned: each starts clean and builds the optimiser's
-    problems on its first optimised run).
+    problems before its first optimised run).
 
     At most ``jobs`` tasks are given out at once, so when a worker dies the tasks it may
     have been running are known; those are then run one at a time in a fresh process, and
@@ -43,7 +43,6 @@ class LocalPool:
     def __init__(self, jobs: int) -> None:
         self.jobs = jobs
         self._pool: ProcessPoolExecutor | None = None
-        self.workers = jobs
 
     def __enter__(self) -> LocalPool:
         return self

@@ -6,8 +6,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..errors import PtintoError, SweepError
-from ..families import FAMILIES, parse_family, parse_random
-from ..limits import quote
+from ..families import AMP_STEP_CM, FAMILIES, parse_family, parse_random
+from ..limits import MAX_HEIGHT_CM, quote
 from ..methods import COMPARED
 
 RANDOM = "random"
@@ -120,7 +120,14 @@ def sweep_options(family: str, values: str, seeds: int | None, methods: str
     runs = len(vals) * (seeds or 1) * len(meths)
     if runs > MAX_RUNS:
         raise SweepError(f"the sweep has {runs} runs, more than the limit of {MAX_RUNS}")
-    for v in vals:  # the family's own rules (limits, AMP in 5 cm steps), before any run
+    what = "AMP" if family == RANDOM else "H"
+    for v in vals:  # the family's own rules, before any run
+        if v > MAX_HEIGHT_CM:
+            raise SweepError(f"--values: {what} = {v} cm is beyond the limit of "
+                             f"{MAX_HEIGHT_CM} cm")
+        if family == RANDOM and v % AMP_STEP_CM:
+            raise SweepError(f"--values: AMP = {v} cm is not a multiple of {AMP_STEP_CM} cm "
+                             "(random heights come in 5 cm steps)")
         spec = Task(meths[0], family, v, 1 if family == RANDOM else None).terrain_spec
         try:
             parse_random(spec) if family == RANDOM else parse_family(spec)

@@ -66,12 +66,13 @@ class RunResult:
 
 
 def summary(result: RunResult, report, advances: np.ndarray, distance_m: float, rows: int,
-            out: Path, path_m: float, heading: float) -> tuple[dict, str]:
+            out: Path | None, path_m: float, heading: float) -> tuple[dict, str]:
     """The summary.json record of a run whose rows (``rows`` of them, the body advancing
     ``advances`` per pace and ``distance_m`` in all, along a path of ``path_m``, ending at
     ``heading`` [deg]) got the checker's ``report``, and the
     name of its trajectory file in ``out``: a run that fails the checker is
-    ``check_failed`` and its rows go to ``trajectory_rejected.csv``."""
+    ``check_failed`` and its rows go to ``trajectory_rejected.csv``. With ``out`` None the
+    record lists no files (a run kept as numbers only, as a sweep's row)."""
     record = {
         "method": result.method,
         "terrain": result.terrain,
@@ -94,7 +95,8 @@ def summary(result: RunResult, report, advances: np.ndarray, distance_m: float, 
     if not report.ok:
         record["planner_status"] = record["status"]
         record["status"] = "check_failed"
-    record["files"] = [str(out / name), str(out / "summary.json")]
+    if out is not None:
+        record["files"] = [str(out / name), str(out / "summary.json")]
     return record, name
 
 
@@ -115,14 +117,8 @@ def certify_and_export(result: RunResult, terrain, out_dir: str | Path,
     that the caller swaps in as ``out_dir`` (``compare`` writes three runs that way), and
     are named as in ``out_dir``.
     """
-    from .checker import check_trajectory  # deferred: pinocchio
-
-    text = trajectory_csv_text(result.trajectory)
-    report = check_trajectory(parse_csv_text(text, "the exported trajectory"), terrain)
     out = Path(out_dir)
-    record, name = summary(result, report, result.pace_advances(), result.distance_m,
-                           len(result.trajectory), out, result.path_length_m,
-                           result.heading_deg)
+    record, name, text = _certified(result, terrain, out)
     if into is None:
         with output_set(out, RUN_FILES) as stage:
             _export(stage, name, text, record)
@@ -130,6 +126,26 @@ def certify_and_export(result: RunResult, terrain, out_dir: str | Path,
         Path(into).mkdir(parents=True, exist_ok=True)
         _export(Path(into), name, text, record)
     return record
+
+
+def certified_summary(result: RunResult, terrain) -> dict:
+    """The summary record :func:`certify_and_export` would write for ``result``, without
+    writing anything: the checker reads the CSV text the export would write, so the numbers
+    and the status (``check_failed`` included) are those of ``plan``'s summary.json."""
+    return _certified(result, terrain, None)[0]
+
+
+def _certified(result: RunResult, terrain, out: Path | None) -> tuple[dict, str, str]:
+    """The summary record, the trajectory file's name and the CSV text of ``result``, the
+    checker having read that text."""
+    from .checker import check_trajectory  # deferred: pinocchio
+
+    text = trajectory_csv_text(result.trajectory)
+    report = check_trajectory(parse_csv_text(text, "the exported trajectory"), terrain)
+    record, name = summary(result, report, result.pace_advances(), result.distance_m,
+                           len(result.trajectory), out, result.path_length_m,
+                           result.heading_deg)
+    return record, name, text
 
 
 def stream_and_export(run: Callable[[Callable[[Trajectory], None]], RunResult], terrain,

@@ -10,7 +10,7 @@ import pytest
 
 import ptinto_opt
 
-HEAVY = ("casadi", "pinocchio", "matplotlib")
+HEAVY = ("casadi", "pinocchio", "matplotlib", "meshcat")
 
 
 @pytest.mark.parametrize("name", ptinto_opt.__all__)

@@ -10,7 +10,7 @@ import pinocchio as pin
 import pytest
 
 from ptinto_opt.geometry import LEG_NAMES, PTINTO
-from ptinto_opt.urdf import URDF_PATH, build_urdf
+from ptinto_opt.urdf import BODY_MESH, URDF_PATH, build_body_obj, build_urdf
 
 # Table I of the paper (PTINTO.md section 1), degrees: (min, max) of A1, A2, A3.
 TABLE_I_DEG = {"a1": (-30.0, 30.0), "a2": (60.0, 90.0), "a3": (60.0, 90.0)}
@@ -123,3 +123,83 @@ def test_changing_a_mass_in_the_record_changes_the_generated_urdf():
     assert _link_mass(tree, "tibia_3") == pytest.approx(7.5)
     model = pin.buildModelFromXML(build_urdf(heavier), pin.JointModelFreeFlyer())
     assert pin.computeTotalMass(model) == pytest.approx(heavier.total_mass)
+
+
+# --- visual geometry (drawn by ``ptinto-opt show``) --------------------------------------
+
+def test_committed_body_mesh_is_what_the_generator_writes():
+    mesh = URDF_PATH.parent / BODY_MESH
+    assert mesh.exists(), f"{mesh} is missing: run `python -m ptinto_opt.urdf`"
+    assert mesh.read_text() == build_body_obj()
+
+
+def test_urdf_generator_writes_the_body_mesh_next_to_the_urdf(tmp_path):
+    from ptinto_opt.urdf import main
+
+    assert main([str(tmp_path / "robot.urdf")]) == 0
+    assert (tmp_path / BODY_MESH).read_text() == build_body_obj()
+
+
+def _visual_geometry(link: ET.Element) -> list[str]:
+    return [v.find("geometry")[0].tag for v in link.findall("visual")]
+
+
+def test_body_femurs_tibias_and_feet_have_visuals_and_nothing_else(urdf_tree):
+    links = {lk.get("name"): lk for lk in urdf_tree.iter("link")}
+    drawn = {name for name, lk in links.items() if lk.findall("visual")}
+    assert drawn == {"body"} | {f"{kind}_{leg}" for leg in LEG_NAMES
+                                for kind in ("femur", "tibia", "foot")}
+    assert _visual_geometry(links["body"]) == ["mesh"]
+    for leg in LEG_NAMES:
+        assert _visual_geometry(links[f"femur_{leg}"]) == ["cylinder"]
+        assert _visual_geometry(links[f"tibia_{leg}"]) == ["cylinder"]
+        assert _visual_geometry(links[f"foot_{leg}"]) == ["box"]
+
+
+def test_pinocchio_places_the_visuals_on_the_links_at_rest(model):
+    visual = pin.buildGeomFromUrdf(model, str(URDF_PATH), pin.GeometryType.VISUAL,
+                                   package_dirs=[str(URDF_PATH.parent)])
+    assert len(visual.geometryObjects) == 1 + 3 * 6
+    data, vdata = model.createData(), visual.createData()
+    q = pin.neutral(model)
+    q[2] = PTINTO.body_height
+    for leg in LEG_NAMES:
+        for k, angle in zip((1, 2, 3), PTINTO.rest_angles, strict=True):
+            q[model.joints[model.getJointId(f"a{k}_{leg}")].idx_q] = angle
+    pin.framesForwardKinematics(model, data, q)
+    pin.updateGeometryPlacements(model, data, visual, vdata)
+
+    def at(name: str) -> np.ndarray:
+        return vdata.oMg[visual.getGeometryId(name)].translation
+
+    def frame(name: str) -> np.ndarray:
+        return data.oMf[model.getFrameId(name)].translation
+
+    for leg in LEG_NAMES:
+        knee, foot = frame(f"knee_{leg}"), frame(f"foot_{leg}")
+        v1 = data.oMi[model.getJointId(f"a2_{leg}")].translation
+        np.testing.assert_allclose(at(f"femur_{leg}_0"), 0.5 * (v1 + knee), atol=1e-12)
+        np.testing.assert_allclose(at(f"tibia_{leg}_0"), 0.5 * (knee + foot), atol=1e-12)
+        np.testing.assert_allclose(at(f"foot_{leg}_0"), foot + [0, 0, PTINTO.foot_half_width],
+                                   atol=1e-12)  # at rest the tibia is vertical
+        assert foot[2] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_the_body_mesh_is_the_closed_hexagonal_prism_of_the_leg_edges():
+    lines = build_body_obj().splitlines()
+    verts = np.array([[float(v) for v in ln.split()[1:]] for ln in lines if ln[:2] == "v "])
+    faces = np.array([[int(v) - 1 for v in ln.split()[1:]] for ln in lines if ln[:2] == "f "])
+    ring = PTINTO.v1_local[:, :2]
+    h = PTINTO.body_half_height
+    np.testing.assert_allclose(verts, np.vstack([np.column_stack([ring, np.full(6, z)])
+                                                 for z in (h, -h)]), atol=1e-11)
+    edges = {}
+    for f in faces:
+        for a, b in zip(f, np.roll(f, -1), strict=True):
+            edges[(a, b)] = edges.get((a, b), 0) + 1
+    assert all(edges.get((b, a)) == 1 for (a, b) in edges)  # closed, consistently wound
+    p = verts[faces]
+    volume = np.einsum("ij,ij->i", p[:, 0], np.cross(p[:, 1], p[:, 2])).sum() / 6
+    area = 0.5 * abs(np.dot(ring[:, 0], np.roll(ring[:, 1], -1))
+                     - np.dot(ring[:, 1], np.roll(ring[:, 0], -1)))
+    assert volume == pytest.approx(area * 2 * h)  # positive: the normals point outwards

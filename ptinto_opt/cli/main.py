@@ -12,10 +12,10 @@ import sys
 from collections.abc import Sequence
 
 from ..errors import PtintoError
-from . import animate, baseline, check, compare, plan, run, view
+from . import animate, baseline, check, compare, plan, run, show, view
 
 DESCRIPTION = "The ``ptinto-opt`` command line."
-COMMANDS = (baseline, check, view, animate, plan, compare, run)  # in the order of --help
+COMMANDS = (baseline, check, view, animate, show, plan, compare, run)  # in the order of --help
 
 
 class Parser(argparse.ArgumentParser):

@@ -1,0 +1,82 @@
+"""The blocks around a run as meshcat objects: one mesh per height (tops and the sides
+facing lower ground, coloured by height as in the 2-D views), the block outlines, and the
+floor Z = 0 under the window.
+"""
+
+from __future__ import annotations
+
+import math
+
+import meshcat
+import meshcat.geometry as mg
+import numpy as np
+from matplotlib.colors import to_hex
+
+from ..ground import BLOCK, Terrain
+from ..viz.draw import TERRAIN_CMAP, height_norm
+from .record import ROOT
+
+EDGE_COLOUR = 0x6B4A1F
+
+
+def colour(c) -> int:
+    """A matplotlib colour (name, hex or RGB(A) tuple) as meshcat's 0xRRGGBB integer."""
+    return int(to_hex(c)[1:], 16)
+
+
+def _quad(a, b, c, d) -> list[np.ndarray]:
+    return [np.array(p, dtype=float) for p in (a, b, c, d)]
+
+
+def block_quads(terrain: Terrain, lo: np.ndarray, hi: np.ndarray
+                ) -> dict[int, list[list[np.ndarray]]]:
+    """{height [cm]: quads} of the visible faces of every block meeting the horizontal
+    window [lo, hi] [m]: its top and each side whose neighbour is lower."""
+    quads: dict[int, list] = {}
+    for i in range(math.floor(lo[0] / BLOCK), math.floor(hi[0] / BLOCK) + 1):
+        for j in range(math.floor(lo[1] / BLOCK), math.floor(hi[1] / BLOCK) + 1):
+            x0, x1, y0, y1, h = terrain.block_bounds(i, j)
+            if h <= 0:
+                continue
+            faces = quads.setdefault(round(h * 100), [])
+            faces.append(_quad((x0, y0, h), (x1, y0, h), (x1, y1, h), (x0, y1, h)))
+            for di, dj, (p, q) in (
+                    (-1, 0, ((x0, y1), (x0, y0))), (1, 0, ((x1, y0), (x1, y1))),
+                    (0, -1, ((x0, y0), (x1, y0))), (0, 1, ((x1, y1), (x0, y1)))):
+                hn = terrain.block_bounds(i + di, j + dj)[4]
+                if hn < h:  # outward, counter-clockwise seen from outside
+                    faces.append(_quad((*p, hn), (*q, hn), (*q, h), (*p, h)))
+    return quads
+
+
+def add_terrain(vis: meshcat.Visualizer, terrain: Terrain, lo: np.ndarray,
+                hi: np.ndarray) -> None:
+    """Record the blocks meeting the window [lo, hi] (x, y [m]) and the floor under it."""
+    norm = height_norm(terrain)
+    quads = block_quads(terrain, lo, hi)
+    edges = []
+    for h_cm, faces in sorted(quads.items()):
+        verts = np.array([p for quad in faces for p in quad])  # 4 own corners per face
+        base = 4 * np.arange(len(faces))[:, None]
+        tris = np.concatenate([base + [0, 1, 2], base + [0, 2, 3]])
+        vis[f"{ROOT}/terrain/blocks_{h_cm}cm"].set_object(
+            mg.TriangularMeshGeometry(verts, tris),
+            mg.MeshLambertMaterial(color=colour(TERRAIN_CMAP(norm(h_cm)))))
+        tops = [quad for quad in faces if np.all([p[2] == quad[0][2] for p in quad])]
+        edges += [p for quad in tops for k in range(4) for p in (quad[k], quad[(k + 1) % 4])]
+    if edges:
+        vis[f"{ROOT}/terrain/edges"].set_object(mg.LineSegments(
+            mg.PointsGeometry(np.array(edges, dtype=np.float32).T),
+            mg.LineBasicMaterial(color=EDGE_COLOUR)))
+    size = np.asarray(hi[:2], dtype=float) - lo[:2]
+    centre = 0.5 * (np.asarray(hi[:2], dtype=float) + lo[:2])
+    floor = vis[f"{ROOT}/terrain/floor"]
+    floor.set_object(mg.Box([size[0], size[1], 0.02]),
+                     mg.MeshLambertMaterial(color=colour(TERRAIN_CMAP(norm(0.0)))))
+    floor.set_transform(_translation(centre[0], centre[1], -0.0105))
+
+
+def _translation(x: float, y: float, z: float) -> np.ndarray:
+    m = np.eye(4)
+    m[:3, 3] = (x, y, z)
+    return m

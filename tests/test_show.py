@@ -166,6 +166,19 @@ def test_a_run_without_forces_draws_no_arrows(run_csv):
     assert not sc.forces and not any("/forces/" in p for p in sc.animation.tracks)
 
 
+def test_without_the_models_directory_the_robot_is_drawn_from_generated_files(
+        run_csv, monkeypatch, tmp_path):
+    import ptinto_opt.show.robot as robot
+
+    monkeypatch.setattr(robot, "URDF_PATH", tmp_path / "missing" / "ptinto.urdf")
+    traj, _ = read_show_csv(run_csv)
+    sc = build_scene(traj.slice(0, 3), load_terrain("paper"))
+    visuals = {p.rsplit("/", 1)[1] for p in sc.animation.tracks if "/visuals/" in p}
+    assert visuals == {"body_0"} | {f"{kind}_{leg}_0" for leg in LEG_NAMES
+                                    for kind in ("femur", "tibia", "foot")}
+    assert not (tmp_path / "missing").exists()
+
+
 def test_a_long_run_is_subsampled_but_supports_switch_at_their_rows(run_csv):
     traj, _ = read_show_csv(run_csv)
     sc = build_scene(traj, load_terrain("paper"), max_frames=20)
@@ -286,6 +299,15 @@ def test_the_page_renders_in_chromium_and_the_slider_moves_the_robot(page, stati
             label = tab.locator("#ptinto-label").inner_text()
             tab.locator("[data-view='top']").click()
             top = shot()
+            tab.locator("#ptinto-speed").select_option("2")
+            scale = tab.evaluate("ptintoViewer.animator.mixer.timeScale")
+            tab.locator("#ptinto-play").click()
+            tab.wait_for_timeout(400)
+            tab.locator("#ptinto-play").click()
+            paused = tab.evaluate("ptintoViewer.animator.time")
+            tab.wait_for_timeout(200)
+            played = (paused, tab.evaluate("ptintoViewer.animator.time"),
+                      tab.locator("#ptinto-time").input_value())
         finally:
             browser.close()
     assert errors == [] and outside == []
@@ -295,3 +317,5 @@ def test_the_page_renders_in_chromium_and_the_slider_moves_the_robot(page, stati
     assert changed > 0.005, f"the slider changed {changed:.2%} of the picture"
     assert f"pace {traj.pace[row]} \u00b7 {traj.section[row]} \u00b7 row {row}" in label
     assert np.any(np.abs(top - moved) > 24, axis=2).mean() > 0.05
+    assert scale == 2 and played[0] > row / 10.0  # played on from the slider's time
+    assert played[1] == played[0] and float(played[2]) == pytest.approx(played[0], abs=0.1)

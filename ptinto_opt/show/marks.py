@@ -23,28 +23,28 @@ from ..viz.stability import support_hull
 from .record import ROOT, Animation
 from .terrain import colour
 
-FORCE_SCALE = 0.5e-3  # [m/N] arrow length per newton: 0.5 m per kN
+FORCE_SCALE = 1e-3  # [m/N] arrow length per newton: 1 m per kN
 MIN_FORCE = 1.0  # [N] smaller forces draw no arrow
 ACTUATORS = (("hip", "v2", "knee", 0.016), ("knee", "s", "t", 0.013))  # name, ends, radius
 LIFT = 0.004  # [m] marks on the ground are drawn this far above it
+FORCE_COLOUR = "#c00000"
 
 
 @dataclass(frozen=True)
 class Points:
-    """World points of every shown row [m]: each leg point (n, 6, 3), the centre of mass
-    (n, 3); ``rows`` the shown rows (n,), ``supp`` every row's supports (N, 6)."""
+    """World points at the shown ``rows`` (n,) [m]: each leg point (n, 6, 3) by name, the
+    centre of mass (n, 3)."""
 
     rows: np.ndarray
     legs: dict[str, np.ndarray]
     com: np.ndarray
-    supp: np.ndarray
 
 
 def points(traj: Trajectory, rows: np.ndarray) -> Points:
     frames = robot_frames(traj, rows)
     legs = {k: np.array([getattr(f.legs, k) for f in frames])
             for k in ("v1", "v2", "knee", "s", "t", "foot")}
-    return Points(rows, legs, np.array([f.com for f in frames]), np.asarray(traj.supp))
+    return Points(rows, legs, np.array([f.com for f in frames]))
 
 
 def y_to(d: np.ndarray) -> np.ndarray:
@@ -162,12 +162,13 @@ def add_forces(vis: meshcat.Visualizer, anim: Animation, pts: Points,
                forces: np.ndarray) -> None:
     """An arrow from each foot along its ground force, :data:`FORCE_SCALE` long per newton;
     none where the force is below :data:`MIN_FORCE`."""
-    red = mg.MeshLambertMaterial(color=0xC00000)
+    red = mg.MeshLambertMaterial(color=colour(FORCE_COLOUR))
     for j, leg in enumerate(LEG_NAMES):
         node = f"{ROOT}/forces/foot_{leg}"
-        vis[f"{node}/shaft"].set_object(mg.Cylinder(0.85, 0.012), red)
+        # Thicker than a tibia, which a vertical force runs along.
+        vis[f"{node}/shaft"].set_object(mg.Cylinder(0.85, 0.027), red)
         vis[f"{node}/shaft"].set_transform(_translation_y(0.425))
-        vis[f"{node}/head"].set_object(mg.Cylinder(0.15, radiusTop=0.0, radiusBottom=0.035),
+        vis[f"{node}/head"].set_object(mg.Cylinder(0.15, radiusTop=0.0, radiusBottom=0.06),
                                        red)
         vis[f"{node}/head"].set_transform(_translation_y(0.925))
         f = forces[pts.rows, j]

@@ -15,6 +15,7 @@ import meshcat
 
 from ..fileio import atomic_path
 from ..viz.draw import COLORS
+from .marks import FORCE_COLOUR, FORCE_SCALE
 from .render import Scene
 
 ASSETS = Path(__file__).resolve().parent / "assets"
@@ -36,7 +37,8 @@ def _legend(forces: bool) -> list[tuple[str, str]]:
              ("tibia", COLORS["tibia"]), ("hip actuator", COLORS["hip"]),
              ("knee actuator", COLORS["knee"]), ("supported foot \u00d7", COLORS["cross"]),
              ("support polygon", COLORS["support"]), ("centre of mass", COLORS["com"])]
-    return items + ([("foot force (0.5 m per kN)", "#c00000")] if forces else [])
+    force = (f"foot force ({FORCE_SCALE * 1000:g} m per kN)", FORCE_COLOUR)
+    return items + ([force] if forces else [])
 
 
 def page_html(scene: Scene, title: str) -> str:

@@ -24,30 +24,26 @@ from .record import ROOT, Animation
 BODY_NODE = f"{ROOT}/visuals/body_0"  # the body prism's node: the camera follows it
 
 
-def _visual_model(model: pin.Model, urdf: Path) -> pin.GeometryModel:
-    return pin.buildGeomFromUrdf(model, str(urdf), pin.GeometryType.VISUAL,
-                                 package_dirs=[str(urdf.parent)])
-
-
 class RobotScene:
     """The robot's visuals, loaded into the recording visualizer ``vis``."""
 
     def __init__(self, vis: meshcat.Visualizer):
         self.model = default_model()
-        if URDF_PATH.exists():
-            visual = _visual_model(self.model.model, URDF_PATH)
-        else:  # installed without models/: the same files, generated
-            with tempfile.TemporaryDirectory() as tmp:
+        self.vis = vis
+        with tempfile.TemporaryDirectory() as tmp:  # read until the objects are made
+            urdf = URDF_PATH
+            if not urdf.exists():  # installed without models/: the same files, generated
                 urdf = Path(tmp) / URDF_PATH.name
                 atomic_write_text(urdf, build_urdf())
                 atomic_write_text(urdf.parent / BODY_MESH, build_body_obj())
-                visual = _visual_model(self.model.model, urdf)
-        self.vis = vis
-        self.viz = MeshcatVisualizer(self.model.model, None, visual)
-        with warnings.catch_warnings():
-            warnings.simplefilter("error")  # a visual it cannot draw is a bug here
-            self.viz.initViewer(viewer=vis)
-            self.viz.loadViewerModel(rootNodeName=ROOT)
+            visual = pin.buildGeomFromUrdf(self.model.model, str(urdf),
+                                           pin.GeometryType.VISUAL,
+                                           package_dirs=[str(urdf.parent)])
+            self.viz = MeshcatVisualizer(self.model.model, None, visual)
+            with warnings.catch_warnings():
+                warnings.simplefilter("error", UserWarning)  # a visual it cannot draw: a bug
+                self.viz.initViewer(viewer=vis)
+                self.viz.loadViewerModel(rootNodeName=ROOT)
         self.visual = visual
         self.nodes = [self.viz.getViewerNodeName(g, pin.GeometryType.VISUAL)
                       for g in visual.geometryObjects]

@@ -3,8 +3,9 @@
 Layout: ``geometry``, ``urdf``, ``model`` (the robot); ``ground`` (terrain); ``errors``,
 ``fileio``; ``trajectory``, ``run``, ``metrics`` (states, results, numbers); ``checker``
 (PTINTO.md section 5); ``baseline`` (the paper's method); ``optimiser`` (the planner);
-``methods`` (the compared methods); ``viz`` (pictures); ``movement`` (movement lists);
-``cli`` (the ``ptinto-opt`` command, the only place that prints and sets exit codes).
+``methods`` (the compared methods); ``viz`` (pictures); ``show`` (the 3-D HTML page);
+``movement`` (movement lists); ``cli`` (the ``ptinto-opt`` command, the only place that
+prints and sets exit codes).
 The names in ``__all__`` are imported from their modules on first use.
 """
 

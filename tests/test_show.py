@@ -273,7 +273,8 @@ def _png(data: bytes) -> np.ndarray:
 
 @pytest.mark.skipif(CHROMIUM is None, reason="no chromium on this machine (Debian package "
                     "`chromium`; .ci/run installs it)")
-def test_the_page_renders_in_chromium_and_the_slider_moves_the_robot(page, statics_csv):
+def test_the_page_renders_in_chromium_and_its_slider_camera_and_play_work(page,
+                                                                         statics_csv):
     from playwright.sync_api import sync_playwright
 
     traj, _ = read_show_csv(statics_csv[0])
@@ -282,12 +283,20 @@ def test_the_page_renders_in_chromium_and_the_slider_moves_the_robot(page, stati
         browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
         try:
             tab = browser.new_page(viewport={"width": 1000, "height": 700})
-            tab.route("**/*", lambda route: route.continue_() if route.request.url.startswith(
-                ("file:", "data:")) else (outside.append(route.request.url), route.abort()))
+
+            def offline(route) -> None:  # the page is opened from disk: nothing else
+                if route.request.url.startswith(("file:", "data:")):
+                    route.continue_()
+                else:
+                    outside.append(route.request.url)
+                    route.abort()
+
+            tab.route("**/*", offline)
             errors: list[str] = []
             tab.on("pageerror", lambda e: errors.append(str(e)))
             tab.goto(page.as_uri())
             tab.wait_for_function("window.ptintoReady === true", timeout=20_000)
+
             def shot() -> np.ndarray:  # the WebGL canvas alone, without the controls
                 url = tab.evaluate("ptintoViewer.capture_image()")
                 return _png(base64.b64decode(url.split(",", 1)[1]))
@@ -299,12 +308,15 @@ def test_the_page_renders_in_chromium_and_the_slider_moves_the_robot(page, stati
             label = tab.locator("#ptinto-label").inner_text()
             tab.locator("[data-view='top']").click()
             top = shot()
-            tab.locator("#ptinto-speed").select_option("2")
+            # Slow enough that no stall of a busy machine lets the run end meanwhile.
+            tab.locator("#ptinto-speed").select_option("0.25")
             scale = tab.evaluate("ptintoViewer.animator.mixer.timeScale")
             tab.locator("#ptinto-play").click()
-            tab.wait_for_timeout(400)
+            tab.wait_for_function(f"ptintoViewer.animator.time > {row / 10.0 + 0.05}",
+                                  timeout=10_000)
             tab.locator("#ptinto-play").click()
-            paused = tab.evaluate("ptintoViewer.animator.time")
+            paused = tab.evaluate("ptintoViewer.animator.playing ? -1 : "
+                                  "ptintoViewer.animator.time")
             tab.wait_for_timeout(200)
             played = (paused, tab.evaluate("ptintoViewer.animator.time"),
                       tab.locator("#ptinto-time").input_value())
@@ -317,5 +329,5 @@ def test_the_page_renders_in_chromium_and_the_slider_moves_the_robot(page, stati
     assert changed > 0.005, f"the slider changed {changed:.2%} of the picture"
     assert f"pace {traj.pace[row]} \u00b7 {traj.section[row]} \u00b7 row {row}" in label
     assert np.any(np.abs(top - moved) > 24, axis=2).mean() > 0.05
-    assert scale == 2 and played[0] > row / 10.0  # played on from the slider's time
+    assert scale == 0.25 and played[0] > row / 10.0  # played on from the slider's time
     assert played[1] == played[0] and float(played[2]) == pytest.approx(played[0], abs=0.1)

@@ -10,9 +10,21 @@ from dataclasses import replace
 import numpy as np
 
 from .checker import CheckReport, Violation, check_trajectory
+from .errors import StaticsError
 from .geometry import PTINTO, RobotGeometry
 from .ground import Terrain
+from .statics.loads import Loads
+from .statics.stream import StaticsStream
 from .trajectory import Trajectory, parse_csv_text, trajectory_csv_text
+
+
+def refuse_statics(failure: str | None, report) -> None:
+    """Raise :class:`StaticsError` for a state without static equilibrium (``failure``)
+    in rows that keep every invariant of section 5: a plan the robot cannot stand in.
+    Where an invariant breaks too, the rows are rejected anyway and are written with
+    the least-squares forces there, the summary's ``statics_error`` naming the state."""
+    if failure is not None and not any(v.invariant <= 8 for v in report.violations):
+        raise StaticsError(failure)
 
 
 class StreamCertifier:
@@ -23,11 +35,16 @@ class StreamCertifier:
     :func:`~ptinto_opt.checker.check_trajectory` would give it for the rows at once
     (the same broken invariants with their first rows, counts and the minimum margin),
     and :meth:`pace_advances`, :attr:`rows` and :attr:`distance_m` what a summary needs.
+    Each part gets its statics (PTINTO.md section 8, with ``loads``) before it is written;
+    :attr:`statics` holds the run's work, peaks, time and first state without equilibrium
+    (for :func:`refuse_statics` once the whole run is known).
     """
 
     def __init__(self, terrain: Terrain, write: Callable[[str], None],
-                 geo: RobotGeometry = PTINTO, check_start: bool = True):
+                 geo: RobotGeometry = PTINTO, check_start: bool = True,
+                 loads: Loads | None = None):
         self.terrain, self.write, self.geo, self.check_start = terrain, write, geo, check_start
+        self.statics = StaticsStream(loads, geo)
         self.rows = 0
         self._last: Trajectory | None = None  # the row before the next part
         self._found: dict[tuple[int, int], Violation] = {}
@@ -38,13 +55,14 @@ class StreamCertifier:
     def add(self, part: Trajectory) -> None:
         if len(part) == 0:
             return
+        part = self.statics.add(part, strict=False)
         text = trajectory_csv_text(part, self.geo, self.rows, header=self.rows == 0)
         rows = parse_csv_text(text, "the exported trajectory", self.rows)
         context = 0 if self._last is None else 1
         checked = rows if self._last is None else Trajectory.concatenate([self._last, rows])
         report = check_trajectory(checked, self.terrain, self.geo,
                                   check_start=self.check_start and self.rows == 0,
-                                  first_row=self.rows - context)
+                                  first_row=self.rows - context, loads=self.statics.loads)
         for v in report.violations:
             # The row before the part was counted with the part before.
             count = v.count - (context and v.first_row == self.rows - 1)

@@ -5,7 +5,8 @@
 rows at once and reports a broken invariant with its first offending row (0-based, the
 CSV's ``step``). :func:`check_trajectory` runs them in order. Invariant 8's depths are
 exact (:mod:`ptinto_opt.solids`), each block taken on its own: a point within 1 mm of a
-side face shared with an equally tall block counts as on the face.
+side face shared with an equally tall block counts as on the face. Section 8's checks
+(:mod:`ptinto_opt.statics.checks`) follow as 9-13 where the rows carry statics columns.
 """
 
 from __future__ import annotations
@@ -33,6 +34,8 @@ from .margins import stability_margins
 from .margins import support_margin as support_margin
 from .model import com_from_points
 from .solids import BLOCK_TOL, SEGMENTS, intrusions, leg_points_world
+from .statics.checks import CHECKS, StaticsRows
+from .statics.loads import Loads
 from .trajectory import Trajectory
 
 ANGLE_TOL = 1e-9 * DEG  # [rad] invariant 1
@@ -87,9 +90,18 @@ class _Rows:
     """What the checks read: the trajectory, the terrain, and quantities several share."""
 
     def __init__(self, traj: Trajectory, terrain: Terrain, geo: RobotGeometry,
-                 first_row: int = 0) -> None:
+                 first_row: int = 0, loads: Loads | None = None,
+                 work_j: float | None = None) -> None:
         self.traj, self.terrain, self.geo, self.n = traj, terrain, geo, len(traj)
         self.row0 = first_row  # the step of the first row (a part of a longer run)
+        self.loads, self.work_j = loads, work_j  # section 8's (None: the robot alone)
+
+    @cached_property
+    def com(self) -> np.ndarray:
+        """The local centre of mass of every row, the payload included, (N, 3)."""
+        if self.loads is None:
+            return com_from_points(self.pts, self.geo)
+        return self.loads.com_local(self.pts)
 
     @cached_property
     def pts(self) -> LegPoints:
@@ -310,6 +322,21 @@ def _rigid(r: _Rows) -> Found:
                          "leg plane", kind=2)
 
 
+def _statics(number: int) -> Callable[[_Rows], Found]:
+    """Section 8's check ``number`` (:mod:`ptinto_opt.statics.checks`), on a trajectory
+    with its statics columns (none without them)."""
+
+    def check(r: _Rows) -> Found:
+        if not r.traj.has_statics:
+            return
+        loads = Loads.of(r.geo) if r.loads is None else r.loads
+        rows = StaticsRows(r.traj, loads, r.pts, r.row0, r.work_j, r.geo)
+        for f in CHECKS[number].check(rows):
+            yield _violation(r, number, f.mask, f.detail, f.offset, f.kind)
+
+    return check
+
+
 @dataclass(frozen=True)
 class Invariant:
     text: str
@@ -330,20 +357,25 @@ INVARIANTS: dict[int, Invariant] = {
                  "|f| turn", _step_sizes),
     7: Invariant("body rigid (B orthonormal, det +1) and each leg planar", _rigid),
     8: Invariant("no femur, tibia or body point inside a block", _through_blocks),
+    **{k: Invariant(c.text, _statics(k)) for k, c in CHECKS.items()},
 }
 
 
 def check_trajectory(traj: Trajectory, terrain: Terrain, geo: RobotGeometry = PTINTO,
                      check_start: bool = True, first_row: int = 0,
-                     skip: frozenset[int] = frozenset()) -> CheckReport:
+                     skip: frozenset[int] = frozenset(), loads: Loads | None = None,
+                     work_j: float | None = None) -> CheckReport:
     """Check every invariant of PTINTO.md section 5 on ``traj`` over ``terrain``
-    (invariant 0, the start in the rest pose, only with ``check_start``; none in ``skip``);
-    rows are reported from ``first_row`` on (``traj`` a part of a longer run)."""
+    (invariant 0, the start in the rest pose, only with ``check_start``; none in ``skip``),
+    and section 8's checks (9-13) where it has statics columns, with ``loads`` (default:
+    no payload, mu 0.5; the stability margin counts the payload too) and the run's work
+    ``work_j`` [J] when known (check 13); rows are reported from ``first_row`` on (``traj``
+    a part of a longer run)."""
     if len(traj) == 0:
         return CheckReport((Violation(0, 0, 0, "no states"),), -np.inf, 0, 0)
-    rows = _Rows(traj, terrain, geo, first_row)
+    rows = _Rows(traj, terrain, geo, first_row, loads, work_j)
     found = tuple(v for number, inv in INVARIANTS.items()
                   if (number or check_start) and number not in skip for v in inv.check(rows))
-    margins = stability_margins(traj, geo, com=com_from_points(rows.pts, geo))
+    margins = stability_margins(traj, geo, com=rows.com)
     k = int(np.argmin(margins))
     return CheckReport(found, float(margins[k]), k + first_row, rows.n)

@@ -33,3 +33,12 @@ class MovementListError(PtintoError):
 
 class GoalError(PtintoError):
     """A goal that cannot be walked to: behind the start, or beyond the coordinate limit."""
+
+
+class LoadError(PtintoError):
+    """A payload or friction coefficient that is not a physical value."""
+
+
+class StaticsError(PtintoError):
+    """A state without static equilibrium (its centre of mass outside the support, or no
+    forces within the friction pyramid): names the row, pace and section."""

@@ -11,6 +11,7 @@ import numpy as np
 
 from .fileio import atomic_write_text, output_set
 from .metrics import pace_advances
+from .statics.loads import Loads
 from .trajectory import Trajectory, parse_csv_text, trajectory_csv_text, write_json
 
 RUN_FILES = ("trajectory.csv", "trajectory_rejected.csv", "summary.json")  # a run's --out
@@ -56,11 +57,12 @@ class RunResult:
 
 
 def summary(result: RunResult, report, advances: np.ndarray, distance_m: float, rows: int,
-            out: Path) -> tuple[dict, str]:
+            out: Path, statics: dict | None = None) -> tuple[dict, str]:
     """The summary.json record of a run whose rows (``rows`` of them, the body advancing
-    ``advances`` per pace and ``distance_m`` in all) got the checker's ``report``, and the
-    name of its trajectory file in ``out``: a run that fails the checker is
-    ``check_failed`` and its rows go to ``trajectory_rejected.csv``."""
+    ``advances`` per pace and ``distance_m`` in all) got the checker's ``report``, with
+    the ``statics`` fields of PTINTO.md section 8, and the name of its trajectory file in
+    ``out``: a run that fails the checker is ``check_failed`` and its rows go to
+    ``trajectory_rejected.csv``."""
     record = {
         "method": result.method,
         "terrain": result.terrain,
@@ -72,6 +74,7 @@ def summary(result: RunResult, report, advances: np.ndarray, distance_m: float, 
         "best_stride_m": round(float(advances.max()), 6) if len(advances) else 0.0,
         "min_stability_margin_m": round(float(report.min_margin_m), 6),
         "wall_time_s": round(result.wall_time_s, 4),
+        **(statics or {}),
         "rows": rows,
         "checker_ok": bool(report.ok),
         "checker_problems": list(report.problems),
@@ -86,7 +89,7 @@ def summary(result: RunResult, report, advances: np.ndarray, distance_m: float, 
 
 
 def certify_and_export(result: RunResult, terrain, out_dir: str | Path,
-                       into: str | Path | None = None) -> dict:
+                       into: str | Path | None = None, loads: Loads | None = None) -> dict:
     """Check what will be written with the invariant checker, then export it.
 
     The checker reads the CSV text exactly as it is written (10 decimals), so the file on
@@ -101,14 +104,23 @@ def certify_and_export(result: RunResult, terrain, out_dir: str | Path,
     held before. With ``into``, the files are written there instead, a staging directory
     that the caller swaps in as ``out_dir`` (``compare`` writes three runs that way), and
     are named as in ``out_dir``.
-    """
-    from .checker import check_trajectory  # deferred: pinocchio
 
-    text = trajectory_csv_text(result.trajectory)
-    report = check_trajectory(parse_csv_text(text, "the exported trajectory"), terrain)
+    The states carry their statics (PTINTO.md section 8, with ``loads``: default no
+    payload, mu 0.5), timed apart from the planning; see :func:`refuse_statics` for a
+    state without static equilibrium.
+    """
+    from .certify import refuse_statics  # deferred: pinocchio
+    from .checker import check_trajectory
+    from .statics.stream import StaticsStream
+
+    stream = StaticsStream(loads)
+    text = trajectory_csv_text(stream.add(result.trajectory, strict=False))
+    report = check_trajectory(parse_csv_text(text, "the exported trajectory"), terrain,
+                              loads=stream.loads)
+    refuse_statics(stream.failure, report)
     out = Path(out_dir)
     record, name = summary(result, report, result.pace_advances(), result.distance_m,
-                           len(result.trajectory), out)
+                           len(result.trajectory), out, stream.summary())
     if into is None:
         with output_set(out, RUN_FILES) as stage:
             _export(stage, name, text, record)
@@ -119,23 +131,25 @@ def certify_and_export(result: RunResult, terrain, out_dir: str | Path,
 
 
 def stream_and_export(run: Callable[[Callable[[Trajectory], None]], RunResult], terrain,
-                      out_dir: str | Path) -> dict:
+                      out_dir: str | Path, loads: Loads | None = None) -> dict:
     """Run ``run(sink)``, a planner handing its final rows to ``sink`` as it goes, and
     export it as :func:`certify_and_export` would: the rows are certified and written into
     the output set part by part (:class:`~ptinto_opt.certify.StreamCertifier`), so memory
-    does not grow with the walk; a run that fails the checker is kept as
-    ``trajectory_rejected.csv`` and its summary says ``check_failed``."""
-    from .certify import StreamCertifier  # deferred: pinocchio
+    does not grow with the walk, each part with its statics (``loads``); a run that fails
+    the checker is kept as ``trajectory_rejected.csv`` and its summary says
+    ``check_failed``."""
+    from .certify import StreamCertifier, refuse_statics  # deferred: pinocchio
 
     out = Path(out_dir)
     with output_set(out, RUN_FILES) as stage:
         part = stage / "trajectory.csv"
         with open(part, "w", newline="") as fh:
-            cert = StreamCertifier(terrain, fh.write)
+            cert = StreamCertifier(terrain, fh.write, loads=loads)
             result = run(cert.add)
         report = cert.report
+        refuse_statics(cert.statics.failure, report)
         record, name = summary(result, report, cert.pace_advances(), cert.distance_m,
-                               cert.rows, out)
+                               cert.rows, out, cert.statics.summary())
         if name != part.name:
             os.replace(part, stage / name)
         write_json(stage / "summary.json", record)

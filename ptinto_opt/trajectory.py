@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -27,6 +27,12 @@ HEAD = ["pace", "section", "step", "t_s", "body_x_m", "body_y_m", "body_z_m",
 LEG_COLS = ["supp_{j}", "foot_{j}_x_m", "foot_{j}_y_m", "foot_{j}_z_m", "a1_{j}_deg",
             "a2_{j}_deg", "a3_{j}_deg", "hip_act_{j}_m", "knee_act_{j}_m"]
 COLUMNS = HEAD + [c.format(j=leg) for leg in LEG_NAMES for c in LEG_COLS]
+# PTINTO.md section 8's columns, after section 6's (all of them or none).
+STATICS_LEG_COLS = ["fx_{j}_N", "fy_{j}_N", "fz_{j}_N", "tau_a1_{j}_Nm", "hip_force_{j}_N",
+                    "knee_force_{j}_N"]
+STATICS_COLUMNS = [c.format(j=leg) for leg in LEG_NAMES for c in STATICS_LEG_COLS]
+STATICS_FIELDS = ("foot_force", "a1_torque", "hip_force", "knee_force")
+_OPTIONAL = ("hip_act", "knee_act", "quat_norm", *STATICS_FIELDS)
 
 
 @dataclass(frozen=True)
@@ -66,6 +72,12 @@ class Trajectory:
     hip_act: np.ndarray | None = field(default=None)  # (N, 6) as read from a file
     knee_act: np.ndarray | None = field(default=None)
     quat_norm: np.ndarray | None = field(default=None)  # (N,) as read from a file
+    # PTINTO.md section 8 (all four or none): ground forces on the feet (world) [N],
+    # A1 torques [N m], hip and knee actuator forces [N].
+    foot_force: np.ndarray | None = field(default=None)  # (N, 6, 3)
+    a1_torque: np.ndarray | None = field(default=None)  # (N, 6)
+    hip_force: np.ndarray | None = field(default=None)  # (N, 6)
+    knee_force: np.ndarray | None = field(default=None)  # (N, 6)
 
     @classmethod
     def from_states(cls, states: list[State]) -> Trajectory:
@@ -86,22 +98,35 @@ class Trajectory:
         return State(int(self.pace[k]), str(self.section[k]), self.body_pos[k],
                      self.body_rot[k], self.angles[k], self.feet_world[k], self.supp[k])
 
+    @property
+    def has_statics(self) -> bool:
+        """Whether the states carry section 8's forces and actuator loads."""
+        return self.foot_force is not None
+
+    def with_statics(self, foot_force: np.ndarray, a1_torque: np.ndarray,
+                     hip_force: np.ndarray, knee_force: np.ndarray) -> Trajectory:
+        """A copy carrying section 8's columns."""
+        return replace(self, foot_force=foot_force, a1_torque=a1_torque,
+                       hip_force=hip_force, knee_force=knee_force)
+
     def slice(self, start: int, stop: int | None = None) -> Trajectory:
         sl = slice(start, stop)
+        opt = {k: None if getattr(self, k) is None else getattr(self, k)[sl]
+               for k in _OPTIONAL}
         return Trajectory(self.pace[sl], self.section[sl], self.body_pos[sl],
                           self.body_rot[sl], self.angles[sl], self.feet_world[sl],
-                          self.supp[sl],
-                          None if self.hip_act is None else self.hip_act[sl],
-                          None if self.knee_act is None else self.knee_act[sl],
-                          None if self.quat_norm is None else self.quat_norm[sl])
+                          self.supp[sl], **opt)
 
     @staticmethod
     def concatenate(parts: list[Trajectory]) -> Trajectory:
+        """The parts in order; an optional column is kept where every part has it."""
         def cat(name: str) -> np.ndarray:
             return np.concatenate([getattr(p, name) for p in parts])
 
+        opt = {k: cat(k) for k in _OPTIONAL
+               if parts and all(getattr(p, k) is not None for p in parts)}
         return Trajectory(cat("pace"), cat("section"), cat("body_pos"), cat("body_rot"),
-                          cat("angles"), cat("feet_world"), cat("supp"))
+                          cat("angles"), cat("feet_world"), cat("supp"), **opt)
 
     @property
     def feet_local(self) -> np.ndarray:
@@ -135,13 +160,15 @@ def write_json(path: str | Path, data: dict) -> None:
 
 def trajectory_csv_text(traj: Trajectory, geo: RobotGeometry = PTINTO, first_row: int = 0,
                         header: bool = True) -> str:
-    """The trajectory in the CSV schema of PTINTO.md section 6; ``first_row``: the step of
-    its first row (a part of a longer run, streamed), ``header``: begin with the header."""
+    """The trajectory in the CSV schema of PTINTO.md section 6, followed by section 8's
+    columns where it carries them; ``first_row``: the step of its first row (a part of a
+    longer run, streamed), ``header``: begin with the header."""
     n = len(traj)
     quat = quat_from_rot(traj.body_rot)
     hip, knee = traj.actuators(geo)
     deg = np.degrees(traj.angles)
-    lines = [",".join(COLUMNS)] if header else []
+    loads = _statics_values(traj)
+    lines = [",".join(COLUMNS + (STATICS_COLUMNS if loads is not None else []))] if header else []
     for i in range(n):
         k = first_row + i
         row = [str(int(traj.pace[i])), str(traj.section[i]), str(k),
@@ -153,8 +180,19 @@ def trajectory_csv_text(traj: Trajectory, geo: RobotGeometry = PTINTO, first_row
             row += [f"{v:.10f}" for v in traj.feet_world[i, j]]
             row += [f"{v:.10f}" for v in deg[i, j]]
             row += [f"{hip[i, j]:.10f}", f"{knee[i, j]:.10f}"]
+        if loads is not None:
+            row += [f"{v:.6f}" for v in loads[i]]
         lines.append(",".join(row))
     return "\n".join(lines) + "\n" if lines else ""
+
+
+def _statics_values(traj: Trajectory) -> np.ndarray | None:
+    """Section 8's values of every row in column order, (N, 36), or None."""
+    if not traj.has_statics:
+        return None
+    per_leg = np.concatenate([traj.foot_force, traj.a1_torque[..., None],
+                              traj.hip_force[..., None], traj.knee_force[..., None]], axis=2)
+    return (per_leg + 0.0).reshape(len(traj), -1)  # + 0.0: -0.0 becomes 0.0
 
 
 def write_csv(path: str | Path, traj: Trajectory, geo: RobotGeometry = PTINTO) -> None:
@@ -168,33 +206,36 @@ def read_csv(path: str | Path) -> Trajectory:
 
 
 def parse_csv_text(text: str, source: str = "<trajectory>", first_row: int = 0) -> Trajectory:
-    """Parse the CSV of PTINTO.md section 6 (what :func:`trajectory_csv_text` writes).
+    """Parse the CSV of PTINTO.md section 6 (what :func:`trajectory_csv_text` writes), with
+    or without section 8's columns after it (all of them or none).
 
     Checks the header, the field count, that every number is finite, ``pace`` an integer
     >= 1 that never decreases, ``section`` one of :data:`SECTIONS`, ``step`` the row index,
     ``t_s`` non-negative and non-decreasing, and each ``supp_j`` 0 or 1. The quaternions'
     norms are kept (``quat_norm``) so the checker can flag non-unit ones. ``first_row`` > 0:
-    the text is the part of a file from that step on, without the header.
+    the text is the part of a file from that step on, without the header (section 8's
+    columns are there when its first row has their fields).
     """
     lines = text.splitlines()
     if not lines:
         raise TrajectoryFormatError(f"{source}: empty trajectory file")
     if first_row == 0:
         header = [h.strip() for h in lines[0].split(",")]
-        if header != COLUMNS:
-            raise TrajectoryFormatError(f"{source}: line 1: header does not follow PTINTO.md "
-                                        "section 6")
+        columns = _columns_of(header, source)
         lines = lines[1:]
     rows = [(r, ln.split(",")) for r, ln in enumerate(lines, start=first_row + 2)
             if ln.strip()]
     if not rows:
         raise TrajectoryFormatError(f"{source}: no states after the header")
-    numeric = [c for c in range(len(COLUMNS)) if c != 1]
+    if first_row:
+        full = len(rows[0][1]) == len(COLUMNS) + len(STATICS_COLUMNS)
+        columns = COLUMNS + STATICS_COLUMNS if full else COLUMNS
+    numeric = [c for c in range(len(columns)) if c != 1]
     values = np.empty((len(rows), len(numeric)))
     for k, (r, row) in enumerate(rows):
-        if len(row) != len(COLUMNS):
+        if len(row) != len(columns):
             raise TrajectoryFormatError(f"{source}: line {r}: {len(row)} fields, expected "
-                                        f"{len(COLUMNS)}")
+                                        f"{len(columns)}")
         if row[1] not in SECTIONS:
             raise TrajectoryFormatError(f"{source}: line {r}: unknown section {row[1]!r}")
         for n, c in enumerate(numeric):
@@ -204,13 +245,14 @@ def parse_csv_text(text: str, source: str = "<trajectory>", first_row: int = 0) 
                 v = np.nan
             if not np.isfinite(v):
                 raise TrajectoryFormatError(f"{source}: line {r}, column {c + 1} "
-                                            f"({COLUMNS[c]}): {row[c]!r} is not a finite "
+                                            f"({columns[c]}): {row[c]!r} is not a finite "
                                             "number")
             values[k, n] = v
     line_of = np.array([r for r, _ in rows])
     # values drops the section column: pace, step, t, body(3), quat(4), then 6 x 9.
     pace, step, t = values[:, 0], values[:, 1], values[:, 2]
-    legs = values[:, 10:].reshape(-1, 6, 9)
+    end = len(COLUMNS) - 1
+    legs = values[:, 10:end].reshape(-1, 6, 9)
     problems = [
         (pace != np.round(pace)) | (pace < 1), np.diff(pace, prepend=pace[0]) < 0,
         step != first_row + np.arange(len(rows)), (t < 0) | (np.diff(t, prepend=t[0]) < 0),
@@ -223,7 +265,7 @@ def parse_csv_text(text: str, source: str = "<trajectory>", first_row: int = 0) 
             raise TrajectoryFormatError(f"{source}: line {line_of[np.argmax(bad)]}: "
                                         f"{message}")
     quat = values[:, 6:10]
-    return Trajectory(
+    traj = Trajectory(
         pace=pace.astype(int),
         section=np.array([row[1] for _, row in rows], dtype=object),
         body_pos=values[:, 3:6],
@@ -235,3 +277,20 @@ def parse_csv_text(text: str, source: str = "<trajectory>", first_row: int = 0) 
         knee_act=legs[:, :, 8],
         quat_norm=np.linalg.norm(quat, axis=1),
     )
+    if len(columns) == len(COLUMNS):
+        return traj
+    loads = values[:, end:].reshape(-1, 6, 6)
+    return traj.with_statics(loads[..., 0:3], loads[..., 3], loads[..., 4], loads[..., 5])
+
+
+def _columns_of(header: list[str], source: str) -> list[str]:
+    """The columns a header names: section 6's, with section 8's or without."""
+    if header == COLUMNS or header == COLUMNS + STATICS_COLUMNS:
+        return header
+    extra = header[len(COLUMNS):]
+    if header[:len(COLUMNS)] == COLUMNS and set(extra) <= set(STATICS_COLUMNS):
+        raise TrajectoryFormatError(f"{source}: line 1: {len(extra)} of PTINTO.md section "
+                                    f"8's {len(STATICS_COLUMNS)} statics columns (give all "
+                                    "of them, in order, or none)")
+    raise TrajectoryFormatError(f"{source}: line 1: header does not follow PTINTO.md "
+                                "section 6")

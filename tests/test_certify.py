@@ -11,6 +11,7 @@ from ptinto_opt.checker import check_trajectory
 from ptinto_opt.ground import load_terrain
 from ptinto_opt.metrics import pace_advances
 from ptinto_opt.optimiser.planner import plan
+from ptinto_opt.statics.stream import StaticsStream
 from ptinto_opt.trajectory import Trajectory, parse_csv_text, trajectory_csv_text
 
 
@@ -51,7 +52,7 @@ def test_a_trajectory_streamed_in_parts_is_written_and_judged_as_the_whole(paper
     rng = np.random.default_rng(5)
     if broken:
         traj = _broken(traj, rng)
-    text = trajectory_csv_text(traj)
+    text = trajectory_csv_text(StaticsStream().add(traj, strict=False))
     whole = check_trajectory(parse_csv_text(text), terrain)
     assert whole.ok is not broken
     for _ in range(3):
@@ -82,7 +83,7 @@ def test_a_streamed_export_writes_what_the_whole_export_writes(paper_run, tmp_pa
                                  tmp_path / "streamed")
     assert ((tmp_path / "whole" / "trajectory.csv").read_bytes()
             == (tmp_path / "streamed" / "trajectory.csv").read_bytes())
-    timing = {"wall_time_s", "median_pace_time_s", "files", "build_time_s"}
+    timing = {"wall_time_s", "median_pace_time_s", "files", "build_time_s", "statics_time_s"}
     assert {k: v for k, v in whole.items() if k not in timing} == {
         k: v for k, v in streamed.items() if k not in timing}
     assert streamed["status"] == "paces_exhausted" and streamed["rows"] > 100

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from ptinto_opt.cli import main
-from ptinto_opt.trajectory import COLUMNS
+from ptinto_opt.trajectory import COLUMNS, STATICS_COLUMNS
 
 SUMMARY_KEYS = {"method", "terrain", "status", "reason", "paces", "distance_m",
                 "min_stability_margin_m", "wall_time_s"}
@@ -136,7 +136,7 @@ def test_baseline_writes_trajectory_and_summary(baseline_dir):
 
 def test_baseline_trajectory_follows_the_schema(baseline_dir):
     lines = (baseline_dir / "trajectory.csv").read_text().splitlines()
-    assert lines[0].split(",") == COLUMNS
+    assert lines[0].split(",") == COLUMNS + STATICS_COLUMNS
     first = lines[1].split(",")
     assert first[:3] == ["1", "raise", "0"]
     paces = {int(ln.split(",")[0]) for ln in lines[1:]}

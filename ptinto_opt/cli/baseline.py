@@ -9,6 +9,7 @@ from ..baseline import walk_stepwise
 from ..errors import PtintoError
 from ..ground import load_terrain
 from ..run import certify_and_export
+from ..statics.loads import Loads
 from .options import (
     add_run_options,
     check_paces,
@@ -21,22 +22,22 @@ from .options import (
 
 
 def run_baseline(args: argparse.Namespace, terrain, lift: float | None, out: Path,
-                 quiet: bool) -> dict:
+                 quiet: bool, loads: Loads | None = None) -> dict:
     """Walk ``terrain`` with the stepwise method, certify and export to ``out``."""
     result = walk_stepwise(terrain, start_xy=start_xy(args, terrain), goal_x=args.goal_x_m,
                            max_paces=args.paces, lift=lift,
                            progress=progress(quiet, "baseline"))
     end_progress(quiet)
-    return certify_and_export(result, terrain, out)
+    return certify_and_export(result, terrain, out, loads=loads)
 
 
 def cmd_baseline(args: argparse.Namespace) -> int:
-    check_paces(args)
+    loads = check_paces(args)
     terrain = load_terrain(args.terrain)
     lift = None if args.lift_cm is None else args.lift_cm / 100.0
     if lift is not None and lift <= 0:
         raise PtintoError(f"--lift-cm must be positive, got {args.lift_cm}")
-    return report_run(run_baseline(args, terrain, lift, args.out, args.quiet))
+    return report_run(run_baseline(args, terrain, lift, args.out, args.quiet, loads))
 
 
 def register(sub) -> None:

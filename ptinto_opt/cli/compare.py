@@ -10,16 +10,22 @@ from ..ground import load_terrain
 from ..methods import BASELINES, run_method
 from ..metrics import run_metrics
 from ..run import RUN_FILES, RunResult, certify_and_export
+from ..statics.loads import Loads
 from .options import add_run_options, check_paces, start_xy
 from .plan import run_optimiser
 
+# PTINTO.md section 8's figures of each run, from its summary (statics are timed apart:
+# the planning times leave them out).
+STATICS_FIGURES = ("actuator_work_J", "cost_of_transport", "peak_hip_force_N",
+                   "peak_knee_force_N", "peak_a1_torque_Nm")
 COMPARE_COLUMNS = ("method", "status", "paces", "distance_m", "mean_stride_m",
                    "best_stride_m", "min_margin_m", "mean_angle_offset_deg",
                    "actuator_travel_m", "a1_travel_deg", "wall_time_s", "median_pace_time_s",
-                   "time_per_m_s")
+                   "time_per_m_s", *STATICS_FIGURES)
 HEADS = ("method", "status", "paces", "dist m", "mean stride m", "best stride m",
          "min margin cm", "mean |A-mid| deg", "act. travel m", "A1 travel deg",
-         "plan s", "median s/pace", "s per m")
+         "plan s", "median s/pace", "s per m", "work J", "CoT", "peak hip N", "peak knee N",
+         "peak A1 N m")
 # What compare writes in --out (the three runs in a directory each).
 COMPARE_FILES = ("comparison.csv", "comparison.txt", "compare_*.png",
                  *(f"*/{name}" for name in RUN_FILES))
@@ -34,6 +40,8 @@ def format_table(rows: list[dict]) -> str:
             v = r[k]
             if k == "min_margin_m":
                 v = f"{100 * v:.1f}"
+            elif v is None:
+                v = "-"
             elif isinstance(v, float):
                 v = f"{v:.3f}" if abs(v) < 100 else f"{v:.0f}"
             vals.append(str(v))
@@ -54,18 +62,22 @@ def compare(args: argparse.Namespace, terrain, quiet: bool = False) -> list[RunR
     return runs
 
 
-def export(runs: list[RunResult], terrain, out: Path, stage: Path
-           ) -> tuple[list[dict], str, list[str]]:
-    """Write the runs, the comparison table and the plots into ``stage`` (to become
-    ``out``); the comparison rows, the table and the plots' names."""
+def export(runs: list[RunResult], terrain, out: Path, stage: Path,
+           loads: Loads | None = None) -> tuple[list[dict], str, list[str]]:
+    """Write the runs (their statics with ``loads``), the comparison table and the plots
+    into ``stage`` (to become ``out``); the comparison rows, the table and the plots'
+    names."""
     rows = []
     for r in runs:
-        rec = certify_and_export(r, terrain, out / r.method, into=stage / r.method)
+        rec = certify_and_export(r, terrain, out / r.method, into=stage / r.method,
+                                 loads=loads)
         row = run_metrics(r, rec["min_stability_margin_m"])
         row["status"] = rec["status"]  # check_failed where the checker refused it
+        row.update({k: rec.get(k) for k in STATICS_FIGURES})
         rows.append(row)
     csv_lines = [",".join(COMPARE_COLUMNS)]
-    csv_lines += [",".join(str(r[k]) for k in COMPARE_COLUMNS) for r in rows]
+    csv_lines += [",".join("" if r[k] is None else str(r[k]) for k in COMPARE_COLUMNS)
+                  for r in rows]
     atomic_write_text(stage / "comparison.csv", "\n".join(csv_lines) + "\n")
     table = format_table(rows)
     atomic_write_text(stage / "comparison.txt", table + "\n")
@@ -76,11 +88,11 @@ def export(runs: list[RunResult], terrain, out: Path, stage: Path
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
-    check_paces(args, COMPARE_FILES)
+    loads = check_paces(args, COMPARE_FILES)
     terrain = load_terrain(args.terrain)
     runs = compare(args, terrain, args.quiet)
     with output_set(args.out, COMPARE_FILES) as stage:  # the whole set, or nothing
-        rows, table, pictures = export(runs, terrain, args.out, stage)
+        rows, table, pictures = export(runs, terrain, args.out, stage, loads)
     print(f"comparison on {terrain.name}:")
     print(table)
     print(f"wrote {args.out / 'comparison.csv'}, "

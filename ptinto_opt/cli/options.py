@@ -14,6 +14,7 @@ from ..fileio import check_output_dir, recover_output_dir
 from ..ground import check_start, line_goal
 from ..limits import MAX_PACES
 from ..run import RUN_FILES
+from ..statics.loads import MAX_PAYLOAD_KG, PAYLOAD_BOX_M, Loads
 
 TERRAIN_HELP = ("paper | flat | random:SEED[:ROWSxCOLS[:AMP]] (0-20 cm, or 0-AMP cm, in "
                 "5 cm steps) | step-up:H | step-down:H | bump:H | trench:H (H in cm, "
@@ -32,6 +33,34 @@ def finite_float(text: str) -> float:
     return value
 
 
+def local_point(text: str) -> tuple[float, float, float]:
+    """An argparse type: X,Y,Z, three finite numbers [m]."""
+    parts = text.split(",")
+    if len(parts) != 3:
+        raise argparse.ArgumentTypeError(f"give X,Y,Z (three numbers), not {text!r}")
+    x, y, z = (finite_float(v) for v in parts)
+    return x, y, z
+
+
+def add_load_options(p: argparse.ArgumentParser, defaults: bool = True) -> None:
+    """``--payload-kg``, ``--payload-at-m`` and ``--mu`` (PTINTO.md section 8);
+    ``defaults``: None when not given (``check`` then reads them beside the file)."""
+    p.add_argument("--payload-kg", type=finite_float, default=0.0 if defaults else None,
+                   help=f"payload mass [kg], 0 to {MAX_PAYLOAD_KG:g} (default 0)")
+    p.add_argument("--payload-at-m", type=local_point, default=None, metavar="X,Y,Z",
+                   help=f"payload position in the body frame [m], each within "
+                        f"+-{PAYLOAD_BOX_M:g} (default the body centre 0,0,0)")
+    p.add_argument("--mu", type=finite_float, default=0.5 if defaults else None,
+                   help="friction coefficient of the ground (default 0.5)")
+
+
+def loads_of(args: argparse.Namespace) -> Loads:
+    """The loads the options give, checked (one error line for a bad value)."""
+    payload = 0.0 if args.payload_kg is None else args.payload_kg
+    mu = 0.5 if args.mu is None else args.mu
+    return Loads.of(payload_kg=payload, payload_at=args.payload_at_m, mu=mu)
+
+
 def add_start_and_output_options(p: argparse.ArgumentParser) -> None:
     """``--start-x-m``, ``--start-y-m``, ``--out`` and ``--quiet``."""
     p.add_argument("--start-x-m", type=finite_float, default=None, help="start body centre x [m]")
@@ -47,6 +76,7 @@ def add_run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--goal-x-m", type=finite_float, default=None,
                    help="goal: body centre x >= X [m]")
     add_start_and_output_options(p)
+    add_load_options(p)
 
 
 def start_xy(args: argparse.Namespace, terrain) -> tuple[float, float]:
@@ -86,11 +116,13 @@ def input_trajectory(path: Path) -> Path:
     return path
 
 
-def check_paces(args: argparse.Namespace, names: Sequence[str] = RUN_FILES) -> None:
-    """Validate what a run's arguments can say before any planning starts."""
+def check_paces(args: argparse.Namespace, names: Sequence[str] = RUN_FILES) -> Loads:
+    """Validate what a run's arguments can say before any planning starts; the loads."""
     if args.paces is not None and not 1 <= args.paces <= MAX_PACES:
         raise PtintoError(f"--paces must be from 1 to {MAX_PACES}, got {args.paces}")
+    loads = loads_of(args)
     check_out(args.out, names)
+    return loads
 
 
 def progress(quiet: bool, label: str) -> Callable[[int], None] | None:

@@ -31,11 +31,11 @@ def run_optimiser(args: argparse.Namespace, terrain, quiet: bool, sink=None,
 
 
 def cmd_plan(args: argparse.Namespace) -> int:
-    check_paces(args)
+    loads = check_paces(args)
     terrain = load_terrain(args.terrain)
     # Streamed: rows are certified and written as they become final (flat memory).
     record = stream_and_export(lambda sink: run_optimiser(args, terrain, args.quiet, sink),
-                               terrain, args.out)
+                               terrain, args.out, loads)
     return report_run(record)
 
 

@@ -13,9 +13,11 @@ from ..movement import parse_movement_list, run_movement_list
 from ..run import certify_and_export
 from .options import (
     TERRAIN_HELP,
+    add_load_options,
     add_start_and_output_options,
     check_out,
     end_progress,
+    loads_of,
     progress,
     report_run,
     start_xy,
@@ -23,6 +25,7 @@ from .options import (
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    loads = loads_of(args)
     check_out(args.out)
     path: Path = args.list
     text = read_text_file(path, "movement list", MovementListError, MAX_LIST_BYTES)
@@ -31,7 +34,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     result = run_movement_list(commands, terrain, start_xy(args, terrain),
                                progress=progress(args.quiet, "movements"))
     end_progress(args.quiet)
-    return report_run(certify_and_export(result, terrain, args.out))
+    return report_run(certify_and_export(result, terrain, args.out, loads=loads))
 
 
 def register(sub) -> None:
@@ -40,4 +43,5 @@ def register(sub) -> None:
                    help="movement list file (one command a line)")
     p.add_argument("--terrain", required=True, help=TERRAIN_HELP)
     add_start_and_output_options(p)
+    add_load_options(p)
     p.set_defaults(func=cmd_run)

@@ -1,6 +1,7 @@
 """The picture commands of the CLI write real, decodable images."""
 
 import csv
+import json
 
 import numpy as np
 import pytest
@@ -71,8 +72,15 @@ def test_compare_writes_three_runs_a_table_and_plots(tmp_path, capsys):
         rows = list(csv.DictReader(fh))
     assert [r["method"] for r in rows] == ["optimised", "baseline", "baseline_lift25"]
     for key in ("mean_stride_m", "best_stride_m", "min_margin_m", "mean_angle_offset_deg",
-                "actuator_travel_m", "wall_time_s", "time_per_m_s"):
+                "actuator_travel_m", "wall_time_s", "time_per_m_s", "actuator_work_J",
+                "cost_of_transport", "peak_hip_force_N", "peak_knee_force_N",
+                "peak_a1_torque_Nm"):
         assert all(r[key] != "" for r in rows)
+    for r in rows:  # section 8's figures are the runs' own
+        summary = json.loads((out / r["method"] / "summary.json").read_text())
+        for key in ("actuator_work_J", "cost_of_transport", "peak_knee_force_N"):
+            assert float(r[key]) == summary[key]
+    assert "CoT" in printed and "peak hip N" in printed
     # two optimised paces go further than two paces of the paper's method
     dist = {r["method"]: float(r["distance_m"]) for r in rows}
     assert dist["optimised"] > dist["baseline_lift25"] > dist["baseline"]

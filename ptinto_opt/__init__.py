@@ -3,7 +3,8 @@
 Layout: ``geometry``, ``urdf``, ``model`` (the robot); ``ground`` (terrain); ``errors``,
 ``fileio``; ``trajectory``, ``run``, ``metrics`` (states, results, numbers); ``checker``
 (PTINTO.md section 5); ``baseline`` (the paper's method); ``optimiser`` (the planner);
-``methods`` (the compared methods); ``viz`` (pictures); ``movement`` (movement lists);
+``methods`` (the compared methods); ``statics`` (PTINTO.md section 8: forces, actuator
+loads, work); ``viz`` (pictures); ``movement`` (movement lists);
 ``cli`` (the ``ptinto-opt`` command, the only place that prints and sets exit codes).
 The names in ``__all__`` are imported from their modules on first use.
 """
@@ -35,6 +36,9 @@ _HOMES = {
     "parse_movement_list": "movement",
     "run_movement_list": "movement",
     "PtintoError": "errors",
+    "compute_statics": "statics.stream",
+    "Statics": "statics.stream",
+    "Loads": "statics.loads",
 }
 
 __all__ = list(_HOMES)

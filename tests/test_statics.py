@@ -361,3 +361,14 @@ def test_work_and_peaks_streamed_in_parts_are_those_of_the_whole():
 def test_cost_of_transport_is_undefined_below_a_centimetre():
     assert cost_of_transport(10.0, 234.0, GRAVITY, 0.999 * MIN_PATH_M) is None
     assert cost_of_transport(10.0, 234.0, GRAVITY, 1.0) == pytest.approx(10 / (234 * GRAVITY))
+
+
+def test_the_statics_load_no_solver_until_a_state_needs_one():
+    import subprocess
+    import sys
+
+    code = ("import sys, ptinto_opt.run, ptinto_opt.statics.stream, ptinto_opt.cli; "
+            "from ptinto_opt import compute_statics, Loads; print('osqp' in sys.modules)")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          check=True)
+    assert proc.stdout.strip() == "False"

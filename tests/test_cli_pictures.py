@@ -68,6 +68,8 @@ def test_compare_writes_three_runs_a_table_and_plots(tmp_path, capsys):
     assert "optimised" in printed and "baseline_lift25" in printed
     for method in ("optimised", "baseline", "baseline_lift25"):
         assert (out / method / "trajectory.csv").is_file()
+        _assert_picture(out / method / "forces.png")
+    assert (out / "compare_forces.png").is_file()
     with open(out / "comparison.csv") as fh:
         rows = list(csv.DictReader(fh))
     assert [r["method"] for r in rows] == ["optimised", "baseline", "baseline_lift25"]

@@ -176,3 +176,40 @@ def test_plot_comparison(traj, terrain, tmp_path):
     _no_temp_files(tmp_path)
     with pytest.raises(PtintoError):
         plot_comparison({}, terrain, tmp_path)
+
+
+def _red(path: Path) -> int:
+    """Pixels of the force arrows' red (#d62728, within a little)."""
+    rgb = np.asarray(Image.open(path).convert("RGB")).astype(int)
+    return int((np.abs(rgb - [214, 39, 40]).sum(axis=2) < 40).sum())
+
+
+def test_views_draw_the_ground_forces_where_the_trajectory_has_them(traj, terrain,
+                                                                    tmp_path):
+    from ptinto_opt.statics.stream import compute_statics
+
+    st = compute_statics(traj)
+    loaded = traj.with_statics(st.foot_force, st.a1_torque, st.hip_force, st.knee_force)
+    row = 5
+    render_views(traj, terrain, row, tmp_path / "plain.png")
+    render_views(loaded, terrain, row, tmp_path / "forces.png")
+    _check_image(tmp_path / "forces.png", 1000, 800)
+    assert _red(tmp_path / "forces.png") > _red(tmp_path / "plain.png") + 200
+
+
+def test_the_forces_plot_and_the_comparisons_loads(traj, terrain, tmp_path):
+    from ptinto_opt.statics.stream import compute_statics
+    from ptinto_opt.viz import plot_forces
+    from ptinto_opt.viz.forces import cumulative_work
+
+    st = compute_statics(traj)
+    loaded = traj.with_statics(st.foot_force, st.a1_torque, st.hip_force, st.knee_force)
+    assert cumulative_work(loaded)[-1] == pytest.approx(st.work_j, rel=1e-12)
+    assert plot_forces(loaded, tmp_path / "forces.png") == tmp_path / "forces.png"
+    _check_image(tmp_path / "forces.png", 800, 600)
+    written = plot_comparison({"a": loaded, "b": loaded.slice(0, 10)}, terrain, tmp_path)
+    assert tmp_path / "compare_forces.png" in written
+    _check_image(tmp_path / "compare_forces.png", 800, 600)
+    # Without statics the comparison has no loads to draw.
+    assert all(p.name != "compare_forces.png" for p in
+               plot_comparison({"a": traj}, terrain, tmp_path / "plain"))

@@ -11,6 +11,7 @@ from ..methods import BASELINES, run_method
 from ..metrics import run_metrics
 from ..run import RUN_FILES, RunResult, certify_and_export
 from ..statics.loads import Loads
+from ..statics.stream import StaticsStream
 from .options import add_run_options, check_paces, start_xy
 from .plan import run_optimiser
 
@@ -27,7 +28,7 @@ HEADS = ("method", "status", "paces", "dist m", "mean stride m", "best stride m"
          "plan s", "median s/pace", "s per m", "work J", "CoT", "peak hip N", "peak knee N",
          "peak A1 N m")
 # What compare writes in --out (the three runs in a directory each).
-COMPARE_FILES = ("comparison.csv", "comparison.txt", "compare_*.png",
+COMPARE_FILES = ("comparison.csv", "comparison.txt", "compare_*.png", "*/forces.png",
                  *(f"*/{name}" for name in RUN_FILES))
 
 
@@ -81,9 +82,16 @@ def export(runs: list[RunResult], terrain, out: Path, stage: Path,
     atomic_write_text(stage / "comparison.csv", "\n".join(csv_lines) + "\n")
     table = format_table(rows)
     atomic_write_text(stage / "comparison.txt", table + "\n")
-    from ..viz import plot_comparison  # deferred: matplotlib
+    from ..viz import plot_comparison, plot_forces  # deferred: matplotlib
 
-    pictures = plot_comparison({r.method: r.trajectory for r in runs}, terrain, stage)
+    # The runs' statics again for the pictures (milliseconds; the files have them too).
+    loaded = {r.method: StaticsStream(loads).add(r.trajectory, strict=False) for r in runs}
+    pictures = plot_comparison(loaded, terrain, stage)
+    for r, row in zip(runs, rows, strict=True):
+        cot = "-" if row["cost_of_transport"] is None else f"{row['cost_of_transport']:.3f}"
+        plot_forces(loaded[r.method], stage / r.method / "forces.png",
+                    f"{r.method} on {terrain.name}: actuator loads along the run (cost of "
+                    f"transport {cot})")
     return rows, table, [p.name for p in pictures]
 
 

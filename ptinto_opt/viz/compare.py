@@ -1,6 +1,7 @@
 """Figures comparing runs: :func:`plot_comparison` writes ``compare_paths.png`` (body
-path over the terrain), ``compare_strides.png``, ``compare_margins.png`` and
-``compare_angles.png`` (the part of each Table I range used).
+path over the terrain), ``compare_strides.png``, ``compare_margins.png``,
+``compare_angles.png`` (the part of each Table I range used) and, where the runs carry
+their statics, ``compare_forces.png``.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from ..ground import BLOCK, Terrain  # noqa: E402
 from ..metrics import pace_advances  # noqa: E402
 from ..trajectory import STEPS_PER_SECOND, Trajectory  # noqa: E402
 from .draw import TERRAIN_CMAP, draw_height_map, height_norm  # noqa: E402
+from .forces import plot_compare_forces  # noqa: E402
 from .output import save_figure  # noqa: E402
 from .stability import stability_margins  # noqa: E402
 
@@ -205,7 +207,8 @@ def plot_comparison(runs: dict[str, Trajectory], terrain: Terrain, out_dir: Path
                     ) -> list[Path]:
     """Write the comparison figures of ``runs`` (method name -> trajectory) to ``out_dir``.
 
-    Returns the paths written: paths, strides, margins, angles.
+    Returns the paths written: paths, strides, margins, angles, and the actuator loads
+    and work (``compare_forces.png``) where every run carries its statics.
     """
     if not runs:
         raise PtintoError("nothing to compare: no runs given")
@@ -214,9 +217,12 @@ def plot_comparison(runs: dict[str, Trajectory], terrain: Terrain, out_dir: Path
         raise PtintoError(f"cannot compare empty trajectories: {', '.join(empty)}")
     out_dir = Path(out_dir)
     colours = _colours(list(runs))
-    return [
+    written = [
         _plot_paths(runs, terrain, colours, out_dir / "compare_paths.png"),
         _plot_strides(runs, colours, out_dir / "compare_strides.png"),
         _plot_margins(runs, colours, out_dir / "compare_margins.png"),
         _plot_angles(runs, colours, out_dir / "compare_angles.png"),
     ]
+    if all(t.has_statics for t in runs.values()):
+        written.append(plot_compare_forces(runs, colours, out_dir / "compare_forces.png"))
+    return written

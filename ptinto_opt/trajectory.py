@@ -168,21 +168,20 @@ def trajectory_csv_text(traj: Trajectory, geo: RobotGeometry = PTINTO, first_row
     hip, knee = traj.actuators(geo)
     deg = np.degrees(traj.angles)
     loads = _statics_values(traj)
-    lines = [",".join(COLUMNS + (STATICS_COLUMNS if loads is not None else []))] if header else []
+    names = COLUMNS + (STATICS_COLUMNS if loads is not None else [])
+    lines = [",".join(names)] if header else []
+    # One %-format per row (the same conversions as f"{v:.10f}" and the like).
+    legs = np.concatenate([traj.supp[..., None].astype(float), traj.feet_world, deg,
+                           hip[..., None], knee[..., None]], axis=2).reshape(n, 6 * 9)
+    parts = [traj.body_pos, quat, legs] + ([] if loads is None else [loads])
+    values = np.concatenate(parts, axis=1).tolist()
+    fmt = ",".join(["%d,%s,%d,%.1f"] + ["%.10f"] * 3 + ["%.12f"] * 4
+                   + ["%d"] + ["%.10f"] * 8 + (["%d"] + ["%.10f"] * 8) * 5
+                   + ["%.6f"] * (0 if loads is None else len(STATICS_COLUMNS)))
+    pace, section = traj.pace.tolist(), traj.section.tolist()
     for i in range(n):
         k = first_row + i
-        row = [str(int(traj.pace[i])), str(traj.section[i]), str(k),
-               f"{k / STEPS_PER_SECOND:.1f}"]
-        row += [f"{v:.10f}" for v in traj.body_pos[i]]
-        row += [f"{v:.12f}" for v in quat[i]]
-        for j in range(6):
-            row.append("1" if traj.supp[i, j] else "0")
-            row += [f"{v:.10f}" for v in traj.feet_world[i, j]]
-            row += [f"{v:.10f}" for v in deg[i, j]]
-            row += [f"{hip[i, j]:.10f}", f"{knee[i, j]:.10f}"]
-        if loads is not None:
-            row += [f"{v:.6f}" for v in loads[i]]
-        lines.append(",".join(row))
+        lines.append(fmt % (pace[i], section[i], k, k / STEPS_PER_SECOND, *values[i]))
     return "\n".join(lines) + "\n" if lines else ""
 
 
@@ -192,7 +191,7 @@ def _statics_values(traj: Trajectory) -> np.ndarray | None:
         return None
     per_leg = np.concatenate([traj.foot_force, traj.a1_torque[..., None],
                               traj.hip_force[..., None], traj.knee_force[..., None]], axis=2)
-    return (per_leg + 0.0).reshape(len(traj), -1)  # + 0.0: -0.0 becomes 0.0
+    return (per_leg + 0.0).reshape(len(traj), 6 * 6)  # + 0.0: -0.0 becomes 0.0
 
 
 def write_csv(path: str | Path, traj: Trajectory, geo: RobotGeometry = PTINTO) -> None:
@@ -230,24 +229,19 @@ def parse_csv_text(text: str, source: str = "<trajectory>", first_row: int = 0) 
     if first_row:
         full = len(rows[0][1]) == len(COLUMNS) + len(STATICS_COLUMNS)
         columns = COLUMNS + STATICS_COLUMNS if full else COLUMNS
-    numeric = [c for c in range(len(columns)) if c != 1]
-    values = np.empty((len(rows), len(numeric)))
-    for k, (r, row) in enumerate(rows):
+    for r, row in rows:
         if len(row) != len(columns):
             raise TrajectoryFormatError(f"{source}: line {r}: {len(row)} fields, expected "
                                         f"{len(columns)}")
         if row[1] not in SECTIONS:
             raise TrajectoryFormatError(f"{source}: line {r}: unknown section {row[1]!r}")
-        for n, c in enumerate(numeric):
-            try:
-                v = float(row[c])
-            except ValueError:
-                v = np.nan
-            if not np.isfinite(v):
-                raise TrajectoryFormatError(f"{source}: line {r}, column {c + 1} "
-                                            f"({columns[c]}): {row[c]!r} is not a finite "
-                                            "number")
-            values[k, n] = v
+    try:  # every field at once (numpy converts as float() does) ...
+        values = np.array([row[:1] + row[2:] for _, row in rows], dtype=float)
+        ok = bool(np.isfinite(values).all())
+    except ValueError:
+        ok = False
+    if not ok:  # ... and field by field to name the first bad one
+        _first_bad_number(rows, columns, source)
     line_of = np.array([r for r, _ in rows])
     # values drops the section column: pace, step, t, body(3), quat(4), then 6 x 9.
     pace, step, t = values[:, 0], values[:, 1], values[:, 2]
@@ -281,6 +275,20 @@ def parse_csv_text(text: str, source: str = "<trajectory>", first_row: int = 0) 
         return traj
     loads = values[:, end:].reshape(-1, 6, 6)
     return traj.with_statics(loads[..., 0:3], loads[..., 3], loads[..., 4], loads[..., 5])
+
+
+def _first_bad_number(rows: list, columns: list[str], source: str) -> None:
+    """Raise the format error of the first field of ``rows`` that is not a finite number."""
+    for r, row in rows:
+        for c in [0, *range(2, len(columns))]:
+            try:
+                v = float(row[c])
+            except ValueError:
+                v = np.nan
+            if not np.isfinite(v):
+                raise TrajectoryFormatError(f"{source}: line {r}, column {c + 1} "
+                                            f"({columns[c]}): {row[c]!r} is not a finite "
+                                            "number")
 
 
 def _columns_of(header: list[str], source: str) -> list[str]:

@@ -38,3 +38,12 @@ class GoalError(PtintoError):
 class SweepError(PtintoError):
     """A sweep that cannot start or go on: bad options, a directory holding another sweep,
     a scheduler that does not answer."""
+
+
+class LoadError(PtintoError):
+    """A payload or friction coefficient that is not a physical value."""
+
+
+class StaticsError(PtintoError):
+    """A state without static equilibrium (its centre of mass outside the support, or no
+    forces within the friction pyramid): names the row, pace and section."""

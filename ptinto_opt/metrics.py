@@ -6,9 +6,8 @@ import numpy as np
 
 from .frames import heading
 from .geometry import PTINTO, RobotGeometry
+from .statics.work import MIN_PATH_M, path_steps
 from .trajectory import Trajectory
-
-MIN_PATH_M = 0.01  # figures per metre are null below this much path [m]
 
 
 def pace_advances(traj: Trajectory) -> np.ndarray:
@@ -29,8 +28,7 @@ def pace_advances(traj: Trajectory) -> np.ndarray:
 
 def path_length_m(traj: Trajectory) -> float:
     """Horizontal length of the body centre's path [m] (PTINTO.md section 7)."""
-    step = np.diff(traj.body_pos[:, :2], axis=0)
-    return float(np.hypot(step[:, 0], step[:, 1]).sum())
+    return float(path_steps(traj.body_pos).sum())
 
 
 def heading_deg(traj: Trajectory) -> float:

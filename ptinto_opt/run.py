@@ -11,6 +11,7 @@ import numpy as np
 
 from .fileio import atomic_write_text, output_set
 from .metrics import heading_deg, pace_advances, path_length_m
+from .statics.loads import Loads
 from .trajectory import Trajectory, parse_csv_text, trajectory_csv_text, write_json
 
 RUN_FILES = ("trajectory.csv", "trajectory_rejected.csv", "summary.json")  # a run's --out
@@ -66,13 +67,15 @@ class RunResult:
 
 
 def summary(result: RunResult, report, advances: np.ndarray, distance_m: float, rows: int,
-            out: Path | None, path_m: float, heading: float) -> tuple[dict, str]:
+            out: Path | None, path_m: float, heading: float, statics: dict | None = None
+            ) -> tuple[dict, str]:
     """The summary.json record of a run whose rows (``rows`` of them, the body advancing
     ``advances`` per pace and ``distance_m`` in all, along a path of ``path_m``, ending at
-    ``heading`` [deg]) got the checker's ``report``, and the
-    name of its trajectory file in ``out``: a run that fails the checker is
-    ``check_failed`` and its rows go to ``trajectory_rejected.csv``. With ``out`` None the
-    record lists no files (a run kept as numbers only, as a sweep's row)."""
+    ``heading`` [deg]) got the checker's ``report``, with the ``statics`` fields of
+    PTINTO.md section 8, and the name of its trajectory file in ``out``: a run that fails
+    the checker is ``check_failed`` and its rows go to ``trajectory_rejected.csv``. With
+    ``out`` None the record lists no files (a run kept as numbers only, as a sweep's
+    row)."""
     record = {
         "method": result.method,
         "terrain": result.terrain,
@@ -86,6 +89,7 @@ def summary(result: RunResult, report, advances: np.ndarray, distance_m: float, 
         "best_stride_m": round(float(advances.max()), 6) if len(advances) else 0.0,
         "min_stability_margin_m": round(float(report.min_margin_m), 6),
         "wall_time_s": round(result.wall_time_s, 4),
+        **(statics or {}),
         "rows": rows,
         "checker_ok": bool(report.ok),
         "checker_problems": list(report.problems),
@@ -101,7 +105,7 @@ def summary(result: RunResult, report, advances: np.ndarray, distance_m: float, 
 
 
 def certify_and_export(result: RunResult, terrain, out_dir: str | Path,
-                       into: str | Path | None = None) -> dict:
+                       into: str | Path | None = None, loads: Loads | None = None) -> dict:
     """Check what will be written with the invariant checker, then export it.
 
     The checker reads the CSV text exactly as it is written (10 decimals), so the file on
@@ -116,9 +120,13 @@ def certify_and_export(result: RunResult, terrain, out_dir: str | Path,
     held before. With ``into``, the files are written there instead, a staging directory
     that the caller swaps in as ``out_dir`` (``compare`` writes three runs that way), and
     are named as in ``out_dir``.
+
+    The states carry their statics (PTINTO.md section 8, with ``loads``: default no
+    payload, mu 0.5), timed apart from the planning; see :func:`refuse_statics` for a
+    state without static equilibrium.
     """
     out = Path(out_dir)
-    record, name, text = _certified(result, terrain, out)
+    record, name, text = _certified(result, terrain, out, loads)
     if into is None:
         with output_set(out, RUN_FILES) as stage:
             _export(stage, name, text, record)
@@ -128,44 +136,53 @@ def certify_and_export(result: RunResult, terrain, out_dir: str | Path,
     return record
 
 
-def certified_summary(result: RunResult, terrain) -> dict:
+def certified_summary(result: RunResult, terrain, loads: Loads | None = None) -> dict:
     """The summary record :func:`certify_and_export` would write for ``result``, without
     writing anything: the checker reads the CSV text the export would write, so the numbers
     and the status (``check_failed`` included) are those of ``plan``'s summary.json."""
-    return _certified(result, terrain, None)[0]
+    return _certified(result, terrain, None, loads)[0]
 
 
-def _certified(result: RunResult, terrain, out: Path | None) -> tuple[dict, str, str]:
-    """The summary record, the trajectory file's name and the CSV text of ``result``, the
-    checker having read that text."""
-    from .checker import check_trajectory  # deferred: pinocchio
+def _certified(result: RunResult, terrain, out: Path | None, loads: Loads | None
+               ) -> tuple[dict, str, str]:
+    """The summary record, the trajectory file's name and the CSV text of ``result`` with
+    its statics, the checker having read that text."""
+    from .certify import refuse_statics  # deferred: pinocchio
+    from .checker import check_trajectory
+    from .statics.stream import StaticsStream
 
-    text = trajectory_csv_text(result.trajectory)
-    report = check_trajectory(parse_csv_text(text, "the exported trajectory"), terrain)
+    stream = StaticsStream(loads)
+    text = trajectory_csv_text(stream.add(result.trajectory, strict=False))
+    report = check_trajectory(parse_csv_text(text, "the exported trajectory"), terrain,
+                              loads=stream.loads)
+    refuse_statics(stream.failure, report)
     record, name = summary(result, report, result.pace_advances(), result.distance_m,
                            len(result.trajectory), out, result.path_length_m,
-                           result.heading_deg)
+                           result.heading_deg, stream.summary())
     return record, name, text
 
 
 def stream_and_export(run: Callable[[Callable[[Trajectory], None]], RunResult], terrain,
-                      out_dir: str | Path) -> dict:
+                      out_dir: str | Path, loads: Loads | None = None) -> dict:
     """Run ``run(sink)``, a planner handing its final rows to ``sink`` as it goes, and
     export it as :func:`certify_and_export` would: the rows are certified and written into
     the output set part by part (:class:`~ptinto_opt.certify.StreamCertifier`), so memory
-    does not grow with the walk; a run that fails the checker is kept as
-    ``trajectory_rejected.csv`` and its summary says ``check_failed``."""
-    from .certify import StreamCertifier  # deferred: pinocchio
+    does not grow with the walk, each part with its statics (``loads``); a run that fails
+    the checker is kept as ``trajectory_rejected.csv`` and its summary says
+    ``check_failed``."""
+    from .certify import StreamCertifier, refuse_statics  # deferred: pinocchio
 
     out = Path(out_dir)
     with output_set(out, RUN_FILES) as stage:
         part = stage / "trajectory.csv"
         with open(part, "w", newline="") as fh:
-            cert = StreamCertifier(terrain, fh.write)
+            cert = StreamCertifier(terrain, fh.write, loads=loads)
             result = run(cert.add)
         report = cert.report
+        refuse_statics(cert.statics.failure, report)
         record, name = summary(result, report, cert.pace_advances(), cert.distance_m,
-                               cert.rows, out, cert.path_length_m, cert.heading_deg)
+                               cert.rows, out, cert.path_length_m, cert.heading_deg,
+                               cert.statics.summary())
         if name != part.name:
             os.replace(part, stage / name)
         write_json(stage / "summary.json", record)

@@ -14,9 +14,11 @@ from ..run import certify_and_export
 from .options import (
     TERRAIN_HELP,
     add_heading_option,
+    add_load_options,
     add_start_and_output_options,
     check_out,
     end_progress,
+    loads_of,
     progress,
     report_run,
     start_heading,
@@ -25,6 +27,7 @@ from .options import (
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    loads = loads_of(args)
     check_out(args.out)
     path: Path = args.list
     text = read_text_file(path, "movement list", MovementListError, MAX_LIST_BYTES)
@@ -34,7 +37,7 @@ def cmd_run(args: argparse.Namespace) -> int:
                                progress=progress(args.quiet, "movements"),
                                start_heading=start_heading(args))
     end_progress(args.quiet)
-    return report_run(certify_and_export(result, terrain, args.out))
+    return report_run(certify_and_export(result, terrain, args.out, loads=loads))
 
 
 def register(sub) -> None:
@@ -44,4 +47,5 @@ def register(sub) -> None:
     p.add_argument("--terrain", required=True, help=TERRAIN_HELP)
     add_start_and_output_options(p)
     add_heading_option(p)
+    add_load_options(p)
     p.set_defaults(func=cmd_run)

@@ -214,14 +214,19 @@ def test_the_page_is_made_without_starting_any_server(statics_csv, tmp_path, mon
     def refuse(*args, **kwargs):
         raise AssertionError("show started a process or opened a socket")
 
+    # Children earlier tests left (a compiler, a process pool) are not show's.
+    before = set(_children())
     monkeypatch.setattr(subprocess.Popen, "__init__", refuse)
     monkeypatch.setattr(zmq.Context, "socket", refuse)
     out = tmp_path / "show.html"
     assert main(["show", str(statics_csv[0]), "--terrain", "paper", "--out",
                  str(out)]) == 0
     assert out.is_file()
-    children = [p for p in Path("/proc").glob("[0-9]*") if _parent(p) == os.getpid()]
-    assert children == []
+    assert set(_children()) - before == set()
+
+
+def _children() -> list[Path]:
+    return [p for p in Path("/proc").glob("[0-9]*") if _parent(p) == os.getpid()]
 
 
 def _parent(proc: Path) -> int | None:

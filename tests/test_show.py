@@ -21,8 +21,7 @@ from ptinto_opt.geometry import LEG_NAMES, PTINTO
 from ptinto_opt.ground import load_terrain
 from ptinto_opt.show import build_scene, read_show_csv
 from ptinto_opt.show.marks import FORCE_SCALE, MIN_FORCE
-from ptinto_opt.show.reader import STATICS_COLUMNS
-from ptinto_opt.trajectory import read_csv
+from ptinto_opt.trajectory import Trajectory, read_csv, write_csv
 from ptinto_opt.viz.scene import robot_frames
 
 CHROMIUM = shutil.which("chromium") or next(
@@ -34,34 +33,24 @@ CHROMIUM_ARGS = ["--headless=new", "--no-sandbox", "--disable-gpu", "--disable-q
 
 
 @pytest.fixture(scope="module")
-def run_csv(tmp_path_factory) -> Path:
+def statics_csv(tmp_path_factory) -> tuple[Path, np.ndarray]:
+    """An exported run (it carries section 8's columns) and its foot forces [N]."""
     out = tmp_path_factory.mktemp("run")
     assert main(["baseline", "--terrain", "paper", "--paces", "2", "--lift-cm", "25",
                  "--out", str(out), "--quiet"]) == 0
-    return out / "trajectory.csv"
-
-
-def _with_statics(csv: Path, out: Path) -> np.ndarray:
-    """``csv`` with the statics columns of PTINTO.md section 8 appended, written to
-    ``out``: the supported feet share the weight, with a small forward push; the forces."""
-    traj = read_csv(csv)
-    n_supp = traj.supp.sum(axis=1, keepdims=True)
-    forces = np.zeros((len(traj), 6, 3))
-    forces[..., 2] = traj.supp * PTINTO.total_mass * 9.81 / n_supp
-    forces[..., 0] = 0.1 * forces[..., 2] * np.where(np.arange(6) < 3, 1.0, -1.0)
-    lines = csv.read_text().splitlines()
-    rows = [lines[0] + "," + ",".join(STATICS_COLUMNS)]
-    for k, line in enumerate(lines[1:]):
-        extra = [v for j in range(6) for v in (*forces[k, j], 0.0, 0.0, 0.0)]
-        rows.append(line + "," + ",".join(f"{v:.4f}" for v in extra))
-    out.write_text("\n".join(rows) + "\n")
-    return forces
+    path = out / "trajectory.csv"
+    return path, read_csv(path).foot_force
 
 
 @pytest.fixture(scope="module")
-def statics_csv(run_csv, tmp_path_factory) -> tuple[Path, np.ndarray]:
-    path = tmp_path_factory.mktemp("statics") / "with_statics.csv"
-    return path, _with_statics(run_csv, path)
+def run_csv(statics_csv, tmp_path_factory) -> Path:
+    """The same run with section 6's columns alone."""
+    traj = read_csv(statics_csv[0])
+    plain = Trajectory(traj.pace, traj.section, traj.body_pos, traj.body_rot, traj.angles,
+                       traj.feet_world, traj.supp)
+    path = tmp_path_factory.mktemp("plain") / "trajectory.csv"
+    write_csv(path, plain)
+    return path
 
 
 @pytest.fixture(scope="module")
@@ -88,7 +77,7 @@ def test_the_statics_columns_give_the_forces_and_the_same_trajectory(run_csv, st
     np.testing.assert_allclose(read, forces, atol=1e-4)
     np.testing.assert_array_equal(traj.angles, plain.angles)
     np.testing.assert_array_equal(traj.supp, plain.supp)
-    assert len(read_csv(run_csv)) == len(traj)  # read_csv still reads section 6 alone
+    assert len(read_csv(run_csv)) == len(traj)
 
 
 def test_a_bad_statics_number_names_its_line_and_column(statics_csv, tmp_path):

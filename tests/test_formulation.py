@@ -15,6 +15,18 @@ from ptinto_opt.optimiser.setting import Landing, PaceSetting
 from ptinto_opt.optimiser.solvers import NLPBuilder
 from ptinto_opt.optimiser.variables import Var, points, translation_matrix
 
+# The plain problems and the statics variant (payload, actuator forces, the work
+# objective): the same contracts hold for both.
+FORMULATIONS = [Formulation(), Formulation(statics=True, objective="work")]
+PAYLOAD = (40.0, 0.1, 0.2, 0.05)  # [kg], local point [m]
+
+
+@pytest.fixture(params=FORMULATIONS, ids=["plain", "statics"])
+def form(request, monkeypatch):
+    if request.param.statics:  # interpreted: the contracts need no compiled library
+        monkeypatch.setenv("PTINTO_OPT_COMPILE", "0")
+    return request.param
+
 
 def _fg(prob):
     f = ca.Function("fg", [prob.nlp["x"], prob.nlp["p"]], [prob.nlp["f"], prob.nlp["g"]])
@@ -29,15 +41,17 @@ def _pace_point(prob, rng):
     prob.set_param("land/top", [0.0, 0.05, 0.1])
     prob.set_param("look/lift", [0.1, 0.1, 0.1])
     prob.set_param("w/mid", 0.01)
+    if "load/payload" in prob.p_groups:
+        prob.set_param("load/payload", PAYLOAD)
     x = np.concatenate([body, [0.1, 0.1, 0.1], body + [0.2, 0, 0],
                         rest_feet_world((1.3, 2.0), 0.0)[[0, 2, 4], :2].ravel(),
                         body + [0.3, 0, 0], [0.01, 0.02], [0.0], body + [0.3, 0, 0], [0.2]])
     return x + rng.normal(0, 0.01, x.size), prob.p.copy()
 
 
-def test_moving_a_pace_moves_its_variables_by_the_translation_map():
+def test_moving_a_pace_moves_its_variables_by_the_translation_map(form):
     rng = np.random.default_rng(3)
-    problems = pace_problems(Formulation())
+    problems = pace_problems(form)
     assert problems
     for pp in problems.values():
         prob = pp.problem
@@ -62,9 +76,9 @@ def test_the_legs_mirror_in_pairs_across_the_body_axis():
     assert all(legs[legs[j]] == j for j in range(6))
 
 
-def test_one_tripods_pace_read_through_the_mirror_is_the_other_tripods():
+def test_one_tripods_pace_read_through_the_mirror_is_the_other_tripods(form):
     rng = np.random.default_rng(4)
-    problems = pace_problems(Formulation())
+    problems = pace_problems(form)
     a, b = problems[TRIPODS[0]], problems[TRIPODS[1]]
     x, p = _pace_point(a.problem, rng)
     mirror = b.mirror  # built with the problems, around a pace from the rest pose
@@ -97,9 +111,10 @@ def _mirrored(s: PaceSetting, dst_swing, legs) -> PaceSetting:
     stance_src = [j for j in range(6) if j not in s.swing]
     stance_dst = [j for j in range(6) if j not in dst_swing]
     look = np.array([s.look_lift[stance_src.index(legs[j])] for j in stance_dst])
+    mass, px, py, pz = s.payload
     return PaceSetting(Knot(start.body * flip, -start.roll, start.pitch, feet), dst_swing,
                        tuple(landings), look, s.w_mid, s.angle_margin, s.limits,
-                       s.guess_advance)
+                       s.guess_advance, payload=(mass, px, -py, pz))
 
 
 def _a_setting(swing) -> PaceSetting:
@@ -111,7 +126,8 @@ def _a_setting(swing) -> PaceSetting:
         landings.append(Landing((0, 0), (x - 0.2, x + 0.2, y - 0.1, y + 0.15), 0.05 * j,
                                 0.1 + 0.01 * j))
     return PaceSetting(Knot(body, 0.01, -0.02, feet), swing, tuple(landings),
-                       np.array([0.1, 0.12, 0.14]), 0.01, 0.001, Limits(), 0.15)
+                       np.array([0.1, 0.12, 0.14]), 0.01, 0.001, Limits(), 0.15,
+                       payload=PAYLOAD)
 
 
 def _configured(pp, s):
@@ -121,16 +137,16 @@ def _configured(pp, s):
     return prob.p.copy(), prob.x0.copy(), prob.lbx.copy(), prob.ubx.copy()
 
 
-def test_a_translated_setting_moves_parameters_guess_and_bounds_by_the_translation_maps():
+def test_a_translated_setting_moves_parameters_guess_and_bounds_by_the_translation_maps(form):
     d = np.array([0.7, -0.3, 0.2])
-    for swing, pp in pace_problems(Formulation()).items():
+    for swing, pp in pace_problems(form).items():
         s = _a_setting(swing)
         moved = PaceSetting(
             Knot(s.start.body + d, s.start.roll, s.start.pitch, s.start.feet + d), swing,
             tuple(Landing(ld.block, (ld.box[0] + d[0], ld.box[1] + d[0], ld.box[2] + d[1],
                                      ld.box[3] + d[1]), ld.top + d[2], ld.min_lift_z + d[2])
                   for ld in s.landings), s.look_lift, s.w_mid, s.angle_margin, s.limits,
-            s.guess_advance)
+            s.guess_advance, payload=s.payload)
         p0, x0, lo0, hi0 = _configured(pp, s)
         p1, x1, lo1, hi1 = _configured(pp, moved)
         np.testing.assert_allclose(p1, p0 + pp.p_translation @ d, atol=1e-12)
@@ -141,9 +157,9 @@ def test_a_translated_setting_moves_parameters_guess_and_bounds_by_the_translati
         np.testing.assert_allclose(hi1[finite], (hi0 + pp.translation @ d)[finite], atol=1e-12)
 
 
-def test_a_mirrored_setting_configures_the_other_tripod_as_the_mirror_map_says():
+def test_a_mirrored_setting_configures_the_other_tripod_as_the_mirror_map_says(form):
     legs = mirror_legs(PTINTO.edge_azimuths)
-    problems = pace_problems(Formulation())
+    problems = pace_problems(form)
     a, b = problems[TRIPODS[0]], problems[TRIPODS[1]]
     s = _a_setting(TRIPODS[0])
     p_a, x_a, _, _ = _configured(a, s)

@@ -13,7 +13,7 @@ from ..run import RUN_FILES, RunResult, certify_and_export
 from ..statics.loads import Loads
 from ..statics.stream import StaticsStream
 from .options import add_run_options, check_paces, start_xy
-from .plan import run_optimiser
+from .plan import add_optimiser_options, planner_params, run_optimiser
 
 # PTINTO.md section 8's figures of each run, from its summary (statics are timed apart:
 # the planning times leave them out).
@@ -99,6 +99,7 @@ def export(runs: list[RunResult], terrain, out: Path, stage: Path,
 
 def cmd_compare(args: argparse.Namespace) -> int:
     loads = check_paces(args, COMPARE_FILES)
+    planner_params(args)  # a bad value before the terrain is read
     terrain = load_terrain(args.terrain)
     runs = compare(args, terrain, args.quiet)
     with output_set(args.out, COMPARE_FILES) as stage:  # the whole set, or nothing
@@ -114,4 +115,5 @@ def register(sub) -> None:
     p = sub.add_parser("compare", help="optimiser vs the literal baseline and the "
                                        "baseline with lift = 25 cm")
     add_run_options(p)
+    add_optimiser_options(p)
     p.set_defaults(func=cmd_compare)

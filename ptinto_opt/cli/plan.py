@@ -5,9 +5,46 @@ from __future__ import annotations
 import argparse
 import sys
 
+from ..errors import PtintoError
 from ..ground import load_terrain
 from ..run import RunResult, stream_and_export
-from .options import add_run_options, check_paces, end_progress, progress, report_run, start_xy
+from .options import (
+    add_run_options,
+    check_paces,
+    end_progress,
+    finite_float,
+    loads_of,
+    progress,
+    report_run,
+    start_xy,
+)
+
+OBJECTIVES = ("progress", "work")  # as ptinto_opt.optimiser.params.OBJECTIVES
+
+
+def add_optimiser_options(p: argparse.ArgumentParser) -> None:
+    """``--max-actuator-force-n`` and ``--objective`` (PTINTO.md section 8)."""
+    p.add_argument("--max-actuator-force-n", type=finite_float, default=None, metavar="F",
+                   help="bound |F| of every hip and knee actuator force of every exported "
+                        "state [N] (default: none)")
+    p.add_argument("--objective", choices=OBJECTIVES, default="progress",
+                   help="progress: the longest certified paces (default); work: the same, "
+                        "less the actuators' work")
+
+
+def planner_params(args: argparse.Namespace):
+    """The optimiser's parameters the options ask for (the loads, a force bound, the
+    objective), checked."""
+    from ..optimiser import PlannerParams  # deferred: casadi
+    from ..optimiser.params import Formulation, Limits
+
+    bound = args.max_actuator_force_n
+    if bound is not None and not bound > 0:
+        raise PtintoError(f"--max-actuator-force-n must be positive, got {bound:g}")
+    work = args.objective == "work"
+    return PlannerParams(formulation=Formulation(statics=work,
+                                                 objective=args.objective),
+                         limits=Limits(max_actuator_force=bound), loads=loads_of(args))
 
 
 def run_optimiser(args: argparse.Namespace, terrain, quiet: bool, sink=None,
@@ -23,15 +60,17 @@ def run_optimiser(args: argparse.Namespace, terrain, quiet: bool, sink=None,
 
     if start is None:
         start = start_xy(args, terrain)  # checked before the compile it may need
-    prepare(on_compile=note)
-    result = plan(terrain, start_xy=start, goal_x=args.goal_x_m,
-                  max_paces=args.paces, progress=progress(quiet, "optimiser"), sink=sink)
+    params = planner_params(args)
+    prepare(params, on_compile=note)
+    result = plan(terrain, start_xy=start, goal_x=args.goal_x_m, max_paces=args.paces,
+                  params=params, progress=progress(quiet, "optimiser"), sink=sink)
     end_progress(quiet)
     return result
 
 
 def cmd_plan(args: argparse.Namespace) -> int:
     loads = check_paces(args)
+    planner_params(args)  # a bad value before the terrain is read
     terrain = load_terrain(args.terrain)
     # Streamed: rows are certified and written as they become final (flat memory).
     record = stream_and_export(lambda sink: run_optimiser(args, terrain, args.quiet, sink),
@@ -42,4 +81,5 @@ def cmd_plan(args: argparse.Namespace) -> int:
 def register(sub) -> None:
     p = sub.add_parser("plan", help="plan with the optimiser (certified by the checker)")
     add_run_options(p)
+    add_optimiser_options(p)
     p.set_defaults(func=cmd_plan)

@@ -105,7 +105,7 @@ class PaceProblem:
                 prob.set_bounds(name, *rule.bounds(s))
         lim = s.limits
         set_limits(prob, s.angle_margin, lim.stability_margin + lim.knot_stability_extra,
-                   s.lookahead)
+                   s.lookahead, lim.max_actuator_force)
 
     def initial_guess(self, s: PaceSetting) -> None:
         """``x0`` from every variable's guess rule."""
@@ -187,8 +187,9 @@ def build_pace_problem(swing: tuple[int, ...], form: Formulation, kin: SymbolicK
     ``dense_evals``: and with those the interior-point method needs."""
     stance = tuple(j for j in range(6) if j not in swing)
     nlp = NLPBuilder()
-    ctx = StageContext(nlp, kin, ik, form.samples)
+    ctx = StageContext(nlp, kin, ik, form.samples, statics=form.statics)
     start = ctx.start_pose()
+    ctx.log_start(start)
     body0, feet0 = start.body, start.feet
     top = ctx.landing_tops(swing)
     # Set per pace from the terrain's roughness.
@@ -213,22 +214,26 @@ def build_pace_problem(swing: tuple[int, ...], form: Formulation, kin: SymbolicK
         f = p5.feet[:, j]
         cols.append(f + ca.vertcat(0, 0, look_lift[stance.index(j)]) if j in stance else f)
     lifted = ca.horzcat(*cols)
-    q1 = linear_stage(ctx, "look_raise", p5, look_body, lifted, landed_tri, look=True)
+    q1 = linear_stage(ctx, "look_raise", p5, look_body, lifted, landed_tri, swing, look=True)
     advance = nlp.variable("look/advance", 1, Var(
         SCALAR, lambda s: s.guess_advance, lambda s: (0.0, s.limits.max_look_advance)))
     body_end = look_body + advance * p5.rot[:, 0]
     moved = ca.horzcat(*[lifted[:, j] + (body_end - look_body) if j in stance
                          else lifted[:, j] for j in range(6)])
-    linear_stage(ctx, "look_progress", q1, body_end, moved, landed_tri, look=True)
+    linear_stage(ctx, "look_progress", q1, body_end, moved, landed_tri, swing, look=True)
 
     travel = (ca.sumsqr(p1.body - body0) + ca.sumsqr(p2.body - p1.body)
               + ca.sumsqr(p3.body - p2.body) + ca.sumsqr(lift - feet0[2, list(swing)].T))
-    nlp.minimize(-form.w_progress * (p5.body[0] - body0[0])
-                 - form.w_lookahead * (body_end[0] - p5.body[0])
-                 + w_mid * mid_range_cost(end_angles)
-                 + form.w_travel * travel
-                 + form.w_lateral * ca.sumsqr(p5.body[1] - body0[1]))
-    name = f"pace_{''.join(str(j) for j in swing)}_s{form.samples}"
+    cost = (-form.w_progress * (p5.body[0] - body0[0])
+            - form.w_lookahead * (body_end[0] - p5.body[0])
+            + w_mid * mid_range_cost(end_angles)
+            + form.w_travel * travel
+            + form.w_lateral * ca.sumsqr(p5.body[1] - body0[1]))
+    if form.objective == "work":
+        cost += form.w_work * ctx.statics.work()
+    nlp.minimize(cost)
+    variant = "" if not form.statics else f"_statics_{form.objective}"
+    name = f"pace_{''.join(str(j) for j in swing)}_s{form.samples}{variant}"
     missing = missing_rules(nlp.x.rules, nlp.p.rules)
     if missing:  # before the build, which may start a compilation
         raise ValueError(f"pace problem groups without a guess or value: {missing}")

@@ -76,10 +76,16 @@ class PacePlanner:
         self.terrain = terrain
         self.params = params = params or PlannerParams()
         dense = params.solver.dense_evals
-        self.problems = pace_problems(params.formulation, dense)
+        form = params.problem_formulation
+        self.problems = pace_problems(form, dense)
         # Knots-only twins of the pace problems, for the free-landing solve that only
         # chooses the landing blocks (same variables, so its solution warm-starts the next).
-        self.coarse = pace_problems(replace(params.formulation, samples=1), dense)
+        self.coarse = pace_problems(replace(form, samples=1), dense)
+        loads = params.loads
+        self.payload = (loads.payload_kg, *loads.payload_at)
+        # The dense check counts the payload in the margin only where there is one, so
+        # that a run without one is certified exactly as before.
+        self.check_loads = loads if loads.payload_kg > 0 else None
         self.chooser = LandingChooser(terrain, params.search)
         self.warm = WarmStarts()
         self.ipopt = Ipopt(max_iter=params.solver.ipopt_max_iter)
@@ -101,7 +107,8 @@ class PacePlanner:
                 angle_margin: float, att: _Attempt, lookahead: bool = True) -> PaceSetting:
         return PaceSetting(start, pp.swing, tuple(landings), att.look_lift,
                            att.mode.posture * self.chooser.w_mid(att.mode.rough), angle_margin,
-                           self.params.limits, self.params.search.guess_advance, lookahead)
+                           self.params.limits, self.params.search.guess_advance, lookahead,
+                           self.payload)
 
     def solve(self, pp: PaceProblem, s: PaceSetting, att: _Attempt) -> Solution:
         """One solve with the attempt's solver, from the attempt's latest solution (its
@@ -223,15 +230,32 @@ class PacePlanner:
                 return None
             rows, end = self.densify(pace, pp, sol, s)
             report = check_trajectory(Trajectory.concatenate([start_row, rows]),
-                                      self.terrain, check_start=False)
-            if report.ok and report.min_margin_m >= (self.params.limits.stability_margin
-                                                     - 1e-9):
+                                      self.terrain, check_start=False,
+                                      loads=self.check_loads)
+            over = self.over_force_bound(rows)
+            if report.ok and over is None and report.min_margin_m >= (
+                    self.params.limits.stability_margin - 1e-9):
                 self.warm.remember(pp.swing, sol)
                 return PacePlan(rows, end, float(end.body[0] - start.body[0]),
                                 tuple(ld.box for ld in landings))
+            why = "; ".join(report.problems) or over or "margin"
             att.failures.append(f"blocks {[ld.block for ld in landings]} failed the dense "
-                                f"check: {'; '.join(report.problems) or 'margin'}")
+                                f"check: {why}")
         return None
+
+    def over_force_bound(self, rows: Trajectory) -> str | None:
+        """Why the dense rows break ``Limits.max_actuator_force`` by the statics of
+        PTINTO.md section 8 (the QP's forces, as the export computes them), or None."""
+        bound = self.params.limits.max_actuator_force
+        if bound is None or len(rows) == 0:
+            return None
+        from ..statics.stream import compute_statics
+
+        st = compute_statics(rows, self.params.loads)
+        peak = max(st.peak_hip_force_n, st.peak_knee_force_n)
+        if peak <= bound:
+            return None
+        return f"an actuator force of {peak:.1f} N beyond the bound {bound:g} N"
 
     def densify(self, pace: int, pp: PaceProblem, sol: Solution, s: PaceSetting
                 ) -> tuple[Trajectory, Knot]:

@@ -3,7 +3,11 @@ search over landings and paces, and the solvers; :class:`PlannerParams` holds on
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+
+from ..statics.loads import Loads
+
+OBJECTIVES = ("progress", "work")
 
 
 @dataclass(frozen=True)
@@ -16,6 +20,12 @@ class Formulation:
     w_lookahead: weight of the next pace's possible advance [1/m].
     w_travel: weight of the squared body and swing-foot travel [1/m^2].
     w_lateral: weight of the body's squared drift from its start y [1/m^2].
+    statics: the variant with PTINTO.md section 8 at every path sample: the payload in
+        the centre of mass, the hip and knee actuator forces bounded (by
+        ``Limits.max_actuator_force``), their work available to the objective.
+    objective: ``progress`` (the body's advance, as above) or ``work`` (the same, less
+        ``w_work`` times the pace's actuator work; needs ``statics``).
+    w_work: weight of the pace's actuator work in the ``work`` objective [1/J].
     """
 
     samples: int = 2
@@ -23,10 +33,17 @@ class Formulation:
     w_lookahead: float = 1.0
     w_travel: float = 0.01
     w_lateral: float = 1.0
+    statics: bool = False
+    objective: str = "progress"
+    w_work: float = 0.002
 
     def __post_init__(self) -> None:
         if self.samples < 1:
             raise ValueError(f"samples must be at least 1, got {self.samples}")
+        if self.objective not in OBJECTIVES:
+            raise ValueError(f"objective must be one of {OBJECTIVES}, got {self.objective!r}")
+        if self.objective == "work" and not self.statics:
+            raise ValueError("the work objective needs the statics variant")
 
 
 @dataclass(frozen=True)
@@ -43,6 +60,8 @@ class Limits:
     max_tilt: bound of the body's roll and pitch after the angles section [rad].
     max_height_move: bound of the height section's move along Lz [m].
     max_look_advance: bound of the look-ahead's advance [m].
+    max_actuator_force: bound of |F| of every hip and knee actuator [N] (None: none; a
+        bound plans with the statics variant, :attr:`Formulation.statics`).
     """
 
     angle_margin: float = 0.001  # ~0.06 deg
@@ -52,6 +71,7 @@ class Limits:
     max_tilt: float = 0.35
     max_height_move: float = 0.5
     max_look_advance: float = 1.5
+    max_actuator_force: float | None = None
 
 
 @dataclass(frozen=True)
@@ -184,9 +204,19 @@ class SolverParams:
 
 @dataclass(frozen=True)
 class PlannerParams:
-    """Every tunable number of the optimising planner (SI units), by concern."""
+    """Every tunable number of the optimising planner (SI units), by concern, and the
+    loads it plans for (PTINTO.md section 8: the payload counts in its stability margin)."""
 
     formulation: Formulation = field(default_factory=Formulation)
     limits: Limits = field(default_factory=Limits)
     search: Search = field(default_factory=Search)
     solver: SolverParams = field(default_factory=SolverParams)
+    loads: Loads = field(default_factory=Loads)
+
+    @property
+    def problem_formulation(self) -> Formulation:
+        """The formulation the pace problems are built with: the statics variant where a
+        payload, a force bound or the work objective asks for it."""
+        wanted = (self.formulation.statics or self.loads.payload_kg > 0
+                  or self.limits.max_actuator_force is not None)
+        return replace(self.formulation, statics=True) if wanted else self.formulation

@@ -35,7 +35,7 @@ def prepare(params: PlannerParams = DEFAULT_PARAMS,
     the interior-point method's and Ipopt's (the first run on a machine compiles them,
     2-3 min; later runs load them from the cache). Calls ``on_compile`` first when
     something must be compiled. Returns whether the evaluations are compiled."""
-    form, dense = params.formulation, params.solver.dense_evals
+    form, dense = params.problem_formulation, params.solver.dense_evals
     probs = [pp.problem for f in (form, replace(form, samples=1))
              for pp in pace_problems(f, dense).values()]
     libs = [ev for p in probs for ev in (p.evals, p.ipopt_evals) if ev is not None]

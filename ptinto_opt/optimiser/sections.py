@@ -18,6 +18,7 @@ from .legik import LegInverse
 from .params import Limits
 from .setting import PaceSetting
 from .solvers import NLPBuilder, Problem, Solution
+from .statics_terms import PaceStatics
 from .symbolic import SymbolicKinematics, rot_rpy
 from .variables import ATTITUDE, POINT, SCALAR, Param, Var, ground_points, heights, points
 
@@ -29,7 +30,8 @@ def landing_group(stage: str) -> str:
     """The name of a progress stage's landing points."""
     return f"{stage}/landing_xy"
 
-GROUP_KINDS = ("angles", "stability")
+GROUP_KINDS = ("angles", "stability", "force")
+ALL_LEGS = tuple(range(6))
 
 
 @dataclass(frozen=True)
@@ -49,8 +51,9 @@ class Pose:
 
 @dataclass(frozen=True)
 class Group:
-    """A constraint group's rules: the 18 angles in Table I (``kind`` "angles") or the
-    stability margins (``"stability"``) of one sample; ``lookahead``: a look-ahead's."""
+    """A constraint group's rules: the 18 angles in Table I (``kind`` "angles"), the
+    stability margins (``"stability"``) or the hip and knee actuator forces (``"force"``)
+    of one sample; ``lookahead``: a look-ahead's."""
 
     kind: str
     lookahead: bool
@@ -77,7 +80,7 @@ class StageContext:
     """
 
     def __init__(self, nlp: NLPBuilder, kin: SymbolicKinematics, ik: LegInverse,
-                 samples: int):
+                 samples: int, statics: bool = False):
         self.nlp = nlp
         self.kin = kin
         self.ik = ik
@@ -86,16 +89,27 @@ class StageContext:
         # The 18 angles at the latest constrained sample: after a stage, its end angles.
         self.last_angles: ca.SX | None = None
         self.sample_function = _sample_function(kin, ik)
+        self.statics = PaceStatics(nlp, kin, ik, triangle_margins) if statics else None
 
-    def constrain_pose(self, name: str, pose: Pose, support: ca.SX, look: bool = False
-                       ) -> ca.SX:
-        """Angle-range and stability constraints of one path sample; returns its angles.
+    def constrain_pose(self, name: str, pose: Pose, support: ca.SX, look: bool = False,
+                       supported: tuple[int, ...] = ALL_LEGS) -> ca.SX:
+        """Angle-range and stability constraints of one path sample (and in the statics
+        variant its actuator forces); returns its angles.
 
-        ``support`` is the 3x3 world positions (columns) of the supporting tripod;
-        ``look``: a sample of the look-ahead (its constraints may be dropped per solve).
+        ``support`` is the 3x3 world positions (columns) of the supporting tripod, whose
+        triangle the CoM keeps inside; ``supported``: the legs standing (they carry the
+        weight); ``look``: a sample of the look-ahead (its constraints may be dropped per
+        solve).
         """
-        ang, margins = self.sample_function(pose.body, ca.vertcat(pose.roll, pose.pitch),
-                                            pose.feet, support[:2, :])
+        rp = ca.vertcat(pose.roll, pose.pitch)
+        if self.statics is None:
+            ang, margins = self.sample_function(pose.body, rp, pose.feet, support[:2, :])
+        else:
+            ang, margins, forces = self.statics.sample(pose.body, rp, pose.feet,
+                                                       support[:2, :], supported, look)
+            # Left out of the fast solver's Hessian, as the margins are.
+            self.nlp.constrain(f"{name}/force", forces, Group("force", look),
+                               in_hessian=False)
         self.last_angles = ang
         self.nlp.constrain(f"{name}/angles", ang, Group("angles", look))
         # Their curvature (the CoM's second derivatives through every leg's inverse
@@ -104,6 +118,12 @@ class StageContext:
         self.nlp.constrain(f"{name}/stability", margins, Group("stability", look),
                            in_hessian=False)
         return ang
+
+    def log_start(self, start: Pose) -> None:
+        """The start pose (six feet down) is the first sample of the pace's work."""
+        if self.statics is not None:
+            self.statics.sample(start.body, ca.vertcat(start.roll, start.pitch), start.feet,
+                                start.feet[:2, :3], ALL_LEGS, False)
 
     def start_pose(self) -> Pose:
         """The start pose as parameters (``start/body``, ``start/roll_pitch``,
@@ -160,16 +180,21 @@ def _lerp(a, b, t: float):
 
 
 def linear_stage(ctx: StageContext, name: str, start: Pose, body_end: ca.SX,
-                 feet_end: ca.SX, support: ca.SX, look: bool = False) -> Pose:
-    """Straight-line body and feet from ``start`` to the end; orientation kept (``look``:
-    a look-ahead stage)."""
+                 feet_end: ca.SX, support: ca.SX, supported: tuple[int, ...],
+                 look: bool = False) -> Pose:
+    """Straight-line body and feet from ``start`` to the end, standing on the legs
+    ``supported``; orientation kept (``look``: a look-ahead stage)."""
     end = Pose(body_end, start.roll, start.pitch, feet_end)
     for k in range(1, ctx.samples + 1):
         t = k / ctx.samples
         sample = Pose(_lerp(start.body, body_end, t), start.roll, start.pitch,
                       _lerp(start.feet, feet_end, t))
-        ctx.constrain_pose(f"{name}/{k}", sample, support, look)
+        ctx.constrain_pose(f"{name}/{k}", sample, support, look, supported)
     return end
+
+
+def _stance(swing: tuple[int, ...]) -> tuple[int, ...]:
+    return tuple(j for j in ALL_LEGS if j not in swing)
 
 
 def _with_swing(feet: ca.SX, swing: tuple[int, ...], columns: list[ca.SX]) -> ca.SX:
@@ -204,7 +229,8 @@ def raise_stage(ctx: StageContext, name: str, start: Pose, swing: tuple[int, ...
                    [ld.min_lift_z + s.limits.max_swing_rise for ld in s.landings])))
     cols = [ca.vertcat(start.feet[0, j], start.feet[1, j], lift[i])
             for i, j in enumerate(swing)]
-    end = linear_stage(ctx, name, start, body, _with_swing(start.feet, swing, cols), support)
+    end = linear_stage(ctx, name, start, body, _with_swing(start.feet, swing, cols), support,
+                       _stance(swing))
     ctx.stages.append(Stage("raise", lambda k, sol, s: Knot(
         sol[f"{name}/body"], k.roll, k.pitch,
         _swing_feet(k, swing, slice(2, 3), sol[f"{name}/lift_z"]))))
@@ -224,7 +250,8 @@ def progress_stage(ctx: StageContext, name: str, start: Pose, swing: tuple[int, 
         lambda s: s.boxes()))
     cols = [ca.vertcat(land[2 * i], land[2 * i + 1], start.feet[2, j])
             for i, j in enumerate(swing)]
-    end = linear_stage(ctx, name, start, body, _with_swing(start.feet, swing, cols), support)
+    end = linear_stage(ctx, name, start, body, _with_swing(start.feet, swing, cols), support,
+                       _stance(swing))
     ctx.stages.append(Stage("progress", lambda k, sol, s: Knot(
         sol[f"{name}/body"], k.roll, k.pitch,
         _swing_feet(k, swing, slice(0, 2), sol[landing_group(name)]))))
@@ -239,7 +266,8 @@ def lower_stage(ctx: StageContext, name: str, start: Pose, swing: tuple[int, ...
     """
     body = ctx.nlp.variable(f"{name}/body", 3, Var(POINT, ahead))
     cols = [ca.vertcat(start.feet[0, j], start.feet[1, j], top[i]) for i, j in enumerate(swing)]
-    end = linear_stage(ctx, name, start, body, _with_swing(start.feet, swing, cols), support)
+    end = linear_stage(ctx, name, start, body, _with_swing(start.feet, swing, cols), support,
+                       _stance(swing))
     ctx.stages.append(Stage("lower", lambda k, sol, s: Knot(
         sol[f"{name}/body"], k.roll, k.pitch,
         _swing_feet(k, swing, slice(2, 3), [ld.top for ld in s.landings]))))
@@ -290,13 +318,16 @@ def height_stage(ctx: StageContext, name: str, start: Pose, support: ca.SX
 
 
 def set_limits(problem: Problem, angle_margin: float, stability_margin: float,
-               lookahead: bool = True, geo=PTINTO) -> None:
+               lookahead: bool = True, max_force: float | None = None, geo=PTINTO) -> None:
     """Per-solve bounds of every constraint group declared by the stages: angles inside
-    Table I by ``angle_margin``, stability margins of at least ``stability_margin``; the
-    look-ahead's unbounded unless ``lookahead``."""
+    Table I by ``angle_margin``, stability margins of at least ``stability_margin``,
+    actuator forces within +-``max_force`` (None: free); the look-ahead's unbounded unless
+    ``lookahead``."""
     lo = np.tile(np.asarray(geo.angle_min) + angle_margin, 6)
     hi = np.tile(np.asarray(geo.angle_max) - angle_margin, 6)
-    bounds = {"angles": (lo, hi), "stability": (stability_margin, np.inf)}
+    force = np.inf if max_force is None else max_force
+    bounds = {"angles": (lo, hi), "stability": (stability_margin, np.inf),
+              "force": (-force, force)}
     for name, rule in problem.g_rules.items():
         if rule.lookahead and not lookahead:
             problem.bound_constraint(name, -np.inf, np.inf)

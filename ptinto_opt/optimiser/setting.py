@@ -27,7 +27,8 @@ class PaceSetting:
     ``landings`` (one per swing foot), ``look_lift`` (the look-ahead lift of each stance
     foot [m]), ``w_mid`` (the posture weight), ``angle_margin`` [rad] (this try's margin
     from Table I), ``lookahead`` (False: the look-ahead's constraints are dropped),
-    ``guess_advance`` [m] (the initial guess's body advance).
+    ``guess_advance`` [m] (the initial guess's body advance), ``payload`` (its mass [kg]
+    and local point [m], for the statics variant).
     """
 
     start: Knot
@@ -39,6 +40,7 @@ class PaceSetting:
     limits: Limits
     guess_advance: float
     lookahead: bool = True
+    payload: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
 
     def boxes(self) -> tuple[np.ndarray, np.ndarray]:
         """The landing boxes as (lower, upper) bounds of the landing points, (6,) each."""

@@ -61,7 +61,7 @@ def _cot(v: float | None) -> str:
 
 
 def markdown(free: dict, bounded: dict, bound: float, objectives: list[dict],
-             payloads: list[dict]) -> str:
+             payloads: list[dict], unbounded: list[dict]) -> str:
     out = ["# Planning with forces (PTINTO.md section 8)", "",
            "Measured by `python -m benchmarks.force_planning`; every run checked "
            "(invariants and section 8's statics).", "",
@@ -86,11 +86,12 @@ def markdown(free: dict, bounded: dict, bound: float, objectives: list[dict],
     best = max((r["payload_kg"] for r in reached), default=None)
     out += ["", "## Payload at the body centre, forces within the unbounded no-payload "
             f"peak ({free['peak_n']:.1f} N), on paper", "",
-            "| payload kg | status | paces | CoT | peak N | min margin cm |",
-            "|---|---|---|---|---|---|"]
-    for r in payloads:
+            "| payload kg | status | paces | CoT | peak N | min margin cm | without the bound: "
+            "status | paces | CoT | peak N |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for r, u in zip(payloads, unbounded, strict=True):
         out.append(f"| {r['payload_kg']:g} | {r['status']} | {r['paces']} | {_cot(r['cot'])} "
-                   f"| {r['peak_n']:.0f} | {100 * r['min_margin_m']:.1f} |")
+                   f"| {r['peak_n']:.0f} | {100 * r['min_margin_m']:.1f} | {u['status']} | "
+                   f"{u['paces']} | {_cot(u['cot'])} | {u['peak_n']:.0f} |")
     tried = ", ".join(f"{r['payload_kg']:g}" for r in payloads)
     found = "none" if best is None else f"{best:g} kg"
     out += ["", f"Largest payload tried with which paper is reached: {found} (of {tried} "
@@ -98,21 +99,20 @@ def markdown(free: dict, bounded: dict, bound: float, objectives: list[dict],
     return "\n".join(out)
 
 
-def plot(payloads: list[dict], path: Path) -> None:
+def plot(payloads: list[dict], unbounded: list[dict], path: Path) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    ok = [r for r in payloads if r["cot"] is not None]
     fig, ax = plt.subplots(figsize=(6.5, 4))
     try:
-        ax.plot([r["payload_kg"] for r in ok], [r["cot"] for r in ok], "o-",
-                label="optimiser, forces within the no-payload peak")
-        for r in ok:
-            if r["status"] != "reached":
-                ax.annotate(r["status"], (r["payload_kg"], r["cot"]), fontsize=7,
-                            rotation=45)
+        for runs, style, label in ((unbounded, "s--", "optimiser, forces unbounded"),
+                                   (payloads, "o-", "optimiser, forces within the "
+                                                    "no-payload peak")):
+            ok = [r for r in runs if r["status"] == "reached" and r["cot"] is not None]
+            ax.plot([r["payload_kg"] for r in ok], [r["cot"] for r in ok], style,
+                    label=label)
         ax.set_xlabel("payload at the body centre [kg]")
         ax.set_ylabel("cost of transport W / (m g path)")
         ax.set_title("paper: cost of transport against payload")
@@ -144,17 +144,20 @@ def main(argv: list[str] | None = None) -> int:
             objectives.append({**run(name, _params(objective)), "objective": objective})
             print(f"{name} {objective}: {objectives[-1]['work_per_m']:.0f} J/m",
                   file=sys.stderr)
-    payloads = []
+    payloads, unbounded = [], []
     for p in payload_values:
         payloads.append({**run("paper", _params(bound=free["peak_n"], payload=p)),
                          "payload_kg": p})
-        print(f"payload {p:g} kg: {payloads[-1]['status']}", file=sys.stderr)
+        unbounded.append({**run("paper", _params(payload=p)), "payload_kg": p})
+        print(f"payload {p:g} kg: {payloads[-1]['status']} (unbounded: "
+              f"{unbounded[-1]['status']})", file=sys.stderr)
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(args.out, markdown(free, bounded, bound, objectives, payloads))
+    atomic_write_text(args.out, markdown(free, bounded, bound, objectives, payloads,
+                                         unbounded))
     atomic_write_text(args.out.with_suffix(".json"), json.dumps(
         {"unbounded": free, "bounded": bounded, "bound_n": bound, "objectives": objectives,
-         "payloads": payloads}, indent=1) + "\n")
-    plot(payloads, args.out.with_suffix(".png"))
+         "payloads": payloads, "payloads_unbounded": unbounded}, indent=1) + "\n")
+    plot(payloads, unbounded, args.out.with_suffix(".png"))
     print(f"wrote {args.out} and its .json and .png")
     return 0
 

@@ -178,10 +178,18 @@ def test_plot_comparison(traj, terrain, tmp_path):
         plot_comparison({}, terrain, tmp_path)
 
 
-def _red(path: Path) -> int:
-    """Pixels of the force arrows' red (#d62728, within a little)."""
+def _red(path: Path, box: tuple[float, float, float, float] = (0, 0, 1, 1)) -> int:
+    """Pixels of the force arrows' colour (within a little) in ``box`` (fractions of the
+    picture: left, top, right, bottom)."""
+    from matplotlib.colors import to_rgb
+
+    from ptinto_opt.viz.forces import ARROW_COLOUR
+
     rgb = np.asarray(Image.open(path).convert("RGB")).astype(int)
-    return int((np.abs(rgb - [214, 39, 40]).sum(axis=2) < 40).sum())
+    h, w, _ = rgb.shape
+    rgb = rgb[int(box[1] * h):int(box[3] * h), int(box[0] * w):int(box[2] * w)]
+    want = np.array(to_rgb(ARROW_COLOUR)) * 255
+    return int((np.abs(rgb - want).sum(axis=2) < 40).sum())
 
 
 def test_views_draw_the_ground_forces_where_the_trajectory_has_them(traj, terrain,
@@ -195,6 +203,8 @@ def test_views_draw_the_ground_forces_where_the_trajectory_has_them(traj, terrai
     render_views(loaded, terrain, row, tmp_path / "forces.png")
     _check_image(tmp_path / "forces.png", 1000, 800)
     assert _red(tmp_path / "forces.png") > _red(tmp_path / "plain.png") + 200
+    three_d = (0.55, 0.45, 1.0, 0.9)  # the 3-D panel, bottom right
+    assert _red(tmp_path / "forces.png", three_d) > _red(tmp_path / "plain.png", three_d) + 50
 
 
 def test_the_forces_plot_and_the_comparisons_loads(traj, terrain, tmp_path):

@@ -1,5 +1,5 @@
-"""Pictures of PTINTO.md section 8's statics: ground-force arrows at the feet in the 2-D
-views, ``forces.png`` (one run's actuator loads and cumulative work along the run) and
+"""Pictures of PTINTO.md section 8's statics: ground-force arrows at the feet in the views,
+``forces.png`` (one run's actuator loads and cumulative work along the run) and
 ``compare_forces.png`` (the compared runs' largest loads and work)."""
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from ..trajectory import STEPS_PER_SECOND, Trajectory  # noqa: E402
 from .output import save_figure  # noqa: E402
 
 ARROW_M_PER_N = 0.5 / 1000.0  # a ground force's arrow: 0.5 m per 1000 N
-ARROW_COLOUR = "#d62728"
+ARROW_COLOUR = "#8b0000"  # dark red: the hip actuators are red
 PLANE_AXES = {"front": (1, 2), "side": (0, 2), "top": (0, 1)}
 LEG_COLOURS = plt.get_cmap("tab10").colors[:6]
 
@@ -40,6 +40,16 @@ def draw_force_arrows(ax, plane: str, feet: np.ndarray, forces: np.ndarray,
             ax.annotate(f"{forces[k, 2]:.0f} N", feet[k, :2], xytext=(6, -12),
                         textcoords="offset points", fontsize=7, color=ARROW_COLOUR,
                         zorder=12)
+
+
+def draw_force_arrows_3d(ax, feet: np.ndarray, forces: np.ndarray, supp: np.ndarray
+                         ) -> None:
+    """The ground force on each supported foot as a 3-D arrow from its centre."""
+    on = np.flatnonzero(supp)
+    if len(on):
+        f = forces[on] * ARROW_M_PER_N
+        ax.quiver(feet[on, 0], feet[on, 1], feet[on, 2], f[:, 0], f[:, 1], f[:, 2],
+                  color=ARROW_COLOUR, linewidth=2.2, arrow_length_ratio=0.15, zorder=20)
 
 
 def force_handle() -> Line2D:

@@ -1,5 +1,5 @@
 """Four views of one recorded state: front (Y-Z), side (X-Z), top (X-Y) and 3-D; the
-ground forces on the feet as arrows in the first three where the trajectory has them.
+ground forces on the feet as arrows in all four where the trajectory has them.
 
 As in the paper's program, every supported foot carries a small black cross. All views are
 to scale (one metre is the same length on every axis of a panel).
@@ -30,7 +30,7 @@ from .draw import (  # noqa: E402
     set_equal_3d,
     terrain_3d,
 )
-from .forces import draw_force_arrows, force_handle  # noqa: E402
+from .forces import draw_force_arrows, draw_force_arrows_3d, force_handle  # noqa: E402
 from .output import save_figure  # noqa: E402
 from .scene import RobotFrame, robot_frames  # noqa: E402
 
@@ -130,6 +130,7 @@ def render_views(traj: Trajectory, terrain: Terrain, row: int, out: Path) -> Pat
             for ax, plane in ((ax_front, "front"), (ax_side, "side"), (ax_top, "top")):
                 draw_force_arrows(ax, plane, frame.legs.foot, traj.foot_force[row],
                                   frame.supp)
+            draw_force_arrows_3d(ax_3d, frame.legs.foot, traj.foot_force[row], frame.supp)
 
         fig.suptitle(frame_title(frame, terrain, len(traj)), fontsize=13)
         handles = legend_handles() + ([force_handle()] if traj.has_statics else [])

@@ -125,3 +125,17 @@ def test_plan_with_a_bound_writes_states_within_it(tmp_path, interpreted):
     record = json.loads((out / "summary.json").read_text())
     assert record["checker_ok"]
     assert max(record["peak_hip_force_N"], record["peak_knee_force_N"]) <= 3000
+
+
+def test_a_movement_lists_optimiser_paces_keep_their_margin_with_the_payload(
+        tmp_path, interpreted):
+    import json
+
+    moves = tmp_path / "walk.moves"
+    moves.write_text("walk 2\n")
+    out = tmp_path / "run"
+    assert main(["run", str(moves), "--terrain", "paper", "--out", str(out), "--quiet",
+                 "--payload-kg", "150", "--payload-at-m", "0.4,0,0"]) == 0
+    record = json.loads((out / "summary.json").read_text())
+    assert record["checker_ok"] and record["payload_kg"] == 150.0
+    assert record["min_stability_margin_m"] >= 0.05 - 1e-9

@@ -33,7 +33,12 @@ def cmd_run(args: argparse.Namespace) -> int:
     text = read_text_file(path, "movement list", MovementListError, MAX_LIST_BYTES)
     commands = parse_movement_list(text, str(path))
     terrain = load_terrain(args.terrain)
-    result = run_movement_list(commands, terrain, start_xy(args, terrain),
+    params = None
+    if loads.payload_kg > 0:  # the optimiser's paces keep their margin with the payload
+        from ..optimiser import PlannerParams  # deferred: casadi
+
+        params = PlannerParams(loads=loads)
+    result = run_movement_list(commands, terrain, start_xy(args, terrain), params=params,
                                progress=progress(args.quiet, "movements"),
                                start_heading=start_heading(args))
     end_progress(args.quiet)

@@ -137,6 +137,9 @@ def test_check_holds_the_work_to_the_summary(run_dir, tmp_path, capsys):
     assert main(["check", str(path), "--terrain", "flat"]) == 1
     out = capsys.readouterr().out
     assert _broken(out) == {13} and "actuator_work_J" in out
+    # Load options on the line leave the work check on: the work needs no loads.
+    assert main(["check", str(path), "--terrain", "flat", "--mu", "0.5"]) == 1
+    assert _broken(capsys.readouterr().out) == {13}
 
 
 def test_a_payload_is_carried_into_the_forces_the_margin_and_check(tmp_path, capsys):
@@ -161,6 +164,11 @@ def test_a_payload_is_carried_into_the_forces_the_margin_and_check(tmp_path, cap
     assert main(["check", str(out / "trajectory.csv"), "--terrain", "flat",
                  "--payload-kg", "0"]) == 1
     assert 9 in _broken(capsys.readouterr().out)
+    # An option given replaces that value alone: the others still come from the summary.
+    assert main(["check", str(out / "trajectory.csv"), "--terrain", "flat",
+                 "--mu", "0.7"]) == 0
+    said = capsys.readouterr().out
+    assert "payload 80 kg at 0.3,0,0.1 m, mu 0.7" in said and "(summary: " in said
 
 
 def test_a_payload_the_robot_cannot_stand_with_is_one_error_line(tmp_path, capsys):

@@ -45,13 +45,14 @@ def local_point(text: str) -> tuple[float, float, float]:
 def add_load_options(p: argparse.ArgumentParser, defaults: bool = True) -> None:
     """``--payload-kg``, ``--payload-at-m`` and ``--mu`` (PTINTO.md section 8);
     ``defaults``: None when not given (``check`` then reads them beside the file)."""
+    beside = "" if defaults else "the summary.json beside the file, else "
     p.add_argument("--payload-kg", type=finite_float, default=0.0 if defaults else None,
-                   help=f"payload mass [kg], 0 to {MAX_PAYLOAD_KG:g} (default 0)")
+                   help=f"payload mass [kg], 0 to {MAX_PAYLOAD_KG:g} (default {beside}0)")
     p.add_argument("--payload-at-m", type=local_point, default=None, metavar="X,Y,Z",
                    help=f"payload position in the body frame [m], each within "
-                        f"+-{PAYLOAD_BOX_M:g} (default the body centre 0,0,0)")
+                        f"+-{PAYLOAD_BOX_M:g} (default {beside}the body centre 0,0,0)")
     p.add_argument("--mu", type=finite_float, default=0.5 if defaults else None,
-                   help="friction coefficient of the ground (default 0.5)")
+                   help=f"friction coefficient of the ground (default {beside}0.5)")
 
 
 def loads_of(args: argparse.Namespace) -> Loads:

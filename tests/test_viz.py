@@ -223,3 +223,23 @@ def test_the_forces_plot_and_the_comparisons_loads(traj, terrain, tmp_path):
     # Without statics the comparison has no loads to draw.
     assert all(p.name != "compare_forces.png" for p in
                plot_comparison({"a": traj}, terrain, tmp_path / "plain"))
+
+
+def test_the_comparisons_work_legend_names_each_cost_of_transport(traj, terrain, tmp_path,
+                                                                   monkeypatch):
+    from ptinto_opt.statics.stream import compute_statics
+    from ptinto_opt.viz import forces
+
+    st = compute_statics(traj)
+    loaded = traj.with_statics(st.foot_force, st.a1_torque, st.hip_force, st.knee_force)
+    labels = []
+
+    def keep(fig, out):
+        labels.extend(t.get_text() for t in fig.axes[3].get_legend().get_texts())
+        return Path(out)
+
+    monkeypatch.setattr(forces, "save_figure", keep)
+    forces.plot_compare_forces({"a": loaded, "b": loaded}, {"a": "r", "b": "b"},
+                               tmp_path / "f.png", {"a": 0.1234, "b": None})
+    assert labels == [f"a: {st.work_j / 1000:.2f} kJ, cost of transport 0.123",
+                      f"b: {st.work_j / 1000:.2f} kJ, cost of transport -"]

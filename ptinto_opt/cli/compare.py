@@ -88,7 +88,8 @@ def export(runs: list[RunResult], terrain, out: Path, stage: Path,
 
     # The runs' statics again for the pictures (milliseconds; the files have them too).
     loaded = {r.method: StaticsStream(loads).add(r.trajectory, strict=False) for r in runs}
-    pictures = plot_comparison(loaded, terrain, stage)
+    pictures = plot_comparison(loaded, terrain, stage, {
+        r.method: row["cost_of_transport"] for r, row in zip(runs, rows, strict=True)})
     for r, row in zip(runs, rows, strict=True):
         cot = "-" if row["cost_of_transport"] is None else f"{row['cost_of_transport']:.3f}"
         plot_forces(loaded[r.method], stage / r.method / "forces.png",
@@ -106,8 +107,9 @@ def cmd_compare(args: argparse.Namespace) -> int:
         rows, table, pictures = export(runs, terrain, args.out, stage, loads)
     print(f"comparison on {terrain.name}:")
     print(table)
-    print(f"wrote {args.out / 'comparison.csv'}, "
-          + ", ".join(str(args.out / p) for p in pictures))
+    print(f"wrote {args.out / 'comparison.csv'}, {args.out / 'comparison.txt'}, "
+          + ", ".join(str(args.out / p) for p in pictures)
+          + f"; each run's trajectory, summary.json and forces.png in {args.out}/METHOD/")
     return 1 if any(r["status"] == "check_failed" for r in rows) else 0
 
 

@@ -203,12 +203,13 @@ def _plot_angles(runs, colours, out: Path) -> Path:
         plt.close(fig)
 
 
-def plot_comparison(runs: dict[str, Trajectory], terrain: Terrain, out_dir: Path
-                    ) -> list[Path]:
+def plot_comparison(runs: dict[str, Trajectory], terrain: Terrain, out_dir: Path,
+                    cost_of_transport: dict[str, float | None] | None = None) -> list[Path]:
     """Write the comparison figures of ``runs`` (method name -> trajectory) to ``out_dir``.
 
     Returns the paths written: paths, strides, margins, angles, and the actuator loads
-    and work (``compare_forces.png``) where every run carries its statics.
+    and work (``compare_forces.png``, with ``cost_of_transport`` per method where given)
+    where every run carries its statics.
     """
     if not runs:
         raise PtintoError("nothing to compare: no runs given")
@@ -224,5 +225,6 @@ def plot_comparison(runs: dict[str, Trajectory], terrain: Terrain, out_dir: Path
         _plot_angles(runs, colours, out_dir / "compare_angles.png"),
     ]
     if all(t.has_statics for t in runs.values()):
-        written.append(plot_compare_forces(runs, colours, out_dir / "compare_forces.png"))
+        written.append(plot_compare_forces(runs, colours, out_dir / "compare_forces.png",
+                                           cost_of_transport))
     return written

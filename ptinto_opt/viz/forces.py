@@ -100,9 +100,12 @@ def plot_forces(traj: Trajectory, out: Path, title: str = "") -> Path:
         plt.close(fig)
 
 
-def plot_compare_forces(runs: dict[str, Trajectory], colours: dict, out: Path) -> Path:
+def plot_compare_forces(runs: dict[str, Trajectory], colours: dict, out: Path,
+                        cost_of_transport: dict[str, float | None] | None = None) -> Path:
     """``compare_forces.png``: for each run the largest hip and knee force and A1 torque
-    over the six legs, and the cumulative work, against time."""
+    over the six legs, and the cumulative work, against time; the work's legend names
+    each run's cost of transport where ``cost_of_transport`` gives it."""
+    cot = cost_of_transport or {}
     fig, axes = plt.subplots(4, 1, figsize=(12, 11), sharex=True, layout="constrained")
     try:
         rows = [("hip_force", "largest |hip force| [N]"),
@@ -115,8 +118,11 @@ def plot_compare_forces(runs: dict[str, Trajectory], colours: dict, out: Path) -
                 ax.plot(t, values, color=colours[name], lw=1.0,
                         label=f"{name}: peak {values.max():.0f}")
             work = cumulative_work(traj)
+            of = "" if name not in cot else (
+                ", cost of transport -" if cot[name] is None else
+                f", cost of transport {cot[name]:.3f}")
             axes[3].plot(t, work / 1000.0, color=colours[name], lw=1.4,
-                         label=f"{name}: {work[-1] / 1000:.2f} kJ")
+                         label=f"{name}: {work[-1] / 1000:.2f} kJ{of}")
         for ax, (_, label) in zip(axes, [*rows, (None, "cumulative work [kJ]")],
                                   strict=True):
             ax.set_ylabel(label)

@@ -329,6 +329,49 @@ def test_bad_input_is_one_error_line_exit_2_and_nothing_written(tmp_path, capsys
     assert not out.exists()
 
 
+@pytest.mark.parametrize("answer", [None, b"HTTP/1.0 400 Bad request\r\n\r\n" * 4,
+                                    b"\xff" * 64])
+def test_an_endpoint_that_is_no_scheduler_is_one_error_line_not_a_hang(tmp_path, capsys,
+                                                                        answer):
+    # Something listening that never answers (Dask's own connect waits for its handshake
+    # without a deadline) or answers what no scheduler would, as the dashboard's port.
+    import threading
+
+    server = socket.socket()
+    server.bind(("127.0.0.1", 0))
+    server.listen(4)
+    held = []
+
+    def serve() -> None:
+        while True:
+            try:
+                conn, _ = server.accept()
+            except OSError:
+                return
+            held.append(conn)
+            if answer is not None:
+                conn.sendall(answer)
+
+    threading.Thread(target=serve, daemon=True).start()
+    out = tmp_path / "out"
+    args = ["sweep", "--family", "bump", "--values", "10", "--out", str(out),
+            "--scheduler", f"tcp://127.0.0.1:{server.getsockname()[1]}",
+            "--scheduler-timeout-s", "1"]
+    code = []
+    runner = threading.Thread(target=lambda: code.append(main(args)), daemon=True)
+    runner.start()
+    runner.join(60)  # far beyond the 1 s asked for: alive now means it hangs
+    try:
+        assert not runner.is_alive() and code == [2]
+        captured = capsys.readouterr()
+        assert "--scheduler tcp://127.0.0.1:" in _one_error_line(captured.err)
+        assert not out.exists()
+    finally:
+        server.close()
+        for conn in held:
+            conn.close()
+
+
 def test_options_name_the_same_sweep_whatever_their_order():
     a = sweep_options("step-up", "40,30,30", None, "baseline_lift25,optimised")
     b = sweep_options("step-up", "30,40", None, "optimised,baseline_lift25")

@@ -129,7 +129,11 @@ class DaskCluster:
 
         self._levels = _quiet_distributed()
         try:
+            _handshake(address, timeout_s)
             self.client = Client(address, timeout=timeout_s, set_as_default=False)
+        except SweepError:
+            self._restore_logging()
+            raise
         except (OSError, ValueError, TypeError) as exc:  # TimeoutError is an OSError
             self._restore_logging()
             raise SweepError(f"--scheduler {address}: {_first_line(exc)}") from None
@@ -183,6 +187,31 @@ class DaskCluster:
                 row = error_row(task, exc)
             fut.release()
             yield task, row
+
+
+def _handshake(address: str, timeout_s: float) -> None:
+    """Raise :class:`SweepError` unless a Dask scheduler at ``address`` completes the comm
+    handshake within ``timeout_s``. Distributed's own connect sets no deadline on the
+    handshake, so an endpoint that accepts connections but is no scheduler (the dashboard's
+    HTTP port, say) would hang the client; garbage from one is an error too."""
+    import asyncio
+
+    from distributed.comm import connect  # deferred: dask
+
+    async def shake() -> None:
+        comm = await asyncio.wait_for(connect(address, timeout=timeout_s), timeout_s)
+        await comm.close()
+
+    try:
+        asyncio.run(shake())
+    except asyncio.TimeoutError:
+        raise SweepError(f"--scheduler {address}: no Dask scheduler answered within "
+                         f"{timeout_s:g} s") from None
+    except (OSError, ValueError, TypeError) as exc:  # not an address, refused, closed
+        raise SweepError(f"--scheduler {address}: {_first_line(exc)}") from None
+    except Exception as exc:  # an answer that is no handshake
+        raise SweepError(f"--scheduler {address}: what answered is no Dask scheduler "
+                         f"({type(exc).__name__} reading its handshake)") from None
 
 
 def _first_line(exc: BaseException) -> str:

@@ -8,6 +8,7 @@ Ctrl-C is one line and exit code 130, with --out as it was (docs/reliability.md)
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
 
@@ -41,6 +42,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except PtintoError as exc:
         print(f"ptinto-opt: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # stdout closed by a reader (``| head``): nothing to say
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
     except OSError as exc:  # an output path that cannot be written, a full disk, ...
         where = f": {exc.filename}" if exc.filename else ""
         print(f"ptinto-opt: error: {exc.strerror or exc}{where}", file=sys.stderr)

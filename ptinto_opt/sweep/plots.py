@@ -55,6 +55,10 @@ def plot_success(options: SweepOptions, table: list[Cell], out: Path) -> Path:
     runs = f", {options.seeds} terrains per value (bars: 95 % CI)" if options.seeds else ""
     ax.set_title(f"{options.family}: runs that reached the goal{runs}", fontsize=9)
     ax.legend(fontsize=8)
+    return _save(fig, out)
+
+
+def _save(fig, out: Path) -> Path:
     fig.tight_layout()
     try:
         return save_figure(fig, out)
@@ -80,8 +84,4 @@ def plot_time(options: SweepOptions, table: list[Cell], out: Path) -> Path:
     ax.set_title(f"{options.family}: planning time (dots: runs)", fontsize=9)
     if ax.get_legend_handles_labels()[0]:
         ax.legend(fontsize=8)
-    fig.tight_layout()
-    try:
-        return save_figure(fig, out)
-    finally:
-        plt.close(fig)
+    return _save(fig, out)

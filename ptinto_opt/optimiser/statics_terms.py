@@ -7,6 +7,8 @@ active; the dense certification checks the QP's forces)."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import casadi as ca
 
 from ..geometry import PTINTO, RobotGeometry
@@ -17,6 +19,7 @@ from .solvers import NLPBuilder
 from .symbolic import SymbolicKinematics, rot_rpy
 from .variables import PAYLOAD, Param
 
+Margins = Callable[[ca.SX, ca.SX], ca.SX]  # (point 2, triangle 2x3) -> signed distances
 PAYLOAD_SIZE = 4  # the payload parameter: mass [kg], then its local point [m]
 WORK_EPS = 1e-3  # the work's absolute values (of N, N m, m, rad) are smoothed within this
 
@@ -45,7 +48,7 @@ def _inverse3(m: ca.SX) -> ca.SX:
 
 
 def pose_loads_function(kin: SymbolicKinematics, ik: LegInverse, supported: tuple[int, ...],
-                        margins: callable, geo: RobotGeometry = PTINTO) -> ca.Function:
+                        margins: Margins, geo: RobotGeometry = PTINTO) -> ca.Function:
     """(body 3, roll-pitch 2, feet 3x6 world, support 2x3 world, payload 4) -> (18 angles
     [rad], 3 stability margins of the CoM with the payload [m], A1 torques 6 [N m], hip
     forces 6 [N], knee forces 6 [N]) of one pose standing on the legs ``supported``."""
@@ -103,7 +106,7 @@ class PaceStatics:
     (the look-ahead's left out), whose actuator work :meth:`work` sums."""
 
     def __init__(self, nlp: NLPBuilder, kin: SymbolicKinematics, ik: LegInverse,
-                 margins: callable):
+                 margins: Margins):
         self.kin, self.ik, self.margins = kin, ik, margins
         self.payload = nlp.parameter("load/payload", PAYLOAD_SIZE,
                                      Param(PAYLOAD, lambda s: s.payload, exact=True))

@@ -273,7 +273,7 @@ def test_a_ptinto_error_in_a_run_is_its_reason_and_a_refused_trajectory_is_check
 
     task = Task("baseline_lift25", "step-up", 40, None)
 
-    def refuse(result, terrain):
+    def refuse(result, terrain, loads=None):
         return {"status": "check_failed", "planner_status": "reached", "reason": "done",
                 "checker_problems": ["invariant 8 (...): first broken at row 3"],
                 "paces": 2, "distance_m": 0.5, "mean_stride_m": 0.25,
@@ -419,3 +419,43 @@ def test_the_sweep_modules_import_no_dask_matplotlib_or_planner():
     proc = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True,
                           text=True, timeout=60, check=True)
     assert json.loads(proc.stdout) == []
+
+
+def test_a_payload_is_in_every_rows_margin_and_in_the_sweeps_identity(tmp_path, capsys):
+    family = ["--family", "step-up", "--values", "10", "--methods", "baseline_lift25",
+              "--jobs", "1"]
+    plain, loaded = tmp_path / "plain", tmp_path / "loaded"
+    assert _sweep(plain, *family) == 0
+    payload = ["--payload-kg", "100", "--payload-at-m", "0,0.4,0", "--mu", "0.6"]
+    assert _sweep(loaded, *family, *payload) == 0
+    (a,), (b,) = _rows(plain), _rows(loaded)
+    assert a["status"] == b["status"] and a["paces"] == b["paces"]
+    # The same walk (the paper's method does not plan with it), its margin with the payload.
+    assert abs(float(b["min_stability_margin_m"]) - float(a["min_stability_margin_m"])) > 0.01
+    record = json.loads((loaded / "sweep.json").read_text())
+    assert record["loads"] == {"payload_kg": 100.0, "payload_at_m": [0.0, 0.4, 0.0],
+                               "mu": 0.6}
+    assert "loads" not in json.loads((plain / "sweep.json").read_text())
+    capsys.readouterr()
+    assert _sweep(loaded, *family) == 2  # other loads: another sweep
+    assert "payload 100 kg at 0,0.4,0 m, mu 0.6" in _one_error_line(capsys.readouterr().err)
+    assert _sweep(loaded, *family, *payload) == 0  # the same: resumed, nothing to run
+
+
+@pytest.mark.parametrize("bad", [["--payload-kg", "-1"], ["--payload-at-m", "0,0"],
+                                 ["--mu", "0"]])
+def test_bad_loads_are_one_error_line_and_nothing_written(tmp_path, capsys, bad):
+    out = tmp_path / "sweep"
+    assert _sweep(out, "--family", "step-up", "--values", "10", *BASELINES, *bad) == 2
+    _one_error_line(capsys.readouterr().err)
+    assert not out.exists()
+
+
+def test_an_optimised_row_plans_with_the_payload(tmp_path, monkeypatch):
+    monkeypatch.setenv("PTINTO_OPT_COMPILE", "0")  # the statics variant, interpreted
+    out = tmp_path / "sweep"
+    assert _sweep(out, "--family", "step-up", "--values", "10", "--methods", "optimised",
+                  "--jobs", "1", "--payload-kg", "150", "--payload-at-m", "0.4,0,0") == 0
+    (row,) = _rows(out)
+    assert row["status"] == "reached", row["reason"]
+    assert float(row["min_stability_margin_m"]) >= 0.05 - 1e-9

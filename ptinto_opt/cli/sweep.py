@@ -11,7 +11,7 @@ from ..methods import COMPARED
 from ..sweep import LocalPool, SweepStore, executor, run_sweep, sweep_options
 from ..sweep.executors import SCHEDULER_TIMEOUT_S
 from ..sweep.tasks import SWEEP_FAMILIES
-from .options import finite_float
+from .options import add_load_options, finite_float, loads_of
 
 
 def _note(quiet: bool, text: str) -> None:
@@ -30,17 +30,21 @@ def _resume_note(store: SweepStore) -> str | None:
     return f"resuming {store.out}: {done} of {total} runs already done{more}"
 
 
-def _prepare_here(quiet: bool) -> None:
+def _prepare_here(quiet: bool, task) -> None:
     """Build the optimiser's problems in this process first: a machine's first compile
     happens once, with its note, instead of in every worker."""
     from ..optimiser import prepare  # deferred: casadi
+    from ..sweep.row import planner_params
 
-    prepare(on_compile=lambda: _note(quiet, "compiling the optimiser's evaluations for "
-                                            "this machine (once, a few minutes)"))
+    prepare(planner_params(task), on_compile=lambda: _note(
+        quiet, "compiling the optimiser's evaluations for this machine (once, a few "
+               "minutes)"))
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
-    options = sweep_options(args.family, args.values, args.seeds, args.methods)
+    loads = loads_of(args)
+    options = sweep_options(args.family, args.values, args.seeds, args.methods,
+                            (loads.payload_kg, loads.payload_at, loads.mu))
     store = SweepStore(args.out, options, args.restart)  # checked, nothing written yet
     try:
         with executor(args.jobs, args.scheduler, args.scheduler_timeout_s) as pool:
@@ -48,8 +52,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             if note:
                 _note(args.quiet, note)
             todo = [t for t in store.tasks if t.key not in store.kept]
-            if isinstance(pool, LocalPool) and any(t.method == "optimised" for t in todo):
-                _prepare_here(args.quiet)
+            optimised = [t for t in todo if t.method == "optimised"]
+            if isinstance(pool, LocalPool) and optimised:
+                _prepare_here(args.quiet, optimised[0])
             elif todo and not isinstance(pool, LocalPool) and pool.workers == 0:
                 _note(args.quiet, f"the scheduler at {args.scheduler} has no workers yet; "
                                   "the sweep waits for them")
@@ -93,4 +98,5 @@ def register(sub) -> None:
     p.add_argument("--restart", action="store_true",
                    help="replace the sweep in --out (made with other options)")
     p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
+    add_load_options(p)
     p.set_defaults(func=cmd_sweep)

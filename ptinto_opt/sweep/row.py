@@ -23,7 +23,7 @@ NUMBERS = ("paces", "distance_m", "mean_stride_m", "min_stability_margin_m")
 # One run at a time in a process: a Dask worker may run tasks in several threads, and the
 # planners' caches are per process (start workers with --nthreads 1 to use every core).
 _ONE_AT_A_TIME = threading.Lock()
-_PREPARED: list[bool] = []  # the optimiser's problems built in this process
+_PREPARED: list = []  # the optimiser's parameters whose problems this process has built
 
 
 def one_line(text: str) -> str:
@@ -53,14 +53,30 @@ def _row(task: Task, status: str, reason: str, numbers: dict, wall_time_s: float
     return row
 
 
-def _prepare_once() -> None:
+def task_loads(task: Task):
+    """The :class:`~ptinto_opt.statics.loads.Loads` of ``task``."""
+    from ..statics.loads import Loads
+
+    payload, at, mu = task.loads
+    return Loads.of(payload_kg=payload, payload_at=at, mu=mu)
+
+
+def planner_params(task: Task):
+    """The optimiser's parameters of ``task``: its payload in the planner's margin."""
+    from ..optimiser import PlannerParams  # deferred: casadi
+
+    loads = task_loads(task)
+    return PlannerParams(loads=loads) if loads.payload_kg > 0 else PlannerParams()
+
+
+def _prepare_once(params) -> None:
     """Build (or load) the optimiser's problems before the first optimised run of this
     process, outside its planning time."""
-    if not _PREPARED:
+    if params not in _PREPARED:
         from ..optimiser import prepare  # deferred: casadi
 
-        prepare()
-        _PREPARED.append(True)
+        prepare(params)
+        _PREPARED.append(params)
 
 
 def _certified(task: Task) -> dict:
@@ -69,10 +85,13 @@ def _certified(task: Task) -> dict:
     from ..run import certified_summary
 
     terrain = load_terrain(task.terrain_spec)
-    if task.method == "optimised":
-        _prepare_once()
     goal = {} if task.goal_x is None else {"goal_x": task.goal_x}
-    return certified_summary(run_method(task.method, terrain, **goal), terrain)
+    if task.method == "optimised":
+        params = planner_params(task)
+        _prepare_once(params)
+        goal["params"] = params
+    return certified_summary(run_method(task.method, terrain, **goal), terrain,
+                             task_loads(task))
 
 
 def run_task(task: Task) -> dict:

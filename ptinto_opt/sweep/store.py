@@ -22,7 +22,7 @@ from pathlib import Path
 from ..errors import SweepError
 from ..fileio import atomic_write_text
 from .row import COLUMNS, ERROR, STATUSES
-from .tasks import SweepOptions
+from .tasks import NO_LOADS, SweepOptions
 
 try:
     import fcntl
@@ -198,7 +198,10 @@ def _parse(raw: bytes) -> dict | None:
 
 def _describe(found: dict) -> str:
     try:
+        given = found.get("loads")
+        loads = NO_LOADS if given is None else (given["payload_kg"],
+                                                tuple(given["payload_at_m"]), given["mu"])
         return SweepOptions(found["family"], tuple(found["values"]), found["seeds"],
-                            tuple(found["methods"])).describe()
+                            tuple(found["methods"]), loads).describe()
     except (KeyError, TypeError):
         return "other options"

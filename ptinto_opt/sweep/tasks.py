@@ -17,15 +17,20 @@ RANDOM_GOAL_X = 8.0  # [m] their goal: body centre x >= 8 m (2 m before the far 
 MAX_RUNS = 1_000_000  # method x value x seed: a sweep's rows
 
 
+NO_LOADS = (0.0, (0.0, 0.0, 0.0), 0.5)  # payload [kg], its local point [m], mu
+
+
 @dataclass(frozen=True)
 class Task:
     """One run of a sweep: ``method`` on the family's terrain for ``value`` [cm] (and
-    ``seed``, random terrains only; None for the others)."""
+    ``seed``, random terrains only; None for the others), with ``loads`` (payload [kg],
+    its local point [m], mu: PTINTO.md section 8)."""
 
     method: str
     family: str
     value: int
     seed: int | None
+    loads: tuple = NO_LOADS
 
     @property
     def terrain_spec(self) -> str:
@@ -56,23 +61,33 @@ class SweepOptions:
     values: tuple[int, ...]
     seeds: int | None
     methods: tuple[str, ...]
+    loads: tuple = NO_LOADS
 
     def tasks(self) -> list[Task]:
         """Every run, ordered by value, seed, method (the rows of the final sweep.csv)."""
         seeds = [None] if self.seeds is None else range(1, self.seeds + 1)
-        return [Task(m, self.family, v, s) for v in self.values for s in seeds
+        return [Task(m, self.family, v, s, self.loads) for v in self.values for s in seeds
                 for m in self.methods]
 
     def as_json(self) -> dict:
-        return {"family": self.family, "values": list(self.values), "seeds": self.seeds,
-                "methods": list(self.methods)}
+        """The record in sweep.json (the loads only where some are given, so a sweep
+        made without them reads as one)."""
+        out = {"family": self.family, "values": list(self.values), "seeds": self.seeds,
+               "methods": list(self.methods)}
+        if self.loads != NO_LOADS:
+            payload, at, mu = self.loads
+            out["loads"] = {"payload_kg": payload, "payload_at_m": list(at), "mu": mu}
+        return out
 
     def describe(self) -> str:
         """One line, e.g. ``random AMP 20,30 cm x 5 seeds, methods optimised,baseline``."""
         what = "AMP" if self.family == RANDOM else "H"
         seeds = f" x {self.seeds} seeds" if self.seeds is not None else ""
+        payload, at, mu = self.loads
+        loads = ("" if self.loads == NO_LOADS else f", payload {payload:g} kg at "
+                 f"{','.join(f'{v:g}' for v in at)} m, mu {mu:g}")
         return (f"{self.family} {what} {','.join(map(str, self.values))} cm{seeds}, methods "
-                f"{','.join(self.methods)}")
+                f"{','.join(self.methods)}{loads}")
 
 
 def parse_values(text: str) -> tuple[int, ...]:
@@ -100,10 +115,11 @@ def parse_methods(text: str) -> tuple[str, ...]:
     return tuple(m for m in COMPARED if m in names)
 
 
-def sweep_options(family: str, values: str, seeds: int | None, methods: str
-                  ) -> SweepOptions:
-    """The checked options of a sweep from what the user gave (``seeds`` None: not given);
-    a :class:`SweepError` or :class:`TerrainError` naming the bad one."""
+def sweep_options(family: str, values: str, seeds: int | None, methods: str,
+                  loads: tuple = NO_LOADS) -> SweepOptions:
+    """The checked options of a sweep from what the user gave (``seeds`` None: not given;
+    ``loads`` as :attr:`Task.loads`, checked by the caller); a :class:`SweepError` or
+    :class:`TerrainError` naming the bad one."""
     if family not in SWEEP_FAMILIES:
         raise SweepError(f"--family: unknown family {quote(family)}; the families are "
                          f"{', '.join(SWEEP_FAMILIES)}")
@@ -116,7 +132,7 @@ def sweep_options(family: str, values: str, seeds: int | None, methods: str
     elif seeds is not None:
         raise SweepError(f"--seeds applies to --family {RANDOM} only: {family} is one "
                          "terrain per value")
-    options = SweepOptions(family, vals, seeds, meths)
+    options = SweepOptions(family, vals, seeds, meths, loads)
     runs = len(vals) * (seeds or 1) * len(meths)
     if runs > MAX_RUNS:
         raise SweepError(f"the sweep has {runs} runs, more than the limit of {MAX_RUNS}")

@@ -243,3 +243,20 @@ def test_the_comparisons_work_legend_names_each_cost_of_transport(traj, terrain,
                                tmp_path / "f.png", {"a": 0.1234, "b": None})
     assert labels == [f"a: {st.work_j / 1000:.2f} kJ, cost of transport 0.123",
                       f"b: {st.work_j / 1000:.2f} kJ, cost of transport -"]
+
+
+def test_frames_put_the_runs_payload_in_the_centre_of_mass_as_the_checker_does(traj,
+                                                                              terrain):
+    from ptinto_opt.checker import check_trajectory
+    from ptinto_opt.statics.loads import Loads
+    from ptinto_opt.viz.scene import robot_frames
+    from ptinto_opt.viz.stability import support_margin
+
+    loads = Loads.of(payload_kg=120.0, payload_at=(0.3, -0.2, 0.0))
+    row = len(traj) // 2
+    plain, loaded = (robot_frames(traj, [row], loads=lo)[0] for lo in (None, loads))
+    assert np.linalg.norm(loaded.com[:2] - plain.com[:2]) > 0.05
+    margin = support_margin(loaded.com[:2], loaded.supported_feet[:, :2])
+    one = traj.slice(row, row + 1)
+    assert margin == pytest.approx(
+        check_trajectory(one, terrain, check_start=False, loads=loads).min_margin_m, abs=1e-9)

@@ -4,26 +4,12 @@ and against PTINTO.md section 8's checks where it has statics columns."""
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
-from ..errors import LoadError
 from ..ground import load_terrain
 from ..statics.loads import Loads, loads_from_summary
 from ..trajectory import read_csv
-from .options import TERRAIN_HELP, add_load_options, input_trajectory, loads_of
-
-
-def beside(path: Path) -> dict | None:
-    """The summary.json beside a trajectory file, or None where there is none."""
-    where = path.parent / "summary.json"
-    if not where.is_file():
-        return None
-    try:
-        record = json.loads(where.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, ValueError) as exc:
-        raise LoadError(f"{where}: not a readable summary ({exc})") from None
-    return record if isinstance(record, dict) else None
+from .options import TERRAIN_HELP, add_load_options, beside, input_trajectory, loads_of
 
 
 def cmd_check(args: argparse.Namespace) -> int:

@@ -3,18 +3,19 @@
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import os
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from ..errors import PtintoError
+from ..errors import LoadError, PtintoError
 from ..fileio import check_output_dir, recover_output_dir
 from ..ground import check_start, line_goal
 from ..limits import MAX_PACES
 from ..run import RUN_FILES
-from ..statics.loads import MAX_PAYLOAD_KG, PAYLOAD_BOX_M, Loads
+from ..statics.loads import MAX_PAYLOAD_KG, PAYLOAD_BOX_M, Loads, loads_from_summary
 
 TERRAIN_HELP = ("paper | flat | random:SEED[:ROWSxCOLS[:AMP]] (0-20 cm, or 0-AMP cm, in "
                 "5 cm steps) | step-up:H | step-down:H | bump:H | trench:H (H in cm, "
@@ -60,6 +61,25 @@ def loads_of(args: argparse.Namespace) -> Loads:
     payload = 0.0 if args.payload_kg is None else args.payload_kg
     mu = 0.5 if args.mu is None else args.mu
     return Loads.of(payload_kg=payload, payload_at=args.payload_at_m, mu=mu)
+
+
+def beside(path: Path) -> dict | None:
+    """The summary.json beside a trajectory file, or None where there is none."""
+    where = path.parent / "summary.json"
+    if not where.is_file():
+        return None
+    try:
+        record = json.loads(where.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise LoadError(f"{where}: not a readable summary ({exc})") from None
+    return record if isinstance(record, dict) else None
+
+
+def loads_beside(path: Path) -> Loads | None:
+    """The loads the summary.json beside a trajectory file names (its payload), or None."""
+    record = beside(path)
+    return None if record is None else loads_from_summary(
+        record, source=str(path.parent / "summary.json"))
 
 
 def add_start_and_output_options(p: argparse.ArgumentParser) -> None:

@@ -8,7 +8,7 @@ from pathlib import Path
 
 from ..errors import PtintoError
 from ..ground import load_terrain
-from .options import TERRAIN_HELP, check_out_file, input_trajectory
+from .options import TERRAIN_HELP, check_out_file, input_trajectory, loads_beside
 
 
 def cmd_show(args: argparse.Namespace) -> int:
@@ -24,7 +24,8 @@ def cmd_show(args: argparse.Namespace) -> int:
     path = input_trajectory(args.trajectory)
     traj, forces = read_show_csv(path)
     check_on_terrain(traj, terrain, str(path))
-    scene = build_scene(traj, terrain, forces, max_frames=args.max_frames or MAX_FRAMES)
+    scene = build_scene(traj, terrain, forces, max_frames=args.max_frames or MAX_FRAMES,
+                        loads=loads_beside(path))  # the run's payload in the CoM
     out = write_page(scene, args.out, f"PTinto on {terrain.name}: {path.name}")
     size = out.stat().st_size / 1e6
     print(f"wrote {out} ({len(scene.rows)} frames of {len(traj)} rows, "

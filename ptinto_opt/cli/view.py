@@ -8,7 +8,7 @@ from pathlib import Path
 from ..errors import PtintoError
 from ..ground import load_terrain
 from ..trajectory import read_csv
-from .options import TERRAIN_HELP, check_out_file, input_trajectory
+from .options import TERRAIN_HELP, check_out_file, input_trajectory, loads_beside
 
 
 def cmd_view(args: argparse.Namespace) -> int:
@@ -23,7 +23,8 @@ def cmd_view(args: argparse.Namespace) -> int:
         raise PtintoError(f"--row counts from 0, got {args.row}")
     row = row_for_pace(traj, args.pace) if args.pace is not None else (
         len(traj) - 1 if args.row is None else args.row)
-    out = render_views(traj, terrain, row, args.out)
+    # The payload of the run, from the summary.json beside the file, in the CoM and margin.
+    out = render_views(traj, terrain, row, args.out, loads_beside(args.trajectory))
     print(f"wrote {out} (row {row} of {len(traj)})")
     return 0
 

@@ -40,8 +40,8 @@ class Points:
     com: np.ndarray
 
 
-def points(traj: Trajectory, rows: np.ndarray) -> Points:
-    frames = robot_frames(traj, rows)
+def points(traj: Trajectory, rows: np.ndarray, loads=None) -> Points:
+    frames = robot_frames(traj, rows, loads=loads)
     legs = {k: np.array([getattr(f.legs, k) for f in frames])
             for k in ("v1", "v2", "knee", "s", "t", "foot")}
     return Points(rows, legs, np.array([f.com for f in frames]))

@@ -60,7 +60,7 @@ def section_runs(traj: Trajectory) -> list[tuple[int, int, str]]:
 
 
 def build_scene(traj: Trajectory, terrain: Terrain, forces: np.ndarray | None = None,
-                max_frames: int = MAX_FRAMES) -> Scene:
+                max_frames: int = MAX_FRAMES, loads=None) -> Scene:
     """Record ``traj`` on ``terrain`` (``forces``: (N, 6, 3) foot forces [N], or None)."""
     if len(traj) == 0:
         raise PtintoError("the trajectory has no rows to show")
@@ -69,7 +69,7 @@ def build_scene(traj: Trajectory, terrain: Terrain, forces: np.ndarray | None = 
     vis["/Grid"].set_property("visible", False)  # the floor and blocks are drawn instead
     robot = RobotScene(vis)
     robot.viz.setBackgroundColor("gray")
-    pts = points(traj, rows)
+    pts = points(traj, rows, loads)  # the CoM with the run's payload
     reach = np.concatenate([p.reshape(-1, 3) for p in pts.legs.values()])
     add_terrain(vis, terrain, reach.min(axis=0)[:2] - MARGIN, reach.max(axis=0)[:2] + MARGIN)
     anim = Animation(vis, STEPS_PER_SECOND)

@@ -59,8 +59,9 @@ class RobotFrame:
 
 
 def robot_frames(traj: Trajectory, rows: np.ndarray | list[int],
-                 geo: RobotGeometry = PTINTO) -> list[RobotFrame]:
-    """The robot's world points at the given rows (vectorised over rows)."""
+                 geo: RobotGeometry = PTINTO, loads=None) -> list[RobotFrame]:
+    """The robot's world points at the given rows (vectorised over rows); the centre of
+    mass with ``loads``' payload (a :class:`~ptinto_opt.statics.loads.Loads`) where given."""
     rows = np.asarray(rows, dtype=int)
     pos, rot, ang = traj.body_pos[rows], traj.body_rot[rows], traj.angles[rows]
     pts = leg_points_local(ang, geo)
@@ -70,7 +71,8 @@ def robot_frames(traj: Trajectory, rows: np.ndarray | list[int],
     bottom = top * [1.0, 1.0, -1.0]
     body_top, body_bottom = (to_world(pos, rot, arr) for arr in (top, bottom))
     legs = {f.name: to_world(pos, rot, getattr(pts, f.name)) for f in fields(LegPoints)}
-    com = to_world(pos, rot, com_from_points(pts, geo))
+    com = to_world(pos, rot, com_from_points(pts, geo) if loads is None
+                   else loads.com_local(pts))
     psi = heading(rot)
     return [RobotFrame(row=int(r), pace=int(traj.pace[r]), section=str(traj.section[r]),
                        body_pos=pos[k], body_top=body_top[k], body_bottom=body_bottom[k],

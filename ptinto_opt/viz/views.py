@@ -62,10 +62,12 @@ def frame_title(frame: RobotFrame, terrain: Terrain, n_rows: int) -> str:
             f"{math.degrees(frame.heading):.1f} deg")
 
 
-def render_views(traj: Trajectory, terrain: Terrain, row: int, out: Path) -> Path:
-    """Front, side, top and 3-D views of the robot at ``row``, as one PNG at ``out``."""
+def render_views(traj: Trajectory, terrain: Terrain, row: int, out: Path,
+                 loads=None) -> Path:
+    """Front, side, top and 3-D views of the robot at ``row``, as one PNG at ``out``; the
+    centre of mass and the margin with ``loads``' payload where given."""
     row = _check_row(traj, row)
-    frame = robot_frames(traj, [row])[0]
+    frame = robot_frames(traj, [row], loads=loads)[0]
     norm = height_norm(terrain)
     pts = frame.all_points()
     cx, cy = frame.body_pos[:2]

@@ -16,6 +16,7 @@ import numpy as np
 
 from ..geometry import LEG_NAMES
 from ..model import RobotModel
+from .symbolic import rot_rpy
 
 
 @dataclass(frozen=True)
@@ -85,6 +86,13 @@ class LegInverse:
     def angles(self, j: int, foot_local: ca.SX | ca.MX) -> ca.SX | ca.MX:
         """(A1, A2, A3) [rad] of leg j from its local foot position [m]."""
         return self.functions[j](foot_local)
+
+    def pose_angles(self, body: ca.SX, roll_pitch: ca.SX, feet: ca.SX) -> tuple[ca.SX, ca.SX]:
+        """(B, the 18 angles [rad]) of a body pose (centre [m], roll and pitch [rad]) with
+        its feet at ``feet`` (3x6, world [m])."""
+        rot = rot_rpy(roll_pitch[0], roll_pitch[1], 0.0)
+        local = ca.mtimes(rot.T, feet - ca.repmat(body, 1, 6))
+        return rot, ca.vertcat(*[self.angles(j, local[:, j]) for j in range(6)])
 
 
 def _clamp(x: ca.SX, eps: float = 1e-9) -> ca.SX:

@@ -147,9 +147,7 @@ def _sample_function(kin: SymbolicKinematics, ik: LegInverse) -> ca.Function:
     (18 angles [rad], 3 stability margins [m]) of one pose."""
     body, rp = ca.SX.sym("body", 3), ca.SX.sym("rp", 2)
     feet, support = ca.SX.sym("feet", 3, 6), ca.SX.sym("support", 2, 3)
-    rot = rot_rpy(rp[0], rp[1], 0.0)
-    local = ca.mtimes(rot.T, feet - ca.repmat(body, 1, 6))
-    ang = ca.vertcat(*[ik.angles(j, local[:, j]) for j in range(6)])
+    rot, ang = ik.pose_angles(body, rp, feet)
     com = body + ca.mtimes(rot, kin.com_local(ang))
     return ca.Function("pose_sample", [body, rp, feet, support],
                        [ang, triangle_margins(com[:2], support)])

@@ -16,7 +16,7 @@ from ..statics.actuators import hip_length, joint_loads, knee_length
 from ..statics.loads import GRAVITY
 from .legik import LegInverse
 from .solvers import NLPBuilder
-from .symbolic import SymbolicKinematics, rot_rpy
+from .symbolic import SymbolicKinematics
 from .variables import PAYLOAD, Param
 
 Margins = Callable[[ca.SX, ca.SX], ca.SX]  # (point 2, triangle 2x3) -> signed distances
@@ -55,9 +55,7 @@ def pose_loads_function(kin: SymbolicKinematics, ik: LegInverse, supported: tupl
     body, rp = ca.SX.sym("body", 3), ca.SX.sym("rp", 2)
     feet, support = ca.SX.sym("feet", 3, 6), ca.SX.sym("support", 2, 3)
     payload = ca.SX.sym("payload", PAYLOAD_SIZE)
-    rot = rot_rpy(rp[0], rp[1], 0.0)
-    local = ca.mtimes(rot.T, feet - ca.repmat(body, 1, 6))
-    ang = ca.vertcat(*[ik.angles(j, local[:, j]) for j in range(6)])
+    rot, ang = ik.pose_angles(body, rp, feet)
     mass = kin.total_mass + payload[0]
     com = body + ca.mtimes(rot, kin.total_mass * kin.com_local(ang)
                            + payload[0] * payload[1:]) / mass

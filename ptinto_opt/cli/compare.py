@@ -9,6 +9,7 @@ from ..fileio import atomic_write_text, output_set
 from ..ground import load_terrain
 from ..methods import BASELINES, run_method
 from ..metrics import run_metrics
+from ..optimiser.params import PlannerParams
 from ..run import RUN_FILES, RunResult, certify_and_export
 from ..statics.loads import Loads
 from ..statics.stream import StaticsStream
@@ -55,10 +56,12 @@ def format_table(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def compare(args: argparse.Namespace, terrain, quiet: bool = False) -> list[RunResult]:
-    """Run the optimiser, the literal baseline and the baseline with lift = 25 cm."""
+def compare(args: argparse.Namespace, terrain, params: PlannerParams, quiet: bool = False
+            ) -> list[RunResult]:
+    """Run the optimiser (with ``params``), the literal baseline and the baseline with
+    lift = 25 cm."""
     start = start_xy(args, terrain)
-    runs = [run_optimiser(args, terrain, quiet, start=start)]
+    runs = [run_optimiser(args, terrain, quiet, params, start=start)]
     for method in BASELINES:  # the optimiser ran above, with its progress and notes
         runs.append(run_method(method, terrain, start_xy=start, goal_x=args.goal_x_m,
                                max_paces=args.paces))
@@ -99,10 +102,11 @@ def export(runs: list[RunResult], terrain, out: Path, stage: Path,
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
-    loads = check_paces(args, COMPARE_FILES)
-    planner_params(args)  # a bad value before the terrain is read
+    check_paces(args, COMPARE_FILES)
+    params = planner_params(args)  # a bad value before the terrain is read
+    loads = params.loads
     terrain = load_terrain(args.terrain)
-    runs = compare(args, terrain, args.quiet)
+    runs = compare(args, terrain, params, args.quiet)
     with output_set(args.out, COMPARE_FILES) as stage:  # the whole set, or nothing
         rows, table, pictures = export(runs, terrain, args.out, stage, loads)
     print(f"comparison on {terrain.name}:")

@@ -7,6 +7,7 @@ import sys
 
 from ..errors import PtintoError
 from ..ground import load_terrain
+from ..optimiser.params import OBJECTIVES, Formulation, Limits, PlannerParams
 from ..run import RunResult, stream_and_export
 from .options import (
     add_run_options,
@@ -19,8 +20,6 @@ from .options import (
     start_xy,
 )
 
-OBJECTIVES = ("progress", "work")  # as ptinto_opt.optimiser.params.OBJECTIVES
-
 
 def add_optimiser_options(p: argparse.ArgumentParser) -> None:
     """``--max-actuator-force-n`` and ``--objective`` (PTINTO.md section 8)."""
@@ -32,12 +31,9 @@ def add_optimiser_options(p: argparse.ArgumentParser) -> None:
                         "less the actuators' work")
 
 
-def planner_params(args: argparse.Namespace):
+def planner_params(args: argparse.Namespace) -> PlannerParams:
     """The optimiser's parameters the options ask for (the loads, a force bound, the
     objective), checked."""
-    from ..optimiser import PlannerParams  # deferred: casadi
-    from ..optimiser.params import Formulation, Limits
-
     bound = args.max_actuator_force_n
     if bound is not None and not bound > 0:
         raise PtintoError(f"--max-actuator-force-n must be positive, got {bound:g}")
@@ -47,10 +43,10 @@ def planner_params(args: argparse.Namespace):
                          limits=Limits(max_actuator_force=bound), loads=loads_of(args))
 
 
-def run_optimiser(args: argparse.Namespace, terrain, quiet: bool, sink=None,
-                  start: tuple[float, float] | None = None) -> RunResult:
-    """Plan ``terrain`` with the optimiser (its final rows to ``sink`` as it goes) from
-    ``start`` (default: the checked start of ``args``)."""
+def run_optimiser(args: argparse.Namespace, terrain, quiet: bool, params: PlannerParams,
+                  sink=None, start: tuple[float, float] | None = None) -> RunResult:
+    """Plan ``terrain`` with the optimiser and ``params`` (its final rows to ``sink`` as
+    it goes) from ``start`` (default: the checked start of ``args``)."""
     from ..optimiser import plan, prepare  # deferred: casadi
 
     def note() -> None:
@@ -60,7 +56,6 @@ def run_optimiser(args: argparse.Namespace, terrain, quiet: bool, sink=None,
 
     if start is None:
         start = start_xy(args, terrain)  # checked before the compile it may need
-    params = planner_params(args)
     prepare(params, on_compile=note)
     result = plan(terrain, start_xy=start, goal_x=args.goal_x_m, max_paces=args.paces,
                   params=params, progress=progress(quiet, "optimiser"), sink=sink)
@@ -69,12 +64,13 @@ def run_optimiser(args: argparse.Namespace, terrain, quiet: bool, sink=None,
 
 
 def cmd_plan(args: argparse.Namespace) -> int:
-    loads = check_paces(args)
-    planner_params(args)  # a bad value before the terrain is read
+    check_paces(args)
+    params = planner_params(args)  # a bad value before the terrain is read
     terrain = load_terrain(args.terrain)
     # Streamed: rows are certified and written as they become final (flat memory).
-    record = stream_and_export(lambda sink: run_optimiser(args, terrain, args.quiet, sink),
-                               terrain, args.out, loads)
+    record = stream_and_export(
+        lambda sink: run_optimiser(args, terrain, args.quiet, params, sink), terrain,
+        args.out, params.loads)
     return report_run(record)
 
 

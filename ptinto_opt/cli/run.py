@@ -10,6 +10,7 @@ from ..fileio import read_text_file
 from ..ground import load_terrain
 from ..limits import MAX_LIST_BYTES
 from ..movement import parse_movement_list, run_movement_list
+from ..optimiser.params import PlannerParams
 from ..run import certify_and_export
 from .options import (
     TERRAIN_HELP,
@@ -33,12 +34,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     text = read_text_file(path, "movement list", MovementListError, MAX_LIST_BYTES)
     commands = parse_movement_list(text, str(path))
     terrain = load_terrain(args.terrain)
-    params = None
-    if loads.payload_kg > 0:  # the optimiser's paces keep their margin with the payload
-        from ..optimiser import PlannerParams  # deferred: casadi
-
-        params = PlannerParams(loads=loads)
-    result = run_movement_list(commands, terrain, start_xy(args, terrain), params=params,
+    # The optimiser's paces keep their margin with the payload.
+    result = run_movement_list(commands, terrain, start_xy(args, terrain),
+                               params=PlannerParams(loads=loads),
                                progress=progress(args.quiet, "movements"),
                                start_heading=start_heading(args))
     end_progress(args.quiet)

@@ -83,9 +83,6 @@ class PacePlanner:
         self.coarse = pace_problems(replace(form, samples=1), dense)
         loads = params.loads
         self.payload = (loads.payload_kg, *loads.payload_at)
-        # The dense check counts the payload in the margin only where there is one, so
-        # that a run without one is certified exactly as before.
-        self.check_loads = loads if loads.payload_kg > 0 else None
         self.chooser = LandingChooser(terrain, params.search)
         self.warm = WarmStarts()
         self.ipopt = Ipopt(max_iter=params.solver.ipopt_max_iter)
@@ -231,7 +228,7 @@ class PacePlanner:
             rows, end = self.densify(pace, pp, sol, s)
             report = check_trajectory(Trajectory.concatenate([start_row, rows]),
                                       self.terrain, check_start=False,
-                                      loads=self.check_loads)
+                                      loads=self.params.loads)
             over = self.over_force_bound(rows)
             if report.ok and over is None and report.min_margin_m >= (
                     self.params.limits.stability_margin - 1e-9):

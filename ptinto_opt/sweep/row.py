@@ -65,8 +65,7 @@ def planner_params(task: Task):
     """The optimiser's parameters of ``task``: its payload in the planner's margin."""
     from ..optimiser import PlannerParams  # deferred: casadi
 
-    loads = task_loads(task)
-    return PlannerParams(loads=loads) if loads.payload_kg > 0 else PlannerParams()
+    return PlannerParams(loads=task_loads(task))
 
 
 def _prepare_once(params) -> None:

@@ -13,10 +13,9 @@ import numpy as np
 
 from ..frames import rot_z, to_local, to_world
 from ..geometry import DEG_STEP, TRIPODS, admissible, angles_from_feet_local
-from .stepwise import Walker
+from .stepwise import GROUND_TOL, Walker
 from .walk import lower_blocked_reason
 
-_GROUND_TOL = 1e-9  # [m] as the progress section's foot-against-Floor comparison
 DONE_DEG = 0.5  # a rotate ends when less than this is left to turn [deg]
 SHORT_DEG = 1.0  # a rotating pace turning less than one Deg counts toward the impasse
 
@@ -66,7 +65,7 @@ def turn(walker: Walker, swing: tuple[int, ...], remaining: float) -> TurnEnd:
             continue
         feet = to_world(walker.pos, rot, f)
         feet[supp] = walker.feet[supp]
-        under = feet[is_swing, 2] < walker.floor(feet[is_swing]) - _GROUND_TOL
+        under = feet[is_swing, 2] < walker.floor(feet[is_swing]) - GROUND_TOL
         if under.any():
             # A raised foot would be under the ground: discard the step, stop.
             return TurnEnd(steps, s * (abs(remaining) - left), "block",

@@ -26,7 +26,7 @@ from ..trajectory import Trajectory
 
 _E_Z = np.array([0.0, 0.0, 1.0])  # global vertical
 _X_HAT = np.array([1.0, 0.0, 0.0])  # local forward axis x of eq. (11)
-_GROUND_TOL = 1e-9  # [m] rounding slack of the foot-against-Floor comparisons
+GROUND_TOL = 1e-9  # [m] rounding slack of the foot-against-Floor comparisons
 _BATCH_FIRST = 8  # steps evaluated at once after an event...
 _BATCH_MAX = 256  # ...doubling up to this while no event happens
 _MAX_SECTION_STEPS = 100_000  # safety net; no section of the method comes close
@@ -171,7 +171,7 @@ class Walker:
             feet = self._world(pos, f, supp)
             if lift is not None:
                 # Documented deviation: end as soon as every swing foot is >= lift higher.
-                high = np.all(feet[:, is_swing, 2] >= z_start + lift - _GROUND_TOL, axis=1)
+                high = np.all(feet[:, is_swing, 2] >= z_start + lift - GROUND_TOL, axis=1)
                 m = _first(high)
                 if m < e:
                     n, finished = m + 1, True
@@ -223,7 +223,7 @@ class Walker:
             feet = self._world(pos, f, supp)
             sw = feet[:, is_swing]
             # F_z(j) < Floor(F(j)): the raised foot hits the front of a block (or the floor).
-            under = sw[..., 2] < self.floor(sw) - _GROUND_TOL
+            under = sw[..., 2] < self.floor(sw) - GROUND_TOL
             stance_bad = bad[:, supp].any(axis=1)
             swing_bad = bad[:, is_swing].any(axis=1)
             e = _first(stance_bad | swing_bad | under.any(axis=1))
@@ -270,7 +270,7 @@ class Walker:
             feet = self._world(pos, f, supp)
             floor_free = self.floor(feet[:, free])
             # F_z(j) <= Z_G = Floor(F(j)): the lifted foot reaches the ground.
-            touch = feet[:, free, 2] <= floor_free + _GROUND_TOL
+            touch = feet[:, free, 2] <= floor_free + GROUND_TOL
             supp_bad = (~ok[:, supp] & (GoUp[supp] != 0)).any(axis=1)
             free_bad = ~ok[:, free]
             e = _first(supp_bad | touch.any(axis=1) | free_bad.any(axis=1))

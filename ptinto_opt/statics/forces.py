@@ -110,14 +110,21 @@ class ForceSolver:
         return f
 
 
+def _equilibrium_rows(r: np.ndarray, extra: int = 0) -> np.ndarray:
+    """The six equilibrium rows (force sum, then moments r_j x x_j) of x (3k,) for the
+    feet at ``r`` (k, 3) from the centre of mass, over ``extra`` zero rows."""
+    a = np.zeros((6 + extra, 3 * len(r)))
+    for j, (x, y, z) in enumerate(r):
+        a[0:3, 3 * j:3 * j + 3] = np.eye(3)
+        a[3:6, 3 * j:3 * j + 3] = [[0, -z, y], [z, 0, -x], [-y, x, 0]]  # r x (.)
+    return a
+
+
 def _least_squares(r: np.ndarray) -> np.ndarray:
     """The least-squares, minimum-norm x (3k,) of the equilibrium equations in units of
     the weight, for the feet at ``r`` (k, 3) from the centre of mass."""
-    a = np.zeros((6, 3 * len(r)))
-    for j, (x, y, z) in enumerate(r):
-        a[0:3, 3 * j:3 * j + 3] = np.eye(3)
-        a[3:6, 3 * j:3 * j + 3] = [[0, -z, y], [z, 0, -x], [-y, x, 0]]
-    return np.linalg.lstsq(a, np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0]), rcond=None)[0]
+    return np.linalg.lstsq(_equilibrium_rows(r), np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0]),
+                           rcond=None)[0]
 
 
 def _why(feet: np.ndarray, supp: np.ndarray, com: np.ndarray) -> str:
@@ -146,9 +153,6 @@ class _PatternQP:
         self.mu = mu
         a = self._matrix(np.ones((k, 3)))
         self._mask = a != 0.0  # the structure: every entry any r can make nonzero
-        rows, cols = np.nonzero(self._mask.T)  # column-major: OSQP's CSC data order
-        self._order = (cols, rows)
-        self._eq = 6
         lo = np.concatenate([[0, 0, 1, 0, 0, 0], np.full(4 * k, -np.inf)])
         hi = np.concatenate([[0, 0, 1, 0, 0, 0], np.zeros(4 * k)])
         self._b = lo[:6]
@@ -156,18 +160,13 @@ class _PatternQP:
         self.osqp.setup(sp.eye(3 * k, format="csc"), np.zeros(3 * k),
                         sp.csc_matrix(a * self._mask), lo, hi, verbose=False, polishing=True,
                         eps_abs=1e-9, eps_rel=1e-9, max_iter=20000, warm_starting=True)
-        self._a = a
 
     def _matrix(self, r: np.ndarray) -> np.ndarray:
         k, mu = self.k, self.mu
-        a = np.zeros((6 + 4 * k, 3 * k))
+        a = _equilibrium_rows(r, 4 * k)
         for j in range(k):
-            c = 3 * j
-            a[0:3, c:c + 3] = np.eye(3)
-            x, y, z = r[j]
-            a[3:6, c:c + 3] = [[0, -z, y], [z, 0, -x], [-y, x, 0]]  # r x (.)
-            a[6 + 4 * j:10 + 4 * j, c:c + 3] = [[1, 0, -mu], [-1, 0, -mu], [0, 1, -mu],
-                                                 [0, -1, -mu]]
+            a[6 + 4 * j:10 + 4 * j, 3 * j:3 * j + 3] = [[1, 0, -mu], [-1, 0, -mu],
+                                                         [0, 1, -mu], [0, -1, -mu]]
         return a
 
     def solve(self, r: np.ndarray) -> np.ndarray | None:

@@ -15,6 +15,7 @@ from ..frames import to_world
 from ..geometry import PTINTO, RobotGeometry
 from ..trajectory import Trajectory
 from .actuators import actuator_loads
+from .forces import violation
 from .loads import Loads
 from .work import step_work
 
@@ -73,8 +74,7 @@ def _equilibrium(s: StaticsRows) -> Found:
 def _friction(s: StaticsRows) -> Found:
     t = s.traj
     f, mu = t.foot_force, s.loads.mu
-    over = np.maximum.reduce([-f[..., 2], np.abs(f[..., 0]) - mu * f[..., 2],
-                              np.abs(f[..., 1]) - mu * f[..., 2]])
+    over = violation(f, mu)
     bad = t.supp & ~(over <= FORCE_TOL)
     if bad.any():
         k, j = (int(v[0]) for v in np.nonzero(bad))

@@ -32,7 +32,6 @@ from .ground import Terrain
 from .margins import convex_hull as convex_hull
 from .margins import stability_margins
 from .margins import support_margin as support_margin
-from .model import com_from_points
 from .solids import BLOCK_TOL, SEGMENTS, intrusions, leg_points_world
 from .statics.checks import CHECKS, StaticsRows
 from .statics.loads import Loads
@@ -94,13 +93,13 @@ class _Rows:
                  work_j: float | None = None) -> None:
         self.traj, self.terrain, self.geo, self.n = traj, terrain, geo, len(traj)
         self.row0 = first_row  # the step of the first row (a part of a longer run)
-        self.loads, self.work_j = loads, work_j  # section 8's (None: the robot alone)
+        # Section 8's loads (default: the robot alone, mu 0.5) and the run's work.
+        self.loads = Loads.of(geo) if loads is None else loads
+        self.work_j = work_j
 
     @cached_property
     def com(self) -> np.ndarray:
         """The local centre of mass of every row, the payload included, (N, 3)."""
-        if self.loads is None:
-            return com_from_points(self.pts, self.geo)
         return self.loads.com_local(self.pts)
 
     @cached_property
@@ -331,8 +330,7 @@ def _statics(number: int) -> Callable[[_Rows], Found]:
     def check(r: _Rows) -> Found:
         if not r.traj.has_statics:
             return
-        loads = Loads.of(r.geo) if r.loads is None else r.loads
-        rows = StaticsRows(r.traj, loads, r.pts, r.row0, r.work_j, r.geo)
+        rows = StaticsRows(r.traj, r.loads, r.com, r.row0, r.work_j, r.geo)
         for f in CHECKS[number].check(rows):
             yield _violation(r, number, f.mask, f.detail, f.offset, f.kind)
 

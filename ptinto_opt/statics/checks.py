@@ -40,12 +40,13 @@ class Finding:
 
 @dataclass(frozen=True)
 class StaticsRows:
-    """What the checks read: the trajectory with its statics columns, the loads, the leg
-    points from the recorded angles, the step of the first row and the work to match."""
+    """What the checks read: the trajectory with its statics columns, the loads, the local
+    centre of mass from the recorded angles (the payload included), the step of the first
+    row and the work to match."""
 
     traj: Trajectory
     loads: Loads
-    pts: object  # LegPoints
+    com: np.ndarray  # (N, 3) [m]
     row0: int = 0
     work_j: float | None = None
     geo: RobotGeometry = PTINTO
@@ -57,7 +58,7 @@ Found = Iterator[Finding]
 def _equilibrium(s: StaticsRows) -> Found:
     t = s.traj
     f = t.foot_force
-    com = to_world(t.body_pos, t.body_rot, s.loads.com_local(s.pts))
+    com = to_world(t.body_pos, t.body_rot, s.com)
     force = f.sum(axis=1) - np.array([0.0, 0.0, s.loads.weight])
     moment = np.cross(t.feet_world - com[:, None, :], f).sum(axis=1)
     for kind, (res, tol, unit) in enumerate([(force, FORCE_TOL, "N"),

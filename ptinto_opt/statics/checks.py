@@ -17,7 +17,7 @@ from ..trajectory import Trajectory
 from .actuators import actuator_loads
 from .forces import violation
 from .loads import Loads
-from .work import step_work
+from .work import recorded_step_work
 
 FORCE_TOL = 0.5  # [N] equilibrium, friction, f_z >= 0
 MOMENT_TOL = 0.5  # [N m] equilibrium
@@ -112,9 +112,7 @@ def _actuators(s: StaticsRows) -> Found:
 
 def recorded_work(traj: Trajectory, geo: RobotGeometry = PTINTO) -> float:
     """The actuator work [J] of a trajectory's recorded loads and angles."""
-    hip_len, knee_len = traj.actuators(geo)
-    return float(step_work(traj.angles[..., 0], hip_len, knee_len, traj.a1_torque,
-                           traj.hip_force, traj.knee_force).sum())
+    return float(recorded_step_work(traj, geo).sum())
 
 
 def _work(s: StaticsRows) -> Found:

@@ -8,7 +8,14 @@ W / (m_total g path length), undefined (None) below 1 cm of path.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+
+from ..geometry import PTINTO, RobotGeometry
+
+if TYPE_CHECKING:
+    from ..trajectory import Trajectory
 
 MIN_PATH_M = 0.01  # [m] below this a cost of transport is undefined
 
@@ -22,6 +29,13 @@ def step_work(a1: np.ndarray, hip_len: np.ndarray, knee_len: np.ndarray, tau: np
         return np.abs(0.5 * (load[1:] + load[:-1]) * np.diff(travel, axis=0)).sum(axis=1)
 
     return part(tau, a1) + part(hip, hip_len) + part(knee, knee_len)
+
+
+def recorded_step_work(traj: Trajectory, geo: RobotGeometry = PTINTO) -> np.ndarray:
+    """:func:`step_work` of a trajectory's recorded loads and its angles, (n - 1,) [J]."""
+    hip_len, knee_len = traj.actuators(geo)
+    return step_work(traj.angles[..., 0], hip_len, knee_len, traj.a1_torque,
+                     traj.hip_force, traj.knee_force)
 
 
 def path_steps(body_pos: np.ndarray) -> np.ndarray:

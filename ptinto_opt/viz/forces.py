@@ -13,7 +13,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 
-from ..statics.work import step_work  # noqa: E402
+from ..statics.work import recorded_step_work  # noqa: E402
 from ..trajectory import STEPS_PER_SECOND, Trajectory  # noqa: E402
 from .output import save_figure  # noqa: E402
 
@@ -61,10 +61,7 @@ def force_handle() -> Line2D:
 
 def cumulative_work(traj: Trajectory) -> np.ndarray:
     """Actuator work done up to each row [J], (N,), from the recorded loads."""
-    hip_len, knee_len = traj.actuators()
-    steps = step_work(traj.angles[..., 0], hip_len, knee_len, traj.a1_torque,
-                      traj.hip_force, traj.knee_force)
-    return np.concatenate([[0.0], np.cumsum(steps)])
+    return np.concatenate([[0.0], np.cumsum(recorded_step_work(traj))])
 
 
 def plot_forces(traj: Trajectory, out: Path, title: str = "") -> Path:

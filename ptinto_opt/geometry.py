@@ -132,6 +132,13 @@ class LegPoints:
         """Length S-T per leg, shape (..., 6) [m]."""
         return np.linalg.norm(self.t - self.s, axis=-1)
 
+    def mass_moment(self, femur_mass: float, tibia_mass: float) -> np.ndarray:
+        """Sum over the six legs of mass times centre of the femur and the tibia (uniform,
+        so at their middles), shape (..., 3) [kg m]."""
+        legs = femur_mass * 0.5 * (self.v1 + self.knee) + tibia_mass * 0.5 * (
+            self.knee + self.foot)
+        return legs.sum(axis=-2)
+
 
 def _plane_axes(geo: RobotGeometry, a1: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Outward unit vector u of each leg plane, and the shared up vector w (local)."""

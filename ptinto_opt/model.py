@@ -85,6 +85,4 @@ def com_local(angles: np.ndarray, geo: RobotGeometry = PTINTO) -> np.ndarray:
 
 def com_from_points(pts, geo: RobotGeometry = PTINTO) -> np.ndarray:
     """Centre of mass in the local frame from already computed leg points, (..., 3) [m]."""
-    legs = geo.femur_mass * 0.5 * (pts.v1 + pts.knee) + geo.tibia_mass * 0.5 * (
-        pts.knee + pts.foot)
-    return legs.sum(axis=-2) / geo.total_mass
+    return pts.mass_moment(geo.femur_mass, geo.tibia_mass) / geo.total_mass

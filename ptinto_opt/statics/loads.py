@@ -67,9 +67,7 @@ class Loads:
     def com_local(self, pts) -> np.ndarray:
         """Centre of mass in the local frame from the leg points (..., 6, 3), (..., 3) [m];
         with no payload, the robot's (``ptinto_opt.model.com_from_points``)."""
-        legs = self.femur_mass * 0.5 * (pts.v1 + pts.knee) + self.tibia_mass * 0.5 * (
-            pts.knee + pts.foot)
-        moment = legs.sum(axis=-2)
+        moment = pts.mass_moment(self.femur_mass, self.tibia_mass)
         if self.payload_kg:
             moment = moment + self.payload_kg * np.asarray(self.payload_at)
         return moment / self.total_mass

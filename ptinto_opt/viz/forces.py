@@ -15,20 +15,21 @@ from matplotlib.lines import Line2D  # noqa: E402
 
 from ..statics.work import recorded_step_work  # noqa: E402
 from ..trajectory import STEPS_PER_SECOND, Trajectory  # noqa: E402
+from .draw import PLANES  # noqa: E402
 from .output import save_figure  # noqa: E402
 
 ARROW_M_PER_N = 0.5 / 1000.0  # a ground force's arrow: 0.5 m per 1000 N
 ARROW_COLOUR = "#8b0000"  # dark red: the hip actuators are red
-PLANE_AXES = {"front": (1, 2), "side": (0, 2), "top": (0, 1)}
 LEG_COLOURS = plt.get_cmap("tab10").colors[:6]
 
 
 def draw_force_arrows(ax, plane: str, feet: np.ndarray, forces: np.ndarray,
                       supp: np.ndarray) -> None:
     """The ground force on each supported foot as an arrow from its centre, projected on
-    ``plane`` (:data:`ARROW_M_PER_N`); in the top view, where the forces point mostly up,
-    each arrow shows the horizontal part and a label f_z."""
-    i, j = PLANE_AXES[plane]
+    ``plane`` (one of :data:`~ptinto_opt.viz.draw.PLANES`; :data:`ARROW_M_PER_N`); in the
+    top view, where the forces point mostly up, each arrow shows the horizontal part and
+    a label f_z."""
+    i, j = PLANES[plane]
     on = np.flatnonzero(supp)
     if not len(on):
         return

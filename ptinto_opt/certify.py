@@ -80,8 +80,7 @@ class StreamCertifier:
         if self._last is None:
             self._x0 = float(x[0])
         self._x1 = float(x[-1])
-        both = rows if self._last is None else checked
-        self.path_length_m += path_length_m(both)
+        self.path_length_m += path_length_m(checked)  # with the row before the part
         self.heading_deg = heading_deg(rows)
         for p in np.unique(rows.pace):
             self._pace_x[int(p)] = float(x[np.flatnonzero(rows.pace == p)[-1]])

@@ -332,7 +332,7 @@ def _statics(number: int) -> Callable[[_Rows], Found]:
             return
         rows = StaticsRows(r.traj, r.loads, r.com, r.row0, r.work_j, r.geo)
         for f in CHECKS[number].check(rows):
-            yield _violation(r, number, f.mask, f.detail, f.offset, f.kind)
+            yield _violation(r, number, f.mask, f.detail, kind=f.kind)
 
     return check
 

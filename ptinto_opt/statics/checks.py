@@ -30,12 +30,11 @@ WORK_ABS = 1e-3  # [J] and the summary's rounding
 
 @dataclass(frozen=True)
 class Finding:
-    """Rows (``mask``, (N,) or (N - 1,) for steps: ``offset`` 1) breaking one check."""
+    """Rows (``mask``, (N,)) breaking one check."""
 
     mask: np.ndarray
     detail: str
     kind: int = 0
-    offset: int = 0
 
 
 @dataclass(frozen=True)

@@ -14,6 +14,7 @@ from .errors import StaticsError
 from .geometry import PTINTO, RobotGeometry
 from .ground import Terrain
 from .metrics import heading_deg, path_length_m
+from .statics.checks import CHECKS
 from .statics.loads import Loads
 from .statics.stream import StaticsStream
 from .trajectory import Trajectory, parse_csv_text, trajectory_csv_text
@@ -24,7 +25,7 @@ def refuse_statics(failure: str | None, report) -> None:
     in rows that keep every invariant of section 5: a plan the robot cannot stand in.
     Where an invariant breaks too, the rows are rejected anyway and are written with
     the least-squares forces there, the summary's ``statics_error`` naming the state."""
-    if failure is not None and not any(v.invariant <= 8 for v in report.violations):
+    if failure is not None and all(v.invariant in CHECKS for v in report.violations):
         raise StaticsError(failure)
 
 

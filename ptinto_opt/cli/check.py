@@ -21,7 +21,7 @@ def cmd_check(args: argparse.Namespace) -> int:
     record = beside(path) if traj.has_statics else None
     found = None if record is None else loads_from_summary(record, source=str(
         path.parent / "summary.json"))
-    loads = given_or_found(args, found)
+    loads = loads_of(args, found)
     work = record.get("actuator_work_J") if record is not None else None
     work = float(work) if isinstance(work, (int, float)) else None  # loads play no part
     report = check_trajectory(traj, terrain, loads=loads, work_j=work)
@@ -33,18 +33,6 @@ def cmd_check(args: argparse.Namespace) -> int:
     if traj.has_statics:
         print(statics_line(traj, loads, work))
     return 0 if report.ok else 1
-
-
-def given_or_found(args: argparse.Namespace, found: Loads | None) -> Loads:
-    """The loads: each of ``--payload-kg``, ``--payload-at-m`` and ``--mu`` where given,
-    else the summary's value (``found``), else the default."""
-    if found is not None:
-        args = argparse.Namespace(**{**vars(args), **{
-            name: value for name, value in (("payload_kg", found.payload_kg),
-                                            ("payload_at_m", found.payload_at),
-                                            ("mu", found.mu))
-            if getattr(args, name) is None}})
-    return loads_of(args)
 
 
 def statics_line(traj, loads: Loads, work: float | None) -> str:

@@ -15,7 +15,13 @@ from ..fileio import check_output_dir, recover_output_dir
 from ..ground import check_start, line_goal
 from ..limits import MAX_PACES
 from ..run import RUN_FILES
-from ..statics.loads import MAX_PAYLOAD_KG, PAYLOAD_BOX_M, Loads, loads_from_summary
+from ..statics.loads import (
+    DEFAULT_LOADS,
+    MAX_PAYLOAD_KG,
+    PAYLOAD_BOX_M,
+    Loads,
+    loads_from_summary,
+)
 
 TERRAIN_HELP = ("paper | flat | random:SEED[:ROWSxCOLS[:AMP]] (0-20 cm, or 0-AMP cm, in "
                 "5 cm steps) | step-up:H | step-down:H | bump:H | trench:H (H in cm, "
@@ -56,11 +62,19 @@ def add_load_options(p: argparse.ArgumentParser, defaults: bool = True) -> None:
                    help=f"friction coefficient of the ground (default {beside}0.5)")
 
 
-def loads_of(args: argparse.Namespace) -> Loads:
-    """The loads the options give, checked (one error line for a bad value)."""
-    payload = 0.0 if args.payload_kg is None else args.payload_kg
-    mu = 0.5 if args.mu is None else args.mu
-    return Loads.of(payload_kg=payload, payload_at=args.payload_at_m, mu=mu)
+def loads_of(args: argparse.Namespace, found: Loads | None = None) -> Loads:
+    """The loads the options give, checked (one error line for a bad value): each of
+    ``--payload-kg``, ``--payload-at-m`` and ``--mu`` where given, else ``found``'s value
+    (``check``: the summary's), else the default."""
+    base = DEFAULT_LOADS if found is None else found
+
+    def given(name: str, default):
+        value = getattr(args, name)
+        return default if value is None else value
+
+    return Loads.of(payload_kg=given("payload_kg", base.payload_kg),
+                    payload_at=given("payload_at_m", base.payload_at),
+                    mu=given("mu", base.mu))
 
 
 def beside(path: Path) -> dict | None:

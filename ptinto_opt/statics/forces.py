@@ -33,11 +33,8 @@ def closed_form(feet: np.ndarray, supp: np.ndarray, com: np.ndarray, weight: flo
     w = supp.astype(float)
     k = w.sum(axis=1)
     kk = np.maximum(k, 1.0)
-    e = []
-    for c in range(3):
-        x = feet[..., c]
-        e.append((x - ((w * x).sum(axis=1) / kk)[:, None]) * w)
-    ex, ey, ez = e
+    centroid = (w[..., None] * feet).sum(axis=1) / kk[:, None]  # G, (n, 3)
+    ex, ey, ez = ((feet[..., c] - centroid[:, c, None]) * w for c in range(3))
     sxx, syy, szz = (ex * ex).sum(1), (ey * ey).sum(1), (ez * ez).sum(1)
     sxy, sxz, syz = (ex * ey).sum(1), (ex * ez).sum(1), (ey * ez).sum(1)
     trace = sxx + syy + szz
@@ -50,8 +47,8 @@ def closed_form(feet: np.ndarray, supp: np.ndarray, com: np.ndarray, weight: flo
     singular = ~(det / scale ** 3 >= _SINGULAR)
     det = np.where(singular, 1.0, det)
     # tau = (C - G) x (0, 0, W): (W dy, -W dx, 0), G the feet's centroid.
-    tx = weight * (com[:, 1] - (w * feet[..., 1]).sum(axis=1) / kk) / det
-    ty = -weight * (com[:, 0] - (w * feet[..., 0]).sum(axis=1) / kk) / det
+    tx = weight * (com[:, 1] - centroid[:, 1]) / det
+    ty = -weight * (com[:, 0] - centroid[:, 0]) / det
     lx, ly, lz = ((c00 * tx + c01 * ty)[:, None], (c01 * tx + c11 * ty)[:, None],
                   (c02 * tx + c12 * ty)[:, None])
     out = np.empty(feet.shape)

@@ -14,6 +14,7 @@ from .errors import StaticsError
 from .geometry import PTINTO, RobotGeometry
 from .ground import Terrain
 from .metrics import heading_deg, path_length_m
+from .statics.checks import CHECKS
 from .statics.loads import Loads
 from .statics.stream import StaticsStream
 from .trajectory import Trajectory, parse_csv_text, trajectory_csv_text
@@ -24,7 +25,7 @@ def refuse_statics(failure: str | None, report) -> None:
     in rows that keep every invariant of section 5: a plan the robot cannot stand in.
     Where an invariant breaks too, the rows are rejected anyway and are written with
     the least-squares forces there, the summary's ``statics_error`` naming the state."""
-    if failure is not None and not any(v.invariant <= 8 for v in report.violations):
+    if failure is not None and all(v.invariant in CHECKS for v in report.violations):
         raise StaticsError(failure)
 
 
@@ -80,8 +81,7 @@ class StreamCertifier:
         if self._last is None:
             self._x0 = float(x[0])
         self._x1 = float(x[-1])
-        both = rows if self._last is None else checked
-        self.path_length_m += path_length_m(both)
+        self.path_length_m += path_length_m(checked)  # with the row before the part
         self.heading_deg = heading_deg(rows)
         for p in np.unique(rows.pace):
             self._pace_x[int(p)] = float(x[np.flatnonzero(rows.pace == p)[-1]])

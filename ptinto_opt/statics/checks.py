@@ -15,8 +15,9 @@ from ..frames import to_world
 from ..geometry import PTINTO, RobotGeometry
 from ..trajectory import Trajectory
 from .actuators import actuator_loads
+from .forces import violation
 from .loads import Loads
-from .work import step_work
+from .work import recorded_step_work
 
 FORCE_TOL = 0.5  # [N] equilibrium, friction, f_z >= 0
 MOMENT_TOL = 0.5  # [N m] equilibrium
@@ -29,22 +30,22 @@ WORK_ABS = 1e-3  # [J] and the summary's rounding
 
 @dataclass(frozen=True)
 class Finding:
-    """Rows (``mask``, (N,) or (N - 1,) for steps: ``offset`` 1) breaking one check."""
+    """Rows (``mask``, (N,)) breaking one check."""
 
     mask: np.ndarray
     detail: str
     kind: int = 0
-    offset: int = 0
 
 
 @dataclass(frozen=True)
 class StaticsRows:
-    """What the checks read: the trajectory with its statics columns, the loads, the leg
-    points from the recorded angles, the step of the first row and the work to match."""
+    """What the checks read: the trajectory with its statics columns, the loads, the local
+    centre of mass from the recorded angles (the payload included), the step of the first
+    row and the work to match."""
 
     traj: Trajectory
     loads: Loads
-    pts: object  # LegPoints
+    com: np.ndarray  # (N, 3) [m]
     row0: int = 0
     work_j: float | None = None
     geo: RobotGeometry = PTINTO
@@ -56,7 +57,7 @@ Found = Iterator[Finding]
 def _equilibrium(s: StaticsRows) -> Found:
     t = s.traj
     f = t.foot_force
-    com = to_world(t.body_pos, t.body_rot, s.loads.com_local(s.pts))
+    com = to_world(t.body_pos, t.body_rot, s.com)
     force = f.sum(axis=1) - np.array([0.0, 0.0, s.loads.weight])
     moment = np.cross(t.feet_world - com[:, None, :], f).sum(axis=1)
     for kind, (res, tol, unit) in enumerate([(force, FORCE_TOL, "N"),
@@ -73,8 +74,7 @@ def _equilibrium(s: StaticsRows) -> Found:
 def _friction(s: StaticsRows) -> Found:
     t = s.traj
     f, mu = t.foot_force, s.loads.mu
-    over = np.maximum.reduce([-f[..., 2], np.abs(f[..., 0]) - mu * f[..., 2],
-                              np.abs(f[..., 1]) - mu * f[..., 2]])
+    over = violation(f, mu)
     bad = t.supp & ~(over <= FORCE_TOL)
     if bad.any():
         k, j = (int(v[0]) for v in np.nonzero(bad))
@@ -111,9 +111,7 @@ def _actuators(s: StaticsRows) -> Found:
 
 def recorded_work(traj: Trajectory, geo: RobotGeometry = PTINTO) -> float:
     """The actuator work [J] of a trajectory's recorded loads and angles."""
-    hip_len, knee_len = traj.actuators(geo)
-    return float(step_work(traj.angles[..., 0], hip_len, knee_len, traj.a1_torque,
-                           traj.hip_force, traj.knee_force).sum())
+    return float(recorded_step_work(traj, geo).sum())
 
 
 def _work(s: StaticsRows) -> Found:

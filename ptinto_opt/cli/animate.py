@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 from ..errors import PtintoError
 from ..ground import load_terrain
 from ..trajectory import read_csv
-from .options import TERRAIN_HELP, check_out_file, input_trajectory
+from .options import add_drawing_arguments, check_out_file, input_trajectory
 
 
 def cmd_animate(args: argparse.Namespace) -> int:
@@ -28,9 +27,7 @@ def cmd_animate(args: argparse.Namespace) -> int:
 
 def register(sub) -> None:
     p = sub.add_parser("animate", help="animate a whole run (GIF; mp4 with ffmpeg)")
-    p.add_argument("trajectory", type=Path)
-    p.add_argument("--terrain", required=True, help=TERRAIN_HELP)
-    p.add_argument("--out", required=True, type=Path, help="output .gif or .mp4")
+    add_drawing_arguments(p, "output .gif or .mp4")
     p.add_argument("--view", choices=("side", "3d"), default="side")
     p.add_argument("--fps", type=int, default=10, help="frames per second")
     p.add_argument("--every", type=int, default=None, help="draw every N-th row")

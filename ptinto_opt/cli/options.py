@@ -140,6 +140,13 @@ def check_out(out: Path, names: Sequence[str] = RUN_FILES) -> None:
     check_output_dir(out, names)
 
 
+def add_drawing_arguments(p: argparse.ArgumentParser, out_help: str) -> None:
+    """The trajectory file, ``--terrain`` and ``--out`` (a file) of a drawing command."""
+    p.add_argument("trajectory", type=Path)
+    p.add_argument("--terrain", required=True, help=TERRAIN_HELP)
+    p.add_argument("--out", required=True, type=Path, help=out_help)
+
+
 def check_out_file(out: Path) -> None:
     """An output file must not be a directory (checked before any drawing)."""
     if out.is_dir():

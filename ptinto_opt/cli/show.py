@@ -4,11 +4,10 @@ from __future__ import annotations
 
 import argparse
 import time
-from pathlib import Path
 
 from ..errors import PtintoError
 from ..ground import load_terrain
-from .options import TERRAIN_HELP, check_out_file, input_trajectory, loads_beside
+from .options import add_drawing_arguments, check_out_file, input_trajectory, loads_beside
 
 
 def cmd_show(args: argparse.Namespace) -> int:
@@ -36,9 +35,7 @@ def cmd_show(args: argparse.Namespace) -> int:
 
 def register(sub) -> None:
     p = sub.add_parser("show", help="replay a run in 3-D in one self-contained HTML page")
-    p.add_argument("trajectory", type=Path)
-    p.add_argument("--terrain", required=True, help=TERRAIN_HELP)
-    p.add_argument("--out", required=True, type=Path, help="output .html")
+    add_drawing_arguments(p, "output .html")
     p.add_argument("--max-frames", type=int, default=None,
                    help="at most this many rows as animation keys, spread over the run "
                         "(the viewer interpolates between them); default 5000")

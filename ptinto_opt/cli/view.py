@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 from ..errors import PtintoError
 from ..ground import load_terrain
 from ..trajectory import read_csv
-from .options import TERRAIN_HELP, check_out_file, input_trajectory, loads_beside
+from .options import add_drawing_arguments, check_out_file, input_trajectory, loads_beside
 
 
 def cmd_view(args: argparse.Namespace) -> int:
@@ -31,9 +30,7 @@ def cmd_view(args: argparse.Namespace) -> int:
 
 def register(sub) -> None:
     p = sub.add_parser("view", help="front, side, top and 3-D views of one state (PNG)")
-    p.add_argument("trajectory", type=Path)
-    p.add_argument("--terrain", required=True, help=TERRAIN_HELP)
-    p.add_argument("--out", required=True, type=Path, help="output PNG")
+    add_drawing_arguments(p, "output PNG")
     p.add_argument("--row", type=int, default=None, help="row (step) to draw; default last")
     p.add_argument("--pace", type=int, default=None, help="draw the last row of this pace")
     p.set_defaults(func=cmd_view)

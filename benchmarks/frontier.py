@@ -33,6 +33,7 @@ from pathlib import Path
 from ptinto_opt import COMPARED
 from ptinto_opt.fileio import atomic_write_text
 from ptinto_opt.sweep import LocalPool, SweepOptions, Task
+from ptinto_opt.sweep.report import SHORT
 from ptinto_opt.sweep.row import STATUSES, run_task
 from ptinto_opt.sweep.tasks import RANDOM, RANDOM_GOAL_X, RANDOM_SHAPE
 
@@ -119,9 +120,7 @@ def markdown(stats: list[dict], title: str, note: str) -> str:
 
 def _others(verdicts: dict) -> str:
     """The verdicts other than reached, e.g. ``2b 1p`` (or ``-``)."""
-    short = {"impassable": "i", "blocked": "b", "paces_exhausted": "p", "check_failed": "c",
-             "error": "e"}
-    text = " ".join(f"{n}{short[v]}" for v, n in verdicts.items() if v != "reached" and n)
+    text = " ".join(f"{n}{SHORT[v]}" for v, n in verdicts.items() if v != "reached" and n)
     return text or "-"
 
 

@@ -12,7 +12,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from ..viz.output import save_figure  # noqa: E402
-from .report import Cell, value_name  # noqa: E402
+from .report import Cell  # noqa: E402
 from .tasks import SweepOptions  # noqa: E402
 
 MARKERS = {"optimised": "o", "baseline": "s", "baseline_lift25": "^"}
@@ -31,7 +31,7 @@ def _dodge(options: SweepOptions) -> float:
 
 
 def _axes(ax, options: SweepOptions) -> None:
-    ax.set_xlabel(f"{value_name(options)} [cm]")
+    ax.set_xlabel(f"{options.value_name} [cm]")
     if len(options.values) <= 15:
         ax.set_xticks(list(options.values))
     ax.grid(alpha=0.3, which="both")

@@ -84,10 +84,6 @@ def cells(options: SweepOptions, rows: list[dict]) -> list[Cell]:
     return out
 
 
-def value_name(options: SweepOptions) -> str:
-    return "AMP" if options.family == RANDOM else "H"
-
-
 def terrains_note(options: SweepOptions) -> str:
     if options.family == RANDOM:
         return (f"terrains `random:SEED:{RANDOM_SHAPE}:AMP` for SEED 1..{options.seeds}, "
@@ -97,7 +93,7 @@ def terrains_note(options: SweepOptions) -> str:
 
 def summary_markdown(options: SweepOptions, table: list[Cell]) -> str:
     """The summary table, with what the sweep was and how to read the table."""
-    v = value_name(options)
+    v = options.value_name
     lines = [f"# Sweep: {options.describe()}", "",
              f"{_capital(terrains_note(options))}. Success: status reached (the invariant "
              "checker passing); 95 % CI: Wilson score interval; others: the other statuses "

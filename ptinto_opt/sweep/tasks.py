@@ -79,9 +79,14 @@ class SweepOptions:
             out["loads"] = {"payload_kg": payload, "payload_at_m": list(at), "mu": mu}
         return out
 
+    @property
+    def value_name(self) -> str:
+        """What the values are: the amplitude AMP of random terrains, else the height H."""
+        return "AMP" if self.family == RANDOM else "H"
+
     def describe(self) -> str:
         """One line, e.g. ``random AMP 20,30 cm x 5 seeds, methods optimised,baseline``."""
-        what = "AMP" if self.family == RANDOM else "H"
+        what = self.value_name
         seeds = f" x {self.seeds} seeds" if self.seeds is not None else ""
         payload, at, mu = self.loads
         loads = ("" if self.loads == NO_LOADS else f", payload {payload:g} kg at "
@@ -136,7 +141,7 @@ def sweep_options(family: str, values: str, seeds: int | None, methods: str,
     runs = len(vals) * (seeds or 1) * len(meths)
     if runs > MAX_RUNS:
         raise SweepError(f"the sweep has {runs} runs, more than the limit of {MAX_RUNS}")
-    what = "AMP" if family == RANDOM else "H"
+    what = options.value_name
     for v in vals:  # the family's own rules, before any run
         if v > MAX_HEIGHT_CM:
             raise SweepError(f"--values: {what} = {v} cm is beyond the limit of "

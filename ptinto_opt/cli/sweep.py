@@ -51,7 +51,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             note = _resume_note(store)
             if note:
                 _note(args.quiet, note)
-            todo = [t for t in store.tasks if t.key not in store.kept]
+            todo = store.todo
             optimised = [t for t in todo if t.method == "optimised"]
             if isinstance(pool, LocalPool) and optimised:
                 _prepare_here(args.quiet, optimised[0])

@@ -35,7 +35,7 @@ def run_sweep(store: SweepStore, executor, progress: Callable[[int, int], None] 
     """Run what ``store`` lacks on ``executor`` (:mod:`.executors`); ``progress(done,
     total)`` after each row. ``store`` is opened here and closed at the end (also on an
     error or Ctrl-C: the rows stored so far stay, for a rerun to resume)."""
-    todo = [t for t in store.tasks if t.key not in store.kept]
+    todo = store.todo
     rows = dict(store.kept)
     try:
         store.open()

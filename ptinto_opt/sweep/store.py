@@ -22,7 +22,7 @@ from pathlib import Path
 from ..errors import SweepError
 from ..fileio import atomic_write_text
 from .row import COLUMNS, ERROR, STATUSES
-from .tasks import NO_LOADS, SweepOptions
+from .tasks import NO_LOADS, SweepOptions, Task
 
 try:
     import fcntl
@@ -71,6 +71,11 @@ class SweepStore:
             except BaseException:
                 self.close()
                 raise
+
+    @property
+    def todo(self) -> list[Task]:
+        """The tasks whose rows are not in the store yet, in task order."""
+        return [t for t in self.tasks if t.key not in self.kept]
 
     # --- reading -----------------------------------------------------------------------
 

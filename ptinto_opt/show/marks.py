@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import meshcat
 import meshcat.geometry as mg
+import meshcat.transformations as tf
 import numpy as np
 
 from ..geometry import LEG_NAMES
@@ -109,7 +110,7 @@ def add_crosses_and_polygons(vis: meshcat.Visualizer, anim: Animation, traj: Tra
         node = f"{ROOT}/crosses/foot_{leg}"
         for k, turn in enumerate((np.pi / 4, -np.pi / 4)):
             vis[f"{node}/arm_{k}"].set_object(arm, black)
-            vis[f"{node}/arm_{k}"].set_transform(_rot_z(turn))
+            vis[f"{node}/arm_{k}"].set_transform(tf.rotation_matrix(turn, [0.0, 0.0, 1.0]))
         runs = [(a, b) for a, b in _support_runs(traj.supp[:, j:j + 1]) if traj.supp[a, j]]
         anim.set(node, "visible", "boolean", *_shown(runs, last))
         rows, pos = [], []  # still while shown; moving to the next foothold while hidden
@@ -167,10 +168,10 @@ def add_forces(vis: meshcat.Visualizer, anim: Animation, pts: Points,
         node = f"{ROOT}/forces/foot_{leg}"
         # Thicker than a tibia, which a vertical force runs along.
         vis[f"{node}/shaft"].set_object(mg.Cylinder(0.85, 0.027), red)
-        vis[f"{node}/shaft"].set_transform(_translation_y(0.425))
+        vis[f"{node}/shaft"].set_transform(tf.translation_matrix([0.0, 0.425, 0.0]))
         vis[f"{node}/head"].set_object(mg.Cylinder(0.15, radiusTop=0.0, radiusBottom=0.06),
                                        red)
-        vis[f"{node}/head"].set_transform(_translation_y(0.925))
+        vis[f"{node}/head"].set_transform(tf.translation_matrix([0.0, 0.925, 0.0]))
         f = forces[pts.rows, j]
         foot = pts.legs["foot"][:, j]
         size = _along(anim, node, pts.rows, foot, foot + FORCE_SCALE * f, mid=False)
@@ -178,21 +179,8 @@ def add_forces(vis: meshcat.Visualizer, anim: Animation, pts: Points,
                   (size >= FORCE_SCALE * MIN_FORCE).tolist())
 
 
-def _rot_z(angle: float) -> np.ndarray:
-    c, s = np.cos(angle), np.sin(angle)
-    m = np.eye(4)
-    m[:2, :2] = [[c, -s], [s, c]]
-    return m
-
-
 def _rot_x_half_up(shift: float = 0.5) -> np.ndarray:
     """+y turned onto +z, then moved ``shift`` up: a unit rod along y spans z 0..1."""
     m = np.array([[1.0, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, 0], [0, 0, 0, 1]])
     m[2, 3] = shift
-    return m
-
-
-def _translation_y(y: float) -> np.ndarray:
-    m = np.eye(4)
-    m[1, 3] = y
     return m

@@ -9,6 +9,7 @@ import math
 
 import meshcat
 import meshcat.geometry as mg
+import meshcat.transformations as tf
 import numpy as np
 from matplotlib.colors import to_hex
 
@@ -73,10 +74,4 @@ def add_terrain(vis: meshcat.Visualizer, terrain: Terrain, lo: np.ndarray,
     floor = vis[f"{ROOT}/terrain/floor"]
     floor.set_object(mg.Box([size[0], size[1], 0.02]),
                      mg.MeshLambertMaterial(color=colour(TERRAIN_CMAP(norm(0.0)))))
-    floor.set_transform(_translation(centre[0], centre[1], -0.0105))
-
-
-def _translation(x: float, y: float, z: float) -> np.ndarray:
-    m = np.eye(4)
-    m[:3, 3] = (x, y, z)
-    return m
+    floor.set_transform(tf.translation_matrix([centre[0], centre[1], -0.0105]))

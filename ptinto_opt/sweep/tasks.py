@@ -12,7 +12,7 @@ from ..methods import COMPARED
 
 RANDOM = "random"
 SWEEP_FAMILIES = (*FAMILIES, RANDOM)
-RANDOM_SHAPE = "20x10"  # [blocks] random terrains of a sweep, as in benchmarks/frontier.py
+RANDOM_SHAPE = "20x10"  # [blocks] random terrains of a sweep (and of benchmarks/frontier.py)
 RANDOM_GOAL_X = 8.0  # [m] their goal: body centre x >= 8 m (2 m before the far end)
 MAX_RUNS = 1_000_000  # method x value x seed: a sweep's rows
 

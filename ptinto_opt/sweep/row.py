@@ -31,6 +31,11 @@ def one_line(text: str) -> str:
     return " ".join(str(text).split())
 
 
+def row_key(row: dict) -> tuple[str, str, str]:
+    """The :attr:`Task.key` of the task whose row ``row`` is."""
+    return row["method"], row["value"], row["seed"]
+
+
 def _cell(value) -> str:
     """A number as sweep.csv writes it: empty where undefined (NaN, infinite)."""
     if isinstance(value, float) and not math.isfinite(value):

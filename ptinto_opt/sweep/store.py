@@ -21,7 +21,7 @@ from pathlib import Path
 
 from ..errors import SweepError
 from ..fileio import atomic_write_text
-from .row import COLUMNS, ERROR, STATUSES
+from .row import COLUMNS, ERROR, STATUSES, row_key
 from .tasks import NO_LOADS, SweepOptions, Task
 
 try:
@@ -120,7 +120,7 @@ class SweepStore:
         wanted = {t.key for t in self.tasks}
         for raw in lines[1:]:
             row = _parse(raw)
-            key = None if row is None else (row["method"], row["value"], row["seed"])
+            key = None if row is None else row_key(row)
             if (row is None or key not in wanted or key in self.kept
                     or row["family"] != self.options.family):
                 self.dropped += 1
@@ -163,7 +163,7 @@ class SweepStore:
 
     def _rewrite(self, rows: list[dict]) -> None:
         order = {t.key: k for k, t in enumerate(self.tasks)}
-        rows = sorted(rows, key=lambda r: order[(r["method"], r["value"], r["seed"])])
+        rows = sorted(rows, key=lambda r: order[row_key(r)])
         atomic_write_text(self.out / SWEEP_CSV, table_text(rows))
 
     def _lock(self) -> None:

@@ -179,8 +179,9 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     values = args.values or (QUICK_H if args.quick else H_VALUES)
     amps = args.amps or (QUICK_AMP if args.quick else AMP_VALUES)
-    methods = tuple(m for m in COMPARED if m in args.methods.split(","))
-    if args.seeds < 0 or args.jobs < 1 or not set(args.methods.split(",")) <= set(COMPARED):
+    given = [m for m in args.methods.split(",") if m]
+    methods = tuple(m for m in COMPARED if m in given)  # the table's order
+    if args.seeds < 0 or args.jobs < 1 or not set(given) <= set(COMPARED):
         ap.error(f"--seeds >= 0, --jobs >= 1, --methods from {','.join(COMPARED)}")
     jobs = tasks(values, amps, args.seeds, methods)
 

@@ -33,6 +33,7 @@ from pathlib import Path
 from ptinto_opt import COMPARED
 from ptinto_opt.fileio import atomic_write_text
 from ptinto_opt.sweep import LocalPool, SweepOptions, Task
+from ptinto_opt.sweep.report import SHORT
 from ptinto_opt.sweep.row import STATUSES, run_task
 from ptinto_opt.sweep.tasks import RANDOM, RANDOM_GOAL_X, RANDOM_SHAPE
 
@@ -119,9 +120,7 @@ def markdown(stats: list[dict], title: str, note: str) -> str:
 
 def _others(verdicts: dict) -> str:
     """The verdicts other than reached, e.g. ``2b 1p`` (or ``-``)."""
-    short = {"impassable": "i", "blocked": "b", "paces_exhausted": "p", "check_failed": "c",
-             "error": "e"}
-    text = " ".join(f"{n}{short[v]}" for v, n in verdicts.items() if v != "reached" and n)
+    text = " ".join(f"{n}{SHORT[v]}" for v, n in verdicts.items() if v != "reached" and n)
     return text or "-"
 
 
@@ -180,8 +179,9 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     values = args.values or (QUICK_H if args.quick else H_VALUES)
     amps = args.amps or (QUICK_AMP if args.quick else AMP_VALUES)
-    methods = tuple(m for m in COMPARED if m in args.methods.split(","))
-    if args.seeds < 0 or args.jobs < 1 or not set(args.methods.split(",")) <= set(COMPARED):
+    given = [m for m in args.methods.split(",") if m]
+    methods = tuple(m for m in COMPARED if m in given)  # the table's order
+    if args.seeds < 0 or args.jobs < 1 or not set(given) <= set(COMPARED):
         ap.error(f"--seeds >= 0, --jobs >= 1, --methods from {','.join(COMPARED)}")
     jobs = tasks(values, amps, args.seeds, methods)
 

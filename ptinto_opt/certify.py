@@ -13,7 +13,7 @@ from .checker import CheckReport, Violation, check_trajectory
 from .errors import StaticsError
 from .geometry import PTINTO, RobotGeometry
 from .ground import Terrain
-from .metrics import heading_deg, path_length_m
+from .metrics import heading_deg
 from .statics.checks import CHECKS
 from .statics.loads import Loads
 from .statics.stream import StaticsStream
@@ -53,7 +53,6 @@ class StreamCertifier:
         self._found: dict[tuple[int, int], Violation] = {}
         self._margin = (np.inf, 0)
         self._x0 = self._x1 = 0.0
-        self.path_length_m = 0.0  # horizontal length of the body centre's path [m]
         self.heading_deg = 0.0  # of the last row [deg]
         self._pace_x: dict[int, float] = {}  # x at the last row of each pace
 
@@ -81,7 +80,6 @@ class StreamCertifier:
         if self._last is None:
             self._x0 = float(x[0])
         self._x1 = float(x[-1])
-        self.path_length_m += path_length_m(checked)  # with the row before the part
         self.heading_deg = heading_deg(rows)
         for p in np.unique(rows.pace):
             self._pace_x[int(p)] = float(x[np.flatnonzero(rows.pace == p)[-1]])
@@ -95,6 +93,12 @@ class StreamCertifier:
             return CheckReport((Violation(0, 0, 0, "no states"),), -np.inf, 0, 0)
         found = [self._found[k] for k in sorted(self._found)]
         return CheckReport(tuple(found), float(self._margin[0]), self._margin[1], self.rows)
+
+    @property
+    def path_length_m(self) -> float:
+        """Horizontal length of the body centre's path [m] (the statics stream sums it
+        for the cost of transport)."""
+        return self.statics.path_length_m
 
     @property
     def distance_m(self) -> float:

@@ -12,7 +12,7 @@ import numpy as np
 
 from ..frames import heading, to_world
 from ..geometry import PTINTO, LegPoints, RobotGeometry, leg_points_local
-from ..model import com_from_points
+from ..statics.loads import Loads
 from ..trajectory import STEPS_PER_SECOND, Trajectory
 
 
@@ -71,8 +71,7 @@ def robot_frames(traj: Trajectory, rows: np.ndarray | list[int],
     bottom = top * [1.0, 1.0, -1.0]
     body_top, body_bottom = (to_world(pos, rot, arr) for arr in (top, bottom))
     legs = {f.name: to_world(pos, rot, getattr(pts, f.name)) for f in fields(LegPoints)}
-    com = to_world(pos, rot, com_from_points(pts, geo) if loads is None
-                   else loads.com_local(pts))
+    com = to_world(pos, rot, (Loads.of(geo) if loads is None else loads).com_local(pts))
     psi = heading(rot)
     return [RobotFrame(row=int(r), pace=int(traj.pace[r]), section=str(traj.section[r]),
                        body_pos=pos[k], body_top=body_top[k], body_bottom=body_bottom[k],

@@ -98,11 +98,12 @@ def test_a_dead_end_is_left_by_replanning_the_previous_pace_with_another_landing
     calls, redone = [], []
     original = planner_module.PacePlanner.plan_pace
 
-    def plan_pace(self, pace, start, state, solver, exclude=frozenset(), posture=1.0):
+    def plan_pace(self, pace, start, state, solver, exclude=frozenset(), posture=1.0,
+                  *intent):
         calls.append((pace, bool(exclude), solver.name == "ipopt"))
         if pace == 3 and not redone:
             raise NoSolutionFound("made to fail")
-        out = original(self, pace, start, state, solver, exclude, posture)
+        out = original(self, pace, start, state, solver, exclude, posture, *intent)
         if pace == 2 and exclude:
             redone.append(out)
         return out
@@ -128,8 +129,9 @@ def test_a_pace_that_barely_advances_is_planned_again_with_ipopt_alone(monkeypat
     seen = []
     original = planner_module.PacePlanner.plan_pace
 
-    def plan_pace(self, pace, start, state, solver, exclude=frozenset(), posture=1.0):
-        out = original(self, pace, start, state, solver, exclude, posture)
+    def plan_pace(self, pace, start, state, solver, exclude=frozenset(), posture=1.0,
+                  *intent):
+        out = original(self, pace, start, state, solver, exclude, posture, *intent)
         seen.append((pace, solver.name == "ipopt"))
         if pace == 2 and solver.name != "ipopt":
             return dc_replace(out, advance=0.0)  # pretend the fast plan stalled

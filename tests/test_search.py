@@ -39,12 +39,13 @@ def _fail_pace_unless_replanned(monkeypatch, fail_pace, replan_pace):
     def end(traj):
         return tuple(np.round(traj.body_pos[-1], 9))
 
-    def plan_pace(self, pace, start, start_row, solver, exclude=frozenset(), posture=1.0):
+    def plan_pace(self, pace, start, start_row, solver, exclude=frozenset(), posture=1.0,
+                  *intent):
         calls.append((pace, bool(exclude)))
         after_first = end(start_row) in tainted
         if pace == fail_pace and after_first:
             raise NoSolutionFound("made to fail")
-        out = original(self, pace, start, start_row, solver, exclude, posture)
+        out = original(self, pace, start, start_row, solver, exclude, posture, *intent)
         if (pace == replan_pace and not exclude) or replan_pace < pace < fail_pace \
                 and after_first:
             tainted.add(end(out.traj))

@@ -7,7 +7,7 @@ from ptinto_opt.errors import NoSolutionFound
 from ptinto_opt.geometry import DEG, PTINTO, TRIPODS, rest_angles
 from ptinto_opt.ground import rest_feet_world
 from ptinto_opt.optimiser.legik import LegInverse
-from ptinto_opt.optimiser.sections import build_section_problem
+from ptinto_opt.optimiser.section_problem import build_section_problem
 from ptinto_opt.optimiser.solvers import solve
 from ptinto_opt.optimiser.symbolic import SymbolicKinematics
 

@@ -3,7 +3,9 @@
 A candidate set names one flat block top per swing foot, with the box its centre may use
 (the top shrunk by the edge margin and the footprint) and the least swing height that
 clears the blocks its footprint sweeps over. The first set is the blocks under the
-free-landing optimum; then one foot moved a block, then all feet back.
+free-landing optimum; then one foot moved a block, then all feet back. "Ahead" is the
+pace's direction (+x unless a direction is given), rounded to one of eight grid directions
+where whole blocks are counted.
 """
 
 from __future__ import annotations
@@ -19,6 +21,31 @@ from .setting import Landing
 
 # Where rough_ahead looks, relative to the body: 1 m behind to 2 m ahead, +-1.25 m [m].
 _AHEAD = np.meshgrid(np.arange(-1.0, 2.01, 0.25), np.arange(-1.25, 1.26, 0.25))
+_AROUND = np.meshgrid(np.arange(-2.0, 2.01, 0.25), np.arange(-2.0, 2.01, 0.25))  # no direction
+PLUS_X = (1.0, 0.0)
+IN_PLACE = 0.5  # [m] how far a swing foot may land from its lift-off point in place
+
+
+def grid_direction(d) -> tuple[int, int]:
+    """``d`` rounded to the nearest of the eight grid directions; (0, 0) for no direction."""
+    if d[0] == 0.0 and d[1] == 0.0:
+        return (0, 0)
+    k = round(np.arctan2(d[1], d[0]) / (np.pi / 4))
+    return (round(np.cos(k * np.pi / 4)), round(np.sin(k * np.pi / 4)))
+
+
+def box_along(origin, d, back: float, front: float, side: float
+              ) -> tuple[float, float, float, float]:
+    """The world box (x0, x1, y0, y1) holding the points ``origin + a d + c n`` for a in
+    [-back, front] and c in [-side, side] (n: ``d`` turned left); for no direction, the
+    square of half side max(front, side)."""
+    x, y = float(origin[0]), float(origin[1])
+    if d[0] == 0.0 and d[1] == 0.0:
+        r = max(front, side)
+        return (x - r, x + r, y - r, y + r)
+    xs = [x + a * d[0] - c * d[1] for a in (-back, front) for c in (-side, side)]
+    ys = [y + a * d[1] + c * d[0] for a in (-back, front) for c in (-side, side)]
+    return (min(xs), max(xs), min(ys), max(ys))
 
 
 class LandingChooser:
@@ -29,17 +56,23 @@ class LandingChooser:
         self.search = search
         self._tops: dict[tuple[int, int], tuple[float, ...]] = {}  # flat_top per block
 
-    def rough_ahead(self, body: np.ndarray, feet: np.ndarray) -> bool:
-        """Whether blocks of different heights lie around and up to 2 m ahead of ``body``,
-        or the ``feet`` (world, (6, 3)) stand at different heights (after a step: the
-        ground ahead may look flat while the posture still has to recover).
+    def rough_ahead(self, body: np.ndarray, feet: np.ndarray, d=PLUS_X) -> bool:
+        """Whether blocks of different heights lie around and up to 2 m ahead of ``body``
+        along ``d`` (no direction: within 2 m), or the ``feet`` (world, (6, 3)) stand at
+        different heights (after a step: the ground ahead may look flat while the posture
+        still has to recover).
 
         Rough ground ahead asks for more reserve: a larger weight on mid-range angles
         (the robot keeps the reach it will need there) and a higher least swing lift.
         """
         if np.ptp(feet[:, 2]) > 1e-9:
             return True
-        h = self.terrain.height_at(body[0] + _AHEAD[0], body[1] + _AHEAD[1])
+        if d[0] == 0.0 and d[1] == 0.0:
+            h = self.terrain.height_at(body[0] + _AROUND[0], body[1] + _AROUND[1])
+        else:
+            a, c = _AHEAD
+            h = self.terrain.height_at(body[0] + a * d[0] - c * d[1],
+                                       body[1] + a * d[1] + c * d[0])
         return bool(np.ptp(h) > 1e-9)
 
     def min_lift(self, rough: bool) -> float:
@@ -61,54 +94,72 @@ class LandingChooser:
         return Landing(block, box, top, max(foot[2] + self.min_lift(rough),
                                             sweep + p.clearance))
 
-    def reach_box(self, foot: np.ndarray) -> tuple[float, float, float, float]:
-        """Where a swing foot may land at all, from its lift-off point [m]."""
+    def reach_box(self, foot: np.ndarray, d=PLUS_X) -> tuple[float, float, float, float]:
+        """Where a swing foot may land at all, from its lift-off point, on a pace along
+        ``d`` [m]."""
         p = self.search
-        return (foot[0] - p.max_reach_back, foot[0] + p.max_reach_x, foot[1] - p.max_reach_y,
-                foot[1] + p.max_reach_y)
+        if d == PLUS_X:
+            return (foot[0] - p.max_reach_back, foot[0] + p.max_reach_x,
+                    foot[1] - p.max_reach_y, foot[1] + p.max_reach_y)
+        if d[0] == 0.0 and d[1] == 0.0:
+            return box_along(foot, d, IN_PLACE, IN_PLACE, IN_PLACE)
+        return box_along(foot, d, p.max_reach_back, p.max_reach_x, p.max_reach_y)
 
-    def free_landing(self, foot: np.ndarray, rough: bool) -> Landing:
+    def free_landing(self, foot: np.ndarray, rough: bool, d=PLUS_X) -> Landing:
         """The free-landing solve's "candidate": anywhere in reach, at the lift-off height."""
         hw = PTINTO.foot_half_width
-        box = self.reach_box(foot)
+        box = self.reach_box(foot, d)
         sweep = self.terrain.max_height_in(box[0] - hw, box[1] + hw, box[2] - hw, box[3] + hw)
         return Landing((-1, -1), box, float(foot[2]),
                        max(foot[2] + self.min_lift(rough), sweep + self.search.clearance))
 
-    def look_lift(self, foot: np.ndarray, rough: bool) -> float:
+    def look_lift(self, foot: np.ndarray, rough: bool, d=PLUS_X) -> float:
         """Lift the look-ahead demands of a foot that swings next pace [m]: enough to
-        clear the blocks within ``look_reach_x`` ahead of it."""
+        clear the blocks within ``look_reach_x`` ahead of it along ``d``."""
         p, hw = self.search, PTINTO.foot_half_width
-        ahead = self.terrain.max_height_in(foot[0] - hw, foot[0] + p.look_reach_x,
-                                           foot[1] - hw, foot[1] + hw)
+        ex, ey = foot[0] + p.look_reach_x * d[0], foot[1] + p.look_reach_x * d[1]
+        ahead = self.terrain.max_height_in(min(foot[0] - hw, ex), max(foot[0] + hw, ex),
+                                           min(foot[1] - hw, ey), max(foot[1] + hw, ey))
         # Capped: a block no leg can clear is for the candidates to fail on, not a
         # reason to make every plan before it infeasible.
         return min(max(self.min_lift(rough), ahead + p.clearance - foot[2]), p.max_look_lift)
 
     def candidates(self, feet: np.ndarray, swing: tuple[int, ...], free: np.ndarray,
-                   rough: bool) -> Iterator[list[Landing]]:
+                   rough: bool, d=PLUS_X) -> Iterator[list[Landing]]:
         """Candidate landing sets: the blocks under the free optimum first, then one foot
-        moved one block back, sideways or ahead (or two back), then all feet k back.
+        moved one block back, sideways or ahead (or two back), then all feet k back, on a
+        pace along ``d`` (none: "back" is -x). No block lies behind the foot's lift-off
+        block along ``d``.
 
         Lazy: a pace usually takes the first set, so the others are never looked at."""
         base = []
         for i in range(len(swing)):
             bx, by = (int(v) for v in block_index(free[2 * i:2 * i + 2]))
             base.append((bx, by))
-        lift_blocks = [int(block_index(feet[j, 0])) for j in swing]
+        cx, cy = grid_direction(d)
+        lift = [tuple(int(v) for v in block_index(feet[j, :2])) for j in swing]
+        ax, ay = (cx, cy) if (cx, cy) != (0, 0) else (1, 0)
         sets: list[list[tuple[int, int]]] = [base]
-        for di, dj in ((-1, 0), (0, -1), (0, 1), (1, 0), (-2, 0)):
+        # back, right, left, ahead, two back ((-1, 0), (0, -1), (0, 1), (1, 0), (-2, 0)
+        # along +x)
+        for di, dj in ((-ax, -ay), (ay, -ax), (-ay, ax), (ax, ay), (-2 * ax, -2 * ay)):
             for i in range(3):
                 alt = list(base)
                 alt[i] = (base[i][0] + di, base[i][1] + dj)
                 sets.append(alt)
         for k in range(1, 4):
-            sets.append([(b[0] - k, b[1]) for b in base])
+            sets.append([(b[0] - k * ax, b[1] - k * ay) for b in base])
+
+        def not_behind(b: tuple[int, int], lb: tuple[int, int]) -> tuple[int, int]:
+            i = max(b[0], lb[0]) if cx > 0 else min(b[0], lb[0]) if cx < 0 else b[0]
+            j = max(b[1], lb[1]) if cy > 0 else min(b[1], lb[1]) if cy < 0 else b[1]
+            return (i, j)
+
         seen: set = set()
         for s in sets:
             if len(seen) >= self.search.max_candidates:
                 return
-            s = [(max(b[0], lb), b[1]) for b, lb in zip(s, lift_blocks, strict=True)]
+            s = [not_behind(b, lb) for b, lb in zip(s, lift, strict=True)]
             cand = [self.landing(feet[j], b, rough) for b, j in zip(s, swing, strict=True)]
             key = tuple(ld.box for ld in cand)  # blocks of one flat top: one candidate
             if key not in seen and all(ld.box[0] < ld.box[1] and ld.box[2] < ld.box[3]

@@ -28,11 +28,12 @@ class Knot:
     roll: float  # [rad]
     pitch: float  # [rad]
     feet: np.ndarray  # (6, 3) world [m]
+    yaw: float = 0.0  # [rad], continuous over a run (not wrapped)
 
     @cached_property
     def rot(self) -> np.ndarray:
-        """B = Ry(pitch) Rx(roll)."""
-        return rot_rpy(self.roll, self.pitch)
+        """B = Rz(yaw) Ry(pitch) Rx(roll)."""
+        return rot_rpy(self.roll, self.pitch, self.yaw)
 
 
 @dataclass(frozen=True)
@@ -67,17 +68,19 @@ def _rows(pace: int, section: np.ndarray, bodies: np.ndarray, rots: np.ndarray,
 
 def linear_segment(section: str, a: Knot, b: Knot, supp: np.ndarray,
                    supp_end: np.ndarray | None = None) -> Segment | None:
-    """Rows from ``a`` (excluded) to ``b`` (included) along straight lines; None when
-    nothing moves."""
+    """Rows from ``a`` (excluded) to ``b`` (included) along straight lines, the yaw
+    linear from a's to b's (roll and pitch are a's); None when nothing moves."""
     body_move = b.body - a.body
     feet_move = b.feet - a.feet
-    # The local frame turns with neither knot's B here (a's holds throughout), and a
-    # rotation keeps lengths: the local feet moves are as long as feet_move - body_move.
+    # A rotation keeps lengths: without a turn the local feet moves are as long as
+    # feet_move - body_move; a turn adds |f| times the turn per row, which invariant 6
+    # allows on top of Step.
     move = math.sqrt(max(float(body_move @ body_move),
                          float(np.max(np.sum((feet_move - body_move) ** 2, axis=1)))))
-    if move < 1e-9:
+    turn = abs(b.yaw - a.yaw)
+    if move < 1e-9 and turn < 1e-12:
         return None
-    n = math.ceil(move / (SAFETY * STEP))
+    n = max(math.ceil(move / (SAFETY * STEP)), math.ceil(turn * 1.05 / (SAFETY * DEG_STEP)))
     t = np.arange(1, n + 1) / n
     bodies = a.body + t[:, None] * body_move
     feet = a.feet + t[:, None, None] * feet_move
@@ -85,7 +88,12 @@ def linear_segment(section: str, a: Knot, b: Knot, supp: np.ndarray,
     s = np.repeat(supp[None], n, axis=0)
     if supp_end is not None:
         s[-1] = supp_end
-    return Segment(section, bodies, np.broadcast_to(a.rot, (n, 3, 3)), feet, s)
+    if turn == 0.0:
+        rots = np.broadcast_to(a.rot, (n, 3, 3))
+    else:
+        rots = rot_rpy(np.full(n, a.roll), np.full(n, a.pitch), a.yaw + t * (b.yaw - a.yaw))
+        rots[-1] = b.rot
+    return Segment(section, bodies, rots, feet, s)
 
 
 def turn_segment(a: Knot, b: Knot) -> Segment | None:
@@ -97,6 +105,6 @@ def turn_segment(a: Knot, b: Knot) -> Segment | None:
         return None
     n = math.ceil(span * 1.05 / (SAFETY * DEG_STEP))
     t = np.arange(1, n + 1) / n
-    rots = rot_rpy(a.roll + t * (b.roll - a.roll), a.pitch + t * (b.pitch - a.pitch))
+    rots = rot_rpy(a.roll + t * (b.roll - a.roll), a.pitch + t * (b.pitch - a.pitch), a.yaw)
     return Segment("angles", np.broadcast_to(a.body, (n, 3)), rots,
                    np.broadcast_to(a.feet, (n, 6, 3)), np.ones((n, 6), dtype=bool))

@@ -33,8 +33,10 @@ from .setting import Landing, PaceSetting
 from .solvers import NLPBuilder, Problem, Solution
 from .symbolic import SymbolicKinematics
 from .variables import (
+    DIRECTION,
     POINT,
     SCALAR,
+    YAW,
     Param,
     Var,
     mirror_matrix,
@@ -78,6 +80,7 @@ class PaceProblem:
     translation: np.ndarray
     p_translation: np.ndarray
     mirror: MirrorMap | None = None  # the other tripod's solutions read as this one's
+    family: str = ""  # problems of one family have the same variables and parameters
 
     def start_body(self, p: np.ndarray) -> np.ndarray:
         """The start's body centre in a parameter vector [m]."""
@@ -130,8 +133,8 @@ def _rest_pace(pp: PaceProblem, geo=PTINTO) -> tuple[np.ndarray, np.ndarray]:
     landings = tuple(Landing((0, 0), (f[0] + 0.2, f[0] + 0.4, f[1] - 0.1, f[1] + 0.1), top,
                              0.1 + top) for f, top in zip(feet[list(pp.swing)],
                                                            (0.0, 0.05, 0.1), strict=True))
-    s = PaceSetting(Knot(body, 0.01, -0.02, feet), pp.swing, landings, np.full(3, 0.1), 0.01,
-                    0.0, Limits(), 0.2)
+    s = PaceSetting(Knot(body, 0.01, -0.02, feet, 0.03), pp.swing, landings, np.full(3, 0.1),
+                    0.01, 0.0, Limits(), 0.2, direction=(0.8, 0.6), turn_target=0.2)
     pp.configure(s)
     pp.initial_guess(s)
     return pp.problem.x0.copy(), pp.problem.p.copy()
@@ -187,13 +190,18 @@ def build_pace_problem(swing: tuple[int, ...], form: Formulation, kin: SymbolicK
     ``dense_evals``: and with those the interior-point method needs."""
     stance = tuple(j for j in range(6) if j not in swing)
     nlp = NLPBuilder()
-    ctx = StageContext(nlp, kin, ik, form.samples, statics=form.statics)
+    ctx = StageContext(nlp, kin, ik, form.samples, statics=form.statics,
+                       heading=form.heading, turning=form.turning)
     start = ctx.start_pose()
     ctx.log_start(start)
     body0, feet0 = start.body, start.feet
     top = ctx.landing_tops(swing)
     # Set per pace from the terrain's roughness.
     w_mid = nlp.parameter("w/mid", 1, Param(SCALAR, lambda s: s.w_mid, exact=True))
+    # The pace's direction of travel in the world (a unit vector, or 0 to stay put); +x
+    # without a heading (the expressions are then those of a walk along +x, exactly).
+    d = (nlp.parameter("dir/world", 2, Param(DIRECTION, lambda s: s.direction))
+         if ctx.heading else None)
     stance_tri = ca.horzcat(*[feet0[:, j] for j in stance])
 
     p1, _, lift = raise_stage(ctx, "raise", start, swing, stance_tri)
@@ -217,22 +225,42 @@ def build_pace_problem(swing: tuple[int, ...], form: Formulation, kin: SymbolicK
     q1 = linear_stage(ctx, "look_raise", p5, look_body, lifted, landed_tri, swing, look=True)
     advance = nlp.variable("look/advance", 1, Var(
         SCALAR, lambda s: s.guess_advance, lambda s: (0.0, s.limits.max_look_advance)))
-    body_end = look_body + advance * p5.rot[:, 0]
+    if d is None:
+        body_end = look_body + advance * p5.rot[:, 0]
+    else:  # along the pace's direction as the body frame sees it at the end
+        cy, sy = ca.cos(p5.yaw), ca.sin(p5.yaw)
+        d_local = ca.vertcat(cy * d[0] + sy * d[1], -sy * d[0] + cy * d[1], 0)
+        body_end = look_body + advance * ca.mtimes(p5.rot, d_local)
     moved = ca.horzcat(*[lifted[:, j] + (body_end - look_body) if j in stance
                          else lifted[:, j] for j in range(6)])
     linear_stage(ctx, "look_progress", q1, body_end, moved, landed_tri, swing, look=True)
 
     travel = (ca.sumsqr(p1.body - body0) + ca.sumsqr(p2.body - p1.body)
               + ca.sumsqr(p3.body - p2.body) + ca.sumsqr(lift - feet0[2, list(swing)].T))
-    cost = (-form.w_progress * (p5.body[0] - body0[0])
-            - form.w_lookahead * (body_end[0] - p5.body[0])
+
+    def along(end: ca.SX, begin: ca.SX) -> ca.SX:  # the move's part along the direction
+        if d is None:
+            return end[0] - begin[0]
+        return d[0] * (end[0] - begin[0]) + d[1] * (end[1] - begin[1])
+
+    def across(end: ca.SX, begin: ca.SX) -> ca.SX:
+        if d is None:
+            return end[1] - begin[1]
+        return -d[1] * (end[0] - begin[0]) + d[0] * (end[1] - begin[1])
+
+    cost = (-form.w_progress * along(p5.body, body0)
+            - form.w_lookahead * along(body_end, p5.body)
             + w_mid * mid_range_cost(end_angles)
             + form.w_travel * travel
-            + form.w_lateral * ca.sumsqr(p5.body[1] - body0[1]))
+            + form.w_lateral * ca.sumsqr(across(p5.body, body0)))
+    if form.turning:
+        target = nlp.parameter("turn/target", 1, Param(YAW, lambda s: s.turn_target))
+        cost += form.w_turn * ca.sumsqr(p5.yaw - target)
     if form.objective == "work":
         cost += form.w_work * ctx.statics.work()
     nlp.minimize(cost)
-    variant = "" if not form.statics else f"_statics_{form.objective}"
+    variant = ("" if not form.statics else f"_statics_{form.objective}") + (
+        "_turning" if form.turning else "_heading" if form.heading else "")
     name = f"pace_{''.join(str(j) for j in swing)}_s{form.samples}{variant}"
     missing = missing_rules(nlp.x.rules, nlp.p.rules)
     if missing:  # before the build, which may start a compilation
@@ -242,7 +270,8 @@ def build_pace_problem(swing: tuple[int, ...], form: Formulation, kin: SymbolicK
     problem = nlp.build(fast_name=name if dense_evals else None, ipopt_name=f"{name}_ipopt")
     return PaceProblem(tuple(swing), stance, problem, ctx,
                        translation_matrix(problem.x_groups, problem.x_rules, len(problem.x0)),
-                       translation_matrix(problem.p_groups, problem.p_rules, len(problem.p)))
+                       translation_matrix(problem.p_groups, problem.p_rules, len(problem.p)),
+                       family=variant)
 
 
 _BUILT: dict[tuple[Formulation, bool], dict[tuple[int, ...], PaceProblem]] = {}
@@ -256,6 +285,13 @@ def pace_problems(form: Formulation, dense_evals: bool = True
     if key not in _BUILT:
         _BUILT[key] = build_pace_problems(form, dense_evals=dense_evals)
     return _BUILT[key]
+
+
+def built_problems(dense_evals: bool = True) -> list[PaceProblem]:
+    """Every pace problem built so far in this process (any formulation) with or without
+    the interior-point method's evaluations."""
+    return [pp for (_, d), probs in _BUILT.items() if d == dense_evals
+            for pp in probs.values()]
 
 
 def build_pace_problems(form: Formulation, kin: SymbolicKinematics | None = None,

@@ -87,10 +87,12 @@ class LegInverse:
         """(A1, A2, A3) [rad] of leg j from its local foot position [m]."""
         return self.functions[j](foot_local)
 
-    def pose_angles(self, body: ca.SX, roll_pitch: ca.SX, feet: ca.SX) -> tuple[ca.SX, ca.SX]:
-        """(B, the 18 angles [rad]) of a body pose (centre [m], roll and pitch [rad]) with
-        its feet at ``feet`` (3x6, world [m])."""
-        rot = rot_rpy(roll_pitch[0], roll_pitch[1], 0.0)
+    def pose_angles(self, body: ca.SX, attitude: ca.SX, feet: ca.SX) -> tuple[ca.SX, ca.SX]:
+        """(B, the 18 angles [rad]) of a body pose (centre [m], roll and pitch [rad], and
+        yaw where ``attitude`` has a third entry, else 0) with its feet at ``feet`` (3x6,
+        world [m])."""
+        yaw = attitude[2] if attitude.numel() > 2 else 0.0
+        rot = rot_rpy(attitude[0], attitude[1], yaw)
         local = ca.mtimes(rot.T, feet - ca.repmat(body, 1, 6))
         return rot, ca.vertcat(*[self.angles(j, local[:, j]) for j in range(6)])
 

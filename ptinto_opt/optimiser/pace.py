@@ -23,7 +23,7 @@ from .candidates import LandingChooser
 from .densify import Knot, linear_segment, pace_rows, turn_segment
 from .formulation import PaceProblem, pace_problems
 from .params import PlannerParams
-from .setting import Landing, PaceSetting, guessed_landing
+from .setting import STRAIGHT, Intent, Landing, PaceSetting, guessed_landing
 from .solvers import InteriorPoint, IPMFailure, Ipopt, Problem, Solution, Solver
 from .warmstart import WarmStarts
 
@@ -64,6 +64,7 @@ class _Attempt:
 
     mode: Mode
     look_lift: np.ndarray  # the look-ahead lift of each stance foot [m]: one per pace
+    intent: Intent = STRAIGHT
     latest: Solution | None = None
     failures: list[str] = field(default_factory=list)
     second_opinions: int = 0  # Ipopt solves of the method's failures (Search's budget)
@@ -75,12 +76,7 @@ class PacePlanner:
     def __init__(self, terrain: Terrain, params: PlannerParams | None = None):
         self.terrain = terrain
         self.params = params = params or PlannerParams()
-        dense = params.solver.dense_evals
-        form = params.problem_formulation
-        self.problems = pace_problems(form, dense)
-        # Knots-only twins of the pace problems, for the free-landing solve that only
-        # chooses the landing blocks (same variables, so its solution warm-starts the next).
-        self.coarse = pace_problems(replace(form, samples=1), dense)
+        self.problems, self.coarse = self.family(params.problem_formulation)
         loads = params.loads
         self.payload = (loads.payload_kg, *loads.payload_at)
         self.chooser = LandingChooser(terrain, params.search)
@@ -94,6 +90,22 @@ class PacePlanner:
         self.second_successes = 0
         self.warm_across = 0  # solves that started from the previous pace's solution
 
+    def family(self, form) -> tuple[dict, dict]:
+        """The pace problems of a formulation and their knots-only twins, for the
+        free-landing solve that only chooses the landing blocks (same variables, so its
+        solution warm-starts the next)."""
+        dense = self.params.solver.dense_evals
+        return pace_problems(form, dense), pace_problems(replace(form, samples=1), dense)
+
+    def families_for(self, start: Knot, intent: Intent) -> tuple[dict, dict]:
+        """The plain problems for a straight pace from a body facing +x; the heading
+        variant for any other direction or heading; the turning one for a turn."""
+        if intent.straight and start.yaw == 0.0:
+            return self.problems, self.coarse
+        form = self.params.problem_formulation
+        turn = intent.turn_to is not None and abs(intent.turn_to - start.yaw) > 1e-3
+        return self.family(replace(form, heading=True, turning=turn))
+
     @property
     def first_solver(self) -> Solver:
         """The solver a pace is first planned with."""
@@ -102,10 +114,19 @@ class PacePlanner:
     # -- one solve -------------------------------------------------------------------
     def setting(self, pp: PaceProblem, start: Knot, landings: list[Landing],
                 angle_margin: float, att: _Attempt, lookahead: bool = True) -> PaceSetting:
+        it = att.intent
         return PaceSetting(start, pp.swing, tuple(landings), att.look_lift,
                            att.mode.posture * self.chooser.w_mid(att.mode.rough), angle_margin,
                            self.params.limits, self.params.search.guess_advance, lookahead,
-                           self.payload)
+                           self.payload, it.direction, self._turn_target(start, it),
+                           it.body_box)
+
+    def _turn_target(self, start: Knot, it: Intent) -> float | None:
+        """The pace's turn target: toward ``turn_to``, at most ``Limits.max_turn``."""
+        if it.turn_to is None:
+            return None
+        m = self.params.limits.max_turn
+        return start.yaw + min(m, max(-m, it.turn_to - start.yaw))
 
     def solve(self, pp: PaceProblem, s: PaceSetting, att: _Attempt) -> Solution:
         """One solve with the attempt's solver, from the attempt's latest solution (its
@@ -163,42 +184,46 @@ class PacePlanner:
 
     # -- a pace ----------------------------------------------------------------------
     def plan_pace(self, pace: int, start: Knot, start_row: Trajectory, solver: Solver,
-                  exclude: frozenset = frozenset(), posture: float = 1.0) -> PacePlan:
+                  exclude: frozenset = frozenset(), posture: float = 1.0,
+                  intent: Intent = STRAIGHT) -> PacePlan:
         """Plan and certify one pace with ``solver``; ``exclude``: landings (as in
         :attr:`PacePlan.landing`) not to take again; ``posture``: the posture weight's
-        factor. Raises NoSolutionFound."""
+        factor; ``intent``: where the pace goes. Raises NoSolutionFound."""
         swing = TRIPODS[(pace - 1) % 2]
-        pp = self.problems[swing]
-        rough = self.chooser.rough_ahead(start.body, start.feet)
+        problems, coarse = self.families_for(start, intent)
+        pp = problems[swing]
+        d = intent.direction
+        rough = self.chooser.rough_ahead(start.body, start.feet, d)
         att = _Attempt(Mode(solver, frozenset(exclude), rough, posture), np.array(
-            [self.chooser.look_lift(start.feet[j], rough) for j in pp.stance]))
+            [self.chooser.look_lift(start.feet[j], rough, d) for j in pp.stance]), intent)
         search = self.params.search
-        guess_xy = guessed_landing(start, swing, search.guess_advance).ravel()
+        guess_xy = guessed_landing(start, swing, search.guess_advance, d).ravel()
         if search.predict_landing and not rough:
             # One solve instead of two: on flat ground any point ahead lies on the same
             # block top, and the gait repeats the previous pace of this tripod.
             predicted = self.warm.predicted_landing(pp, start.body)
             free_xy = guess_xy if predicted is None else predicted
         else:
-            free = [self.chooser.free_landing(start.feet[j], rough) for j in swing]
+            free = [self.chooser.free_landing(start.feet[j], rough, d) for j in swing]
             try:
-                sol = self.solve(self.coarse[swing], self.setting(
+                sol = self.solve(coarse[swing], self.setting(
                     pp, start, free, self.params.limits.angle_margin, att), att)
                 free_xy = pp.landing_xy(sol.x)
-                self.warm.remember(swing, sol)
+                self.warm.remember(coarse[swing], sol)
             except NoSolutionFound as exc:
                 att.failures.append(f"free landing: {exc}")
                 free_xy = guess_xy
         tried: list[list[Landing]] = []
         for landings, lookahead in chain(
                 ((c, True) for c in self.chooser.candidates(start.feet, swing, free_xy,
-                                                            rough)),
+                                                            rough, d)),
                 ((c, False) for c in tried)):
             if tuple(ld.box for ld in landings) in exclude:
                 continue
             if lookahead:
                 tried.append(landings)
-            out = self.try_landings(pace, pp, start, start_row, landings, lookahead, att)
+            out = self.try_landings(pace, pp, coarse[swing], start, start_row, landings,
+                                    lookahead, att)
             if out is not None:
                 return out
         legs = ", ".join(str(j + 1) for j in swing)
@@ -206,15 +231,15 @@ class PacePlanner:
         raise NoSolutionFound(f"no landing for swing legs {legs} could be planned and "
                               f"certified ({len(att.failures)} attempts; last: {last})")
 
-    def try_landings(self, pace: int, pp: PaceProblem, start: Knot, start_row: Trajectory,
-                     landings: list[Landing], lookahead: bool, att: _Attempt
-                     ) -> PacePlan | None:
+    def try_landings(self, pace: int, pp: PaceProblem, coarse: PaceProblem, start: Knot,
+                     start_row: Trajectory, landings: list[Landing], lookahead: bool,
+                     att: _Attempt) -> PacePlan | None:
         """The pace certified with one landing candidate, or None."""
         margin = self.params.limits.angle_margin
         # On flat ground a knots-only solve first (its dense check tells whether the
         # path between the knots holds too); then the sampled problem, with growing angle
         # margins. On rough ground the knots-only plans lead into more dead ends.
-        first = [] if att.mode.rough else [self.coarse[pp.swing]]
+        first = [] if att.mode.rough else [coarse]
         attempts = first + [pp] * self.params.search.retries
         for k, problem in enumerate(attempts):
             if k > len(first):
@@ -232,8 +257,8 @@ class PacePlanner:
             over = self.over_force_bound(rows)
             if report.ok and over is None and report.min_margin_m >= (
                     self.params.limits.stability_margin - 1e-9):
-                self.warm.remember(pp.swing, sol)
-                return PacePlan(rows, end, float(end.body[0] - start.body[0]),
+                self.warm.remember(pp, sol)
+                return PacePlan(rows, end, att.intent.advance(start, end),
                                 tuple(ld.box for ld in landings))
             why = "; ".join(report.problems) or over or "margin"
             att.failures.append(f"blocks {[ld.block for ld in landings]} failed the dense "

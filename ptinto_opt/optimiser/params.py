@@ -26,6 +26,13 @@ class Formulation:
     objective: ``progress`` (the body's advance, as above) or ``work`` (the same, less
         ``w_work`` times the pace's actuator work; needs ``statics``).
     w_work: weight of the pace's actuator work in the ``work`` objective [1/J].
+    heading: the variant for any heading and direction of travel: the start's yaw and
+        the pace's direction are parameters (without it, the body faces +x and walks
+        along it).
+    turning: the heading variant whose progress section also turns the body about its
+        Lz, to the pace's turn target.
+    w_turn: weight of the squared distance of the end heading from the turn target
+        [1/rad^2].
     """
 
     samples: int = 2
@@ -36,6 +43,9 @@ class Formulation:
     statics: bool = False
     objective: str = "progress"
     w_work: float = 0.002
+    heading: bool = False
+    turning: bool = False
+    w_turn: float = 10.0
 
     def __post_init__(self) -> None:
         if self.samples < 1:
@@ -62,6 +72,7 @@ class Limits:
     max_look_advance: bound of the look-ahead's advance [m].
     max_actuator_force: bound of |F| of every hip and knee actuator [N] (None: none; a
         bound plans with the statics variant, :attr:`Formulation.statics`).
+    max_turn: the most a turning pace may turn the body about its Lz [rad].
     """
 
     angle_margin: float = 0.001  # ~0.06 deg
@@ -72,6 +83,7 @@ class Limits:
     max_height_move: float = 0.5
     max_look_advance: float = 1.5
     max_actuator_force: float | None = None
+    max_turn: float = 0.35
 
 
 @dataclass(frozen=True)

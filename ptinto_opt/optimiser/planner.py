@@ -9,19 +9,23 @@ motion over the grid can cross a band ahead (nothing here raises for either).
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import replace
 
 import numpy as np
 
+from ..frames import rot_z
 from ..geometry import PTINTO, rest_angles
+from ..goals import Goal
 from ..ground import Terrain, check_start, line_goal, rest_feet_world
 from ..passability import impassable_ahead
 from ..run import RunResult
 from ..trajectory import State, Trajectory
+from .course import LineCourse, WayCourse
 from .densify import Knot
-from .formulation import pace_problems
+from .formulation import built_problems, pace_problems
 from .pace import PacePlanner
 from .params import PlannerParams
 from .search import Node, PaceSearch
@@ -44,12 +48,38 @@ def prepare(params: PlannerParams = DEFAULT_PARAMS,
     return all([ev.wait() for ev in libs]) and bool(libs)
 
 
+def make_course(terrain: Terrain, start_xy: tuple[float, float], goal: Goal,
+                params: PlannerParams = DEFAULT_PARAMS) -> LineCourse | WayCourse:
+    """How the run is steered: a line goal along +x straight ahead; a point goal along
+    the straight segment to it."""
+    if goal.is_line:
+        return LineCourse(goal.x)
+    return WayCourse(goal, np.array([start_xy, (goal.x, goal.y)], dtype=float))
+
+
+def course_fields(course: LineCourse | WayCourse) -> dict:
+    """What the summary reports of the course: its goal, and the way where there is one."""
+    if isinstance(course, LineCourse):
+        return {}
+    g = course.goal
+    out = {"goal": {"x_m": g.x, "y_m": g.y, "radius_m": g.radius,
+                    "heading_deg": None if g.heading is None else math.degrees(g.heading)}}
+    if len(course.way) > 2 or g.is_line:
+        out["route"] = np.round(course.way, 6).tolist()
+    return out
+
+
 def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
          goal_x: float | None = None, max_paces: int | None = None,
          params: PlannerParams = DEFAULT_PARAMS,
          progress: Callable[[int], None] | None = None,
-         sink: Callable[[Trajectory], None] | None = None) -> RunResult:
+         sink: Callable[[Trajectory], None] | None = None, *,
+         goal: Goal | None = None, start_heading: float = 0.0) -> RunResult:
     """Plan from the start to the goal; never raises for a blocked terrain.
+
+    The goal is ``goal`` (PTINTO.md section 7: a line or a point, with a heading or not),
+    else the line x >= ``goal_x`` (default: the terrain's); the robot starts in the rest
+    pose turned to ``start_heading`` [rad].
 
     Returns a :class:`RunResult` with ``method: optimised`` whose trajectory is certified
     pace by pace by the invariant checker. With a ``sink``, rows are handed to it, in
@@ -62,13 +92,18 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
     """
     t0 = time.perf_counter()
     start_xy = terrain.start_xy if start_xy is None else start_xy
-    goal_x = line_goal(terrain, start_xy, goal_x)
+    if goal is None:
+        goal = Goal(line_goal(terrain, start_xy, goal_x))
     max_paces = params.search.max_paces if max_paces is None else max_paces
-    floor_z = check_start(terrain, start_xy)
-    feet = rest_feet_world(start_xy, floor_z)
+    floor_z = check_start(terrain, start_xy, heading=start_heading)
+    feet = rest_feet_world(start_xy, floor_z, heading=start_heading)
     body = np.array([start_xy[0], start_xy[1], floor_z + PTINTO.body_height])
-    first = State(1, "raise", body, np.eye(3), rest_angles(), feet, np.ones(6, dtype=bool))
-    root = Node(0, Knot(body, 0.0, 0.0, feet), Trajectory.from_states([first]))
+    first = State(1, "raise", body, rot_z(start_heading), rest_angles(), feet,
+                  np.ones(6, dtype=bool))
+    root = Node(0, Knot(body, 0.0, 0.0, feet, float(start_heading)),
+                Trajectory.from_states([first]))
+    course = make_course(terrain, start_xy, goal, params)
+    goal_x = goal.x if goal.is_line else None
     final: list[Trajectory] = []  # the rows no re-plan can revisit, without a sink
     sink_time = 0.0  # what the sink took: export, not planning
 
@@ -82,7 +117,8 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
         sink_time += time.perf_counter() - t
 
     on_final(root)
-    proof = impassable_ahead(terrain, start_xy, goal_x, feet=feet)
+    proof = (impassable_ahead(terrain, start_xy, goal_x, feet=feet)
+             if isinstance(course, LineCourse) else None)
     if proof is not None:  # no search can cross it: say so at once
         return RunResult("optimised", terrain.name, "impassable", proof.reason, 0,
                          root.rows, time.perf_counter() - t0 - sink_time, (),
@@ -91,7 +127,8 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
                           "impassable_bound_m": round(proof.bound, 6)})
     planner = PacePlanner(terrain, params)
     build_time = time.perf_counter() - t0 - sink_time
-    search = PaceSearch(planner, terrain, root, goal_x, max_paces, progress, on_final)
+    search = PaceSearch(planner, terrain, root, goal_x, max_paces, progress, on_final,
+                        course)
     end = search.run()
     path = end.node.path()
     for node in path[1:]:
@@ -104,12 +141,12 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
                       "warm_across": planner.warm_across,
                       "second_opinions": planner.second_opinions,
                       "second_opinion_successes": planner.second_successes,
+                      **course_fields(course),
                       **end.counters,
                       "build_time_s": round(build_time, 3),
                       "median_pace_time_s": float(np.median(times)) if times else 0.0,
                       # compiled evaluations replaced by interpreted ones (this process)
                       "solver_fallbacks": sum(
-                          ev.fallbacks for probs in (planner.problems, planner.coarse)
-                          for pp in probs.values()
+                          ev.fallbacks for pp in built_problems(params.solver.dense_evals)
                           for ev in (pp.problem.evals, pp.problem.ipopt_evals)
                           if ev is not None)})

@@ -1,7 +1,8 @@
 """Best-first search over pace sequences: every planned pace is a node, and what may still
 follow it (the next pace planned, again with Ipopt alone, or with other landings) waits in
-one queue ordered by how far ahead it starts; a dead end sends the search back to the best
-alternative left, up to ``Search.window_paces`` paces back (docs/optimiser.md, "Search").
+one queue ordered by how far ahead it starts (its course's progress: the body x for a line
+goal); a dead end sends the search back to the best alternative left, up to
+``Search.window_paces`` paces back (docs/optimiser.md, "Search").
 
 Where every first plan works (flat, paper) the search takes exactly the greedy paces:
 alternatives wait in the queue and are never tried.
@@ -19,10 +20,11 @@ import numpy as np
 from ..errors import NoSolutionFound
 from ..geometry import STEP
 from ..ground import Terrain, block_index
-from ..paces import exhausted_reason, reached_reason
 from ..trajectory import Trajectory
+from .course import LineCourse
 from .densify import Knot
 from .pace import PacePlan, PacePlanner
+from .setting import STRAIGHT, Intent
 
 # The kinds of attempt at the pace after a node, in the order a node tries them.
 FIRST, IPOPT, OTHER, POSTURE = "first", "ipopt", "other", "posture"
@@ -35,7 +37,8 @@ class Node:
     ``rows``: the pace's states (the root's: the rest pose); ``short``: consecutive paces up
     to this one that advanced less than one Step; ``taken``: the landings of the paces
     planned from here so far (an alternative may not take them again); ``time``: what
-    planning this pace took [s] (its failed tries included).
+    planning this pace took [s] (its failed tries included); ``score``: the course's
+    progress at the end [m] (the body x for a line goal).
     """
 
     depth: int
@@ -46,6 +49,11 @@ class Node:
     time: float = 0.0
     taken: set = field(default_factory=set)
     failure: str | None = None  # why the latest attempt from here failed
+    score: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.score is None:
+            self.score = float(self.end.body[0])
 
     @property
     def x(self) -> float:
@@ -82,12 +90,14 @@ class SearchEnd:
 
 def plan_pace(planner: PacePlanner, pace: int, knot: Knot, start_row: Trajectory,
               exclude: frozenset = frozenset(), retry_on_failure: bool = True,
-              solvers: tuple | None = None, posture: float = 1.0) -> PacePlan:
+              solvers: tuple | None = None, posture: float = 1.0,
+              intent: Intent = STRAIGHT) -> PacePlan:
     """A pace planned with each of ``solvers`` (default: the planner's) in turn until one
     advances at least ``retry_advance`` (the interior-point method, then Ipopt alone: their
     optima differ slightly, and the fast path gives up on candidates sooner); the best plan
     is kept. Without ``retry_on_failure`` a first solver that fails ends it
-    (NoSolutionFound). ``exclude`` and ``posture``: as in PacePlanner.plan_pace."""
+    (NoSolutionFound). ``exclude``, ``posture`` and ``intent``: as in
+    PacePlanner.plan_pace."""
     best: PacePlan | None = None
     failure: NoSolutionFound | None = None
     for k, solver in enumerate(planner.solvers if solvers is None else solvers):
@@ -95,7 +105,7 @@ def plan_pace(planner: PacePlanner, pace: int, knot: Knot, start_row: Trajectory
             break
         warm = planner.warm.snapshot()  # what the plans so far left, should they be kept
         try:
-            plan = planner.plan_pace(pace, knot, start_row, solver, exclude, posture)
+            plan = planner.plan_pace(pace, knot, start_row, solver, exclude, posture, intent)
         except NoSolutionFound as exc:
             failure = exc
             if best is not None:
@@ -125,12 +135,15 @@ class PaceSearch:
     parameters give the same plan on the same machine and BLAS)."""
 
     def __init__(self, planner: PacePlanner, terrain: Terrain, root: Node,
-                 goal_x: float, max_paces: int,
+                 goal_x: float | None, max_paces: int,
                  on_pace: Callable[[int], None] | None = None,
-                 on_final: Callable[[Node], None] | None = None):
+                 on_final: Callable[[Node], None] | None = None, course=None):
+        """``course``: the run's :mod:`.course` (default: the line ``goal_x`` along +x)."""
         self.planner, self.terrain = planner, terrain
         self.params = planner.params.search
-        self.goal_x, self.max_paces = goal_x, max_paces
+        self.course = LineCourse(goal_x) if course is None else course
+        self.max_paces = max_paces
+        root.score = self.course.progress(root.end)
         self.on_pace, self.on_final = on_pace, on_final
         self.queue: list[tuple[float, int, Node, tuple[str, int]]] = []
         p = self.params  # the attempts a node makes, in order (push_next skips some)
@@ -141,7 +154,7 @@ class PaceSearch:
         self.best = root  # the node furthest ahead
         self.seen = {state_key(root.end, 0)}
         self.solves_at_best = self.spent()  # when the search last got further
-        self.x_at_best = root.x
+        self.x_at_best = root.score
         self.t0 = time.perf_counter()
         # search_most_stuck: the most solves the search spent before getting further.
         self.counters = {"search_nodes": 1, "search_dead_ends": 0, "search_duplicates": 0,
@@ -154,7 +167,7 @@ class PaceSearch:
         sooner it is tried; Ipopt alone waits ``ipopt_delay`` behind, so that a cheaper
         alternative a pace back goes first."""
         delay = self.params.ipopt_delay if kind == IPOPT else 0.0
-        heapq.heappush(self.queue, (-(node.x - delay), self.seq, node, (kind, variant)))
+        heapq.heappush(self.queue, (-(node.score - delay), self.seq, node, (kind, variant)))
         self.seq += 1
 
     def push_next(self, node: Node, kind: str, variant: int, failed: bool) -> None:
@@ -190,6 +203,7 @@ class PaceSearch:
             how["exclude"] = frozenset(node.taken)
         elif kind == POSTURE:
             how["posture"] = self.params.posture_factors[variant]
+        how["intent"] = self.course.intent(node.end)
         try:
             plan = plan_pace(planner, pace, node.end, node.last_row(), **how)
         except NoSolutionFound as exc:
@@ -200,7 +214,8 @@ class PaceSearch:
         if plan is None:
             return None
         short = node.short + 1 if plan.advance < STEP else 0
-        child = Node(pace, plan.end, plan.traj, node, short, time.perf_counter() - t)
+        child = Node(pace, plan.end, plan.traj, node, short, time.perf_counter() - t,
+                     score=self.course.progress(plan.end))
         if short >= self.params.short_limit:
             self.counters["search_dead_ends"] += 1
             node.failure = (f"{short} paces in a row advanced less than one Step")
@@ -215,7 +230,7 @@ class PaceSearch:
 
     # -- the run ---------------------------------------------------------------------
     def run(self) -> SearchEnd:
-        if self.best.x >= self.goal_x:
+        if self.course.reached(self.best.end):
             return self.end("reached", self.best)
         tip: Node | None = self.floor
         while True:
@@ -240,13 +255,13 @@ class PaceSearch:
             tip = child
             if self.on_pace is not None:
                 self.on_pace(child.depth)
-            if child.x > self.best.x:
+            if child.score > self.best.score:
                 self.best = child
-            if child.x >= self.x_at_best + self.params.budget_progress:
+            if child.score >= self.x_at_best + self.params.budget_progress:
                 self.counters["search_most_stuck"] = max(self.counters["search_most_stuck"],
                                                          self.stuck_solves())
-                self.solves_at_best, self.x_at_best = self.spent(), child.x
-            if child.x >= self.goal_x:
+                self.solves_at_best, self.x_at_best = self.spent(), child.score
+            if self.course.reached(child.end):
                 return self.end("reached", child)
             if child.depth >= self.max_paces:
                 return self.end("paces_exhausted", child)
@@ -287,9 +302,9 @@ class PaceSearch:
 
     def end(self, status: str, node: Node, reason: str | None = None) -> SearchEnd:
         if status == "reached":
-            reason = reached_reason(node.x, self.goal_x, node.depth or None)
+            reason = self.course.reached_reason(node.end, node.depth or None)
         elif status == "paces_exhausted":
-            reason = exhausted_reason(self.max_paces, node.x, self.goal_x)
+            reason = self.course.exhausted_reason(self.max_paces, node.end)
         counters = dict(self.counters, search_solves_since_best=self.stuck_solves())
         return SearchEnd(status, reason, node, counters)
 
@@ -297,7 +312,9 @@ class PaceSearch:
         """Where the search got furthest, what lies there, and why it stopped."""
         n = self.best
         last = f"; last failure there: {n.failure}" if n.failure else ""
-        return (f"{why}: furthest body x = {n.x:.3f} m (pace {n.depth}); "
+        furthest = (f"furthest body x = {n.x:.3f} m" if isinstance(self.course, LineCourse)
+                    else f"furthest along the way at {self.course.where(n.end)}")
+        return (f"{why}: {furthest} (pace {n.depth}); "
                 f"{blocks_ahead(self.terrain, n.end)}; {self.stuck_solves()} solves (an "
                 f"Ipopt solve counting {self.params.ipopt_solve_cost}) since the search last "
                 f"got further (budget {self.params.solve_budget}), "

@@ -1,7 +1,7 @@
 """Section stages: the paper's five movement sections as pieces of an NLP. Each builder
 declares its end-pose variables with their rules, constrains angles and stability at path
 samples, records how its end decodes into a Knot, and returns the end pose, so stages
-chain by construction; :func:`build_section_problem` makes one section a problem alone.
+chain by construction (:mod:`.section_problem` makes one section a problem alone).
 """
 
 from __future__ import annotations
@@ -15,12 +15,21 @@ import numpy as np
 from ..geometry import PTINTO
 from .densify import Knot
 from .legik import LegInverse
-from .params import Limits
 from .setting import PaceSetting
 from .solvers import NLPBuilder, Problem, Solution
 from .statics_terms import PaceStatics
 from .symbolic import SymbolicKinematics, rot_rpy
-from .variables import ATTITUDE, POINT, SCALAR, Param, Var, ground_points, heights, points
+from .variables import (
+    ATTITUDE,
+    POINT,
+    SCALAR,
+    YAW,
+    Param,
+    Var,
+    ground_points,
+    heights,
+    points,
+)
 
 SECTION_KINDS = ("raise", "progress", "lower", "angles", "height")
 START_BODY = "start/body"  # the parameter of the start's body centre
@@ -36,17 +45,25 @@ ALL_LEGS = tuple(range(6))
 
 @dataclass(frozen=True)
 class Pose:
-    """A symbolic robot pose: body centre [m], roll and pitch [rad] (B = Ry Rx), feet (3x6
-    world) [m]."""
+    """A symbolic robot pose: body centre [m], roll, pitch and yaw [rad] (B = Rz Ry Rx),
+    feet (3x6 world) [m]."""
 
     body: ca.SX
     roll: ca.SX
     pitch: ca.SX
     feet: ca.SX
+    yaw: ca.SX | float  # 0.0 where the formulation has no heading
 
     @property
     def rot(self) -> ca.SX:
-        return rot_rpy(self.roll, self.pitch, 0.0)
+        return rot_rpy(self.roll, self.pitch, self.yaw)
+
+    @property
+    def attitude(self) -> ca.SX:
+        """(roll, pitch), and the yaw where it is not the constant 0."""
+        if isinstance(self.yaw, float):
+            return ca.vertcat(self.roll, self.pitch)
+        return ca.vertcat(self.roll, self.pitch, self.yaw)
 
 
 @dataclass(frozen=True)
@@ -80,16 +97,20 @@ class StageContext:
     """
 
     def __init__(self, nlp: NLPBuilder, kin: SymbolicKinematics, ik: LegInverse,
-                 samples: int, statics: bool = False):
+                 samples: int, statics: bool = False, heading: bool = False,
+                 turning: bool = False):
         self.nlp = nlp
+        self.heading = heading or turning  # the start's yaw a parameter, not 0
+        self.turning = turning  # the progress stage turns the body about its Lz
         self.kin = kin
         self.ik = ik
         self.samples = samples
         self.stages: list[Stage] = []
         # The 18 angles at the latest constrained sample: after a stage, its end angles.
         self.last_angles: ca.SX | None = None
-        self.sample_function = _sample_function(kin, ik)
-        self.statics = PaceStatics(nlp, kin, ik, triangle_margins) if statics else None
+        self.sample_function = _sample_function(kin, ik, self.heading)
+        self.statics = (PaceStatics(nlp, kin, ik, triangle_margins, self.heading)
+                        if statics else None)
 
     def constrain_pose(self, name: str, pose: Pose, support: ca.SX, look: bool = False,
                        supported: tuple[int, ...] = ALL_LEGS) -> ca.SX:
@@ -101,7 +122,7 @@ class StageContext:
         weight); ``look``: a sample of the look-ahead (its constraints may be dropped per
         solve).
         """
-        rp = ca.vertcat(pose.roll, pose.pitch)
+        rp = pose.attitude
         if self.statics is None:
             ang, margins = self.sample_function(pose.body, rp, pose.feet, support[:2, :])
         else:
@@ -122,19 +143,22 @@ class StageContext:
     def log_start(self, start: Pose) -> None:
         """The start pose (six feet down) is the first sample of the pace's work."""
         if self.statics is not None:
-            self.statics.sample(start.body, ca.vertcat(start.roll, start.pitch), start.feet,
+            self.statics.sample(start.body, start.attitude, start.feet,
                                 start.feet[:2, :3], ALL_LEGS, False)
 
     def start_pose(self) -> Pose:
         """The start pose as parameters (``start/body``, ``start/roll_pitch``,
-        ``start/feet`` (18, world, leg-major)), set from the setting's start knot."""
+        ``start/yaw``, ``start/feet`` (18, world, leg-major)), set from the setting's start
+        knot."""
         nlp = self.nlp
         body = nlp.parameter(START_BODY, 3, Param(POINT, lambda s: s.start.body))
         rp = nlp.parameter("start/roll_pitch", 2,
                            Param(ATTITUDE, lambda s: [s.start.roll, s.start.pitch]))
         feet = nlp.parameter("start/feet", 18, Param(points(tuple(range(6))),
                                                     lambda s: s.start.feet))
-        return Pose(body, rp[0], rp[1], ca.reshape(feet, 3, 6))
+        yaw = (nlp.parameter("start/yaw", 1, Param(YAW, lambda s: s.start.yaw))
+               if self.heading else 0.0)
+        return Pose(body, rp[0], rp[1], ca.reshape(feet, 3, 6), yaw)
 
     def landing_tops(self, swing: tuple[int, ...]) -> ca.SX:
         """The swing feet's landing block tops, ``land/top`` (a parameter) [m]."""
@@ -142,10 +166,11 @@ class StageContext:
             heights(swing), lambda s: [ld.top for ld in s.landings]))
 
 
-def _sample_function(kin: SymbolicKinematics, ik: LegInverse) -> ca.Function:
-    """(body [m] (3), roll-pitch [rad] (2), feet 3x6 world [m], support 2x3 world [m]) ->
-    (18 angles [rad], 3 stability margins [m]) of one pose."""
-    body, rp = ca.SX.sym("body", 3), ca.SX.sym("rp", 2)
+def _sample_function(kin: SymbolicKinematics, ik: LegInverse, heading: bool) -> ca.Function:
+    """(body [m] (3), roll-pitch [rad] (2; and yaw (3) with a ``heading``), feet 3x6 world
+    [m], support 2x3 world [m]) -> (18 angles [rad], 3 stability margins [m]) of one
+    pose."""
+    body, rp = ca.SX.sym("body", 3), ca.SX.sym("rp", 2 + heading)
     feet, support = ca.SX.sym("feet", 3, 6), ca.SX.sym("support", 2, 3)
     rot, ang = ik.pose_angles(body, rp, feet)
     com = body + ca.mtimes(rot, kin.com_local(ang))
@@ -179,14 +204,17 @@ def _lerp(a, b, t: float):
 
 def linear_stage(ctx: StageContext, name: str, start: Pose, body_end: ca.SX,
                  feet_end: ca.SX, support: ca.SX, supported: tuple[int, ...],
-                 look: bool = False) -> Pose:
+                 look: bool = False, yaw_end: ca.SX | None = None) -> Pose:
     """Straight-line body and feet from ``start`` to the end, standing on the legs
-    ``supported``; orientation kept (``look``: a look-ahead stage)."""
-    end = Pose(body_end, start.roll, start.pitch, feet_end)
+    ``supported``; roll and pitch kept, the yaw linear to ``yaw_end`` (None: kept)
+    (``look``: a look-ahead stage)."""
+    turn = yaw_end is not None
+    end = Pose(body_end, start.roll, start.pitch, feet_end, yaw_end if turn else start.yaw)
     for k in range(1, ctx.samples + 1):
         t = k / ctx.samples
         sample = Pose(_lerp(start.body, body_end, t), start.roll, start.pitch,
-                      _lerp(start.feet, feet_end, t))
+                      _lerp(start.feet, feet_end, t),
+                      _lerp(start.yaw, yaw_end, t) if turn else start.yaw)
         ctx.constrain_pose(f"{name}/{k}", sample, support, look, supported)
     return end
 
@@ -203,8 +231,10 @@ def _with_swing(feet: ca.SX, swing: tuple[int, ...], columns: list[ca.SX]) -> ca
 
 
 def ahead(s: PaceSetting) -> np.ndarray:
-    """The initial guess of a body position after the start: ``guess_advance`` ahead."""
-    return s.start.body + [s.guess_advance, 0, 0]
+    """The initial guess of a body position after the start: ``guess_advance`` along the
+    pace's direction."""
+    d = s.direction
+    return s.start.body + [s.guess_advance * d[0], s.guess_advance * d[1], 0]
 
 
 def _swing_feet(prev: Knot, swing: tuple[int, ...], axes: slice, values) -> np.ndarray:
@@ -231,16 +261,18 @@ def raise_stage(ctx: StageContext, name: str, start: Pose, swing: tuple[int, ...
                        _stance(swing))
     ctx.stages.append(Stage("raise", lambda k, sol, s: Knot(
         sol[f"{name}/body"], k.roll, k.pitch,
-        _swing_feet(k, swing, slice(2, 3), sol[f"{name}/lift_z"]))))
+        _swing_feet(k, swing, slice(2, 3), sol[f"{name}/lift_z"]), k.yaw)))
     return end, body, lift
 
 
 def progress_stage(ctx: StageContext, name: str, start: Pose, swing: tuple[int, ...],
                    support: ca.SX) -> tuple[Pose, ca.SX, ca.SX]:
-    """Progress: the body moves, the swing feet travel level to above their landing.
+    """Progress: the body moves, the swing feet travel level to above their landing; in
+    a turning context the body also yaws, linearly, to ``{name}/yaw``.
 
     Variables: ``{name}/body`` (3) [m], ``{name}/landing_xy`` (2 per swing foot) [m],
-    bounded by the landing boxes.
+    bounded by the landing boxes; turning: ``{name}/yaw`` [rad], bounded per solve
+    between the start's yaw and the pace's turn target.
     """
     body = ctx.nlp.variable(f"{name}/body", 3, Var(POINT, ahead))
     land = ctx.nlp.variable(landing_group(name), 2 * len(swing), Var(
@@ -248,11 +280,19 @@ def progress_stage(ctx: StageContext, name: str, start: Pose, swing: tuple[int, 
         lambda s: s.boxes()))
     cols = [ca.vertcat(land[2 * i], land[2 * i + 1], start.feet[2, j])
             for i, j in enumerate(swing)]
+    yaw = None
+    if ctx.turning:
+        yaw = ctx.nlp.variable(f"{name}/yaw", 1, Var(
+            YAW, lambda s: [s.yaw_guess()], lambda s: s.yaw_bounds()))
     end = linear_stage(ctx, name, start, body, _with_swing(start.feet, swing, cols), support,
-                       _stance(swing))
-    ctx.stages.append(Stage("progress", lambda k, sol, s: Knot(
-        sol[f"{name}/body"], k.roll, k.pitch,
-        _swing_feet(k, swing, slice(0, 2), sol[landing_group(name)]))))
+                       _stance(swing), yaw_end=yaw)
+
+    def decode(k: Knot, sol: Solution, s: PaceSetting) -> Knot:
+        yaw_end = float(sol[f"{name}/yaw"][0]) if ctx.turning else k.yaw
+        return Knot(sol[f"{name}/body"], k.roll, k.pitch,
+                    _swing_feet(k, swing, slice(0, 2), sol[landing_group(name)]), yaw_end)
+
+    ctx.stages.append(Stage("progress", decode))
     return end, body, land
 
 
@@ -260,15 +300,16 @@ def lower_stage(ctx: StageContext, name: str, start: Pose, swing: tuple[int, ...
                 support: ca.SX, top: ca.SX) -> tuple[Pose, ca.SX]:
     """Lower: the swing feet go straight down onto their block tops ``top`` (a parameter).
 
-    Variables: ``{name}/body`` (3) [m].
+    Variables: ``{name}/body`` (3) [m]; with a heading, bounded by the pace's body box.
     """
-    body = ctx.nlp.variable(f"{name}/body", 3, Var(POINT, ahead))
+    body = ctx.nlp.variable(f"{name}/body", 3, Var(
+        POINT, ahead, (lambda s: s.body_bounds()) if ctx.heading else None))
     cols = [ca.vertcat(start.feet[0, j], start.feet[1, j], top[i]) for i, j in enumerate(swing)]
     end = linear_stage(ctx, name, start, body, _with_swing(start.feet, swing, cols), support,
                        _stance(swing))
     ctx.stages.append(Stage("lower", lambda k, sol, s: Knot(
         sol[f"{name}/body"], k.roll, k.pitch,
-        _swing_feet(k, swing, slice(2, 3), [ld.top for ld in s.landings]))))
+        _swing_feet(k, swing, slice(2, 3), [ld.top for ld in s.landings]), k.yaw)))
     return end, body
 
 
@@ -285,15 +326,15 @@ def angles_stage(ctx: StageContext, name: str, start: Pose, support: ca.SX
     for k in range(1, n + 1):
         t = k / n
         sample = Pose(start.body, _lerp(start.roll, rp[0], t), _lerp(start.pitch, rp[1], t),
-                      start.feet)
+                      start.feet, start.yaw)
         ctx.constrain_pose(f"{name}/{k}", sample, support)
 
     def decode(k: Knot, sol: Solution, s: PaceSetting) -> Knot:
         v = sol[f"{name}/roll_pitch"]
-        return Knot(k.body, float(v[0]), float(v[1]), k.feet)
+        return Knot(k.body, float(v[0]), float(v[1]), k.feet, k.yaw)
 
     ctx.stages.append(Stage("angles", decode))
-    return Pose(start.body, rp[0], rp[1], start.feet), rp
+    return Pose(start.body, rp[0], rp[1], start.feet, start.yaw), rp
 
 
 def height_stage(ctx: StageContext, name: str, start: Pose, support: ca.SX
@@ -308,11 +349,13 @@ def height_stage(ctx: StageContext, name: str, start: Pose, support: ca.SX
     n = max(1, ctx.samples // 2)
     for k in range(1, n + 1):
         t = k / n
-        sample = Pose(_lerp(start.body, body_end, t), start.roll, start.pitch, start.feet)
+        sample = Pose(_lerp(start.body, body_end, t), start.roll, start.pitch, start.feet,
+                      start.yaw)
         ctx.constrain_pose(f"{name}/{k}", sample, support)
     ctx.stages.append(Stage("height", lambda k, sol, s: Knot(
-        k.body + float(sol[f"{name}/dz"][0]) * k.rot[:, 2], k.roll, k.pitch, k.feet)))
-    return Pose(body_end, start.roll, start.pitch, start.feet), dz
+        k.body + float(sol[f"{name}/dz"][0]) * k.rot[:, 2], k.roll, k.pitch, k.feet,
+        k.yaw)))
+    return Pose(body_end, start.roll, start.pitch, start.feet, start.yaw), dz
 
 
 def set_limits(problem: Problem, angle_margin: float, stability_margin: float,
@@ -331,54 +374,3 @@ def set_limits(problem: Problem, angle_margin: float, stability_margin: float,
             problem.bound_constraint(name, -np.inf, np.inf)
         else:
             problem.bound_constraint(name, *bounds[rule.kind])
-
-
-@dataclass
-class SectionProblem:
-    """A stand-alone section: its built problem and the context that declared it."""
-
-    kind: str
-    problem: Problem
-    ctx: StageContext
-    swing: tuple[int, ...]
-
-
-def build_section_problem(kind: str, swing: tuple[int, ...], samples: int = 4,
-                          kin: SymbolicKinematics | None = None,
-                          ik: LegInverse | None = None) -> SectionProblem:
-    """One section as its own problem, unsolved.
-
-    Parameters (set with ``problem.set_param``): ``start/body`` (3), ``start/roll_pitch``
-    (2), ``start/feet`` (18, world, leg-major), and for lower ``land/top`` (3). The
-    objective maximises the body's advance along x for raise (none), progress and lower,
-    and keeps the angles near mid-range for angles and height.
-    """
-    if kind not in SECTION_KINDS:
-        raise ValueError(f"unknown section {kind!r}")
-    kin = kin or SymbolicKinematics()
-    ik = ik or LegInverse(kin.robot)
-    nlp = NLPBuilder()
-    ctx = StageContext(nlp, kin, ik, samples)
-    start = ctx.start_pose()
-    body0, feet0 = start.body, start.feet
-    stance = tuple(j for j in range(6) if j not in swing)
-    support = ca.horzcat(*[feet0[:, j] for j in (stance if kind != "angles" and
-                                                   kind != "height" else swing)])
-    if kind == "raise":
-        end, body, lift = raise_stage(ctx, "raise", start, swing, support)
-        nlp.minimize(ca.sumsqr(body - body0) - 0.01 * ca.sum1(lift))
-    elif kind == "progress":
-        end, body, _ = progress_stage(ctx, "progress", start, swing, support)
-        nlp.minimize(-(body[0] - body0[0]) + ca.sumsqr(body[1:] - body0[1:]))
-    elif kind == "lower":
-        end, body = lower_stage(ctx, "lower", start, swing, support, ctx.landing_tops(swing))
-        nlp.minimize(ca.sumsqr(body - body0))
-    else:
-        if kind == "angles":
-            end, _ = angles_stage(ctx, "angles", start, support)
-        else:
-            end, _ = height_stage(ctx, "height", start, support)
-        nlp.minimize(mid_range_cost(ctx.last_angles))
-    problem = nlp.build()
-    set_limits(problem, 0.0, Limits().stability_margin)
-    return SectionProblem(kind, problem, ctx, tuple(swing))

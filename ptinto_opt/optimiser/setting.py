@@ -9,6 +9,39 @@ import numpy as np
 from .densify import Knot
 from .params import Limits
 
+TURN_RADIUS = 1.0  # [m/rad] a pace's turn toward its target counts as this much advance
+
+
+@dataclass(frozen=True)
+class Intent:
+    """What a pace is for: the world ``direction`` it progresses in (a unit vector, or
+    (0, 0) to stay in place), the heading it turns toward (``turn_to`` [rad], continuous
+    with the start's yaw; None: it keeps its heading), and ``body_box`` (x0, x1, y0, y1)
+    [m], where the body must end (None: anywhere), so that it does not overshoot a point.
+    """
+
+    direction: tuple[float, float] = (1.0, 0.0)
+    turn_to: float | None = None
+    body_box: tuple[float, float, float, float] | None = None
+
+    @property
+    def straight(self) -> bool:
+        """Along +x, without a turn or a box: the plain pace of a walk along +x."""
+        return self.direction == (1.0, 0.0) and self.turn_to is None and self.body_box is None
+
+    def advance(self, start: Knot, end: Knot) -> float:
+        """How far a pace from ``start`` to ``end`` went [m]: along the direction, plus
+        ``TURN_RADIUS`` times its turn toward ``turn_to``."""
+        d = self.direction
+        out = d[0] * float(end.body[0] - start.body[0]) + d[1] * float(end.body[1]
+                                                                      - start.body[1])
+        if self.turn_to is not None:
+            out += TURN_RADIUS * (abs(self.turn_to - start.yaw) - abs(self.turn_to - end.yaw))
+        return out
+
+
+STRAIGHT = Intent()
+
 
 @dataclass(frozen=True)
 class Landing:
@@ -28,7 +61,11 @@ class PaceSetting:
     foot [m]), ``w_mid`` (the posture weight), ``angle_margin`` [rad] (this try's margin
     from Table I), ``lookahead`` (False: the look-ahead's constraints are dropped),
     ``guess_advance`` [m] (the initial guess's body advance), ``payload`` (its mass [kg]
-    and local point [m], for the statics variant).
+    and local point [m], for the statics variant), ``direction`` (the world direction the
+    pace progresses in: a unit vector, or 0 to stay in place), ``turn_target`` (the
+    turning variant's end heading [rad], continuous with the start's yaw, within
+    ``Limits.max_turn`` of it), ``body_box`` (the heading variant's bounds of the body at
+    the end of the lower section).
     """
 
     start: Knot
@@ -41,6 +78,30 @@ class PaceSetting:
     guess_advance: float
     lookahead: bool = True
     payload: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    direction: tuple[float, float] = (1.0, 0.0)
+    turn_target: float | None = None
+    body_box: tuple[float, float, float, float] | None = None
+
+    def body_bounds(self) -> tuple[list[float], list[float]]:
+        """Bounds of an end body position: ``body_box`` in x and y, z free."""
+        x0, x1, y0, y1 = self.body_box or (-np.inf, np.inf, -np.inf, np.inf)
+        return [x0, y0, -np.inf], [x1, y1, np.inf]
+
+    def yaw_bounds(self) -> tuple[list[float], list[float]]:
+        """A turning pace's end yaw between the start's and the turn target [rad] (a
+        turn of less than 1e-4 rad still leaves the solver an interval)."""
+        a, b = self.start.yaw, self._target()
+        lo, hi = min(a, b), max(a, b)
+        if hi - lo < 1e-4:
+            lo, hi = lo - 5e-5, hi + 5e-5
+        return [lo], [hi]
+
+    def yaw_guess(self) -> float:
+        """Halfway to the turn target: inside the bounds."""
+        return 0.5 * (self.start.yaw + self._target())
+
+    def _target(self) -> float:
+        return self.start.yaw if self.turn_target is None else self.turn_target
 
     def boxes(self) -> tuple[np.ndarray, np.ndarray]:
         """The landing boxes as (lower, upper) bounds of the landing points, (6,) each."""
@@ -49,10 +110,12 @@ class PaceSetting:
         return lo, hi
 
     def guessed_landing(self) -> np.ndarray:
-        return guessed_landing(self.start, self.swing, self.guess_advance)
+        return guessed_landing(self.start, self.swing, self.guess_advance, self.direction)
 
 
-def guessed_landing(start: Knot, swing: tuple[int, ...], advance: float) -> np.ndarray:
+def guessed_landing(start: Knot, swing: tuple[int, ...], advance: float,
+                    direction: tuple[float, float] = (1.0, 0.0)) -> np.ndarray:
     """Where the swing feet land in the initial guess, (3, 2) [m]: twice the guessed body
-    ``advance`` ahead of their lift-off points."""
-    return start.feet[list(swing), :2] + [2 * advance, 0.0]
+    ``advance`` along ``direction`` from their lift-off points."""
+    return start.feet[list(swing), :2] + [2 * advance * direction[0],
+                                          2 * advance * direction[1]]

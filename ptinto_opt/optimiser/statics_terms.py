@@ -48,11 +48,13 @@ def _inverse3(m: ca.SX) -> ca.SX:
 
 
 def pose_loads_function(kin: SymbolicKinematics, ik: LegInverse, supported: tuple[int, ...],
-                        margins: Margins, geo: RobotGeometry = PTINTO) -> ca.Function:
-    """(body 3, roll-pitch 2, feet 3x6 world, support 2x3 world, payload 4) -> (18 angles
+                        margins: Margins, geo: RobotGeometry = PTINTO, heading: bool = False
+                        ) -> ca.Function:
+    """(body 3, roll-pitch 2 (and yaw: 3, with a ``heading``), feet 3x6 world, support 2x3
+    world, payload 4) -> (18 angles
     [rad], 3 stability margins of the CoM with the payload [m], A1 torques 6 [N m], hip
     forces 6 [N], knee forces 6 [N]) of one pose standing on the legs ``supported``."""
-    body, rp = ca.SX.sym("body", 3), ca.SX.sym("rp", 2)
+    body, rp = ca.SX.sym("body", 3), ca.SX.sym("rp", 2 + heading)
     feet, support = ca.SX.sym("feet", 3, 6), ca.SX.sym("support", 2, 3)
     payload = ca.SX.sym("payload", PAYLOAD_SIZE)
     rot, ang = ik.pose_angles(body, rp, feet)
@@ -104,8 +106,9 @@ class PaceStatics:
     (the look-ahead's left out), whose actuator work :meth:`work` sums."""
 
     def __init__(self, nlp: NLPBuilder, kin: SymbolicKinematics, ik: LegInverse,
-                 margins: Margins):
+                 margins: Margins, heading: bool = False):
         self.kin, self.ik, self.margins = kin, ik, margins
+        self.heading = heading
         self.payload = nlp.parameter("load/payload", PAYLOAD_SIZE,
                                      Param(PAYLOAD, lambda s: s.payload, exact=True))
         self.log: list[tuple[ca.SX, ...]] = []
@@ -116,8 +119,8 @@ class PaceStatics:
         """(angles, stability margins, hip and knee forces (12)) of one sample standing
         on the legs ``supported``; logged for the work unless ``look``."""
         if supported not in self._functions:
-            self._functions[supported] = pose_loads_function(self.kin, self.ik, supported,
-                                                             self.margins)
+            self._functions[supported] = pose_loads_function(
+                self.kin, self.ik, supported, self.margins, heading=self.heading)
         ang, margins, tau, hip, knee = self._functions[supported](body, rp, feet, support,
                                                                   self.payload)
         if not look:

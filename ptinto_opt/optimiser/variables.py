@@ -43,6 +43,8 @@ POINT = Layout((0, 1, 2), (1.0, -1.0, 1.0))  # a position in the world
 ATTITUDE = Layout((None, None), (-1.0, 1.0))  # roll, pitch: the mirror flips roll
 SCALAR = Layout((None,), (1.0,))  # unchanged by both
 PAYLOAD = Layout((None,) * 4, (1.0, 1.0, -1.0, 1.0))  # mass, local point: the mirror flips y
+YAW = Layout((None,), (-1.0,))  # a heading: the mirror flips it
+DIRECTION = Layout((None, None), (1.0, -1.0))  # a horizontal world direction (unit or 0)
 
 
 def points(legs: tuple[int, ...]) -> Layout:

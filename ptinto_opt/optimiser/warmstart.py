@@ -17,18 +17,18 @@ from .solvers import Solution
 
 
 class WarmStarts:
-    """The last accepted solution of each swing tripod."""
+    """The last accepted solution of each swing tripod, per problem family."""
 
     def __init__(self) -> None:
-        self.last: dict[tuple[int, ...], Solution] = {}
+        self.last: dict[tuple[tuple[int, ...], str], Solution] = {}
 
-    def remember(self, swing: tuple[int, ...], sol: Solution) -> None:
-        self.last[swing] = sol
+    def remember(self, pp: PaceProblem, sol: Solution) -> None:
+        self.last[pp.swing, pp.family] = sol
 
-    def snapshot(self) -> dict[tuple[int, ...], Solution]:
+    def snapshot(self) -> dict[tuple[tuple[int, ...], str], Solution]:
         return dict(self.last)
 
-    def restore(self, snap: dict[tuple[int, ...], Solution]) -> None:
+    def restore(self, snap: dict[tuple[tuple[int, ...], str], Solution]) -> None:
         """Back to a :meth:`snapshot` (a failed try's solutions are no hints)."""
         self.last = dict(snap)
 
@@ -57,8 +57,8 @@ class WarmStarts:
         def fits(sol: Solution | None) -> bool:  # a solution of a problem of this shape
             return sol is not None and sol.lam is not None and len(sol.lam) == size
 
-        own = self.last.get(pp.swing)
-        other = self.last.get(next(t for t in TRIPODS if t != pp.swing))
+        own = self.last.get((pp.swing, pp.family))
+        other = self.last.get((next(t for t in TRIPODS if t != pp.swing), pp.family))
         if fits(own):
             yield own.x, own.p, own.lam
         if pp.mirror is not None and fits(other):
@@ -67,7 +67,7 @@ class WarmStarts:
     def predicted_landing(self, pp: PaceProblem, start_body: np.ndarray) -> np.ndarray | None:
         """Landings of the previous pace of this tripod, moved with the body [m], (6,),
         or None before its first pace: on flat ground the gait repeats."""
-        prev = self.last.get(pp.swing)
+        prev = self.last.get((pp.swing, pp.family))
         if prev is None:
             return None
         shift = start_body[:2] - pp.start_body(prev.p)[:2]

@@ -138,7 +138,7 @@ def test_render_animation_gif(traj, terrain, tmp_path, view):
 
 def test_render_animation_errors(traj, terrain, tmp_path):
     with pytest.raises(PtintoError, match="view"):
-        render_animation(traj, terrain, tmp_path / "a.gif", view="top", progress=False)
+        render_animation(traj, terrain, tmp_path / "a.gif", view="front", progress=False)
     with pytest.raises(PtintoError, match="unsupported"):
         render_animation(traj, terrain, tmp_path / "a.avi", progress=False)
     from matplotlib import animation

@@ -7,7 +7,7 @@ import argparse
 from ..errors import PtintoError
 from ..ground import load_terrain
 from ..trajectory import read_csv
-from .options import add_drawing_arguments, check_out_file, input_trajectory
+from .options import add_drawing_arguments, check_out_file, input_trajectory, route_beside
 
 
 def cmd_animate(args: argparse.Namespace) -> int:
@@ -20,7 +20,7 @@ def cmd_animate(args: argparse.Namespace) -> int:
     traj = read_csv(input_trajectory(args.trajectory))
     out = render_animation(traj, terrain, args.out, fps=args.fps, every=args.every,
                            view=args.view, max_frames=args.max_frames,
-                           progress=not args.quiet)
+                           progress=not args.quiet, route=route_beside(args.trajectory))
     print(f"wrote {out}")
     return 0
 
@@ -28,7 +28,9 @@ def cmd_animate(args: argparse.Namespace) -> int:
 def register(sub) -> None:
     p = sub.add_parser("animate", help="animate a whole run (GIF; mp4 with ffmpeg)")
     add_drawing_arguments(p, "output .gif or .mp4")
-    p.add_argument("--view", choices=("side", "3d"), default="side")
+    p.add_argument("--view", choices=("side", "3d", "top"), default="side",
+                   help="side (X-Z), 3d, or top (X-Y, 6 m x 6 m following the body, with "
+                        "the route of the summary.json beside the file where it has one)")
     p.add_argument("--fps", type=int, default=10, help="frames per second")
     p.add_argument("--every", type=int, default=None, help="draw every N-th row")
     p.add_argument("--max-frames", type=int, default=300)

@@ -89,6 +89,18 @@ def beside(path: Path) -> dict | None:
     return record if isinstance(record, dict) else None
 
 
+def route_beside(path: Path):
+    """The route of the summary.json beside a trajectory file (its ``route`` field, a list
+    of [x, y] pairs [m]) as an (n, 2) array, or None where there is none; a bad one is a
+    one-line error. Imports the drawing package (matplotlib): for drawing commands."""
+    record = beside(path)
+    if record is None or record.get("route") is None:
+        return None
+    from ..viz.paths import as_route  # deferred: matplotlib
+
+    return as_route(record["route"], f"{path.parent / 'summary.json'}: route")
+
+
 def loads_beside(path: Path) -> Loads | None:
     """The loads the summary.json beside a trajectory file names (its payload), or None."""
     record = beside(path)

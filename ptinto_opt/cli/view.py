@@ -7,7 +7,13 @@ import argparse
 from ..errors import PtintoError
 from ..ground import load_terrain
 from ..trajectory import read_csv
-from .options import add_drawing_arguments, check_out_file, input_trajectory, loads_beside
+from .options import (
+    add_drawing_arguments,
+    check_out_file,
+    input_trajectory,
+    loads_beside,
+    route_beside,
+)
 
 
 def cmd_view(args: argparse.Namespace) -> int:
@@ -22,8 +28,10 @@ def cmd_view(args: argparse.Namespace) -> int:
         raise PtintoError(f"--row counts from 0, got {args.row}")
     row = row_for_pace(traj, args.pace) if args.pace is not None else (
         len(traj) - 1 if args.row is None else args.row)
-    # The payload of the run, from the summary.json beside the file, in the CoM and margin.
-    out = render_views(traj, terrain, row, args.out, loads_beside(args.trajectory))
+    # The payload of the run, from the summary.json beside the file, in the CoM and margin;
+    # the planner's route, from the same file, on the top view.
+    out = render_views(traj, terrain, row, args.out, loads_beside(args.trajectory),
+                       route=route_beside(args.trajectory))
     print(f"wrote {out} (row {row} of {len(traj)})")
     return 0
 

@@ -1,12 +1,16 @@
-"""Animation of a trajectory (side view or 3-D) as GIF, or MP4 when ffmpeg is available.
+"""Animation of a trajectory (side view, 3-D, or a top view following the body) as GIF, or
+MP4 when ffmpeg is available.
 
-One figure and one set of artists are made; each frame only moves them (and, for GIF,
-only they are redrawn over a saved picture of the static scene).
+One figure and one set of artists are made; each frame only moves them (and, for GIF in
+the side and 3-D views, only they are redrawn over a saved picture of the static scene).
 """
 
 from __future__ import annotations
 
+import math
 import sys
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib
@@ -19,21 +23,26 @@ from PIL import Image  # noqa: E402
 from tqdm import tqdm  # noqa: E402
 
 from ..errors import PtintoError  # noqa: E402
-from ..ground import Terrain  # noqa: E402
+from ..ground import BLOCK, Terrain  # noqa: E402
 from ..trajectory import Trajectory  # noqa: E402
 from .draw import (  # noqa: E402
+    COLORS,
     Robot2D,
     Robot3D,
+    draw_height_map,
     draw_terrain_silhouette,
     height_norm,
     legend_handles,
+    path_handles,
     set_equal_3d,
     terrain_3d,
 )
 from .output import atomic_path  # noqa: E402
-from .scene import robot_frames  # noqa: E402
+from .paths import as_route, draw_route  # noqa: E402
+from .scene import RobotFrame, robot_frames  # noqa: E402
 
-VIEWS = ("side", "3d")
+VIEWS = ("side", "3d", "top")
+TOP_HALF_WINDOW = 3.0  # [m] the top view's window: 6 m x 6 m about the body centre
 MARGIN = 0.3  # [m] around everything the robot reaches
 DPI = 80
 GIF_COLOURS = 128
@@ -71,31 +80,40 @@ def _writer(out: Path, fps: int):
                       "(use .gif, or .mp4 with ffmpeg)")
 
 
-def render_animation(traj: Trajectory, terrain: Terrain, out: Path, fps: int = 10,
-                     every: int | None = None, view: str = "side", max_frames: int = 300,
-                     progress: bool = True) -> Path:
-    """Animate ``traj`` on ``terrain`` into ``out`` (.gif; .mp4 with ffmpeg).
+@dataclass
+class AnimationScene:
+    """One figure of an animation and how to draw a frame on it.
 
-    Args:
-        fps: frames per second of the file.
-        every: draw every ``every``-th row (default: spread ``max_frames`` over the run).
-        view: ``side`` (X-Z, looking along +y) or ``3d``.
-        max_frames: at most this many frames (rows are subsampled further if needed).
-        progress: show a tqdm progress bar on stderr.
+    Attributes:
+        fig, ax: the figure and its axes.
+        robot: the robot's artists (:class:`Robot2D` or :class:`Robot3D`).
+        title: the figure's title.
+        draw: moves the robot (and, for ``top``, the window) to a frame.
+        blit: the scene behind the robot is the same in every frame (side, 3-D), so GIF
+            frames redraw only the robot; False for ``top``, whose window moves.
     """
-    out = Path(out)
+
+    fig: object
+    ax: object
+    robot: object
+    title: object
+    draw: Callable[[RobotFrame], None]
+    blit: bool
+
+
+def animation_scene(traj: Trajectory, terrain: Terrain, frames: list[RobotFrame],
+                    view: str = "side", route: np.ndarray | None = None) -> AnimationScene:
+    """The figure of :func:`render_animation` for ``frames`` (the caller closes
+    ``scene.fig``)."""
     if view not in VIEWS:
         raise PtintoError(f"unknown animation view {view!r} (expected one of "
                           f"{', '.join(VIEWS)})")
-    if fps < 1:
-        raise PtintoError(f"fps must be at least 1, got {fps}")
-    writer = _writer(out, fps)
-    rows = frame_rows(len(traj), every, max_frames)
-    frames = robot_frames(traj, rows)
+    route = None if route is None else as_route(route)
     pts = np.concatenate([f.all_points() for f in frames])
     lo, hi = pts.min(axis=0) - MARGIN, pts.max(axis=0) + MARGIN
     zlim = (min(-0.05, float(pts[:, 2].min()) - 0.05), float(pts[:, 2].max()) + 0.15)
     norm = height_norm(terrain)
+    blit = True
 
     if view == "side":
         width, height = float(hi[0] - lo[0]), zlim[1] - zlim[0]
@@ -116,6 +134,10 @@ def render_animation(traj: Trajectory, terrain: Terrain, out: Path, fps: int = 1
         fig.legend(handles=legend_handles()[:7], loc="lower center", ncol=4, fontsize=8,
                    frameon=False)
         label = "side view (X-Z, looking along +y)"
+    elif view == "top":
+        fig, ax, robot = _top_scene(traj, terrain, frames, norm, route)
+        blit = False
+        label = f"top view (X-Y), {2 * TOP_HALF_WINDOW:g} m about the body"
     else:
         fig = plt.figure(figsize=(10.0, 8.0), dpi=DPI)
         ax = fig.add_axes((0.0, 0.02, 1.0, 0.88), projection="3d")
@@ -128,59 +150,122 @@ def render_animation(traj: Trajectory, terrain: Terrain, out: Path, fps: int = 1
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
         ax.set_zlabel("z [m]")
-        fig.legend(handles=legend_handles()[:7] + legend_handles()[-1:], loc="lower center",
+        handles = legend_handles()
+        fig.legend(handles=handles[:7] + handles[8:9], loc="lower center",  # + the CoM
                    ncol=4, fontsize=8, frameon=False)
         label = "3-D view"
     title = fig.suptitle("", fontsize=11)
 
-    def draw(frame) -> None:
+    def draw(frame: RobotFrame) -> None:
         robot.update(frame)
         x, y, z = frame.body_pos
+        if not blit:  # the window follows the body
+            ax.set_xlim(x - TOP_HALF_WINDOW, x + TOP_HALF_WINDOW)
+            ax.set_ylim(y - TOP_HALF_WINDOW, y + TOP_HALF_WINDOW)
         title.set_text(f"PTinto on '{terrain.name}', {label}: pace {frame.pace}, "
                        f"section {frame.section}, step {frame.row} of {len(traj) - 1} "
                        f"(t = {frame.t_s:.1f} s)\nbody centre x = {x:.3f} m, "
-                       f"y = {y:.3f} m, z = {z:.3f} m; crosses mark supported feet")
+                       f"y = {y:.3f} m, z = {z:.3f} m, heading "
+                       f"{math.degrees(frame.heading):.1f} deg; crosses mark supported feet")
 
+    return AnimationScene(fig, ax, robot, title, draw, blit)
+
+
+def _top_scene(traj, terrain, frames, norm, route):
+    """The top view's figure: the blocks the window passes over, the body path, the route,
+    the robot with its support polygon and heading (the limits are set per frame)."""
+    fig = plt.figure(figsize=(8.0, 8.6), dpi=DPI)
+    ax = fig.add_axes((0.1, 0.17, 0.8, 0.74))
+    centres = np.array([f.body_pos[:2] for f in frames])
+    window = tuple((float(centres[:, k].min()) - TOP_HALF_WINDOW - BLOCK,
+                    float(centres[:, k].max()) + TOP_HALF_WINDOW + BLOCK) for k in (0, 1))
+    draw_height_map(ax, terrain, norm, window)
+    ax.plot(traj.body_pos[:, 0], traj.body_pos[:, 1], color=COLORS["heading"], lw=1.0,
+            alpha=0.6, zorder=2)
+    if route is not None:
+        draw_route(ax, route, COLORS["route"])
+    robot = Robot2D(ax, "top", leg_labels=True)
+    ax.set_aspect("equal", adjustable="box")
+    ax.set_xlabel("x [m]  (forward)")
+    ax.set_ylabel("y [m]  (left)")
+    ax.grid(True, lw=0.3, alpha=0.5)
+    handles = legend_handles()
+    fig.legend(handles=handles[:9] + handles[10:] + path_handles(route is not None),
+               loc="lower center", ncol=4, fontsize=8, frameon=False)
+    return fig, ax, robot
+
+
+def render_animation(traj: Trajectory, terrain: Terrain, out: Path, fps: int = 10,
+                     every: int | None = None, view: str = "side", max_frames: int = 300,
+                     progress: bool = True, route: np.ndarray | None = None) -> Path:
+    """Animate ``traj`` on ``terrain`` into ``out`` (.gif; .mp4 with ffmpeg).
+
+    Args:
+        fps: frames per second of the file.
+        every: draw every ``every``-th row (default: spread ``max_frames`` over the run).
+        view: ``side`` (X-Z, looking along +y), ``3d``, or ``top`` (X-Y, a window of
+            6 m x 6 m centred on the body in every frame).
+        max_frames: at most this many frames (rows are subsampled further if needed).
+        progress: show a tqdm progress bar on stderr.
+        route: an (n, 2) polyline of world points [m], dashed on the top view.
+    """
+    out = Path(out)
+    if view not in VIEWS:
+        raise PtintoError(f"unknown animation view {view!r} (expected one of "
+                          f"{', '.join(VIEWS)})")
+    if fps < 1:
+        raise PtintoError(f"fps must be at least 1, got {fps}")
+    writer = _writer(out, fps)
+    rows = frame_rows(len(traj), every, max_frames)
+    frames = robot_frames(traj, rows)
+    scene = animation_scene(traj, terrain, frames, view, route)
     try:
         with atomic_path(out) as tmp, tqdm(total=len(frames), disable=not progress,
                                             file=sys.stderr, unit="frame",
                                             desc=f"rendering {out.name}") as bar:
             if writer is None:
-                _write_gif(fig, ax, robot.artists(), title, frames, draw, tmp, fps, bar)
+                _write_gif(scene, frames, tmp, fps, bar)
             else:
-                with writer.saving(fig, str(tmp), dpi=DPI):
+                with writer.saving(scene.fig, str(tmp), dpi=DPI):
                     for frame in frames:
-                        draw(frame)
+                        scene.draw(frame)
                         writer.grab_frame()
                         bar.update(1)
     finally:
-        plt.close(fig)
+        plt.close(scene.fig)
     return out
 
 
-def _write_gif(fig, ax, artists, title, frames, draw, path: Path, fps: int, bar) -> None:
-    """Render by blitting: the static scene (axes, terrain) is drawn once, each frame only
-    redraws the robot and the title on a copy of it. Frames share one palette, so the GIF
-    stores only what changes."""
+def _write_gif(scene: AnimationScene, frames, path: Path, fps: int, bar) -> None:
+    """Render the frames into one GIF. Where the scene allows (``scene.blit``), by
+    blitting: the static scene (axes, terrain) is drawn once, each frame only redraws the
+    robot and the title on a copy of it; else (the top view's moving window) each frame is
+    drawn whole. Frames share one palette, so the GIF stores only what changes."""
+    fig, ax, artists, title = scene.fig, scene.ax, scene.robot.artists(), scene.title
     canvas = fig.canvas
-    for a in artists:
-        a.set_visible(False)
-    title.set_visible(False)
-    canvas.draw()
-    background = canvas.copy_from_bbox(fig.bbox)
-    for a in artists:
-        a.set_visible(True)
-    title.set_visible(True)
+    background = None
+    if scene.blit:
+        for a in artists:
+            a.set_visible(False)
+        title.set_visible(False)
+        canvas.draw()
+        background = canvas.copy_from_bbox(fig.bbox)
+        for a in artists:
+            a.set_visible(True)
+        title.set_visible(True)
     palette = None
     images = []
     for frame in frames:
-        draw(frame)
-        canvas.restore_region(background)
-        for a in artists:
-            if hasattr(a, "do_3d_projection"):  # 3-D collections project before drawing
-                a.do_3d_projection()
-            ax.draw_artist(a)
-        fig.draw_artist(title)
+        scene.draw(frame)
+        if background is None:
+            canvas.draw()
+        else:
+            canvas.restore_region(background)
+            for a in artists:
+                if hasattr(a, "do_3d_projection"):  # 3-D collections project first
+                    a.do_3d_projection()
+                ax.draw_artist(a)
+            fig.draw_artist(title)
         rgb = Image.fromarray(np.asarray(canvas.buffer_rgba())[..., :3])
         if palette is None:
             palette = rgb.quantize(colors=GIF_COLOURS)

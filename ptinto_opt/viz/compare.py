@@ -1,11 +1,12 @@
 """Figures comparing runs: :func:`plot_comparison` writes ``compare_paths.png`` (body
-path over the terrain), ``compare_strides.png``, ``compare_margins.png``,
+path over the terrain, headings, routes), ``compare_strides.png``, ``compare_margins.png``,
 ``compare_angles.png`` (the part of each Table I range used) and, where the runs carry
 their statics, ``compare_forces.png``.
 """
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import matplotlib
@@ -22,6 +23,15 @@ from ..trajectory import STEPS_PER_SECOND, Trajectory  # noqa: E402
 from .draw import TERRAIN_CMAP, draw_height_map, height_norm  # noqa: E402
 from .forces import plot_compare_forces  # noqa: E402
 from .output import save_figure  # noqa: E402
+from .paths import (  # noqa: E402
+    ARROW_TURN,
+    arrow_length,
+    arrow_spacing,
+    as_route,
+    cover,
+    draw_heading_arrows,
+    draw_route,
+)
 from .stability import stability_margins  # noqa: E402
 
 ANGLE_NAMES = ("A1", "A2", "A3")
@@ -33,13 +43,23 @@ def _colours(names: list[str]) -> dict[str, tuple]:
     return {name: cmap(k % 10) for k, name in enumerate(names)}
 
 
-def _plot_paths(runs, terrain, colours, out: Path) -> Path:
+def paths_figure(runs, terrain, colours, routes=None):
+    """The body path figure (height profile above, path over the blocks below; heading
+    arrows along each path, each method's route dashed where ``routes`` has one); the
+    caller closes it."""
+    routes = {name: as_route(r, f"route of {name}") for name, r in (routes or {}).items()
+              if r is not None}
     first = next(iter(runs.values()))
     y0 = float(first.body_pos[0, 1])
     rows, cols = terrain.heights_cm.shape
     edges = np.arange(rows + 1) * BLOCK
-    xs = np.concatenate([t.body_pos[:, 0] for t in runs.values()])
+    xy = np.concatenate([t.body_pos[:, :2] for t in runs.values()]
+                        + [r for r in routes.values()])
+    xs = xy[:, 0]
     xlim = (min(0.0, xs.min() - 0.5), max(edges[-1], xs.max() + 0.5))
+    # Across: the grid, widened where a path or route leaves it (the plane there is ground).
+    ylim = cover(0.0, cols * BLOCK, xy[:, 1], 0.5)
+    arrow = arrow_length(xlim, ylim)
     # The block column under the start line; when the line runs along a block boundary
     # (the paper's y = 2.5 m does), the columns on both sides.
     j = int(np.floor(y0 / BLOCK))
@@ -78,18 +98,31 @@ def _plot_paths(runs, terrain, colours, out: Path) -> Path:
                             " m forward")
             ax_y.plot(t.body_pos[-1, 0], t.body_pos[-1, 1], marker="o", ms=7,
                       color=colours[name], mec="black")
+            draw_heading_arrows(ax_y, t, colours[name], arrow)
+            if name in routes:
+                draw_route(ax_y, routes[name], colours[name], label=f"{name}: route")
         ax_y.plot(first.body_pos[0, 0], first.body_pos[0, 1], marker="s", ms=8, color="w",
                   mec="black", ls="none", label="start")
         ax_y.axvline(terrain.goal_x, color="k", ls="--", lw=1, label="goal line")
         ax_y.set_xlim(*xlim)
-        ax_y.set_ylim(0.0, cols * BLOCK)
+        ax_y.set_ylim(*ylim)
         ax_y.set_aspect("equal", adjustable="box")
         ax_y.set_xlabel("x [m]  (forward)")
         ax_y.set_ylabel("y [m]  (left)")
         ax_y.set_title(f"Body centre path seen from above (terrain '{terrain.name}', "
-                       "dots: end of run)")
+                       f"dots: end of run, arrows: heading every {arrow_spacing(arrow):.2g} m "
+                       f"or {math.degrees(ARROW_TURN):g} deg of turn)")
         ax_y.legend(fontsize=8, loc="upper left")
         fig.colorbar(mesh, ax=ax_y, fraction=0.03, pad=0.02).set_label("block height [cm]")
+    except BaseException:
+        plt.close(fig)
+        raise
+    return fig
+
+
+def _plot_paths(runs, terrain, colours, out: Path, routes=None) -> Path:
+    fig = paths_figure(runs, terrain, colours, routes)
+    try:
         return save_figure(fig, out)
     finally:
         plt.close(fig)
@@ -204,22 +237,27 @@ def _plot_angles(runs, colours, out: Path) -> Path:
 
 
 def plot_comparison(runs: dict[str, Trajectory], terrain: Terrain, out_dir: Path,
-                    cost_of_transport: dict[str, float | None] | None = None) -> list[Path]:
+                    cost_of_transport: dict[str, float | None] | None = None,
+                    routes: dict[str, np.ndarray] | None = None) -> list[Path]:
     """Write the comparison figures of ``runs`` (method name -> trajectory) to ``out_dir``.
 
     Returns the paths written: paths, strides, margins, angles, and the actuator loads
     and work (``compare_forces.png``, with ``cost_of_transport`` per method where given)
-    where every run carries its statics.
+    where every run carries its statics. ``routes`` (method name -> (n, 2) world points
+    [m]) are drawn dashed on the path plot in the method's colour.
     """
     if not runs:
         raise PtintoError("nothing to compare: no runs given")
     empty = [name for name, t in runs.items() if len(t) == 0]
     if empty:
         raise PtintoError(f"cannot compare empty trajectories: {', '.join(empty)}")
+    stray = sorted(set(routes or {}) - set(runs))
+    if stray:
+        raise PtintoError(f"routes given for runs not compared: {', '.join(stray)}")
     out_dir = Path(out_dir)
     colours = _colours(list(runs))
     written = [
-        _plot_paths(runs, terrain, colours, out_dir / "compare_paths.png"),
+        _plot_paths(runs, terrain, colours, out_dir / "compare_paths.png", routes),
         _plot_strides(runs, colours, out_dir / "compare_strides.png"),
         _plot_margins(runs, colours, out_dir / "compare_margins.png"),
         _plot_angles(runs, colours, out_dir / "compare_angles.png"),

@@ -36,6 +36,7 @@ COLORS = {
     "support": "#008b8b",
     "floor_mark": "#3b2a10",
     "heading": "#5a2d82",
+    "route": "#0b3d91",
 }
 HEADING_ARROW = 0.45  # [m] the top view's heading arrow
 LEG_PARTS = (  # (colour key, start point, end point, label, line width)
@@ -88,6 +89,15 @@ def legend_handles() -> list:
                  label="block top under each foot (front/side)"),
           Line2D([], [], color=COLORS["heading"], lw=2.0, marker=">", ms=7,
                  label="heading (top)")]
+    return h
+
+
+def path_handles(route: bool) -> list:
+    """Proxy artists for the body path and, where drawn, the route (top views)."""
+    h = [Line2D([], [], color=COLORS["heading"], lw=1.0, alpha=0.6, label="body path (top)")]
+    if route:
+        h.append(Line2D([], [], color=COLORS["route"], ls="--", lw=1.5, marker=".", ms=5,
+                        label="route (top)"))
     return h
 
 
@@ -264,15 +274,25 @@ def draw_foot_floors(ax, terrain: Terrain, feet: np.ndarray, plane: str) -> None
                 solid_capstyle="butt", zorder=3)
 
 
-def draw_height_map(ax, terrain: Terrain, norm: Normalize):
-    """Top view of the block grid coloured by height [cm]; returns the mappable."""
+def draw_height_map(ax, terrain: Terrain, norm: Normalize, window=None):
+    """Top view of the block grid coloured by height [cm] (only the blocks meeting
+    ``window``, ((x0, x1), (y0, y1)) [m], where given); returns the mappable."""
     rows, cols = terrain.heights_cm.shape
-    xe = np.arange(rows + 1) * BLOCK
-    ye = np.arange(cols + 1) * BLOCK
+    i0, i1, j0, j1 = 0, rows, 0, cols
+    if window is not None:
+        (x0, x1), (y0, y1) = window
+        i0, i1 = (int(np.clip(v, 0, rows)) for v in (np.floor(x0 / BLOCK),
+                                                       np.floor(x1 / BLOCK) + 1))
+        j0, j1 = (int(np.clip(v, 0, cols)) for v in (np.floor(y0 / BLOCK),
+                                                       np.floor(y1 / BLOCK) + 1))
+        if i1 <= i0 or j1 <= j0:  # nothing of the grid in the window: one block for the
+            i0, i1, j0, j1 = 0, 1, 0, 1  # colour scale, out of sight
+    xe = np.arange(i0, i1 + 1) * BLOCK
+    ye = np.arange(j0, j1 + 1) * BLOCK
     ax.set_facecolor(TERRAIN_CMAP(norm(0.0)))  # outside the grid the floor is Z = 0
-    return ax.pcolormesh(xe, ye, terrain.heights_cm.T.astype(float), cmap=TERRAIN_CMAP,
-                         norm=norm, edgecolors=(0.42, 0.29, 0.12, 0.35), linewidth=0.4,
-                         zorder=0)
+    return ax.pcolormesh(xe, ye, terrain.heights_cm[i0:i1, j0:j1].T.astype(float),
+                         cmap=TERRAIN_CMAP, norm=norm, edgecolors=(0.42, 0.29, 0.12, 0.35),
+                         linewidth=0.4, zorder=0)
 
 
 def terrain_3d(ax, terrain: Terrain, xlim: tuple[float, float], ylim: tuple[float, float],

@@ -1,5 +1,6 @@
-"""Four views of one recorded state: front (Y-Z), side (X-Z), top (X-Y) and 3-D; the
-ground forces on the feet as arrows in all four where the trajectory has them.
+"""Four views of one recorded state: front (Y-Z), side (X-Z), top (X-Y, with the body path
+and the route) and 3-D; the ground forces on the feet as arrows in all four where the
+trajectory has them.
 
 As in the paper's program, every supported foot carries a small black cross. All views are
 to scale (one metre is the same length on every axis of a panel).
@@ -20,6 +21,7 @@ from ..errors import PtintoError  # noqa: E402
 from ..ground import Terrain  # noqa: E402
 from ..trajectory import Trajectory  # noqa: E402
 from .draw import (  # noqa: E402
+    COLORS,
     Robot2D,
     Robot3D,
     draw_foot_floors,
@@ -27,11 +29,13 @@ from .draw import (  # noqa: E402
     draw_terrain_silhouette,
     height_norm,
     legend_handles,
+    path_handles,
     set_equal_3d,
     terrain_3d,
 )
 from .forces import draw_force_arrows, draw_force_arrows_3d, force_handle  # noqa: E402
 from .output import save_figure  # noqa: E402
+from .paths import as_route, draw_route  # noqa: E402
 from .scene import RobotFrame, robot_frames  # noqa: E402
 
 HALF_WINDOW = 1.5  # [m] half-size of the horizontal window about the body centre
@@ -63,10 +67,23 @@ def frame_title(frame: RobotFrame, terrain: Terrain, n_rows: int) -> str:
 
 
 def render_views(traj: Trajectory, terrain: Terrain, row: int, out: Path,
-                 loads=None) -> Path:
+                 loads=None, route: np.ndarray | None = None) -> Path:
     """Front, side, top and 3-D views of the robot at ``row``, as one PNG at ``out``; the
-    centre of mass and the margin with ``loads``' payload where given."""
+    centre of mass and the margin with ``loads``' payload where given; ``route``, an
+    (n, 2) polyline of world points [m], dashed on the top view where given."""
+    fig = views_figure(traj, terrain, row, loads, route)
+    try:
+        return save_figure(fig, out)
+    finally:
+        plt.close(fig)
+
+
+def views_figure(traj: Trajectory, terrain: Terrain, row: int, loads=None,
+                 route: np.ndarray | None = None):
+    """The figure of :func:`render_views` (axes: front, side, top, 3-D); the caller
+    closes it."""
     row = _check_row(traj, row)
+    route = None if route is None else as_route(route)
     frame = robot_frames(traj, [row], loads=loads)[0]
     norm = height_norm(terrain)
     pts = frame.all_points()
@@ -105,6 +122,11 @@ def render_views(traj: Trajectory, terrain: Terrain, row: int, out: Path,
         ax_side.set_ylabel("z [m]")
 
         mesh = draw_height_map(ax_top, terrain, norm)
+        # The whole run's body path (the window is about the body, on or off the grid).
+        ax_top.plot(traj.body_pos[:, 0], traj.body_pos[:, 1], color=COLORS["heading"],
+                    lw=1.0, alpha=0.6, zorder=2)
+        if route is not None:
+            draw_route(ax_top, route, COLORS["route"])
         top = Robot2D(ax_top, "top", leg_labels=True)
         top.update(frame)
         ax_top.set_xlim(*xlim)
@@ -135,8 +157,10 @@ def render_views(traj: Trajectory, terrain: Terrain, row: int, out: Path,
             draw_force_arrows_3d(ax_3d, frame.legs.foot, traj.foot_force[row], frame.supp)
 
         fig.suptitle(frame_title(frame, terrain, len(traj)), fontsize=13)
-        handles = legend_handles() + ([force_handle()] if traj.has_statics else [])
+        handles = (legend_handles() + path_handles(route is not None)
+                   + ([force_handle()] if traj.has_statics else []))
         fig.legend(handles=handles, loc="lower center", ncol=5, fontsize=9, frameon=False)
-        return save_figure(fig, out)
-    finally:
+    except BaseException:
         plt.close(fig)
+        raise
+    return fig

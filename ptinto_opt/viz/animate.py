@@ -174,8 +174,8 @@ def animation_scene(traj: Trajectory, terrain: Terrain, frames: list[RobotFrame]
 def _top_scene(traj, terrain, frames, norm, route):
     """The top view's figure: the blocks the window passes over, the body path, the route,
     the robot with its support polygon and heading (the limits are set per frame)."""
-    fig = plt.figure(figsize=(8.0, 8.6), dpi=DPI)
-    ax = fig.add_axes((0.1, 0.17, 0.8, 0.74))
+    fig = plt.figure(figsize=(8.8, 8.6), dpi=DPI)
+    ax = fig.add_axes((0.09, 0.16, 0.82, 0.75))
     centres = np.array([f.body_pos[:2] for f in frames])
     window = tuple((float(centres[:, k].min()) - TOP_HALF_WINDOW - BLOCK,
                     float(centres[:, k].max()) + TOP_HALF_WINDOW + BLOCK) for k in (0, 1))

@@ -7,6 +7,8 @@ PTINTO.md section 4). The CLI's ``compare`` and the benchmark scripts run them f
 
 from __future__ import annotations
 
+import math
+
 from .baseline import walk_stepwise
 from .ground import Terrain
 from .run import RunResult
@@ -24,3 +26,46 @@ def run_method(method: str, terrain: Terrain, **kwargs) -> RunResult:
 
         return plan(terrain, **kwargs)
     return walk_stepwise(terrain, lift=_LIFT[method], **kwargs)
+
+
+def baseline_toward(method: str, terrain: Terrain, start_xy: tuple[float, float], goal,
+                    start_heading: float = 0.0, max_paces: int | None = None) -> RunResult:
+    """A baseline run reported against ``goal`` (a :class:`~ptinto_opt.goals.Goal`) as the
+    optimiser's is. The paper's method walks straight along its heading: for a point goal
+    it walks toward the line x >= the goal's x (when that lies ahead of the start), and
+    its run is ``reached`` only if it ends within the point goal (its heading included);
+    otherwise it keeps its status where that was not ``reached`` and is ``blocked`` where
+    it was, the reason saying where it ended."""
+    from dataclasses import replace
+
+    from .baseline.walk import rest_run
+
+    if goal.is_line:
+        return walk_stepwise(terrain, lift=_LIFT[method], start_xy=start_xy, goal_x=goal.x,
+                             max_paces=max_paces, start_heading=start_heading)
+    if goal.x > start_xy[0] + 1e-6:
+        run = walk_stepwise(terrain, lift=_LIFT[method], start_xy=start_xy, goal_x=goal.x,
+                            max_paces=max_paces, start_heading=start_heading)
+    else:
+        run = rest_run(terrain, start_xy, lift=_LIFT[method], start_heading=start_heading,
+                       reason="the paper's method walks straight ahead only: the goal "
+                              "point is not ahead of the start")
+    end = run.trajectory.body_pos[-1]
+    heading = _heading(run.trajectory.body_rot[-1])
+    extra = dict(run.extra, goal={"x_m": goal.x, "y_m": goal.y, "radius_m": goal.radius,
+                                  "heading_deg": None if goal.heading is None
+                                  else math.degrees(goal.heading),
+                                  "start_xy": [float(v) for v in start_xy]})
+    if goal.reached(end[:2], heading):
+        return replace(run, status="reached", extra=extra,
+                       reason=f"the body centre ended at ({end[0]:.3f} m, {end[1]:.3f} m), "
+                              f"within the goal {goal.describe()}")
+    status = "blocked" if run.status in ("reached", "blocked") else run.status
+    return replace(run, status=status, extra=extra, reason=(
+        f"{run.reason}; the paper's method walks straight only: it ended at "
+        f"({end[0]:.3f} m, {end[1]:.3f} m), {goal.distance(end[:2]):.3f} m from the goal "
+        f"{goal.describe()}"))
+
+
+def _heading(rot) -> float:
+    return math.atan2(float(rot[1][0]), float(rot[0][0]))

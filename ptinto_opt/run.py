@@ -66,6 +66,18 @@ class RunResult:
         return pace_advances(self.trajectory)
 
 
+def point_goal_distance(result: RunResult, distance_m: float) -> float:
+    """PTINTO.md section 7's distance: the horizontal displacement from the start (the
+    goal record's ``start_xy``) to the end for a point goal; else ``distance_m`` (the x
+    advance)."""
+    goal = result.extra.get("goal")
+    if not goal or goal.get("y_m") is None:
+        return distance_m
+    end = result.trajectory.body_pos[-1]
+    x0, y0 = goal["start_xy"]
+    return float(np.hypot(end[0] - x0, end[1] - y0))
+
+
 def summary(result: RunResult, report, advances: np.ndarray, distance_m: float, rows: int,
             out: Path | None, path_m: float, heading: float, statics: dict | None = None
             ) -> tuple[dict, str]:
@@ -82,7 +94,7 @@ def summary(result: RunResult, report, advances: np.ndarray, distance_m: float, 
         "status": result.status,
         "reason": result.reason,
         "paces": result.paces,
-        "distance_m": round(distance_m, 6),
+        "distance_m": round(point_goal_distance(result, distance_m), 6),
         "path_length_m": round(path_m, 6),
         "heading_deg": round(heading, 6),
         "mean_stride_m": round(float(advances.mean()), 6) if len(advances) else 0.0,

@@ -64,7 +64,7 @@ def walk_stepwise(terrain: Terrain, start_xy: tuple[float, float] | None = None,
     max_paces = DEFAULT_MAX_PACES if max_paces is None else max_paces
     end = run_paces(pace, StopRules(goal_x, max_paces, short_limit=None), progress=progress,
                     start_x=float(walker.pos[0]))
-    method = "baseline" if lift is None else f"baseline_lift{round(lift * 100)}"
+    method = method_name(lift)
     return RunResult(
         method=method,
         terrain=terrain.name,
@@ -118,3 +118,22 @@ def lower_blocked_reason(walker: Walker, leg: int, where: str | None = None) -> 
             f"{walker.pos[0]:.3f} m: the lifted leg exhausted its range (angles "
             f"{a[0]:.1f}, {a[1]:.1f}, {a[2]:.1f} deg) without reaching the ground, "
             f"its foot still {above:.3f} m above the floor")
+
+
+def method_name(lift: float | None) -> str:
+    """``baseline`` for the literal method, ``baseline_liftNN`` with a lift of NN cm."""
+    return "baseline" if lift is None else f"baseline_lift{round(lift * 100)}"
+
+
+def rest_run(terrain: Terrain, start_xy: tuple[float, float], lift: float | None = None,
+             geo: RobotGeometry = PTINTO, start_heading: float = 0.0,
+             reason: str = "") -> RunResult:
+    """A baseline run that does not walk: the rest pose alone, ``blocked`` for ``reason``
+    (a goal the paper's straight walk cannot head for)."""
+    t0 = time.perf_counter()
+    floor_z = check_start(terrain, start_xy, geo, start_heading)
+    walker = Walker(terrain, geo, start_xy, floor_z, start_heading)
+    method = method_name(lift)
+    return RunResult(method, terrain.name, "blocked", reason, 0, walker.trajectory(),
+                     time.perf_counter() - t0, (),
+                     {"lift_cm": None if lift is None else round(lift * 100, 6)})

@@ -7,13 +7,20 @@ from pathlib import Path
 
 from ..fileio import atomic_write_text, output_set
 from ..ground import load_terrain
-from ..methods import BASELINES, run_method
+from ..methods import BASELINES, baseline_toward
 from ..metrics import run_metrics
 from ..optimiser.params import PlannerParams
 from ..run import RUN_FILES, RunResult, certify_and_export
 from ..statics.loads import Loads
 from ..statics.stream import StaticsStream
-from .options import add_run_options, check_paces, start_xy
+from .options import (
+    add_goal_options,
+    add_run_options,
+    check_paces,
+    goal_of,
+    start_heading,
+    start_xy,
+)
 from .plan import add_optimiser_options, planner_params, run_optimiser
 
 # PTINTO.md section 8's figures of each run, from its summary (statics are timed apart:
@@ -61,10 +68,10 @@ def compare(args: argparse.Namespace, terrain, params: PlannerParams, quiet: boo
     """Run the optimiser (with ``params``), the literal baseline and the baseline with
     lift = 25 cm."""
     start = start_xy(args, terrain)
+    goal, heading = goal_of(args, terrain, start), start_heading(args)
     runs = [run_optimiser(args, terrain, quiet, params, start=start)]
     for method in BASELINES:  # the optimiser ran above, with its progress and notes
-        runs.append(run_method(method, terrain, start_xy=start, goal_x=args.goal_x_m,
-                               max_paces=args.paces))
+        runs.append(baseline_toward(method, terrain, start, goal, heading, args.paces))
     return runs
 
 
@@ -121,5 +128,6 @@ def register(sub) -> None:
     p = sub.add_parser("compare", help="optimiser vs the literal baseline and the "
                                        "baseline with lift = 25 cm")
     add_run_options(p)
+    add_goal_options(p)
     add_optimiser_options(p)
     p.set_defaults(func=cmd_compare)

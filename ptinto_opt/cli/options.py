@@ -12,7 +12,7 @@ from pathlib import Path
 
 from ..errors import LoadError, PtintoError
 from ..fileio import check_output_dir, recover_output_dir
-from ..ground import check_start, line_goal
+from ..ground import check_start
 from ..limits import MAX_PACES
 from ..run import RUN_FILES
 from ..statics.loads import (
@@ -135,6 +135,27 @@ def add_heading_option(p: argparse.ArgumentParser) -> None:
                    help="start heading [deg], counter-clockwise from +x (default 0)")
 
 
+def add_goal_options(p: argparse.ArgumentParser) -> None:
+    """The point goal and heading options of PTINTO.md section 7 (``--goal-x-m`` is a
+    run option), and ``--start-heading-deg``."""
+    p.add_argument("--goal-y-m", type=finite_float, default=None,
+                   help="with --goal-x-m: a point goal (X, Y) [m] instead of the line x >= X")
+    p.add_argument("--goal-radius-m", type=finite_float, default=None,
+                   help="a point goal's radius [m] (default 0.25)")
+    p.add_argument("--goal-heading-deg", type=finite_float, default=None,
+                   help="a point goal's heading [deg], reached within 5 deg")
+    add_heading_option(p)
+
+
+def goal_of(args: argparse.Namespace, terrain, start: tuple[float, float]):
+    """The run's goal (:class:`~ptinto_opt.goals.Goal`) from the options, checked."""
+    from ..goals import make_goal
+
+    return make_goal(terrain, start, getattr(args, "goal_x_m", None),
+                     getattr(args, "goal_y_m", None), getattr(args, "goal_radius_m", None),
+                     getattr(args, "goal_heading_deg", None))
+
+
 def start_heading(args: argparse.Namespace) -> float:
     """The start heading [rad] from ``--start-heading-deg`` (0 where a command has none)."""
     deg = getattr(args, "start_heading_deg", 0.0)
@@ -152,7 +173,7 @@ def start_xy(args: argparse.Namespace, terrain) -> tuple[float, float]:
         raise PtintoError("give both --start-x-m and --start-y-m, or neither")
     start = terrain.start_xy if args.start_x_m is None else (args.start_x_m, args.start_y_m)
     if hasattr(args, "goal_x_m"):
-        line_goal(terrain, start, args.goal_x_m)
+        goal_of(args, terrain, start)
     check_start(terrain, start, heading=start_heading(args))
     return start
 

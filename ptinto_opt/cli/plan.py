@@ -10,13 +10,16 @@ from ..ground import load_terrain
 from ..optimiser.params import OBJECTIVES, Formulation, Limits, PlannerParams
 from ..run import RunResult, stream_and_export
 from .options import (
+    add_goal_options,
     add_run_options,
     check_paces,
     end_progress,
     finite_float,
+    goal_of,
     loads_of,
     progress,
     report_run,
+    start_heading,
     start_xy,
 )
 
@@ -56,9 +59,11 @@ def run_optimiser(args: argparse.Namespace, terrain, quiet: bool, params: Planne
 
     if start is None:
         start = start_xy(args, terrain)  # checked before the compile it may need
+    goal = goal_of(args, terrain, start)
     prepare(params, on_compile=note)
-    result = plan(terrain, start_xy=start, goal_x=args.goal_x_m, max_paces=args.paces,
-                  params=params, progress=progress(quiet, "optimiser"), sink=sink)
+    result = plan(terrain, start_xy=start, max_paces=args.paces, params=params,
+                  progress=progress(quiet, "optimiser"), sink=sink, goal=goal,
+                  start_heading=start_heading(args))
     end_progress(quiet)
     return result
 
@@ -77,5 +82,6 @@ def cmd_plan(args: argparse.Namespace) -> int:
 def register(sub) -> None:
     p = sub.add_parser("plan", help="plan with the optimiser (certified by the checker)")
     add_run_options(p)
+    add_goal_options(p)
     add_optimiser_options(p)
     p.set_defaults(func=cmd_plan)

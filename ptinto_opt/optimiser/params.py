@@ -144,6 +144,12 @@ class Search:
         it (a pace back, ~0.7 m) are tried first, being ~6x cheaper per solve.
     time_limit_s: optional wall-clock cap of the search [s] (None: none; when it ends a
         run, the reason says so; the plan then depends on the machine's speed).
+    routes: steer by a route over the grid (:mod:`ptinto_opt.routes`), around steps
+        higher than it climbs; a line goal whose route is the straight way along +x is
+        walked as without routes. False: straight to the goal (the obstacle families
+        measure crossing, not going around).
+    reroutes: how often a blocked run routes again from where it got furthest, without
+        the stretch ahead of it.
     """
 
     landing_edge_margin: float = 0.03
@@ -174,6 +180,8 @@ class Search:
     ipopt_solve_cost: int = 3
     ipopt_delay: float = 1.0
     time_limit_s: float | None = None
+    routes: bool = True
+    reroutes: int = 2
 
     def __post_init__(self) -> None:
         if self.second_opinions < 0:

@@ -23,6 +23,7 @@ from ..ground import Terrain, check_start, line_goal, rest_feet_world
 from ..passability import impassable_ahead
 from ..run import RunResult
 from ..trajectory import State, Trajectory
+from ..errors import NoRoute
 from .course import LineCourse, WayCourse
 from .densify import Knot
 from .formulation import built_problems, pace_problems
@@ -31,6 +32,8 @@ from .params import PlannerParams
 from .search import Node, PaceSearch
 
 DEFAULT_PARAMS = PlannerParams()
+REROUTE_AHEAD = 1.0  # [m]
+REROUTE_HALF = 0.75  # [m]
 
 
 def prepare(params: PlannerParams = DEFAULT_PARAMS,
@@ -49,21 +52,48 @@ def prepare(params: PlannerParams = DEFAULT_PARAMS,
 
 
 def make_course(terrain: Terrain, start_xy: tuple[float, float], goal: Goal,
-                params: PlannerParams = DEFAULT_PARAMS) -> LineCourse | WayCourse:
-    """How the run is steered: a line goal along +x straight ahead; a point goal along
-    the straight segment to it."""
-    if goal.is_line:
-        return LineCourse(goal.x)
-    return WayCourse(goal, np.array([start_xy, (goal.x, goal.y)], dtype=float))
+                params: PlannerParams = DEFAULT_PARAMS, avoid: tuple = ()
+                ) -> tuple[LineCourse | WayCourse, str | None]:
+    """How the run is steered, and why it has no route where it found none: along the
+    route over the grid (:mod:`ptinto_opt.routes`, keeping out of ``avoid``); a line
+    goal whose route is the straight way along +x (or without routes) straight ahead as
+    ever; a point goal without a route along the straight segment to it."""
+    straight: LineCourse | WayCourse = (
+        LineCourse(goal.x) if goal.is_line
+        else WayCourse(goal, np.array([start_xy, (goal.x, goal.y)], dtype=float)))
+    if not params.search.routes:
+        return straight, None
+    from ..routes import plan_route  # deferred: scipy
+
+    try:
+        route = plan_route(terrain, start_xy, goal, avoid=avoid)
+    except NoRoute as exc:
+        return straight, str(exc)
+    way = np.asarray(route.points, dtype=float)
+    if goal.is_line and len(way) == 2 and abs(way[1, 1] - way[0, 1]) <= 1e-9:
+        return straight, None
+    return WayCourse(goal, way), None
 
 
-def course_fields(course: LineCourse | WayCourse) -> dict:
+def blocked_stretch(node: Node, course) -> tuple[float, float, float, float]:
+    """The stretch (x0, x1, y0, y1) [m] a re-route keeps out of: 1.5 m square, 1 m ahead
+    of where the search got furthest, along the course's direction there."""
+    d = np.asarray(course.intent(node.end).direction, dtype=float)
+    if not d.any():
+        d = np.array([np.cos(node.end.yaw), np.sin(node.end.yaw)])
+    c = node.end.body[:2] + REROUTE_AHEAD * d
+    h = REROUTE_HALF
+    return (float(c[0] - h), float(c[0] + h), float(c[1] - h), float(c[1] + h))
+
+
+def course_fields(course: LineCourse | WayCourse, start_xy: tuple[float, float]) -> dict:
     """What the summary reports of the course: its goal, and the way where there is one."""
     if isinstance(course, LineCourse):
         return {}
     g = course.goal
     out = {"goal": {"x_m": g.x, "y_m": g.y, "radius_m": g.radius,
-                    "heading_deg": None if g.heading is None else math.degrees(g.heading)}}
+                    "heading_deg": None if g.heading is None else math.degrees(g.heading),
+                    "start_xy": [float(v) for v in start_xy]}}
     if len(course.way) > 2 or g.is_line:
         out["route"] = np.round(course.way, 6).tolist()
     return out
@@ -102,7 +132,7 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
                   np.ones(6, dtype=bool))
     root = Node(0, Knot(body, 0.0, 0.0, feet, float(start_heading)),
                 Trajectory.from_states([first]))
-    course = make_course(terrain, start_xy, goal, params)
+    course, no_route = make_course(terrain, start_xy, goal, params)
     goal_x = goal.x if goal.is_line else None
     final: list[Trajectory] = []  # the rows no re-plan can revisit, without a sink
     sink_time = 0.0  # what the sink took: export, not planning
@@ -130,6 +160,26 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
     search = PaceSearch(planner, terrain, root, goal_x, max_paces, progress, on_final,
                         course)
     end = search.run()
+    avoid: list[tuple[float, float, float, float]] = []
+    counters = dict(end.counters)
+    while (end.status == "blocked" and params.search.routes
+           and len(avoid) < params.search.reroutes):
+        # The paper's "go back and search for other alternatives": route again from
+        # where the search got furthest, without the stretch ahead of it.
+        best = end.node
+        avoid.append(blocked_stretch(best, course))
+        rerouted, why = make_course(terrain, tuple(best.end.body[:2]), goal, params,
+                                    tuple(avoid))
+        if why is not None or not isinstance(rerouted, WayCourse):
+            break
+        for node in best.path()[1:]:
+            on_final(node)
+        course = rerouted
+        restart = Node(best.depth, best.end, best.last_row())
+        search = PaceSearch(planner, terrain, restart, goal_x, max_paces, progress,
+                            on_final, course)
+        end = search.run()
+        counters = {k: counters.get(k, 0) + v for k, v in end.counters.items()}
     path = end.node.path()
     for node in path[1:]:
         on_final(node)
@@ -141,8 +191,9 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
                       "warm_across": planner.warm_across,
                       "second_opinions": planner.second_opinions,
                       "second_opinion_successes": planner.second_successes,
-                      **course_fields(course),
-                      **end.counters,
+                      **course_fields(course, start_xy),
+                      "route_note": no_route, "reroutes": len(avoid),
+                      **counters,
                       "build_time_s": round(build_time, 3),
                       "median_pace_time_s": float(np.median(times)) if times else 0.0,
                       # compiled evaluations replaced by interpreted ones (this process)

@@ -47,3 +47,8 @@ class LoadError(PtintoError):
 class StaticsError(PtintoError):
     """A state without static equilibrium (its centre of mass outside the support, or no
     forces within the friction pyramid): names the row, pace and section."""
+
+
+class NoRoute(PtintoError):
+    """No route leads from the start to the goal: names the blocking region (its extent in
+    metres, block rows and columns, heights) and the rule (largest step, clearance)."""

@@ -4,6 +4,9 @@
   blocks with one feature at row 6 (x from 3.0 m); rows 0-5 at the start level, which is
   0 for a step-up and a bump, H (a plateau) for a step-down and a trench.
   Start (1.0 m, 2.5 m), goal x >= 7.0 m.
+- ``wall-gap[:H]``, ``wall-corner[:H]``, ``pillars[:H]``: navigation terrains, obstacles
+  H cm tall (default 150: beyond any climb), each with its own grid, start and goal
+  (docs/terrains.md); every passage is at least 2.5 m wide.
 - ``random:SEED``, ``random:SEED:ROWSxCOLS``: heights 0-20 cm in 5 cm steps;
   ``random:SEED:ROWSxCOLS:AMP``: heights 0-AMP cm (AMP a multiple of 5). The first 4
   rows are flat (0) as the start area.
@@ -54,12 +57,53 @@ FAMILIES = {"step-up": _step_up, "step-down": _step_down, "bump": _bump,
             "trench": _trench}
 
 
+def _wall_gap(h: int) -> np.ndarray:
+    """20 x 16: a wall at row 8 (x 4.0-4.5 m) over columns 0-8 (y 0-4.5 m); the gap
+    beside it is y 4.5-8.0 m (3.5 m) inside the grid."""
+    grid = np.zeros((20, 16), dtype=int)
+    grid[8, :9] = h
+    return grid
+
+
+def _wall_corner(h: int) -> np.ndarray:
+    """20 x 16: an L, a wall at row 9 (x 4.5-5.0 m) over columns 0-12 (y 0-6.5 m) and
+    its arm along x at column 12 (y 6.0-6.5 m) over rows 4-9 (x 2.0-5.0 m); the gap
+    y 6.5-8.0 m lies behind the arm's corner at (2.0 m, 6.5 m)."""
+    grid = np.zeros((20, 16), dtype=int)
+    grid[9, :13] = h
+    grid[4:10, 12] = h
+    return grid
+
+
+def _pillars(h: int) -> np.ndarray:
+    """24 x 16: three bands of pillars 3.5 m apart along x. Row 5 (x 2.5-3.0 m) and
+    row 19 (x 9.5-10.0 m): single blocks at columns 4 and 11 (a 3 m passage y 2.5-5.5 m
+    between them); rows 12-13 (x 6.0-7.0 m): a 2 x 2 pillar at columns 7-8 (y 3.5-4.5 m)
+    on the straight line and single blocks at row 12, columns 0 and 15 (passages of 3 m
+    beside the 2 x 2 pillar)."""
+    grid = np.zeros((24, 16), dtype=int)
+    grid[[5, 5, 19, 19], [4, 11, 4, 11]] = h
+    grid[12:14, 7:9] = h
+    grid[12, [0, 15]] = h
+    return grid
+
+
+NAV_OBSTACLE_CM = 150  # default height of the navigation terrains' obstacles
+# name: (grid of H, start [m], line goal x [m])
+NAV_FAMILIES = {"wall-gap": (_wall_gap, (1.0, 3.0), 7.0),
+                "wall-corner": (_wall_corner, (1.0, 5.0), 8.0),
+                "pillars": (_pillars, (1.0, 4.0), 11.5)}
+
+
 @dataclass(frozen=True)
 class FamilyGrid:
-    """A family terrain's grid and name (its canonical spec, e.g. ``step-up:20``)."""
+    """A family terrain's grid, name (its canonical spec, e.g. ``step-up:20``), start
+    [m] and line goal x [m]."""
 
     heights_cm: np.ndarray
     name: str
+    start_xy: tuple[float, float] = FAMILY_START
+    goal_x: float = FAMILY_GOAL_X
 
 
 def _height_cm(token: str, spec: str, what: str) -> int:
@@ -74,8 +118,13 @@ def _height_cm(token: str, spec: str, what: str) -> int:
 
 
 def parse_family(spec: str) -> FamilyGrid | None:
-    """The grid of a family spec ``NAME:H``; None when ``spec`` names no family."""
+    """The grid of a family spec ``NAME:H`` (or a navigation terrain ``NAME[:H]``); None
+    when ``spec`` names no family."""
     name, sep, value = spec.partition(":")
+    if name in NAV_FAMILIES:
+        make, start, goal_x = NAV_FAMILIES[name]
+        h = _height_cm(value, spec, "H") if sep else NAV_OBSTACLE_CM
+        return FamilyGrid(make(h), f"{name}:{h}" if sep else name, start, goal_x)
     if not sep or name not in FAMILIES:
         return None
     h = _height_cm(value, spec, "H")

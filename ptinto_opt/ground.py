@@ -13,6 +13,8 @@ Terrain specifications understood by :func:`load_terrain`:
   (zero) as the start area.
 - ``step-up:H``, ``step-down:H``, ``bump:H``, ``trench:H``: the obstacle families of
   :mod:`ptinto_opt.families`, each named by its spec.
+- ``wall-gap[:H]``, ``wall-corner[:H]``, ``pillars[:H]``: the navigation terrains of
+  :mod:`ptinto_opt.families` (obstacles 150 cm tall unless H is given).
 - any other string: a CSV file (no header, one line per block row, integer cm).
 
 A file or random terrain starts at x = 1.0 m and the middle of its width, with the goal
@@ -32,8 +34,6 @@ import numpy as np
 
 from .errors import GoalError, PtintoError, StartError, TerrainError
 from .families import (
-    FAMILY_GOAL_X,
-    FAMILY_START,
     RANDOM_AMP_CM,
     parse_family,
     parse_random,
@@ -304,7 +304,7 @@ def load_terrain(spec: str) -> Terrain:
         check_size(r.rows, r.cols, spec)
         return random_terrain(r.seed, r.rows, r.cols, r.amp_cm)
     if (family := parse_family(spec)) is not None:
-        return Terrain(family.heights_cm, family.name, FAMILY_START, FAMILY_GOAL_X)
+        return Terrain(family.heights_cm, family.name, family.start_xy, family.goal_x)
     return read_terrain_csv(spec)
 
 

@@ -16,6 +16,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from ..errors import NoRoute
 from ..frames import rot_z
 from ..geometry import PTINTO, rest_angles
 from ..goals import Goal
@@ -23,7 +24,6 @@ from ..ground import Terrain, check_start, line_goal, rest_feet_world
 from ..passability import impassable_ahead
 from ..run import RunResult
 from ..trajectory import State, Trajectory
-from ..errors import NoRoute
 from .course import LineCourse, WayCourse
 from .densify import Knot
 from .formulation import built_problems, pace_problems
@@ -42,6 +42,11 @@ def prepare(params: PlannerParams = DEFAULT_PARAMS,
     the interior-point method's and Ipopt's (the first run on a machine compiles them,
     2-3 min; later runs load them from the cache). Calls ``on_compile`` first when
     something must be compiled. Returns whether the evaluations are compiled."""
+    if params.search.routes:  # scipy's modules the routes use, loaded before planning
+        import scipy.ndimage  # noqa: F401
+        import scipy.sparse.csgraph  # noqa: F401
+
+        from .. import routes  # noqa: F401
     form, dense = params.problem_formulation, params.solver.dense_evals
     probs = [pp.problem for f in (form, replace(form, samples=1))
              for pp in pace_problems(f, dense).values()]

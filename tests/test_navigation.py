@@ -1,0 +1,93 @@
+"""Walking anywhere (issue 12): turning in place, point goals, routes around obstacles, and
+the CLI's goal options. The heading and turning problems run interpreted here (compiling
+them takes minutes; the functions are the same)."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from ptinto_opt.checker import check_trajectory
+from ptinto_opt.cli import main
+from ptinto_opt.frames import rpy_from_rot
+from ptinto_opt.goals import Goal
+from ptinto_opt.ground import load_terrain
+from ptinto_opt.optimiser import plan
+
+FLAT = load_terrain("flat")
+
+
+@pytest.fixture(autouse=True)
+def interpreted(monkeypatch):
+    monkeypatch.setenv("PTINTO_OPT_COMPILE", "0")
+
+
+def _heading(result) -> float:
+    return float(rpy_from_rot(result.trajectory.body_rot[-1])[2])
+
+
+def test_turning_in_place_by_90_degrees_reaches_the_heading_on_the_spot():
+    x, y = FLAT.start_xy
+    r = plan(FLAT, goal=Goal(x, y, heading=math.radians(90.0)))
+    assert r.status == "reached", r.reason
+    assert abs(math.degrees(_heading(r)) - 90.0) <= 5.0
+    assert math.hypot(*(r.trajectory.body_pos[-1, :2] - (x, y))) <= 0.25
+    assert np.ptp(r.trajectory.body_pos[:, 0]) < 0.5  # it turned, it did not walk about
+    report = check_trajectory(r.trajectory, FLAT)
+    assert report.ok, report.problems
+    assert report.min_margin_m >= 0.05 - 1e-9
+
+
+def test_a_point_to_the_side_is_walked_to_without_turning():
+    x, y = FLAT.start_xy
+    r = plan(FLAT, goal=Goal(x, y - 2.0))
+    assert r.status == "reached", r.reason
+    end = r.trajectory.body_pos[-1]
+    assert math.hypot(end[0] - x, end[1] - (y - 2.0)) <= 0.25
+    assert abs(_heading(r)) < math.radians(1.0)
+    assert check_trajectory(r.trajectory, FLAT).ok
+
+
+def test_a_wall_with_a_gap_is_walked_around_along_a_route():
+    t = load_terrain("wall-gap")
+    r = plan(t)
+    assert r.status == "reached", r.reason
+    route = np.asarray(r.extra["route"])
+    assert len(route) > 2  # not the straight way through the wall
+    report = check_trajectory(r.trajectory, t)
+    assert report.ok, report.problems
+    # The body kept out of the 150 cm blocks' footprint (their rows and columns).
+    h = t.height_at(r.trajectory.body_pos[:, 0], r.trajectory.body_pos[:, 1])
+    assert h.max() < 1.0
+
+
+def test_plan_reports_the_point_goal_and_its_distance(tmp_path, capsys):
+    out = tmp_path / "run"
+    x, y = FLAT.start_xy
+    code = main(["plan", "--terrain", "flat", "--goal-x-m", str(x + 1.0), "--goal-y-m",
+                 str(y + 1.0), "--out", str(out), "--quiet"])
+    assert code == 0, capsys.readouterr().err
+    s = json.loads((out / "summary.json").read_text())
+    assert s["status"] == "reached"
+    assert s["goal"]["y_m"] == pytest.approx(y + 1.0)
+    end = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1, usecols=(4, 5))[-1]
+    assert s["distance_m"] == pytest.approx(math.hypot(end[0] - x, end[1] - y), abs=1e-5)
+    assert main(["check", str(out / "trajectory.csv"), "--terrain", "flat"]) == 0
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--goal-heading-deg", "90"], "needs a goal point"),
+    (["--goal-y-m", "1.0"], "needs a goal x"),
+    (["--goal-x-m", "2e5", "--goal-y-m", "0"], "coordinate limit"),
+    (["--goal-x-m", "3", "--goal-y-m", "1", "--goal-radius-m", "-1"], "positive"),
+    (["--goal-x-m", "0.5"], "not ahead of the start"),
+])
+def test_bad_goals_are_one_error_line_and_nothing_written(tmp_path, capsys, args, words):
+    out = tmp_path / "run"
+    code = main(["plan", "--terrain", "flat", "--out", str(out), *args])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and words in err[0]
+    assert not out.exists()

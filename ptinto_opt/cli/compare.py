@@ -98,8 +98,10 @@ def export(runs: list[RunResult], terrain, out: Path, stage: Path,
 
     # The runs' statics again for the pictures (milliseconds; the files have them too).
     loaded = {r.method: StaticsStream(loads).add(r.trajectory, strict=False) for r in runs}
+    routes = {r.method: r.extra["route"] for r in runs if r.extra.get("route")}
     pictures = plot_comparison(loaded, terrain, stage, {
-        r.method: row["cost_of_transport"] for r, row in zip(runs, rows, strict=True)})
+        r.method: row["cost_of_transport"] for r, row in zip(runs, rows, strict=True)},
+        routes=routes or None)
     for r, row in zip(runs, rows, strict=True):
         cot = "-" if row["cost_of_transport"] is None else f"{row['cost_of_transport']:.3f}"
         plot_forces(loaded[r.method], stage / r.method / "forces.png",

@@ -67,10 +67,12 @@ def task_loads(task: Task):
 
 
 def planner_params(task: Task):
-    """The optimiser's parameters of ``task``: its payload in the planner's margin."""
+    """The optimiser's parameters of ``task``: its payload in the planner's margin, and
+    no routes: a sweep measures crossing the obstacle, not walking around the grid."""
     from ..optimiser import PlannerParams  # deferred: casadi
+    from ..optimiser.params import Search
 
-    return PlannerParams(loads=task_loads(task))
+    return PlannerParams(search=Search(routes=False), loads=task_loads(task))
 
 
 def _prepare_once(params) -> None:

@@ -76,13 +76,13 @@ def _wall_corner(h: int) -> np.ndarray:
 
 
 def _pillars(h: int) -> np.ndarray:
-    """24 x 16: three bands of pillars 3.5 m apart along x. Row 5 (x 2.5-3.0 m) and
-    row 19 (x 9.5-10.0 m): single blocks at columns 4 and 11 (a 3 m passage y 2.5-5.5 m
-    between them); rows 12-13 (x 6.0-7.0 m): a 2 x 2 pillar at columns 7-8 (y 3.5-4.5 m)
-    on the straight line and single blocks at row 12, columns 0 and 15 (passages of 3 m
-    beside the 2 x 2 pillar)."""
+    """24 x 16: three bands of pillars. Row 5 (x 2.5-3.0 m) and row 20 (x 10.0-10.5 m):
+    single blocks at columns 4 and 11 (a 3 m passage y 2.5-5.5 m between them); rows
+    12-13 (x 6.0-7.0 m): a 2 x 2 pillar at columns 7-8 (y 3.5-4.5 m) on the straight line
+    and single blocks at row 12, columns 0 and 15 (passages of 3 m beside the 2 x 2
+    pillar). Blocks of different bands are at least 3.16 m apart."""
     grid = np.zeros((24, 16), dtype=int)
-    grid[[5, 5, 19, 19], [4, 11, 4, 11]] = h
+    grid[[5, 5, 20, 20], [4, 11, 4, 11]] = h
     grid[12:14, 7:9] = h
     grid[12, [0, 15]] = h
     return grid

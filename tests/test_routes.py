@@ -201,3 +201,24 @@ def test_the_shortest_clear_length_round_a_pillar_is_tangent_arc_tangent():
     length = shortest_clear_length(t, tuple(a), Goal(7.5, 2.25))
     assert length > 6.5 * 1.05
     assert length == pytest.approx(analytic, rel=0.01)
+
+
+def test_a_flat_detour_of_similar_length_beats_a_climb():
+    h = np.zeros((20, 16), dtype=int)
+    h[8, 5:11] = 150  # a wall at x 4.0-4.5 m over y 2.5-5.5 m
+    h[6:11, 11:16] = 25  # a climbable pad on the shorter way round (y > 5.5 m)
+    t = Terrain(h, "pad", (1.0, 4.2), 7.0)
+    flat = plan_route(t, (1.0, 4.2), Goal(7.0))
+    climbing = plan_route(t, (1.0, 4.2), Goal(7.0), params=RouteParams(w_climb=0.0))
+    assert flat.points[:, 1].max() <= 4.2 and climbing.points[:, 1].min() >= 4.2
+    assert climbing.length < flat.length < 1.1 * climbing.length
+
+
+def test_a_far_start_and_goal_are_reached_from_the_window_round_the_grid():
+    t = load_terrain("wall-gap")
+    far = (-5000.0, 3.0)  # the wall on the straight way, 5 km ahead
+    r = plan_route(t, far, Goal(6.0, 2.0))
+    np.testing.assert_allclose([r.points[0], r.points[-1]], [far, (6.0, 2.0)])
+    assert _tall_distance(t, _samples(r, 0.5)).min() >= 1.2 - 0.01
+    ref = shortest_clear_length(t, far, Goal(6.0, 2.0))
+    assert ref * (1 - 1e-3) <= r.length <= ref + 0.1

@@ -13,9 +13,9 @@ from ..goals import Goal
 from ..ground import Terrain, check_coordinates
 from .blocking import blocking_region
 from .lattice import Lattice, Rect, build_lattice, window
-from .route import DEFAULT_LOOKAHEAD, Route
+from .route import DEFAULT_LOOKAHEAD, Route, pull_tight
 
-MAX_CELLS = 1_000_000  # a larger window is planned on coarser cells
+MAX_CELLS = 250_000  # a larger window is planned on coarser cells
 _REACH = 3  # moves of up to 3 cells along x and y (32 directions)
 
 
@@ -125,17 +125,12 @@ def _smooth(lat: Lattice, pts: list[np.ndarray], w_climb: float, relax
         return pts
     seg = [lat.segment_cost(a, b, w_climb) for a, b in zip(pts[:-1], pts[1:], strict=True)]
     cum = np.concatenate([[0.0], np.cumsum(seg)])
-    out, anchor, k = [pts[0]], 0, 1
-    while k < len(pts) - 1:
-        a, b = pts[anchor], pts[k + 1]
-        if (lat.segment_clear(a, b, relax)
-                and lat.segment_cost(a, b, w_climb) <= cum[k + 1] - cum[anchor] + 1e-9):
-            k += 1
-        else:
-            out.append(pts[k])
-            anchor, k = k, k + 1
-    out.append(pts[-1])
-    return out
+
+    def may_skip(i: int, j: int) -> bool:
+        return (lat.segment_clear(pts[i], pts[j], relax)
+                and lat.segment_cost(pts[i], pts[j], w_climb) <= cum[j] - cum[i] + 1e-9)
+
+    return [pts[k] for k in pull_tight(len(pts), may_skip)]
 
 
 def _cut_at_line(pts: list[np.ndarray], x: float) -> list[np.ndarray]:
@@ -148,10 +143,25 @@ def _cut_at_line(pts: list[np.ndarray], x: float) -> list[np.ndarray]:
     return pts
 
 
-def _resolution(box, res: float) -> float:
-    """``res``, or coarser so that the window holds at most MAX_CELLS cells."""
+def _frame(terrain: Terrain, ends: list[np.ndarray], avoid: tuple[Rect, ...],
+           line_x: float | None, p: RouteParams) -> tuple[tuple, float]:
+    """The window (x0, x1, y0, y1) [m] and the cell side of a plan: the grid, the start,
+    the goal and ``avoid`` with the margin around them; where that holds over MAX_CELLS
+    cells, the grid alone (the ends are then reached from its border); where even that
+    does, on coarser cells."""
+    margin = max(p.margin, p.clearance + 2 * p.resolution)
+    x_max = None if line_x is None else line_x + 2 * p.resolution
+    corners = [q for r in avoid for q in ((r[0], r[2]), (r[1], r[3]))]
+    box = window(terrain, [*ends, *corners], margin, x_max)
+    if (box[1] - box[0]) * (box[3] - box[2]) > MAX_CELLS * p.resolution ** 2:
+        box = window(terrain, [], margin, x_max)
     area = (box[1] - box[0]) * (box[3] - box[2])
-    return max(res, math.sqrt(area / MAX_CELLS))
+    return box, max(p.resolution, math.sqrt(area / MAX_CELLS))
+
+
+def _clamp(xy: np.ndarray, box) -> np.ndarray:
+    """The point of the window ``box`` nearest ``xy``."""
+    return np.array([min(max(xy[0], box[0]), box[1]), min(max(xy[1], box[2]), box[3])])
 
 
 def plan_route(terrain: Terrain, start_xy, goal: Goal, *, avoid: tuple[Rect, ...] = (),
@@ -172,38 +182,40 @@ def plan_route(terrain: Terrain, start_xy, goal: Goal, *, avoid: tuple[Rect, ...
     if line and start[0] >= goal.x:
         return Route(np.array([start, start]), p.lookahead)
     end = np.array([goal.x, start[1]]) if line else goal.point
-    box = window(terrain, [start, end],
-                 p.margin, goal.x + 2 * p.resolution if line else None)
-    lat = build_lattice(terrain, box, _resolution(box, p.resolution), p.max_step,
-                        p.clearance, avoid)
+    box, res = _frame(terrain, [start, end], avoid, goal.x if line else None, p)
+    lat = build_lattice(terrain, box, res, p.max_step, p.clearance, avoid)
     relax = (start, float(lat.dist_at(start)))
     if lat.segment_clear(start, end, relax):
         return Route(np.array([start, end]), p.lookahead)
+    # A start or goal beyond the window: planned from the window's nearest point, which
+    # the straight way outside reaches (no step lies beyond the margin).
+    s_in, e_in = _clamp(start, box), _clamp(end, box)
     where = f"{terrain.name}: no route from ({start[0]:.3f} m, {start[1]:.3f} m) to " \
             f"{goal.describe()}"
-    first = tuple(int(v) for v in lat.cell_of(start))
+    first = tuple(int(v) for v in lat.cell_of(s_in))
     chain = _escape(lat, first)
     if chain is None:
         raise NoRoute(f"{where}: the start is closed in by "
-                      + blocking_region(terrain, lat, _near(lat, start), avoid, p))
+                      + blocking_region(terrain, lat, _near(lat, s_in), avoid, p))
     nx, ny = lat.shape
     graph = _graph(lat, p.w_climb)
     source = chain[-1][0] * ny + chain[-1][1]
     cost, pred = dijkstra(graph, directed=False, indices=source, return_predecessors=True)
     centres = lat.centres(*np.divmod(np.arange(nx * ny), ny))
     if line:
-        targets = np.flatnonzero(lat.free.ravel() & (centres[:, 0] >= goal.x))
+        edge = min(goal.x, float(centres[:, 0].max()))
+        targets = np.flatnonzero(lat.free.ravel() & (centres[:, 0] >= edge))
         finish = None
     else:
-        clear = lat.dist_at(end) >= p.clearance - 1e-6
+        clear = lat.dist_at(e_in) >= p.clearance - 1e-6
         reach = max(goal.radius, 1.5 * lat.res) if clear else goal.radius
-        near = np.hypot(*(centres - end).T)
+        near = np.hypot(*(centres - e_in).T)
         targets = np.flatnonzero(lat.free.ravel() & (near <= reach))
         if not targets.size:
             raise NoRoute(f"{where}: the goal point is within {p.clearance:g} m of an "
                           "untraversable step: " + blocking_region(
-                              terrain, lat, _near(lat, end), avoid, p))
-        finish = end if clear else None
+                              terrain, lat, _near(lat, e_in), avoid, p))
+        finish = e_in if clear else None
     reached = targets[np.isfinite(cost[targets])]
     if not reached.size:
         side, cells = _closed_side(graph, source, targets, line)
@@ -220,7 +232,11 @@ def plan_route(terrain: Terrain, start_xy, goal: Goal, *, avoid: tuple[Rect, ...
     pts = [start, *lat.centres(*np.array(chain[:-1]).T.reshape(2, -1)),
            *centres[nodes[::-1]]]
     if finish is not None:
-        pts.append(finish)
+        pts += [finish] if np.array_equal(e_in, end) else [finish, end]
+    if not np.array_equal(s_in, start):
+        pts.insert(1, s_in)
+    if line and pts[-1][0] < goal.x:  # beyond the window: straight on along +x
+        pts.append(np.array([goal.x, pts[-1][1]]))
     pts = [q for k, q in enumerate(pts) if k == 0 or np.hypot(*(q - pts[k - 1])) > 1e-12]
     pts = _smooth(lat, pts, p.w_climb, relax)
     if line:

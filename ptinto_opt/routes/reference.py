@@ -18,8 +18,9 @@ import numpy as np
 from ..errors import NoRoute, StartError
 from ..goals import Goal
 from ..ground import BLOCK, Terrain, check_coordinates
+from .route import pull_tight
 
-MAX_NODES = 4_000_000  # a larger window is searched on a coarser lattice
+MAX_NODES = 250_000  # a larger window is searched on a coarser lattice
 _REACH = 4
 
 
@@ -60,17 +61,10 @@ def _clear(a, b, rects: np.ndarray, clearance: float) -> bool:
 def _pull(pts: list[np.ndarray], rects: np.ndarray, clearance: float) -> list[np.ndarray]:
     """String pulling with exact line of sight, repeated until no point can go."""
     while True:
-        out, anchor, k = [pts[0]], 0, 1
-        while k < len(pts) - 1:
-            if _clear(pts[anchor], pts[k + 1], rects, clearance):
-                k += 1
-            else:
-                out.append(pts[k])
-                anchor, k = k, k + 1
-        out.append(pts[-1])
-        if len(out) == len(pts):
-            return out
-        pts = out
+        keep = pull_tight(len(pts), lambda i, j, q=pts: _clear(q[i], q[j], rects, clearance))
+        if len(keep) == len(pts):
+            return pts
+        pts = [pts[k] for k in keep]
 
 
 def _length(pts) -> float:
@@ -103,10 +97,18 @@ def shortest_clear_length(terrain: Terrain, start_xy, goal: Goal,
         return _length([start, end])
     res = resolution
     pad = clearance + 3 * res
-    lo = np.minimum(np.minimum(start, end), rects[:, [0, 2]].min(axis=0) - pad) - 3 * res
-    hi = np.maximum(np.maximum(start, end), rects[:, [1, 3]].max(axis=0) + pad) + 3 * res
+    # The blocks with the clearance around them, and the start and goal: beyond that
+    # window the way is straight, so an end too far for the lattice is reached from the
+    # window's nearest point.
+    lo = rects[:, [0, 2]].min(axis=0) - pad - 3 * res
+    hi = rects[:, [1, 3]].max(axis=0) + pad + 3 * res
+    all_lo = np.minimum(lo, np.minimum(start, end))
+    all_hi = np.maximum(hi, np.maximum(start, end))
+    if float(np.prod(all_hi - all_lo)) <= MAX_NODES * res ** 2:
+        lo, hi = all_lo, all_hi
     if goal.is_line:
-        hi[0] = goal.x + 2 * res
+        hi[0] = min(hi[0], goal.x + 2 * res)
+    s_in, e_in = np.clip(start, lo, hi), np.clip(end, lo, hi)
     res = max(res, math.sqrt(float(np.prod(hi - lo)) / MAX_NODES))
     k0 = np.floor(lo / res).astype(int)
     nx, ny = (np.ceil(hi / res).astype(int) - k0 + 1)
@@ -138,32 +140,37 @@ def shortest_clear_length(terrain: Terrain, start_xy, goal: Goal,
             wts.append(np.full(int(ok.sum()), res * math.hypot(dx, dy)))
     n = nx * ny
     node_xy = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1).reshape(-1, 2)
-    near = np.flatnonzero(free.ravel() & (np.hypot(*(node_xy - start).T) <= 2 * res))
+    near = np.flatnonzero(free.ravel() & (np.hypot(*(node_xy - s_in).T) <= 2 * res))
     src.append(np.full(near.size, n))
     dst.append(near)
-    wts.append(np.hypot(*(node_xy[near] - start).T) + 1e-12)
+    wts.append(np.hypot(*(node_xy[near] - s_in).T) + 1e-12)
     graph = csr_matrix((np.concatenate(wts), (np.concatenate(src), np.concatenate(dst))),
                        shape=(n + 1, n + 1))
     cost, pred = dijkstra(graph, directed=False, indices=n, return_predecessors=True)
     cost = cost[:n]
     if goal.is_line:
-        cand = np.flatnonzero(free.ravel() & (node_xy[:, 0] >= goal.x))
-        score = cost[cand] - (node_xy[cand, 0] - goal.x)
+        cand = np.flatnonzero(free.ravel() & (node_xy[:, 0] >= min(goal.x, xs[-1])))
+        score = cost[cand] + (goal.x - node_xy[cand, 0])  # on along +x, or less beyond
     else:
-        cand = np.flatnonzero(free.ravel() & (np.hypot(*(node_xy - end).T) <= 2 * res))
-        score = cost[cand] + np.hypot(*(node_xy[cand] - end).T)
+        cand = np.flatnonzero(free.ravel() & (np.hypot(*(node_xy - e_in).T) <= 2 * res))
+        score = cost[cand] + np.hypot(*(node_xy[cand] - e_in).T)
     if not np.isfinite(score).any():
         raise NoRoute(f"{closed}: the {'goal' if np.isfinite(cost).sum() > n / 2 else 'start'}"
                       " is closed in")
     nodes = [int(cand[np.argmin(score)])]
     while nodes[-1] != n:
         nodes.append(int(pred[nodes[-1]]))
-    pts = [start, *node_xy[nodes[-2::-1]]]
+    pts = [start, s_in, *node_xy[nodes[-2::-1]]]
     if goal.is_line:
         pts.append(np.array([max(pts[-1][0], goal.x), pts[-1][1]]))
     else:
-        pts.append(end)
+        pts += [e_in, end]
     pts = _pull(pts, rects, clearance)
+    sag = (1.05 * _REACH * res) ** 2 / (8 * clearance)  # a lattice move's cut into a corner
+    if not all(_clear(a, b, rects, clearance - sag)
+               for a, b in zip(pts[:-1], pts[1:], strict=True)):
+        raise NoRoute(f"{closed}: none found on a lattice of {res:g} m (the window is too "
+                      "large for a finer one)")
     if goal.is_line:
         for k in range(1, len(pts)):
             if pts[k][0] >= goal.x:

@@ -95,3 +95,24 @@ class Route:
     def to_list(self) -> list[list[float]]:
         """The points as [[x, y], ...] [m], for JSON."""
         return [[float(x), float(y)] for x, y in self.points]
+
+
+def pull_tight(n: int, may_skip) -> list[int]:
+    """String pulling of a path of ``n`` points: the indices kept when, from each kept
+    point i, the path jumps to a furthest j with ``may_skip(i, j)`` (True for j = i + 1
+    is assumed), found by doubling the jump and then halving it (O(log n) tests a jump)."""
+    keep, i = [0], 0
+    while i < n - 1:
+        good, bad, step = i + 1, None, 1
+        while good < n - 1:
+            j = min(good + step, n - 1)
+            if not may_skip(i, j):
+                bad = j
+                break
+            good, step = j, 2 * step
+        while bad is not None and bad - good > 1:
+            mid = (good + bad) // 2
+            good, bad = (mid, bad) if may_skip(i, mid) else (good, mid)
+        keep.append(good)
+        i = good
+    return keep

@@ -25,7 +25,8 @@ from ..statics.loads import (
 
 TERRAIN_HELP = ("paper | flat | random:SEED[:ROWSxCOLS[:AMP]] (0-20 cm, or 0-AMP cm, in "
                 "5 cm steps) | step-up:H | step-down:H | bump:H | trench:H (H in cm, "
-                "20 x 10 blocks, the feature at row 6; docs/terrains.md) | FILE.csv "
+                "20 x 10 blocks, the feature at row 6; docs/terrains.md) | wall-gap[:H] "
+                "| wall-corner[:H] | pillars[:H] (150 cm obstacles to walk around) | FILE.csv "
                 "(block heights in integer cm)")
 
 

@@ -15,12 +15,14 @@ from .parse import (
     Progress,
     Raise,
     Rotate,
+    Turn,
     Walk,
+    WalkTo,
     check_sequence,
     parse_movement_list,
 )
 from .run import MAX_YAW, knot_from_state, run_movement_list
 
 __all__ = ["MAX_YAW", "USAGE", "Angles", "Baseline", "Command", "Height", "Lower", "PlanTo",
-           "Progress", "Raise", "Rotate", "Walk", "check_sequence", "knot_from_state",
-           "parse_movement_list", "run_movement_list"]
+           "Progress", "Raise", "Rotate", "Turn", "Walk", "WalkTo", "check_sequence",
+           "knot_from_state", "parse_movement_list", "run_movement_list"]

@@ -102,6 +102,27 @@ class Rotate(Command):
     name: ClassVar[str] = "rotate"
 
 
+@dataclass(frozen=True)
+class Turn(Command):
+    """``turn A``: turn in place by A degrees, counter-clockwise positive, in optimiser
+    paces."""
+
+    angle_deg: float
+    name: ClassVar[str] = "turn"
+
+
+@dataclass(frozen=True)
+class WalkTo(Command):
+    """``walk-to X Y [H]``: optimiser paces until the body centre is within 25 cm of the
+    point (X, Y) [m] and, with a heading H [deg], within 5 deg of it (PTINTO.md section
+    7)."""
+
+    x_m: float
+    y_m: float
+    heading_deg: float | None = None
+    name: ClassVar[str] = "walk-to"
+
+
 USAGE = {
     "walk": "walk N",
     "baseline": "baseline N [lift=CM]",
@@ -112,12 +133,17 @@ USAGE = {
     "height": "height",
     "plan-to": "plan-to X",
     "rotate": "rotate A [lift=CM]",
+    "turn": "turn A",
+    "walk-to": "walk-to X Y [H]",
 }
 _CLASSES = {c.name: c for c in (Walk, Baseline, Raise, Progress, Lower, Angles, Height,
-                                PlanTo, Rotate)}
-_POSITIONAL = {"walk": 1, "baseline": 1, "plan-to": 1, "rotate": 1}
+                                PlanTo, Rotate, Turn, WalkTo)}
+# positional arguments: (least, most)
+_POSITIONAL = {"walk": (1, 1), "baseline": (1, 1), "plan-to": (1, 1), "rotate": (1, 1),
+               "turn": (1, 1), "walk-to": (2, 3)}
 _OPTIONS = {"baseline": ("lift",), "raise": ("lift",), "rotate": ("lift",)}
 MAX_ROTATE_DEG = 3600.0  # ten turns: more is surely a typo
+MAX_HEADING_DEG = 360.0  # a goal heading, as --start-heading-deg
 # ASCII digits only (\d and int() would take "١٠"), as the terrain parser does.
 _INT = re.compile(r"\+?[0-9]+\Z")
 _FLOAT = re.compile(r"[+-]?([0-9]+(\.[0-9]*)?|\.[0-9]+)([eE][+-]?[0-9]+)?\Z")
@@ -166,9 +192,10 @@ def _parse_line(name: str, args: list[str], source: str, line: int) -> Command:
             if key in options:
                 raise fail(f"{name}: option {key} given twice")
             options[key] = value
-    want = _POSITIONAL.get(name, 0)
-    if len(positional) != want:
-        s = "" if want == 1 else "s"
+    least, most = _POSITIONAL.get(name, (0, 0))
+    if not least <= len(positional) <= most:
+        want = f"{least}" if least == most else f"{least} or {most}"
+        s = "" if want == "1" else "s"
         raise fail(f"{name} takes {want} argument{s} (usage: {usage}), got "
                    f"{len(positional)}")
     fields: dict = {}
@@ -180,27 +207,40 @@ def _parse_line(name: str, args: list[str], source: str, line: int) -> Command:
             raise fail(f"{name}: N (paces) must be an integer >= 1 and <= {MAX_PACES}, got "
                        f"{quote(tok)}")
         fields["paces"] = int(tok)
-    if name == "plan-to":
+    if name in ("plan-to", "walk-to"):
+        whats = ("X (body centre x [m])", "Y (body centre y [m])")
+        for tok, key, what in zip(positional, ("x_m", "y_m"), whats, strict=False):
+            v = _number(tok)
+            if not (math.isfinite(v) and abs(v) <= MAX_COORD_M):
+                raise fail(f"{name}: {what} must be a finite number within "
+                           f"+-{MAX_COORD_M:g} m, got {quote(tok)}")
+            fields[key] = v
+    if name == "walk-to" and len(positional) == 3:
+        tok = positional[2]
+        h = _number(tok)
+        if not (math.isfinite(h) and abs(h) <= MAX_HEADING_DEG):
+            raise fail(f"walk-to: H (heading [deg]) must be a finite number within "
+                       f"+-{MAX_HEADING_DEG:g}, got {quote(tok)}")
+        fields["heading_deg"] = h
+    if name in ("rotate", "turn"):
         tok = positional[0]
-        x = float(tok) if _FLOAT.match(tok) else math.nan
-        if not (math.isfinite(x) and abs(x) <= MAX_COORD_M):
-            raise fail(f"plan-to: X (body centre x [m]) must be a finite number within "
-                       f"+-{MAX_COORD_M:g} m, got {quote(tok)}")
-        fields["x_m"] = x
-    if name == "rotate":
-        tok = positional[0]
-        a = float(tok) if _FLOAT.match(tok) else math.nan
+        a = _number(tok)
         if not (math.isfinite(a) and 0 < abs(a) <= MAX_ROTATE_DEG):
-            raise fail(f"rotate: A (degrees, counter-clockwise positive) must be a finite "
+            raise fail(f"{name}: A (degrees, counter-clockwise positive) must be a finite "
                        f"number, not 0, within +-{MAX_ROTATE_DEG:g}, got {quote(tok)}")
         fields["angle_deg"] = a
     if "lift" in options:
         tok = options["lift"]
-        lift = float(tok) if _FLOAT.match(tok) else math.nan
+        lift = _number(tok)
         if not (math.isfinite(lift) and lift > 0):
             raise fail(f"{name}: lift (cm) must be a finite number > 0, got {quote(tok)}")
         fields["lift_cm"] = lift
     return _CLASSES[name](source, line, **fields)
+
+
+def _number(tok: str) -> float:
+    """A decimal number in ASCII (NaN for anything else)."""
+    return float(tok) if _FLOAT.match(tok) else math.nan
 
 
 def check_sequence(commands: Sequence[Command]) -> None:

@@ -16,6 +16,7 @@ from ..baseline import DEFAULT_MAX_PACES, Walker, lower_blocked_reason, one_pace
 from ..errors import MovementListError, NoSolutionFound
 from ..frames import rpy_from_rot
 from ..geometry import PTINTO, STEP, TRIPODS
+from ..goals import wrap_angle
 from ..ground import Terrain, check_start
 from ..paces import PaceEnd, StopRules, run_paces
 from ..run import RunResult
@@ -30,11 +31,16 @@ from .parse import (
     Progress,
     Raise,
     Rotate,
+    Turn,
     Walk,
+    WalkTo,
     check_sequence,
 )
+from .steer import SteerEnd, Stepped, goal_of, turn_in_place, walk_to
 
-MAX_YAW = math.radians(0.5)  # [rad] the most yaw an optimiser start may drop (half a Deg)
+# [rad] the most yaw a straight optimiser pace (a walk along +x) drops: the plain pace
+# turns it back in its first state, as it does after a partial stepwise angles section.
+MAX_YAW = math.radians(0.5)
 
 
 def run_movement_list(commands: Sequence[Command], terrain: Terrain,
@@ -44,10 +50,10 @@ def run_movement_list(commands: Sequence[Command], terrain: Terrain,
     """Run the commands as one trajectory from the rest pose at ``start_xy``.
 
     Pace numbers continue across commands and the swing tripod alternates with them
-    ({1,3,5} in pace 1); ``walk``, ``plan-to`` and ``raise`` begin paces, the other
-    sections belong to the pace begun last. An optimiser pace starts from the current
-    state (:func:`knot_from_state`); baseline paces and sections run on a stepwise
-    ``Walker`` restarted from it.
+    ({1,3,5} in pace 1); ``walk``, ``plan-to``, ``walk-to``, ``turn``, ``baseline``,
+    ``rotate`` and ``raise`` begin paces, the other sections belong to the pace begun
+    last. An optimiser pace starts from the current state (:func:`knot_from_state`);
+    baseline paces and sections run on a stepwise ``Walker`` restarted from it.
 
     Args:
         commands: from :func:`parse_movement_list` (checked again with
@@ -60,9 +66,9 @@ def run_movement_list(commands: Sequence[Command], terrain: Terrain,
 
     Returns:
         A RunResult with ``method: movements`` and status ``reached`` (every ``plan-to``
-        reached), ``completed`` (no ``plan-to``), ``paces_exhausted`` (a ``plan-to``
-        after ``params.search.max_paces`` paces) or ``blocked``: a blocked section or pace ends
-        the run, it never raises for one.
+        and ``walk-to`` reached), ``completed`` (neither), ``paces_exhausted`` (a goal
+        not reached after ``params.search.max_paces`` paces) or ``blocked``: a blocked
+        section or pace ends the run, it never raises for one.
 
     Raises:
         MovementListError: a command that cannot run where it stands.
@@ -74,22 +80,19 @@ def run_movement_list(commands: Sequence[Command], terrain: Terrain,
     return _Runner(terrain, start_xy, params, progress, start_heading).run(commands)
 
 
-def knot_from_state(state: State):
-    """The optimiser's start ``Knot`` of a six-supported state, and the yaw it drops.
+def knot_from_state(state: State, near: float | None = None):
+    """The optimiser's start ``Knot`` of a six-supported state, with its yaw.
 
-    B = Rz(yaw) Ry(pitch) Rx(roll) (pinocchio's RPY); a knot has roll and pitch only.
-    The stepwise method's full ``angles`` section leaves yaw = 0 (its X has no y
-    component), but a partial one (stopped by an inadmissible turn) leaves a little
-    (< 0.1 deg on the random terrains); the pace then turns it back in its first state,
-    and :meth:`PacePlanner.plan_pace` certifies that state together with ``state``. More than
-    :data:`MAX_YAW` blocks the pace.
+    B = Rz(yaw) Ry(pitch) Rx(roll) (pinocchio's RPY); the yaw is B's, in (-pi, pi], or
+    with ``near`` [rad] the one of its values within pi of ``near`` (continuous with it).
     """
     from ..optimiser import Knot
 
     roll, pitch, yaw = (float(v) for v in rpy_from_rot(np.asarray(state.body_rot)))
-    knot = Knot(np.array(state.body_pos, dtype=float), roll, pitch,
-                np.array(state.feet_world, dtype=float))
-    return knot, yaw
+    if near is not None:
+        yaw = near + wrap_angle(yaw - near)
+    return Knot(np.array(state.body_pos, dtype=float), roll, pitch,
+                np.array(state.feet_world, dtype=float), yaw)
 
 
 class _Runner:
@@ -111,6 +114,7 @@ class _Runner:
         self.pace_time: dict[int, float] = {}
         self.impasse: list[tuple[int, int]] = []  # consecutive baseline paces stuck at once
         self.short = 0  # consecutive optimiser paces that advanced less than one Step
+        self.yaw = float(heading)  # [rad] the body's yaw, continuous over the run
         self.counts = {"optimiser_paces": 0, "baseline_paces": 0, "rotating_paces": 0,
                        "sections": 0}
 
@@ -123,9 +127,14 @@ class _Runner:
     def state(self) -> State:
         return self.last_row().state(0)
 
+    def knot(self):
+        """The optimiser's knot of the current state, its yaw continuous over the run."""
+        return knot_from_state(self.state(), self.yaw)
+
     def _append(self, traj, pace: int, t_start: float) -> None:
         if len(traj):
             self.parts.append(traj)
+            self.yaw = self.knot().yaw
         self.pace_time[pace] = self.pace_time.get(pace, 0.0) + time.perf_counter() - t_start
         if self.progress is not None:
             self.progress(pace)
@@ -155,17 +164,24 @@ class _Runner:
                 status, reason = stop
                 break
             done += 1
-        x = float(self.state().body_pos[0])
+        x, y = (float(v) for v in self.state().body_pos[:2])
+        at = f"x = {x:.3f} m"
+        if abs(wrap_angle(self.yaw)) > 1e-9 or any(isinstance(c, Rotate | Turn | WalkTo)
+                                                   for c in commands):
+            at = (f"({x:.3f} m, {y:.3f} m), heading "
+                  f"{math.degrees(wrap_angle(self.yaw)):.1f} deg")
         if status is None:
-            targets = [c for c in commands if isinstance(c, PlanTo)]
+            targets = [c for c in commands if isinstance(c, PlanTo | WalkTo)]
             if targets:
                 status = "reached"
-                reason = (f"all {done} commands ran; the last plan-to target x >= "
-                          f"{targets[-1].x_m:g} m ({targets[-1].where}) was reached; the "
-                          f"body centre ended at x = {x:.3f} m")
+                last = targets[-1]
+                goal = (f"target x >= {last.x_m:g} m" if isinstance(last, PlanTo)
+                        else f"goal {goal_of(last.x_m, last.y_m, last.heading_deg).describe()}")
+                reason = (f"all {done} commands ran; the last {last.name} {goal} "
+                          f"({last.where}) was reached; the body centre ended at {at}")
             else:
                 status = "completed"
-                reason = (f"all {done} commands ran; the body centre ended at x = {x:.3f} m")
+                reason = f"all {done} commands ran; the body centre ended at {at}"
             up = np.flatnonzero(~np.asarray(self.state().supp, dtype=bool)) + 1
             if up.size:  # a list may end between a raise and its lower
                 reason += (f"; legs {', '.join(str(j) for j in up)} are still raised (the "
@@ -193,6 +209,8 @@ class _Runner:
                                StopRules(None, cmd.paces, short_limit=None))
         if isinstance(cmd, Rotate):
             return self._rotate(cmd)
+        if isinstance(cmd, Turn | WalkTo):
+            return self._steer(cmd)
         return self._section(cmd)
 
     def _paces(self, cmd: Command, pace: Callable[[Command, int], PaceEnd],
@@ -210,32 +228,67 @@ class _Runner:
 
     # -- the optimiser -------------------------------------------------------------------
     def _optimiser_pace(self, cmd: Command, pace: int) -> PaceEnd:
+        """A pace of ``walk`` (along the body's heading) or ``plan-to`` (along +x, the
+        body keeping its heading)."""
+        def intent_of(knot):
+            from ..optimiser.setting import STRAIGHT, Intent
+
+            if knot.yaw == 0.0:
+                return STRAIGHT
+            if isinstance(cmd, PlanTo):
+                return Intent((1.0, 0.0))
+            return Intent((math.cos(knot.yaw), math.sin(knot.yaw)))
+
+        out = self._plan_step(cmd, pace, intent_of, straight=True)
+        if isinstance(out, str):
+            return PaceEnd(float(self.state().body_pos[0]), blocked=out)
+        return PaceEnd(float(out.end.body[0]), out.advance < STEP)
+
+    def _plan_step(self, cmd: Command, pace: int, intent_of, straight: bool = False
+                   ) -> Stepped | str:
+        """Plan, certify and record one optimiser pace from the current state with the
+        intent ``intent_of(knot)``; the pace, or why it could not be planned. ``straight``:
+        a start turned by at most :data:`MAX_YAW` from +x counts as facing +x (the plain
+        pace turns it back in its first state)."""
         from ..optimiser import PacePlanner  # deferred: casadi
 
         t = time.perf_counter()
         self.last_pace = pace
-        state = self.state()
-        knot, yaw = knot_from_state(state)
-        x = float(state.body_pos[0])
-        if abs(yaw) > MAX_YAW:
-            self.pace_time[pace] = time.perf_counter() - t
-            return PaceEnd(x, blocked=(
-                f"pace {pace} at body x = {x:.3f} m ({cmd.where}): the body is turned by "
-                f"{math.degrees(yaw):.4f} deg about the vertical, more than the "
-                f"{math.degrees(MAX_YAW):g} deg an optimiser pace may turn it back in its "
-                "first step (its start has roll and pitch only)"))
+        knot = self.knot()
+        if straight and knot.yaw != 0.0 and abs(wrap_angle(knot.yaw)) <= MAX_YAW:
+            knot = replace(knot, yaw=0.0)
+        intent = intent_of(knot)
         if self.planner is None:
             self.planner = PacePlanner(self.terrain, self.params)
         try:
             plan = self.planner.plan_pace(pace, knot, self.last_row(),
-                                          self.planner.first_solver)
+                                          self.planner.first_solver, intent=intent)
         except NoSolutionFound as exc:
             self.pace_time[pace] = time.perf_counter() - t
-            return PaceEnd(x, blocked=f"pace {pace} at body x = {x:.3f} m ({cmd.where}): "
-                                      f"{exc}")
+            x, y = (float(v) for v in knot.body[:2])
+            at = f"body x = {x:.3f} m" if knot.yaw == 0.0 else (
+                f"body ({x:.3f} m, {y:.3f} m), heading "
+                f"{math.degrees(wrap_angle(knot.yaw)):.1f} deg")
+            return f"pace {pace} at {at} ({cmd.where}): {exc}"
         self.counts["optimiser_paces"] += 1
         self._append(plan.traj, pace, t)
-        return PaceEnd(float(plan.end.body[0]), plan.advance < STEP)
+        self.yaw = float(plan.end.yaw)  # the same rotation, continuous with the start
+        return Stepped(knot, plan.end, plan.advance)
+
+    def _steer(self, cmd: Turn | WalkTo) -> tuple[str, str] | None:
+        """``turn`` and ``walk-to``: steered optimiser paces (:mod:`.steer`)."""
+        def step(pace: int, intent_of) -> Stepped | str:
+            return self._plan_step(cmd, pace, intent_of)
+
+        first, start = self.last_pace + 1, self.knot()
+        end: SteerEnd
+        if isinstance(cmd, Turn):
+            end = turn_in_place(step, first, start, math.radians(cmd.angle_deg),
+                                DEFAULT_MAX_PACES, cmd.where)
+        else:
+            end = walk_to(step, first, start, goal_of(cmd.x_m, cmd.y_m, cmd.heading_deg),
+                          self.params.search.max_paces, cmd.where)
+        return None if end.status is None else (end.status, end.reason)
 
     # -- the paper's method --------------------------------------------------------------
     def _baseline_pace(self, cmd: Baseline, pace: int) -> PaceEnd:

@@ -1,0 +1,116 @@
+"""The optimiser's steered commands of a movement list: ``turn A`` and ``walk-to X Y [H]``.
+
+Each is a loop of optimiser paces with an :class:`~ptinto_opt.optimiser.setting.Intent`
+per pace and its own stop rules (``docs/movement-lists.md``); the runner plans and records
+each pace through a :data:`PlanStep`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..geometry import DEG_STEP, STEP
+from ..goals import Goal, wrap_angle
+
+TURN_DONE = math.radians(0.5)  # [rad] a turn with less than this left is completed
+TURN_BOX = 0.1  # [m] a turn in place keeps the body centre within this of its start, per axis
+
+
+@dataclass(frozen=True)
+class Stepped:
+    """A recorded optimiser pace: its start and end knots and its advance [m] along the
+    intent (:meth:`Intent.advance`)."""
+
+    start: object  # Knot
+    end: object  # Knot
+    advance: float
+
+
+# plan_step(pace, intent_of) plans, certifies and records one pace whose intent is
+# intent_of(start knot); the Stepped pace, or why it could not be planned.
+PlanStep = Callable[[int, Callable], "Stepped | str"]
+
+
+@dataclass(frozen=True)
+class SteerEnd:
+    """How a steered command ended: ``status`` None (done: the run goes on), blocked or
+    paces_exhausted, with the ``reason``."""
+
+    status: str | None
+    reason: str
+
+
+def turn_in_place(plan_step: PlanStep, first: int, start, angle: float, max_paces: int,
+                  where: str) -> SteerEnd:
+    """Optimiser paces turning in place from ``start`` (the knot before the command) by
+    ``angle`` [rad]: done when less than 0.5 deg is left; blocked by a pace that cannot be
+    planned or by two consecutive paces that each turned less than one Deg while 1 deg or
+    more is left; paces_exhausted after ``max_paces`` paces."""
+    from ..optimiser.setting import Intent  # deferred: the optimiser package
+
+    target = float(start.yaw) + angle
+    x, y = (float(v) for v in start.body[:2])
+    box = (x - TURN_BOX, x + TURN_BOX, y - TURN_BOX, y + TURN_BOX)
+    intent = Intent((0.0, 0.0), target, box)
+    deg = math.degrees
+    left = target - float(start.yaw)
+    short = 0
+    for n in range(first, first + max_paces):
+        if abs(left) < TURN_DONE:
+            break
+        out = plan_step(n, lambda knot: intent)
+        if isinstance(out, str):
+            return SteerEnd("blocked", f"turn blocked: {out}")
+        left = target - float(out.end.yaw)
+        turned = abs(float(out.end.yaw) - float(out.start.yaw))
+        short = short + 1 if turned < DEG_STEP else 0
+        if abs(left) < TURN_DONE:
+            break
+        if short >= 2 and abs(left) >= DEG_STEP:
+            return SteerEnd("blocked", f"turn blocked at pace {n} ({where}): 2 paces in a "
+                            f"row turned less than one Deg (1 deg), {deg(left):.2f} deg left "
+                            f"of {deg(angle):g} deg")
+    else:
+        return SteerEnd("paces_exhausted", f"{max_paces} turning paces done with "
+                        f"{deg(left):.2f} deg left of {deg(angle):g} deg ({where})")
+    return SteerEnd(None, f"turned {deg(angle - left):.2f} deg of {deg(angle):g} deg")
+
+
+def walk_to(plan_step: PlanStep, first: int, start, goal: Goal, max_paces: int,
+            where: str) -> SteerEnd:
+    """Optimiser paces from ``start`` (the knot before the command) toward the goal point
+    along the straight way to it (:class:`~ptinto_opt.optimiser.course.WayCourse`): done
+    when it is reached (at once if it is already); blocked by a pace that cannot be
+    planned or by two consecutive paces that advanced less than one Step (toward the
+    point, or as a turn toward the heading); paces_exhausted after ``max_paces`` paces."""
+    from ..optimiser.course import WayCourse  # deferred: the optimiser package
+
+    course = WayCourse(goal, np.array([start.body[:2], goal.point], dtype=float))
+    knot, short = start, 0
+    for n in range(first, first + max_paces):
+        if course.reached(knot):
+            return SteerEnd(None, course.reached_reason(knot, None if n == first
+                                                        else n - 1))
+        out = plan_step(n, course.intent)
+        if isinstance(out, str):
+            return SteerEnd("blocked", f"walk-to blocked: {out}")
+        knot = out.end
+        short = short + 1 if out.advance < STEP else 0
+        if short >= 2 and not course.reached(knot):
+            return SteerEnd("blocked", f"pace {n} at {course.where(knot)} ({where}): 2 "
+                            "paces in a row advanced less than one Step toward the goal "
+                            f"{goal.describe()}")
+    if course.reached(knot):
+        return SteerEnd(None, course.reached_reason(knot, first + max_paces - 1))
+    return SteerEnd("paces_exhausted", f"{course.exhausted_reason(max_paces, knot)} "
+                    f"({where})")
+
+
+def goal_of(x: float, y: float, heading_deg: float | None) -> Goal:
+    """The point goal of ``walk-to`` (radius 25 cm, section 7)."""
+    return Goal(x, y, heading=None if heading_deg is None
+                else wrap_angle(math.radians(heading_deg)))

@@ -237,12 +237,12 @@ def test_a_blocked_section_ends_the_run_with_the_reason_not_an_exception():
 def test_an_optimiser_pace_after_a_partial_angles_section_is_certified():
     terrain = load_terrain("random:2")
     first = run_movement_list(parse_movement_list("baseline 2 lift=25\n", SRC), terrain)
-    knot, yaw = knot_from_state(first.trajectory.state(len(first.trajectory) - 1))
-    assert 1e-6 < abs(yaw) < math.radians(0.1)  # the stepwise turn stopped short
-    b = first.trajectory.body_rot[-1]
-    rz = np.array([[math.cos(yaw), -math.sin(yaw), 0], [math.sin(yaw), math.cos(yaw), 0],
-                   [0, 0, 1]])
-    assert np.allclose(rz @ knot.rot, b, atol=1e-12)
+    knot = knot_from_state(first.trajectory.state(len(first.trajectory) - 1))
+    assert 1e-6 < abs(knot.yaw) < math.radians(0.1)  # the stepwise turn stopped short
+    assert np.allclose(knot.rot, first.trajectory.body_rot[-1], atol=1e-12)
+    # continuous with a yaw given: the same rotation, a whole turn on
+    assert knot_from_state(first.trajectory.state(len(first.trajectory) - 1),
+                           near=2 * math.pi).yaw == pytest.approx(knot.yaw + 2 * math.pi)
     res = run_movement_list(parse_movement_list("baseline 2 lift=25\nwalk 1\n", SRC), terrain)
     assert res.extra["optimiser_paces"] == 1, res.reason
     _assert_one_trajectory(res.trajectory, terrain, 3)

@@ -131,12 +131,12 @@ class _Runner:
         """The optimiser's knot of the current state, its yaw continuous over the run."""
         return knot_from_state(self.state(), self.yaw)
 
-    def _append(self, traj, pace: int, t_start: float) -> None:
+    def _append(self, traj, pace: int, t_start: float, report: bool = True) -> None:
         if len(traj):
             self.parts.append(traj)
             self.yaw = self.knot().yaw
         self.pace_time[pace] = self.pace_time.get(pace, 0.0) + time.perf_counter() - t_start
-        if self.progress is not None:
+        if report and self.progress is not None:
             self.progress(pace)
 
     def _walker(self, pace: int) -> Walker:
@@ -250,7 +250,7 @@ class _Runner:
         intent ``intent_of(knot)``; the pace, or why it could not be planned. ``straight``:
         a start turned by at most :data:`MAX_YAW` from +x counts as facing +x (the plain
         pace turns it back in its first state)."""
-        from ..optimiser import PacePlanner  # deferred: casadi
+        from ..optimiser.search import plan_pace as plan_with_solvers  # deferred: casadi
 
         t = time.perf_counter()
         self.last_pace = pace
@@ -258,11 +258,14 @@ class _Runner:
         if straight and knot.yaw != 0.0 and abs(wrap_angle(knot.yaw)) <= MAX_YAW:
             knot = replace(knot, yaw=0.0)
         intent = intent_of(knot)
-        if self.planner is None:
-            self.planner = PacePlanner(self.terrain, self.params)
+        self._planner()
         try:
-            plan = self.planner.plan_pace(pace, knot, self.last_row(),
-                                          self.planner.first_solver, intent=intent)
+            if intent.straight and knot.yaw == 0.0:  # the plain pace, as it always was
+                plan = self.planner.plan_pace(pace, knot, self.last_row(),
+                                              self.planner.first_solver)
+            else:  # each of the planner's solvers in turn, as the optimiser's search does
+                plan = plan_with_solvers(self.planner, pace, knot, self.last_row(),
+                                         intent=intent)
         except NoSolutionFound as exc:
             self.pace_time[pace] = time.perf_counter() - t
             x, y = (float(v) for v in knot.body[:2])
@@ -286,9 +289,24 @@ class _Runner:
             end = turn_in_place(step, first, start, math.radians(cmd.angle_deg),
                                 DEFAULT_MAX_PACES, cmd.where)
         else:
-            end = walk_to(step, first, start, goal_of(cmd.x_m, cmd.y_m, cmd.heading_deg),
-                          self.params.search.max_paces, cmd.where)
+            self._planner()
+            end, nodes = walk_to(self.planner, start, self.last_row(), self.last_pace,
+                                 goal_of(cmd.x_m, cmd.y_m, cmd.heading_deg),
+                                 self.params.search.max_paces, cmd.where, self.progress)
+            for node in nodes:  # the search reported each pace as it was planned
+                self.last_pace = node.depth
+                self.counts["optimiser_paces"] += 1
+                self.pace_time[node.depth] = node.time
+                self._append(node.rows, node.depth, time.perf_counter(), report=False)
+                self.yaw = float(node.end.yaw)
         return None if end.status is None else (end.status, end.reason)
+
+    def _planner(self):
+        from ..optimiser import PacePlanner  # deferred: casadi
+
+        if self.planner is None:
+            self.planner = PacePlanner(self.terrain, self.params)
+        return self.planner
 
     # -- the paper's method --------------------------------------------------------------
     def _baseline_pace(self, cmd: Baseline, pace: int) -> PaceEnd:

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..geometry import DEG_STEP, STEP
+from ..geometry import DEG_STEP
 from ..goals import Goal, wrap_angle
 
 TURN_DONE = math.radians(0.5)  # [rad] a turn with less than this left is completed
@@ -80,34 +80,34 @@ def turn_in_place(plan_step: PlanStep, first: int, start, angle: float, max_pace
     return SteerEnd(None, f"turned {deg(angle - left):.2f} deg of {deg(angle):g} deg")
 
 
-def walk_to(plan_step: PlanStep, first: int, start, goal: Goal, max_paces: int,
-            where: str) -> SteerEnd:
-    """Optimiser paces from ``start`` (the knot before the command) toward the goal point
-    along the straight way to it (:class:`~ptinto_opt.optimiser.course.WayCourse`): done
-    when it is reached (at once if it is already); blocked by a pace that cannot be
-    planned or by two consecutive paces that advanced less than one Step (toward the
-    point, or as a turn toward the heading); paces_exhausted after ``max_paces`` paces."""
+def walk_to(planner, start, start_row, done: int, goal: Goal, max_paces: int,
+            where: str, on_pace: Callable[[int], None] | None = None
+            ) -> tuple[SteerEnd, list]:
+    """Optimiser paces ``done`` + 1, ... from ``start`` (the knot of ``start_row``, the
+    state before the command) toward the goal point along the straight way to it
+    (:class:`~ptinto_opt.optimiser.course.WayCourse`), planned by the optimiser's search
+    (:class:`~ptinto_opt.optimiser.search.PaceSearch`: its alternatives, re-plans and
+    stop rules): done when the goal is reached (at once if it is already); blocked or
+    paces_exhausted after ``max_paces`` paces as the search says; ``on_pace``: called with
+    each pace's number as the search plans it. Returns the end and the search nodes of
+    the paces made, in order."""
     from ..optimiser.course import WayCourse  # deferred: the optimiser package
+    from ..optimiser.search import Node, PaceSearch
 
     course = WayCourse(goal, np.array([start.body[:2], goal.point], dtype=float))
-    knot, short = start, 0
-    for n in range(first, first + max_paces):
-        if course.reached(knot):
-            return SteerEnd(None, course.reached_reason(knot, None if n == first
-                                                        else n - 1))
-        out = plan_step(n, course.intent)
-        if isinstance(out, str):
-            return SteerEnd("blocked", f"walk-to blocked: {out}")
-        knot = out.end
-        short = short + 1 if out.advance < STEP else 0
-        if short >= 2 and not course.reached(knot):
-            return SteerEnd("blocked", f"pace {n} at {course.where(knot)} ({where}): 2 "
-                            "paces in a row advanced less than one Step toward the goal "
-                            f"{goal.describe()}")
-    if course.reached(knot):
-        return SteerEnd(None, course.reached_reason(knot, first + max_paces - 1))
-    return SteerEnd("paces_exhausted", f"{course.exhausted_reason(max_paces, knot)} "
-                    f"({where})")
+    root = Node(done, start, start_row, score=course.progress(start))
+    final: list = []
+    search = PaceSearch(planner, planner.terrain, root, None, done + max_paces,
+                        on_pace, final.append, course)
+    end = search.run()
+    final += end.node.path()[1:]
+    if end.status == "reached":
+        return SteerEnd(None, end.reason), final
+    reason = end.reason
+    if end.status == "paces_exhausted":
+        reason = course.exhausted_reason(max_paces, end.node.end)
+    return SteerEnd(end.status, f"walk-to {end.status.replace('_', ' ')}: {reason} "
+                    f"({where})"), final
 
 
 def goal_of(x: float, y: float, heading_deg: float | None) -> Goal:

@@ -51,6 +51,8 @@ def run_optimiser(args: argparse.Namespace, terrain, quiet: bool, params: Planne
     """Plan ``terrain`` with the optimiser and ``params`` (its final rows to ``sink`` as
     it goes) from ``start`` (default: the checked start of ``args``)."""
     from ..optimiser import plan, prepare  # deferred: casadi
+    from ..optimiser.course import LineCourse
+    from ..optimiser.planner import make_course
 
     def note() -> None:
         if not quiet:
@@ -59,11 +61,13 @@ def run_optimiser(args: argparse.Namespace, terrain, quiet: bool, params: Planne
 
     if start is None:
         start = start_xy(args, terrain)  # checked before the compile it may need
-    goal = goal_of(args, terrain, start)
-    prepare(params, on_compile=note)
+    goal, heading = goal_of(args, terrain, start), start_heading(args)
+    course, _ = make_course(terrain, start, goal, params)
+    prepare(params, on_compile=note,
+            navigation=heading != 0.0 or not isinstance(course, LineCourse))
     result = plan(terrain, start_xy=start, max_paces=args.paces, params=params,
                   progress=progress(quiet, "optimiser"), sink=sink, goal=goal,
-                  start_heading=start_heading(args))
+                  start_heading=heading)
     end_progress(quiet)
     return result
 

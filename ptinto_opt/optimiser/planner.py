@@ -37,18 +37,23 @@ REROUTE_HALF = 0.75  # [m]
 
 
 def prepare(params: PlannerParams = DEFAULT_PARAMS,
-            on_compile: Callable[[], None] | None = None) -> bool:
+            on_compile: Callable[[], None] | None = None, navigation: bool = False) -> bool:
     """Build every pace problem the planner uses and wait for their compiled evaluations,
     the interior-point method's and Ipopt's (the first run on a machine compiles them,
     2-3 min; later runs load them from the cache). Calls ``on_compile`` first when
-    something must be compiled. Returns whether the evaluations are compiled."""
+    something must be compiled. Returns whether the evaluations are compiled.
+    ``navigation``: the heading and turning variants too (a run that turns, walks
+    sideways or follows a route; a few minutes more the first time)."""
     if params.search.routes:  # scipy's modules the routes use, loaded before planning
         import scipy.ndimage  # noqa: F401
         import scipy.sparse.csgraph  # noqa: F401
 
         from .. import routes  # noqa: F401
     form, dense = params.problem_formulation, params.solver.dense_evals
-    probs = [pp.problem for f in (form, replace(form, samples=1))
+    forms = [form]
+    if navigation:  # a run that turns, walks sideways or follows a route
+        forms += [replace(form, heading=True), replace(form, turning=True)]
+    probs = [pp.problem for base in forms for f in (base, replace(base, samples=1))
              for pp in pace_problems(f, dense).values()]
     libs = [ev for p in probs for ev in (p.evals, p.ipopt_evals) if ev is not None]
     if on_compile is not None and any(ev.compiling for ev in libs):

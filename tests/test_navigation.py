@@ -91,3 +91,46 @@ def test_bad_goals_are_one_error_line_and_nothing_written(tmp_path, capsys, args
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and words in err[0]
     assert not out.exists()
+
+
+def test_the_body_turns_while_it_walks_over_rough_ground():
+    paper = load_terrain("paper")
+    r = plan(paper, goal=Goal(3.5, 1.5, heading=math.radians(-60.0)))
+    assert r.status == "reached", r.reason
+    assert abs(math.degrees(_heading(r)) + 60.0) <= 5.0
+    feet_z = r.trajectory.feet_world[:, :, 2]
+    yaw = rpy_from_rot(r.trajectory.body_rot)[:, 2]
+    turning = np.abs(np.diff(yaw)) > 1e-6
+    uneven = np.ptp(feet_z[1:], axis=1) > 0.01
+    assert (turning & uneven).any()  # turned while standing on blocks of different heights
+    assert check_trajectory(r.trajectory, paper).ok
+
+
+def test_a_stretch_found_blocked_is_routed_around(monkeypatch):
+    """An obstacle the route cannot see (every pace ending in it fails): the straight walk
+    is blocked, the planner routes again without the stretch ahead, and goes around."""
+    from ptinto_opt.errors import NoSolutionFound
+    from ptinto_opt.optimiser import planner as planner_module
+
+    original = planner_module.PacePlanner.plan_pace
+    hidden = (2.6, 3.6, 2.0, 3.0)  # [m] x0, x1, y0, y1: a block the route cannot see
+
+    def plan_pace(self, *args, **kwargs):
+        out = original(self, *args, **kwargs)
+        x, y = out.end.body[:2]
+        if hidden[0] <= x <= hidden[1] and hidden[2] <= y <= hidden[3]:
+            raise NoSolutionFound("an obstacle the route cannot see")
+        return out
+
+    monkeypatch.setattr(planner_module.PacePlanner, "plan_pace", plan_pace)
+    r = plan(FLAT)
+    assert r.status == "reached", r.reason
+    assert r.extra["reroutes"] >= 1
+    route = np.asarray(r.extra["route"])
+    assert np.abs(route[:, 1] - FLAT.start_xy[1]).max() > 1.0  # it went round
+    pace = r.trajectory.pace
+    body = r.trajectory.body_pos[np.r_[pace[1:] != pace[:-1], True]]  # pace ends
+    inside = ((body[:, 0] >= hidden[0]) & (body[:, 0] <= hidden[1])
+              & (body[:, 1] >= hidden[2]) & (body[:, 1] <= hidden[3]))
+    assert not inside.any()
+    assert check_trajectory(r.trajectory, FLAT).ok

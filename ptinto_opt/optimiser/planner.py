@@ -195,7 +195,10 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
         on_final(node)
     times = tuple(n.time for n in path[1:])
     traj = Trajectory.concatenate(final) if sink is None else end.node.last_row()
-    return RunResult("optimised", terrain.name, end.status, end.reason, end.node.depth,
+    reason = end.reason
+    if end.status != "reached" and no_route is not None:
+        reason += f"; and no route leads around: {no_route}"
+    return RunResult("optimised", terrain.name, end.status, reason, end.node.depth,
                      traj, time.perf_counter() - t0 - sink_time, times,
                      {"solves": planner.solves, "ipopt_solves": planner.ipopt_solves,
                       "warm_across": planner.warm_across,

@@ -110,7 +110,7 @@ def _quick_pictures() -> None:
     import ptinto_opt.viz
     from ptinto_opt.fileio import atomic_path
 
-    def plot_comparison(runs, terrain, out_dir, cost_of_transport=None):
+    def plot_comparison(runs, terrain, out_dir, cost_of_transport=None, routes=None):
         paths = [Path(out_dir) / f"compare_{n}.png"
                  for n in ("paths", "strides", "margins", "angles")]
         for path in paths:

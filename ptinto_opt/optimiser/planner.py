@@ -16,6 +16,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from ..enclosure import enclosure_of
 from ..errors import NoRoute
 from ..frames import rot_z
 from ..geometry import PTINTO, rest_angles
@@ -157,6 +158,15 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
         sink_time += time.perf_counter() - t
 
     on_final(root)
+    closed = enclosure_of(terrain, feet, goal) if no_route is not None else None
+    if closed is not None:  # no route and a proof that none exists
+        return RunResult("optimised", terrain.name, "impassable", closed.reason, 0,
+                         root.rows, time.perf_counter() - t0 - sink_time, (),
+                         {"impassable_rows": list(closed.rows),
+                          "impassable_columns": list(closed.columns),
+                          "impassable_needed_m": round(closed.needed, 6),
+                          "impassable_bound_m": round(closed.bound, 6),
+                          **course_fields(course, start_xy), "route_note": no_route})
     proof = (impassable_ahead(terrain, start_xy, goal_x, feet=feet)
              if isinstance(course, LineCourse) else None)
     if proof is not None:  # no search can cross it: say so at once

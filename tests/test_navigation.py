@@ -134,3 +134,15 @@ def test_a_stretch_found_blocked_is_routed_around(monkeypatch):
               & (body[:, 1] >= hidden[2]) & (body[:, 1] <= hidden[3]))
     assert not inside.any()
     assert check_trajectory(r.trajectory, FLAT).ok
+
+
+def test_a_wall_across_the_grid_is_no_proof_when_a_route_leaves_the_grid():
+    from ptinto_opt.optimiser.course import WayCourse
+    from ptinto_opt.optimiser.planner import make_course
+
+    t = load_terrain("step-up:300")
+    course, why = make_course(t, t.start_xy, Goal(t.goal_x))
+    assert why is None and isinstance(course, WayCourse)
+    rows, cols = t.heights_cm.shape
+    outside = (course.way[:, 1] < 0.0) | (course.way[:, 1] > 0.5 * cols)
+    assert outside.any()  # round the plateau's end, on the plane beside the grid

@@ -131,14 +131,15 @@ def test_a_wall_the_bound_proves_uncrossable_ends_impassable_at_once_with_its_pr
     from ptinto_opt.cli.main import main
 
     terrain = load_terrain("step-up:300")
-    result = plan(terrain)
+    # Straight at it: with routes the way round the grid's end is open.
+    result = plan(terrain, params=PlannerParams(search=Search(routes=False)))
     assert result.status == "impassable" and result.paces == 0
     assert "rows 6-19" in result.reason and "251.6 cm" in result.reason
     assert result.extra["impassable_rows"] == [6, 19]
     assert result.extra["impassable_bound_m"] < result.extra["impassable_needed_m"]
     _certified(result, terrain)  # the rest pose, nothing else
     assert main(["plan", "--terrain", "step-up:300", "--out", str(tmp_path / "o"),
-                 "--quiet"]) == 0
+                 "--quiet", "--no-routes"]) == 0
     record = json.loads((tmp_path / "o" / "summary.json").read_text())
     assert record["status"] == "impassable" and record["reason"] == result.reason
 

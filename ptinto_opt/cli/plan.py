@@ -7,7 +7,7 @@ import sys
 
 from ..errors import PtintoError
 from ..ground import load_terrain
-from ..optimiser.params import OBJECTIVES, Formulation, Limits, PlannerParams
+from ..optimiser.params import OBJECTIVES, Formulation, Limits, PlannerParams, Search
 from ..run import RunResult, stream_and_export
 from .options import (
     add_goal_options,
@@ -25,10 +25,14 @@ from .options import (
 
 
 def add_optimiser_options(p: argparse.ArgumentParser) -> None:
-    """``--max-actuator-force-n`` and ``--objective`` (PTINTO.md section 8)."""
+    """``--max-actuator-force-n`` and ``--objective`` (PTINTO.md section 8), and
+    ``--no-routes``."""
     p.add_argument("--max-actuator-force-n", type=finite_float, default=None, metavar="F",
                    help="bound |F| of every hip and knee actuator force of every exported "
                         "state [N] (default: none)")
+    p.add_argument("--no-routes", action="store_true",
+                   help="walk straight at the goal: no route around what it cannot climb "
+                        "(as the frontier measures crossing)")
     p.add_argument("--objective", choices=OBJECTIVES, default="progress",
                    help="progress: the longest certified paces (default); work: the same, "
                         "less the actuators' work")
@@ -43,7 +47,9 @@ def planner_params(args: argparse.Namespace) -> PlannerParams:
     work = args.objective == "work"
     return PlannerParams(formulation=Formulation(statics=work,
                                                  objective=args.objective),
-                         limits=Limits(max_actuator_force=bound), loads=loads_of(args))
+                         limits=Limits(max_actuator_force=bound),
+                         search=Search(routes=not getattr(args, "no_routes", False)),
+                         loads=loads_of(args))
 
 
 def run_optimiser(args: argparse.Namespace, terrain, quiet: bool, params: PlannerParams,

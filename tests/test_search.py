@@ -147,14 +147,15 @@ def test_a_wall_the_bound_proves_uncrossable_ends_impassable_at_once_with_its_pr
 def test_a_sixty_cm_wall_is_not_called_impassable_the_bound_does_not_prove_it():
     """docs/passability.md: a checked state stands a foot on top of it, so no bound of
     the kind proves it; the search reports how far it got instead."""
-    terrain = load_terrain("bump:60")
-    result = plan(terrain, params=PlannerParams(search=Search(solve_budget=30)))
+    terrain = load_terrain("bump:60")  # straight at it (routes would walk round the grid)
+    result = plan(terrain, params=PlannerParams(search=Search(solve_budget=30, routes=False)))
     assert result.status == "blocked" and "furthest body x" in result.reason
 
 
 def test_a_wall_clock_cap_ends_the_search_and_says_so():
     terrain = load_terrain("bump:60")
-    result = plan(terrain, params=PlannerParams(search=Search(time_limit_s=0.0)))
+    result = plan(terrain, params=PlannerParams(search=Search(time_limit_s=0.0,
+                                                              routes=False)))
     assert result.status == "blocked" and "the wall-clock cap of 0 s ran out" in result.reason
 
 

@@ -22,12 +22,6 @@ SRC = "t.moves"
 FLAT = load_terrain("flat")
 
 
-@pytest.fixture(autouse=True)
-def interpreted(monkeypatch):
-    """The heading and turning problems interpreted (compiling them takes minutes on a
-    machine without them cached): the same functions."""
-    monkeypatch.setenv("PTINTO_OPT_COMPILE", "0")
-
 
 def _run(text: str):
     res = run_movement_list(parse_movement_list(text, SRC), FLAT)

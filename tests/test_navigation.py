@@ -1,6 +1,5 @@
 """Walking anywhere (issue 12): turning in place, point goals, routes around obstacles, and
-the CLI's goal options. The heading and turning problems run interpreted here (compiling
-them takes minutes; the functions are the same)."""
+the CLI's goal options (the heading and turning problems interpreted, tests/conftest.py)."""
 
 from __future__ import annotations
 
@@ -19,10 +18,6 @@ from ptinto_opt.optimiser import plan
 
 FLAT = load_terrain("flat")
 
-
-@pytest.fixture(autouse=True)
-def interpreted(monkeypatch):
-    monkeypatch.setenv("PTINTO_OPT_COMPILE", "0")
 
 
 def _heading(result) -> float:

@@ -1,6 +1,8 @@
 """The search over pace sequences: greedy where that works, back to any pace within the
 window where it does not, duplicates merged, a budget in solves, verdicts that say where."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -169,3 +171,40 @@ def test_the_thirty_cm_step_up_is_climbed_with_every_leg_out_of_the_step():
     _certified(result, terrain)
     bare = plan(terrain, params=PlannerParams(search=Search(posture_factors=())))
     assert bare.status == "blocked"
+
+
+def test_veered_turns_the_direction_and_leaves_no_direction_alone():
+    from ptinto_opt.optimiser.search import veered
+    from ptinto_opt.optimiser.setting import Intent
+
+    d = veered(Intent((1.0, 0.0)), math.pi / 2).direction
+    assert d == pytest.approx((0.0, 1.0), abs=1e-12)
+    still = Intent((0.0, 0.0), 1.0)
+    assert veered(still, 0.5) is still
+
+
+def test_the_search_veers_where_no_pace_along_the_course_can_be_planned(monkeypatch):
+    """Paces along +x are made to fail from pace 3 on: with veer angles the search goes on
+    in another direction (the body keeping its heading); without, it ends blocked."""
+    from ptinto_opt.errors import NoSolutionFound
+
+    original = pace_module.PacePlanner.plan_pace
+
+    def plan_pace(self, pace, start, start_row, solver, exclude=frozenset(), posture=1.0,
+                  intent=None, **kw):
+        if pace >= 3 and (intent is None or intent.direction == (1.0, 0.0)):
+            raise NoSolutionFound("made to fail along +x")
+        return original(self, pace, start, start_row, solver, exclude, posture, intent)
+
+    monkeypatch.setattr(pace_module.PacePlanner, "plan_pace", plan_pace)
+    flat = load_terrain("flat")
+    search = Search(routes=False, veer_angles=(0.5,), solve_budget=60)
+    veering = plan(flat, max_paces=4, params=PlannerParams(search=search))
+    assert veering.paces == 4, veering.reason
+    pace = veering.trajectory.pace
+    body = veering.trajectory.body_pos
+    moved = body[pace == 4][-1] - body[pace == 3][0]
+    assert moved[1] > 0.05  # along +x turned by +0.5 rad: to the left
+    assert check_trajectory(veering.trajectory, flat).ok
+    straight = plan(flat, max_paces=4, params=PlannerParams(search=Search(routes=False)))
+    assert straight.status == "blocked"

@@ -267,7 +267,8 @@ def build_pace_problem(swing: tuple[int, ...], form: Formulation, kin: SymbolicK
         raise ValueError(f"pace problem groups without a guess or value: {missing}")
     # Ipopt's evaluations whatever the solver sequence: Ipopt plans or gives second
     # opinions in each.
-    problem = nlp.build(fast_name=name if dense_evals else None, ipopt_name=f"{name}_ipopt")
+    problem = nlp.build(fast_name=name if dense_evals else None, ipopt_name=f"{name}_ipopt",
+                        variant=bool(variant))
     return PaceProblem(tuple(swing), stance, problem, ctx,
                        translation_matrix(problem.x_groups, problem.x_rules, len(problem.x0)),
                        translation_matrix(problem.p_groups, problem.p_rules, len(problem.p)),

@@ -150,6 +150,11 @@ class Search:
         measure crossing, not going around).
     reroutes: how often a blocked run routes again from where it got furthest, without
         the stretch ahead of it.
+    veer_angles: the other directions of movement [rad] the search may plan a pace in
+        from one pace state, after the posture variants: the course's direction turned
+        by each angle (the body keeps its heading; these paces use the heading variant).
+    veer_delay: how far behind [m] a veering attempt waits in the search's queue, so
+        that the attempts along the course go first.
     """
 
     landing_edge_margin: float = 0.03
@@ -182,6 +187,8 @@ class Search:
     time_limit_s: float | None = None
     routes: bool = True
     reroutes: int = 2
+    veer_angles: tuple[float, ...] = ()
+    veer_delay: float = 0.0
 
     def __post_init__(self) -> None:
         if self.second_opinions < 0:

@@ -11,6 +11,7 @@ alternatives wait in the queue and are never tried.
 from __future__ import annotations
 
 import heapq
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -27,7 +28,7 @@ from .pace import PacePlan, PacePlanner
 from .setting import STRAIGHT, Intent
 
 # The kinds of attempt at the pace after a node, in the order a node tries them.
-FIRST, IPOPT, OTHER, POSTURE = "first", "ipopt", "other", "posture"
+FIRST, IPOPT, OTHER, POSTURE, VEER = "first", "ipopt", "other", "posture", "veer"
 
 
 @dataclass(eq=False)
@@ -123,6 +124,16 @@ def plan_pace(planner: PacePlanner, pace: int, knot: Knot, start_row: Trajectory
     return best
 
 
+def veered(intent: Intent, angle: float) -> Intent:
+    """``intent`` with its direction turned by ``angle`` [rad] (no direction: unchanged)."""
+    d = intent.direction
+    if d == (0.0, 0.0):
+        return intent
+    c, s = math.cos(angle), math.sin(angle)
+    return Intent((c * d[0] - s * d[1], s * d[0] + c * d[1]), intent.turn_to,
+                  intent.body_box)
+
+
 def state_key(knot: Knot, depth: int, grid: float = 0.01) -> tuple:
     """Pace states closer than ``grid`` [m] in body position and every foot, with the same
     tripod to swing next, are one state (the search plans from the first only)."""
@@ -148,7 +159,8 @@ class PaceSearch:
         self.queue: list[tuple[float, int, Node, tuple[str, int]]] = []
         p = self.params  # the attempts a node makes, in order (push_next skips some)
         self.order = [(FIRST, 0), (IPOPT, 0)] + [(OTHER, k) for k in range(p.alternatives)] \
-            + [(POSTURE, k) for k in range(len(p.posture_factors))]
+            + [(POSTURE, k) for k in range(len(p.posture_factors))] \
+            + [(VEER, k) for k in range(len(p.veer_angles))]
         self.seq = 0  # queue tie-break: first come, first served
         self.floor = root  # the newest node no re-plan may leave (its rows are final)
         self.best = root  # the node furthest ahead
@@ -166,7 +178,7 @@ class PaceSearch:
         """Queue an attempt at the pace after ``node``: the further ahead it starts, the
         sooner it is tried; Ipopt alone waits ``ipopt_delay`` behind, so that a cheaper
         alternative a pace back goes first."""
-        delay = self.params.ipopt_delay if kind == IPOPT else 0.0
+        delay = {IPOPT: self.params.ipopt_delay, VEER: self.params.veer_delay}.get(kind, 0.0)
         heapq.heappush(self.queue, (-(node.score - delay), self.seq, node, (kind, variant)))
         self.seq += 1
 
@@ -203,7 +215,10 @@ class PaceSearch:
             how["exclude"] = frozenset(node.taken)
         elif kind == POSTURE:
             how["posture"] = self.params.posture_factors[variant]
-        how["intent"] = self.course.intent(node.end)
+        intent = self.course.intent(node.end)
+        if kind == VEER:  # another direction of movement (the paper's future work)
+            intent = veered(intent, self.params.veer_angles[variant])
+        how["intent"] = intent
         try:
             plan = plan_pace(planner, pace, node.end, node.last_row(), **how)
         except NoSolutionFound as exc:

@@ -12,7 +12,8 @@ by a hash of the serialised problem (with, for DenseEvals, the curvature-free
 constraints), a tag of this module's derivation, the CasADi version, the platform and the
 compiler, so a changed problem never loads a stale library; it lives in
 ``$PTINTO_OPT_CACHE`` (default ``~/.cache/ptinto-opt``), trusted as :mod:`.libcache` says.
-``PTINTO_OPT_COMPILE=0`` keeps the interpreted functions of the same problems; so does a
+``PTINTO_OPT_COMPILE=0`` keeps the interpreted functions of the same problems
+(``PTINTO_OPT_COMPILE_VARIANTS=0``: of the problem variants only); so does a
 missing compiler, a failed compilation, a refused cache, or a library that cannot be
 loaded or does not fit the problem, each with a warning (counted in ``fallbacks``). A
 compiled dense evaluation that fails falls back to the interpreted one once, with a
@@ -54,8 +55,14 @@ def _pool() -> ThreadPoolExecutor:
     return _POOLS[0]
 
 
-def compile_enabled() -> bool:
-    return os.environ.get("PTINTO_OPT_COMPILE", "1") != "0"
+def compile_enabled(variant: bool = False) -> bool:
+    """Whether evaluations are compiled: not with ``PTINTO_OPT_COMPILE=0``, nor, for a
+    problem variant (a formulation beyond the plain walk along +x), with
+    ``PTINTO_OPT_COMPILE_VARIANTS=0`` (the test suite's setting: each variant compiles
+    for minutes on a machine without it cached)."""
+    if os.environ.get("PTINTO_OPT_COMPILE", "1") == "0":
+        return False
+    return not variant or os.environ.get("PTINTO_OPT_COMPILE_VARIANTS", "1") != "0"
 
 
 class _Call:

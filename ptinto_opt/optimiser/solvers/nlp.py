@@ -15,7 +15,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from .evals import DenseEvals
+from .evals import DenseEvals, compile_enabled
 from .ipopt_evals import IpoptEvals
 
 
@@ -69,10 +69,13 @@ class NLPBuilder:
     def minimize(self, expr: ca.SX) -> None:
         self.objective = self.objective + expr
 
-    def build(self, fast_name: str | None = None, ipopt_name: str | None = None) -> Problem:
+    def build(self, fast_name: str | None = None, ipopt_name: str | None = None,
+              variant: bool = False) -> Problem:
         """The unsolved problem; ``fast_name`` (a C identifier naming its compiled
         evaluations) gives it the dense evaluations the interior-point method needs,
-        ``ipopt_name`` (likewise) compiled evaluations for Ipopt."""
+        ``ipopt_name`` (likewise) compiled evaluations for Ipopt; ``variant``: a problem
+        variant (compiled as :func:`.evals.compile_enabled` says)."""
+        compile = compile_enabled(variant)
         x, p = ca.vertcat(*self.x.exprs), ca.vertcat(*self.p.exprs)
         g = ca.vertcat(*self.g.exprs)
         nlp = {"x": x, "p": p, "f": self.objective, "g": g}
@@ -80,9 +83,9 @@ class NLPBuilder:
         if fast_name is not None:
             rows = np.arange(len(self.g))
             skip = tuple(int(i) for n in self.no_curvature for i in rows[self.g.slices[n]])
-            evals = DenseEvals(fast_name, x, p, self.objective, g, no_curvature=skip)
+            evals = DenseEvals(fast_name, x, p, self.objective, g, compile, skip)
         # Built second: the interior-point method's library, used first, compiles first.
-        ipopt = None if ipopt_name is None else IpoptEvals(ipopt_name, nlp)
+        ipopt = None if ipopt_name is None else IpoptEvals(ipopt_name, nlp, compile)
         return Problem(nlp, dict(self.x.slices), dict(self.p.slices), dict(self.g.slices),
                        evals, dict(self.x.rules), dict(self.p.rules), dict(self.g.rules),
                        ipopt)

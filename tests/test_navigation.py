@@ -141,3 +141,26 @@ def test_a_wall_across_the_grid_is_no_proof_when_a_route_leaves_the_grid():
     rows, cols = t.heights_cm.shape
     outside = (course.way[:, 1] < 0.0) | (course.way[:, 1] > 0.5 * cols)
     assert outside.any()  # round the plateau's end, on the plane beside the grid
+
+
+def test_a_turned_start_walks_to_a_line_goal_keeping_its_heading():
+    r = plan(FLAT, goal_x=FLAT.start_xy[0] + 1.5, start_heading=math.radians(90.0))
+    assert r.status == "reached", r.reason
+    yaw = rpy_from_rot(r.trajectory.body_rot)[:, 2]
+    assert np.abs(yaw - math.radians(90.0)).max() < 1e-9  # it crabbed along +x
+    assert check_trajectory(r.trajectory, FLAT).ok
+
+
+def test_compare_reports_the_baselines_against_the_same_point_goal(tmp_path, capsys):
+    out = tmp_path / "cmp"
+    x, y = FLAT.start_xy
+    code = main(["compare", "--terrain", "flat", "--goal-x-m", str(x), "--goal-y-m",
+                 str(y - 1.5), "--out", str(out), "--quiet"])
+    assert code == 0, capsys.readouterr().err
+    rows = {line.split(",")[0]: line.split(",")
+            for line in (out / "comparison.csv").read_text().splitlines()[1:]}
+    assert rows["optimised"][1] == "reached"
+    for method in ("baseline", "baseline_lift25"):
+        s = json.loads((out / method / "summary.json").read_text())
+        assert s["status"] == "blocked" and "walks straight ahead only" in s["reason"]
+        assert s["goal"]["y_m"] == pytest.approx(y - 1.5)

@@ -93,7 +93,7 @@ def test_the_same_terrain_and_options_give_the_same_plan():
 
 def test_a_run_that_gets_no_further_ends_blocked_within_its_budget_saying_where():
     terrain = load_terrain("step-up:60")
-    params = PlannerParams(search=Search(solve_budget=40))
+    params = PlannerParams(search=Search(solve_budget=40, routes=False))  # straight at it
     result = plan(terrain, params=params)
     assert result.status == "blocked"
     assert result.extra["search_solves_since_best"] <= 40 + 60  # one attempt may overrun

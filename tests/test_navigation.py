@@ -164,3 +164,19 @@ def test_compare_reports_the_baselines_against_the_same_point_goal(tmp_path, cap
         s = json.loads((out / method / "summary.json").read_text())
         assert s["status"] == "blocked" and "walks straight ahead only" in s["reason"]
         assert s["goal"]["y_m"] == pytest.approx(y - 1.5)
+
+
+@pytest.mark.parametrize("height_cm, cleared", [(40, True), (150, False)])
+def test_the_free_landing_clears_what_a_swing_can_and_leaves_walls_to_the_candidates(
+        height_cm, cleared):
+    from ptinto_opt.ground import Terrain
+    from ptinto_opt.optimiser.candidates import LandingChooser
+    from ptinto_opt.optimiser.params import Search
+
+    h = np.zeros((10, 10), dtype=int)
+    h[4, 5] = height_cm  # x 2.0-2.5 m, y 2.5-3.0 m: within a foot's reach ahead
+    chooser = LandingChooser(Terrain(h, "block", (1.0, 2.5), 4.0), Search())
+    foot = np.array([1.2, 2.6, 0.0])
+    free = chooser.free_landing(foot, rough=True)
+    assert bool(free.min_lift_z >= height_cm / 100) is cleared
+    assert free.min_lift_z >= foot[2] + Search().min_lift_rough

@@ -110,6 +110,10 @@ class LandingChooser:
         hw = PTINTO.foot_half_width
         box = self.reach_box(foot, d)
         sweep = self.terrain.max_height_in(box[0] - hw, box[1] + hw, box[2] - hw, box[3] + hw)
+        if sweep - foot[2] > self.search.max_clear_height:
+            # No swing clears it (a wall to walk round): the candidates fail on it, and
+            # the free solve still says where the foot wants to go.
+            sweep = float(foot[2])
         return Landing((-1, -1), box, float(foot[2]),
                        max(foot[2] + self.min_lift(rough), sweep + self.search.clearance))
 

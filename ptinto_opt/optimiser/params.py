@@ -100,6 +100,9 @@ class Search:
     look_reach_x: how far ahead of each next-pace swing foot the look-ahead lift clears
         the blocks [m].
     max_look_lift: cap of that lift (beyond PTinto's reach anyway) [m].
+    max_clear_height: blocks more than this above a swing foot [m] are beyond any swing:
+        the free-landing solve does not demand to clear them (the landing candidates
+        fail on them instead), so a foot beside a wall still finds where it wants to go.
     max_reach_x: farthest a swing foot may land ahead of its lift-off point [m].
     max_reach_y: sideways reach of the first, free-landing solve [m] (the candidate solves
         then let the foot use its whole flat block top).
@@ -163,6 +166,7 @@ class Search:
     min_lift_rough: float = 0.02
     look_reach_x: float = 0.8
     max_look_lift: float = 0.3
+    max_clear_height: float = 1.0
     max_reach_x: float = 1.5
     max_reach_y: float = 0.1
     max_reach_back: float = 0.1

@@ -180,3 +180,16 @@ def test_the_free_landing_clears_what_a_swing_can_and_leaves_walls_to_the_candid
     free = chooser.free_landing(foot, rough=True)
     assert bool(free.min_lift_z >= height_cm / 100) is cleared
     assert free.min_lift_z >= foot[2] + Search().min_lift_rough
+
+
+def test_a_blocked_way_names_the_blocks_along_its_direction_not_along_x():
+    from ptinto_opt.optimiser.densify import Knot
+    from ptinto_opt.optimiser.search import blocks_along
+
+    paper = load_terrain("paper")
+    knot = Knot(np.array([2.0, 2.5, 1.2]), 0.0, 0.0, np.zeros((6, 3)), 0.0)
+    text = blocks_along(paper, knot, (0.0, 1.0))  # along +y: row 4 throughout
+    assert "along its way" in text and "(4, 5): 0 cm" in text and "(4, 8): 0 cm" in text
+    assert "(5, " not in text
+    text = blocks_along(paper, knot, (1.0, 0.0))
+    assert "(7, 5): 10 cm" in text  # paper's row 7 is 10 cm high at column 5

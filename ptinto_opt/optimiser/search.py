@@ -327,13 +327,35 @@ class PaceSearch:
         """Where the search got furthest, what lies there, and why it stopped."""
         n = self.best
         last = f"; last failure there: {n.failure}" if n.failure else ""
-        furthest = (f"furthest body x = {n.x:.3f} m" if isinstance(self.course, LineCourse)
-                    else f"furthest along the way at {self.course.where(n.end)}")
+        if isinstance(self.course, LineCourse):
+            furthest, there = f"furthest body x = {n.x:.3f} m", blocks_ahead(self.terrain,
+                                                                            n.end)
+        else:
+            furthest = f"furthest along the way at {self.course.where(n.end)}"
+            there = blocks_along(self.terrain, n.end, self.course.intent(n.end).direction)
         return (f"{why}: {furthest} (pace {n.depth}); "
-                f"{blocks_ahead(self.terrain, n.end)}; {self.stuck_solves()} solves (an "
+                f"{there}; {self.stuck_solves()} solves (an "
                 f"Ipopt solve counting {self.params.ipopt_solve_cost}) since the search last "
                 f"got further (budget {self.params.solve_budget}), "
                 f"{self.planner.solves} in all{last}")
+
+
+def blocks_along(terrain: Terrain, knot: Knot, direction) -> str:
+    """The blocks (row, column) [cm] the body would pass over within 2 m along
+    ``direction`` (none: around it)."""
+    d = np.asarray(direction, dtype=float)
+    where = "ahead of the body along its way"
+    if not d.any():
+        d, where = np.array([math.cos(knot.yaw), math.sin(knot.yaw)]), "ahead of the body"
+    seen: dict[tuple[int, int], int] = {}
+    for k in range(1, 9):  # every 25 cm
+        x, y = knot.body[:2] + 0.25 * k * d
+        block = (int(block_index(x)), int(block_index(y)))
+        if block not in seen:
+            seen[block] = round(100 * float(terrain.height_at(np.array([x]),
+                                                                np.array([y]))[0]))
+    parts = [f"({i}, {j}): {h} cm" for (i, j), h in seen.items()]
+    return f"the blocks {where} (row, column), within 2 m: " + ", ".join(parts)
 
 
 def blocks_ahead(terrain: Terrain, knot: Knot) -> str:

@@ -15,6 +15,7 @@ from .errors import GoalError
 from .ground import MAX_COORD_M, Terrain, check_coordinates, line_goal
 
 DEFAULT_RADIUS = 0.25  # [m] section 7
+MAX_HEADING_DEG = 360.0  # as the start heading's
 HEADING_TOL = math.radians(5.0)  # [rad] section 7
 
 
@@ -87,12 +88,14 @@ def make_goal(terrain: Terrain, start_xy: tuple[float, float], x: float | None =
     gx, gy = check_coordinates((x, y), "goal point", GoalError)
     r = DEFAULT_RADIUS if radius is None else float(radius)
     if not (math.isfinite(r) and 0.0 < r <= MAX_COORD_M):
-        raise GoalError(f"goal radius {r:g} m must be positive and finite")
+        raise GoalError(f"goal radius {r:g} m must be positive and at most "
+                        f"{MAX_COORD_M:g} m")
     h = None
     if heading_deg is not None:
         hd = float(heading_deg)
-        if not math.isfinite(hd):
-            raise GoalError(f"goal heading {hd:g} deg is not finite")
+        if not (math.isfinite(hd) and abs(hd) <= MAX_HEADING_DEG):
+            raise GoalError(f"goal heading {hd:g} deg must be within "
+                            f"+-{MAX_HEADING_DEG:g} deg")
         h = wrap_angle(math.radians(hd))
     return Goal(gx, gy, r, h)
 

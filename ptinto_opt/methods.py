@@ -61,10 +61,15 @@ def baseline_toward(method: str, terrain: Terrain, start_xy: tuple[float, float]
                        reason=f"the body centre ended at ({end[0]:.3f} m, {end[1]:.3f} m), "
                               f"within the goal {goal.describe()}")
     status = "blocked" if run.status in ("reached", "blocked") else run.status
+    missed = f"{goal.distance(end[:2]):.3f} m from the goal {goal.describe()}"
+    if goal.distance(end[:2]) <= 0.0:  # inside the radius: the heading was missed
+        missed = (f"inside the goal's radius, at heading {math.degrees(heading):.1f} deg "
+                  f"against the goal's {math.degrees(goal.heading):g} deg")
+    ended = f"it ended at ({end[0]:.3f} m, {end[1]:.3f} m), {missed}"
+    if run.paces == 0:  # rest_run: its reason already says why it did not walk
+        return replace(run, status=status, extra=extra, reason=f"{run.reason}; {ended}")
     return replace(run, status=status, extra=extra, reason=(
-        f"{run.reason}; the paper's method walks straight only: it ended at "
-        f"({end[0]:.3f} m, {end[1]:.3f} m), {goal.distance(end[:2]):.3f} m from the goal "
-        f"{goal.describe()}"))
+        f"{run.reason}; the paper's method walks straight only: {ended}"))
 
 
 def _heading(rot) -> float:

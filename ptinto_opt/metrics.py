@@ -36,6 +36,12 @@ def heading_deg(traj: Trajectory) -> float:
     return float(np.degrees(heading(traj.body_rot[-1])))
 
 
+def rounded_heading(deg: float, digits: int) -> float:
+    """A heading [deg] rounded, still in (-180, 180] (-180 reads as 180)."""
+    out = round(deg, digits)
+    return 180.0 if out <= -180.0 else out
+
+
 def per_metre(value: float, path_m: float) -> float | None:
     """``value`` per metre of path, None below 1 cm of path (PTINTO.md section 7)."""
     return value / path_m if path_m >= MIN_PATH_M else None
@@ -75,7 +81,7 @@ def run_metrics(result, margins_min_m: float) -> dict:
         "wall_time_s": round(result.wall_time_s, 3),
         "median_pace_time_s": round(float(np.median(times)), 4) if len(times) else 0.0,
         "path_length_m": round(path, 4),
-        "heading_deg": round(heading_deg(result.trajectory), 4),
+        "heading_deg": rounded_heading(heading_deg(result.trajectory), 4),
         "time_per_m_s": (None if (per_m := per_metre(result.wall_time_s, path)) is None
                          else round(per_m, 4)),
     }

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from .fileio import atomic_write_text, output_set
-from .metrics import heading_deg, pace_advances, path_length_m
+from .metrics import heading_deg, pace_advances, path_length_m, rounded_heading
 from .statics.loads import Loads
 from .trajectory import Trajectory, parse_csv_text, trajectory_csv_text, write_json
 
@@ -47,9 +47,10 @@ class RunResult:
 
     @property
     def distance_m(self) -> float:
-        """Body centre x at the end minus at the start [m]."""
+        """PTINTO.md section 7: body centre x at the end minus at the start [m]; for a
+        point goal, the horizontal displacement from start to end."""
         x = self.trajectory.body_pos[:, 0]
-        return float(x[-1] - x[0])
+        return point_goal_distance(self, float(x[-1] - x[0]))
 
     @property
     def path_length_m(self) -> float:
@@ -96,7 +97,7 @@ def summary(result: RunResult, report, advances: np.ndarray, distance_m: float, 
         "paces": result.paces,
         "distance_m": round(point_goal_distance(result, distance_m), 6),
         "path_length_m": round(path_m, 6),
-        "heading_deg": round(heading, 6),
+        "heading_deg": rounded_heading(heading, 6),
         "mean_stride_m": round(float(advances.mean()), 6) if len(advances) else 0.0,
         "best_stride_m": round(float(advances.max()), 6) if len(advances) else 0.0,
         "min_stability_margin_m": round(float(report.min_margin_m), 6),

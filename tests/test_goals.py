@@ -49,8 +49,17 @@ def test_a_point_goal_at_the_start_with_a_heading_is_a_turn_in_place():
     ({"x": 9.0, "y": float("nan")}, "coordinate limit"),
     ({"x": 2e5, "y": 0.0}, "coordinate limit"),
     ({"x": 3.0, "y": 1.0, "radius": 0.0}, "positive"),
-    ({"x": 3.0, "y": 1.0, "heading_deg": float("inf")}, "not finite"),
+    ({"x": 3.0, "y": 1.0, "heading_deg": float("inf")}, "within"),
+    ({"x": 3.0, "y": 1.0, "heading_deg": 400.0}, "within"),
 ])
 def test_bad_goals_are_goal_errors(kwargs, words):
     with pytest.raises(GoalError, match=words):
         make_goal(FLAT, START, **kwargs)
+
+
+def test_a_rounded_heading_stays_in_the_half_open_interval():
+    from ptinto_opt.metrics import rounded_heading
+
+    assert rounded_heading(-179.99999999, 6) == 180.0
+    assert rounded_heading(-180.0, 4) == 180.0
+    assert rounded_heading(-179.5, 4) == -179.5

@@ -3,6 +3,7 @@ the CLI's goal options (the heading and turning problems interpreted, tests/conf
 
 from __future__ import annotations
 
+import csv
 import json
 import math
 
@@ -193,3 +194,50 @@ def test_a_blocked_way_names_the_blocks_along_its_direction_not_along_x():
     assert "(5, " not in text
     text = blocks_along(paper, knot, (1.0, 0.0))
     assert "(7, 5): 10 cm" in text  # paper's row 7 is 10 cm high at column 5
+
+
+def test_the_comparison_table_gives_section_7s_distance_path_and_heading(tmp_path):
+    out = tmp_path / "cmp"
+    x, y = FLAT.start_xy
+    assert main(["compare", "--terrain", "flat", "--goal-x-m", str(x), "--goal-y-m",
+                 str(y - 1.0), "--out", str(out), "--quiet"]) == 0
+    with open(out / "comparison.csv") as fh:
+        row = next(r for r in csv.DictReader(fh) if r["method"] == "optimised")
+    s = json.loads((out / "optimised" / "summary.json").read_text())
+    assert float(row["distance_m"]) == pytest.approx(s["distance_m"], abs=1e-4)
+    assert float(row["distance_m"]) > 0.7  # the displacement, not the x advance
+    assert float(row["path_length_m"]) >= float(row["distance_m"]) - 1e-4
+    assert float(row["heading_deg"]) == pytest.approx(s["heading_deg"], abs=1e-4)
+
+
+@pytest.mark.parametrize("option", [["--goal-y-m", "1"], ["--goal-heading-deg", "90"],
+                                    ["--goal-radius-m", "0.5"]])
+def test_baseline_takes_line_goals_only(tmp_path, capsys, option):
+    out = tmp_path / "b"
+    code = main(["baseline", "--terrain", "flat", "--goal-x-m", "3", *option,
+                 "--out", str(out)])
+    assert code == 2 and not out.exists()
+    assert "unrecognized arguments" in capsys.readouterr().err
+
+
+def test_a_baseline_heading_away_from_its_line_goal_makes_no_pace():
+    from ptinto_opt.baseline import walk_stepwise
+
+    r = walk_stepwise(FLAT, lift=0.25, start_heading=math.radians(180.0))
+    assert r.status == "blocked" and r.paces == 0 and "away from the line goal" in r.reason
+
+
+def test_a_goal_heading_beyond_a_turn_is_refused(tmp_path, capsys):
+    code = main(["plan", "--terrain", "flat", "--goal-x-m", "2", "--goal-y-m", "2.5",
+                 "--goal-heading-deg", "1e308", "--out", str(tmp_path / "o")])
+    assert code == 2 and "within +-360" in capsys.readouterr().err
+
+
+def test_plan_takes_a_start_heading_and_reports_it(tmp_path):
+    out = tmp_path / "o"
+    assert main(["plan", "--terrain", "flat", "--start-heading-deg", "180", "--goal-x-m",
+                 "1.0", "--goal-y-m", "2.5", "--goal-heading-deg", "90", "--out", str(out),
+                 "--quiet"]) == 0
+    s = json.loads((out / "summary.json").read_text())
+    assert s["status"] == "reached" and -180.0 < s["heading_deg"] <= 180.0
+    assert abs(s["heading_deg"] - 90.0) <= 5.0

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 
@@ -39,7 +40,8 @@ def walk_stepwise(terrain: Terrain, start_xy: tuple[float, float] | None = None,
         geo: the robot.
         progress: called with the pace number at the end of each pace.
         start_heading: the rest pose's heading [rad] (PTINTO.md section 7); the method
-            walks straight along it (its progress is along Lx), toward the line goal.
+            walks straight along it (its progress is along Lx), toward the line goal; a
+            heading away from the goal (cos < 0) ends ``blocked`` at once, with no pace.
 
     Returns:
         The run; a blocked run returns the trajectory up to the stop (never raises).
@@ -52,6 +54,11 @@ def walk_stepwise(terrain: Terrain, start_xy: tuple[float, float] | None = None,
     start_xy = terrain.start_xy if start_xy is None else start_xy
     goal_x = line_goal(terrain, start_xy, goal_x)
     floor_z = check_start(terrain, start_xy, geo, start_heading)
+    if math.cos(start_heading) < -1e-9:  # every pace along it goes away from the line
+        return rest_run(terrain, start_xy, lift, geo, start_heading, (
+            f"the paper's method walks straight along its heading "
+            f"({math.degrees(start_heading):g} deg), away from the line goal "
+            f"x >= {goal_x:.3f} m: no pace was made"))
     walker = Walker(terrain, geo, start_xy, floor_z, start_heading)
     impasse: list[tuple[int, int]] = []  # consecutive paces whose progress hit a block
 

@@ -27,11 +27,13 @@ from .plan import add_optimiser_options, planner_params, run_optimiser
 # the planning times leave them out).
 STATICS_FIGURES = ("actuator_work_J", "cost_of_transport", "peak_hip_force_N",
                    "peak_knee_force_N", "peak_a1_torque_Nm")
-COMPARE_COLUMNS = ("method", "status", "paces", "distance_m", "mean_stride_m",
+COMPARE_COLUMNS = ("method", "status", "paces", "distance_m", "path_length_m",
+                   "heading_deg", "mean_stride_m",
                    "best_stride_m", "min_margin_m", "mean_angle_offset_deg",
                    "actuator_travel_m", "a1_travel_deg", "wall_time_s", "median_pace_time_s",
                    "time_per_m_s", *STATICS_FIGURES)
-HEADS = ("method", "status", "paces", "dist m", "mean stride m", "best stride m",
+HEADS = ("method", "status", "paces", "dist m", "path m", "heading deg", "mean stride m",
+         "best stride m",
          "min margin cm", "mean |A-mid| deg", "act. travel m", "A1 travel deg",
          "plan s", "median s/pace", "s per m", "work J", "CoT", "peak hip N", "peak knee N",
          "peak A1 N m")

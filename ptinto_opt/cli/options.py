@@ -12,6 +12,7 @@ from pathlib import Path
 
 from ..errors import LoadError, PtintoError
 from ..fileio import check_output_dir, recover_output_dir
+from ..goals import MAX_HEADING_DEG
 from ..ground import check_start
 from ..limits import MAX_PACES
 from ..run import RUN_FILES
@@ -127,7 +128,6 @@ def add_run_options(p: argparse.ArgumentParser) -> None:
     add_load_options(p)
 
 
-MAX_HEADING_DEG = 360.0
 
 
 def add_heading_option(p: argparse.ArgumentParser) -> None:

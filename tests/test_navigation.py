@@ -241,3 +241,11 @@ def test_plan_takes_a_start_heading_and_reports_it(tmp_path):
     s = json.loads((out / "summary.json").read_text())
     assert s["status"] == "reached" and -180.0 < s["heading_deg"] <= 180.0
     assert abs(s["heading_deg"] - 90.0) <= 5.0
+
+
+def test_a_point_to_the_side_with_a_quarter_turn_is_reached():
+    """Turning while walking sideways right up to the goal once found no landing."""
+    x, y = FLAT.start_xy
+    r = plan(FLAT, goal=Goal(x, y - 1.5, heading=math.radians(90.0)))
+    assert r.status == "reached", r.reason
+    assert check_trajectory(r.trajectory, FLAT).ok

@@ -19,7 +19,7 @@ from .densify import Knot
 from .setting import STRAIGHT, TURN_RADIUS, Intent
 
 NEAR = 1.2  # [m] within this of a goal point, a pace may not overshoot it
-TURN_NEAR = 1.5  # [m] within this of a goal point with a heading, paces turn toward it
+TURN_NEAR = 0.8  # [m] within this of a goal point with a heading, paces turn toward it
 BOX_SLACK = 0.1  # [m] how far past the goal point a pace may end, per axis
 
 

@@ -61,6 +61,13 @@ class Goal:
         return (self.distance(xy) <= 0.0
                 and self.heading_error(heading) <= HEADING_TOL)
 
+    def record(self, start_xy) -> dict:
+        """The summary's ``goal`` field of a run from ``start_xy`` (degrees for the
+        heading, as summaries give it)."""
+        return {"x_m": self.x, "y_m": self.y, "radius_m": self.radius,
+                "heading_deg": None if self.heading is None else math.degrees(self.heading),
+                "start_xy": [float(v) for v in start_xy]}
+
     def describe(self) -> str:
         if self.y is None:
             return f"x >= {self.x:.3f} m"

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 
+from . import frames
 from .baseline import walk_stepwise
 from .ground import Terrain
 from .run import RunResult
@@ -51,11 +52,8 @@ def baseline_toward(method: str, terrain: Terrain, start_xy: tuple[float, float]
                        reason="the paper's method walks straight ahead only: the goal "
                               "point is not ahead of the start")
     end = run.trajectory.body_pos[-1]
-    heading = _heading(run.trajectory.body_rot[-1])
-    extra = dict(run.extra, goal={"x_m": goal.x, "y_m": goal.y, "radius_m": goal.radius,
-                                  "heading_deg": None if goal.heading is None
-                                  else math.degrees(goal.heading),
-                                  "start_xy": [float(v) for v in start_xy]})
+    heading = float(frames.heading(run.trajectory.body_rot[-1]))
+    extra = dict(run.extra, goal=goal.record(start_xy))
     if goal.reached(end[:2], heading):
         return replace(run, status="reached", extra=extra,
                        reason=f"the body centre ended at ({end[0]:.3f} m, {end[1]:.3f} m), "
@@ -71,6 +69,3 @@ def baseline_toward(method: str, terrain: Terrain, start_xy: tuple[float, float]
     return replace(run, status=status, extra=extra, reason=(
         f"{run.reason}; the paper's method walks straight only: {ended}"))
 
-
-def _heading(rot) -> float:
-    return math.atan2(float(rot[1][0]), float(rot[0][0]))

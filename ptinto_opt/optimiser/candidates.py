@@ -98,9 +98,6 @@ class LandingChooser:
         """Where a swing foot may land at all, from its lift-off point, on a pace along
         ``d`` [m]."""
         p = self.search
-        if d == PLUS_X:
-            return (foot[0] - p.max_reach_back, foot[0] + p.max_reach_x,
-                    foot[1] - p.max_reach_y, foot[1] + p.max_reach_y)
         if d[0] == 0.0 and d[1] == 0.0:
             return box_along(foot, d, IN_PLACE, IN_PLACE, IN_PLACE)
         return box_along(foot, d, p.max_reach_back, p.max_reach_x, p.max_reach_y)

@@ -9,7 +9,6 @@ motion over the grid can cross a band ahead (nothing here raises for either).
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Callable
 from dataclasses import replace
@@ -102,9 +101,7 @@ def course_fields(course: LineCourse | WayCourse, start_xy: tuple[float, float])
     if isinstance(course, LineCourse):
         return {}
     g = course.goal
-    out = {"goal": {"x_m": g.x, "y_m": g.y, "radius_m": g.radius,
-                    "heading_deg": None if g.heading is None else math.degrees(g.heading),
-                    "start_xy": [float(v) for v in start_xy]}}
+    out = {"goal": g.record(start_xy)}
     if len(course.way) > 2 or g.is_line:
         out["route"] = np.round(course.way, 6).tolist()
     return out

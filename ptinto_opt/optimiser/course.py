@@ -10,11 +10,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
 from ..goals import Goal, wrap_angle
 from ..paces import exhausted_reason, reached_reason
+from ..routes import Route
 from .densify import Knot
 from .setting import STRAIGHT, TURN_RADIUS, Intent
 
@@ -64,22 +66,18 @@ class WayCourse:
     way: np.ndarray  # (n, 2) world points, the last one on the goal
     lookahead: float = 1.0
 
+    @cached_property
+    def route(self) -> Route:
+        return Route(self.way)
+
     @property
     def length(self) -> float:
-        return float(np.sum(np.linalg.norm(np.diff(self.way, axis=0), axis=1)))
+        return self.route.length
 
     def _project(self, xy: np.ndarray) -> tuple[float, float]:
         """(arc length of xy's closest point on the way, its distance from it) [m]."""
-        best, arc, done = (math.inf, 0.0), 0.0, 0.0
-        for a, b in zip(self.way[:-1], self.way[1:], strict=True):
-            seg = b - a
-            n = float(seg @ seg)
-            t = 0.0 if n == 0.0 else min(1.0, max(0.0, float((xy - a) @ seg) / n))
-            dist = float(np.linalg.norm(a + t * seg - xy))
-            if dist < best[0] - 1e-12:
-                best, arc = (dist, 0.0), done + t * math.sqrt(n)
-            done += math.sqrt(n)
-        return arc, best[0]
+        arc = self.route.progress(xy)
+        return arc, float(np.linalg.norm(self.route.point_at(arc) - xy))
 
     def remaining(self, knot: Knot) -> float:
         """The way still to go from the body [m]."""
@@ -95,15 +93,7 @@ class WayCourse:
 
     def _aim(self, xy: np.ndarray) -> np.ndarray:
         """The point ``lookahead`` further along the way than xy's closest point."""
-        arc, _ = self._project(xy)
-        target, done = self.way[-1], 0.0
-        for a, b in zip(self.way[:-1], self.way[1:], strict=True):
-            n = float(np.linalg.norm(b - a))
-            if done + n >= arc + self.lookahead and n > 0.0:
-                target = a + (arc + self.lookahead - done) / n * (b - a)
-                break
-            done += n
-        return target
+        return self.route.point_at(self.route.progress(xy) + self.lookahead)
 
     def intent(self, knot: Knot) -> Intent:
         xy = np.asarray(knot.body[:2], dtype=float)

@@ -67,9 +67,11 @@ def outcomes() -> list[dict]:
 
 
 def test_the_set_holds_failures_of_both_kinds(outcomes):
+    # Failures Ipopt solves too, and failures it does not (the recorded column
+    # "infeasible" is the stall rule the method once used to skip the second opinion).
     fails = [o for o in outcomes if o["ipm"] is None]
     assert len(outcomes) >= 40
-    assert sum(o["infeasible"] for o in fails) >= 20
+    assert sum(o["ipopt"] is None for o in fails) >= 20
     assert sum(o["ipopt"] is not None for o in fails) >= 3
 
 
@@ -104,11 +106,12 @@ def test_compiled_ipopt_solves_as_interpreted_ipopt(outcomes):
             assert o["ipopt"] == pytest.approx(o["ipopt_interpreted"], rel=1e-6, abs=1e-12)
 
 
-def test_no_failure_ipopt_solves_is_taken_as_infeasible(outcomes):
+def test_no_stall_is_taken_as_infeasible(outcomes):
+    # A stall proves nothing, however far from feasible: every failure of the set has
+    # non-empty bounds, so each gets its second opinion.
     fails = [o for o in outcomes if o["ipm"] is None]
-    assert [o["infeasible"] for o in fails] == [o["rec"]["infeasible"] for o in fails]
-    solved = [o for o in fails if o["ipopt"] is not None]
-    assert solved and not any(o["infeasible"] for o in solved)
+    assert fails and not any(o["infeasible"] for o in fails)
+    assert sum(o["rec"]["infeasible"] for o in fails) >= 20  # the old rule skipped these
 
 
 def test_the_budget_is_not_negative():

@@ -105,6 +105,18 @@ def test_an_infeasible_problem_is_reported_not_solved():
     assert not r.success
 
 
+def test_a_stall_far_from_feasible_proves_nothing():
+    # The stall above ends violating y >= 2 by a lot, yet only empty bounds are proof:
+    # the planner then asks Ipopt (docs/optimiser.md, "Solving").
+    solver = disc_problem()
+    r = solver.solve(np.zeros(2), np.zeros(2), np.full(2, -INF), np.full(2, INF),
+                     np.array([-INF, 2.0]), np.array([1.0, INF]))
+    assert not r.success and r.violation > 0.1 and not r.infeasible
+    empty = solver.solve(np.zeros(2), np.zeros(2), np.full(2, -INF), np.full(2, INF),
+                         np.array([-INF, 2.0]), np.array([1.0, 1.5]))
+    assert not empty.success and empty.infeasible
+
+
 def test_a_problem_without_inequalities_is_left_to_ipopt():
     solver = disc_problem()
     r = solver.solve(np.zeros(2), np.zeros(2), np.full(2, -INF), np.full(2, INF),

@@ -145,6 +145,10 @@ class Search:
     ipopt_delay: how far behind [m] an attempt with Ipopt alone (after the first solver
         failed) waits in the search's queue: alternatives starting less than this behind
         it (a pace back, ~0.7 m) are tried first, being ~6x cheaper per solve.
+    pace_cost: what each pace of a node's path costs in the search's queue [m]: an
+        attempt is ordered by its node's progress less this per pace, so that a path that
+        creeps (paces shorter than this) waits behind the alternatives of the paces before
+        it instead of starving them.
     time_limit_s: optional wall-clock cap of the search [s] (None: none; when it ends a
         run, the reason says so; the plan then depends on the machine's speed).
     routes: steer by a route over the grid (:mod:`ptinto_opt.routes`), around steps
@@ -188,6 +192,7 @@ class Search:
     budget_progress: float = 0.1
     ipopt_solve_cost: int = 3
     ipopt_delay: float = 1.0
+    pace_cost: float = 0.1
     time_limit_s: float | None = None
     routes: bool = True
     reroutes: int = 2

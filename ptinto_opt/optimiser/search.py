@@ -178,8 +178,10 @@ class PaceSearch:
         """Queue an attempt at the pace after ``node``: the further ahead it starts, the
         sooner it is tried; Ipopt alone waits ``ipopt_delay`` behind, so that a cheaper
         alternative a pace back goes first."""
-        delay = {IPOPT: self.params.ipopt_delay, VEER: self.params.veer_delay}.get(kind, 0.0)
-        heapq.heappush(self.queue, (-(node.score - delay), self.seq, node, (kind, variant)))
+        p = self.params
+        delay = {IPOPT: p.ipopt_delay, VEER: p.veer_delay}.get(kind, 0.0)
+        key = node.score - delay - p.pace_cost * node.depth
+        heapq.heappush(self.queue, (-key, self.seq, node, (kind, variant)))
         self.seq += 1
 
     def push_next(self, node: Node, kind: str, variant: int, failed: bool) -> None:

@@ -30,9 +30,6 @@ class IPMOptions:
     mu_warm: least initial slack and least complementarity product of a warm start
         (multipliers given): small, since the start is meant to be near an optimum.
     max_backtracks: step halvings a line search may take before the solve fails.
-    stall_violation: a solve that stalls (line search or iteration limit) at an iterate
-        violating a constraint or bound by more than this is reported ``infeasible``
-        (see :class:`IPMResult`).
     """
 
     tol: float = 1e-5
@@ -43,7 +40,6 @@ class IPMOptions:
     mu_init: float = 1e-1
     mu_warm: float = 1e-3
     max_backtracks: int = 12
-    stall_violation: float = 1e-5
 
 
 @dataclass(frozen=True)
@@ -52,12 +48,11 @@ class IPMResult:
     ``lam``: the multipliers of (g, x) in CasADi's sign convention (negative where a
     lower bound holds), what :meth:`DenseIPM.solve` takes back as a warm start.
 
-    ``infeasible``: the failure is evidence that the problem has no feasible point: empty
-    bounds, or the method stalled with its last iterate still violating the constraints
-    (``violation``, the largest, > ``IPMOptions.stall_violation``). It is no certificate
-    (the method has no feasibility restoration), but on the planner's captured problems
-    (tests/data) Ipopt solved none of those; the others (a stall at a feasible point,
-    non-finite values, a singular Newton system) are worth a second solver."""
+    ``infeasible``: the problem has no feasible point, proven: its bounds are empty. A
+    stall (line search or iteration limit) proves nothing, however far its last iterate
+    is from feasible (``violation``, the largest violation): the method has no
+    feasibility restoration, and on random 0-30 cm ground Ipopt solves some problems it
+    stalled on at violations of 1e-2 (docs/optimiser.md, "Solving")."""
 
     x: np.ndarray
     f: float
@@ -224,9 +219,8 @@ class DenseIPM:
     def _stalled(self, x, f, g, it: int, c: np.ndarray, why: str) -> IPMResult:
         """A failure where the method stopped making progress at ``x`` (constraints c)."""
         viol = max(0.0, -float(c.min()))
-        infeasible = viol > self.opt.stall_violation
-        return IPMResult(x, f, g, it, False, f"{why}, violation {viol:.1e}", None,
-                         infeasible, viol)
+        return IPMResult(x, f, g, it, False, f"{why}, violation {viol:.1e}", None, False,
+                         viol)
 
     @staticmethod
     def _factor(kkt: np.ndarray, last: float) -> tuple[np.ndarray | None, float]:

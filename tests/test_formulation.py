@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -10,20 +12,22 @@ from ptinto_opt.geometry import PTINTO, TRIPODS
 from ptinto_opt.ground import rest_feet_world
 from ptinto_opt.optimiser.densify import Knot
 from ptinto_opt.optimiser.formulation import mirror_legs, pace_problems
+from ptinto_opt.optimiser.obstacles import obstacle_group, obstacle_leg_group
 from ptinto_opt.optimiser.params import Formulation, Limits
-from ptinto_opt.optimiser.setting import Landing, PaceSetting
+from ptinto_opt.optimiser.setting import Landing, Obstacle, PaceSetting
 from ptinto_opt.optimiser.solvers import NLPBuilder
 from ptinto_opt.optimiser.variables import Var, points, translation_matrix
 
 # The plain problems and the statics variant (payload, actuator forces, the work
 # objective): the same contracts hold for both.
-FORMULATIONS = [Formulation(), Formulation(statics=True, objective="work")]
+FORMULATIONS = [Formulation(), Formulation(statics=True, objective="work"),
+                Formulation(solid=True)]
 PAYLOAD = (40.0, 0.1, 0.2, 0.05)  # [kg], local point [m]
 
 
-@pytest.fixture(params=FORMULATIONS, ids=["plain", "statics"])
+@pytest.fixture(params=FORMULATIONS, ids=["plain", "statics", "solid"])
 def form(request, monkeypatch):
-    if request.param.statics:  # interpreted: the contracts need no compiled library
+    if request.param.statics or request.param.solid:  # interpreted: no library needed
         monkeypatch.setenv("PTINTO_OPT_COMPILE", "0")
     return request.param
 
@@ -43,6 +47,13 @@ def _pace_point(prob, rng):
     prob.set_param("w/mid", 0.01)
     if "load/payload" in prob.p_groups:
         prob.set_param("load/payload", PAYLOAD)
+    feet = rest_feet_world((1.0, 2.0), 0.0)
+    k = 0
+    while obstacle_group(k) in prob.p_groups:  # slot k: a 30 cm block beside foot k
+        prob.set_param(obstacle_leg_group(k), np.eye(6)[k % 6])
+        prob.set_param(obstacle_group(k), np.r_[feet[k % 6] + [0.3, 0.1, -0.35], 0.2, 0.25,
+                                                 0.65])
+        k += 1
     x = np.concatenate([body, [0.1, 0.1, 0.1], body + [0.2, 0, 0],
                         rest_feet_world((1.3, 2.0), 0.0)[[0, 2, 4], :2].ravel(),
                         body + [0.3, 0, 0], [0.01, 0.02], [0.0], body + [0.3, 0, 0], [0.2]])
@@ -61,6 +72,10 @@ def test_moving_a_pace_moves_its_variables_by_the_translation_map(form):
         prob.set_param("start/body", p[prob.p_groups["start/body"]] + d)
         prob.set_param("start/feet", p[prob.p_groups["start/feet"]].reshape(6, 3) + d)
         prob.set_param("land/top", p[prob.p_groups["land/top"]] + d[2])
+        for k in range(pp.obstacle_slots):  # a box's centre moves, its half sizes do not
+            box = p[prob.p_groups[obstacle_group(k)]]
+            prob.set_param(obstacle_group(k), np.r_[box[:3] + d, box[3:]])
+        assert pp.obstacle_slots == (form.obstacle_slots if form.solid else 0)
         np.testing.assert_allclose(prob.p, p + pp.p_translation @ d, atol=1e-15)
         f0, g0 = fg(x, p)
         f1, g1 = fg(x + pp.translation @ d, prob.p)
@@ -112,9 +127,11 @@ def _mirrored(s: PaceSetting, dst_swing, legs) -> PaceSetting:
     stance_dst = [j for j in range(6) if j not in dst_swing]
     look = np.array([s.look_lift[stance_src.index(legs[j])] for j in stance_dst])
     mass, px, py, pz = s.payload
+    obstacles = tuple(Obstacle(legs[o.leg], (o.box[0], o.box[1], -o.box[3], -o.box[2]),
+                               o.top, o.bottom) for o in s.obstacles)
     return PaceSetting(Knot(start.body * flip, -start.roll, start.pitch, feet), dst_swing,
                        tuple(landings), look, s.w_mid, s.angle_margin, s.limits,
-                       s.guess_advance, payload=(mass, px, -py, pz))
+                       s.guess_advance, payload=(mass, px, -py, pz), obstacles=obstacles)
 
 
 def _a_setting(swing) -> PaceSetting:
@@ -125,12 +142,23 @@ def _a_setting(swing) -> PaceSetting:
         x, y = feet[j, 0] + 0.3, feet[j, 1]
         landings.append(Landing((0, 0), (x - 0.2, x + 0.2, y - 0.1, y + 0.15), 0.05 * j,
                                 0.1 + 0.01 * j))
+    # 30 cm blocks ahead of legs 1 and 4 and beside leg 1 (a slot left unused).
+    obstacles = tuple(Obstacle(j, (feet[j, 0] + dx, feet[j, 0] + dx + 0.5,
+                                   feet[j, 1] + dy, feet[j, 1] + 0.4), 0.3, -1.0)
+                      for j, dx, dy in ((0, 0.1, -0.3), (0, -0.3, 0.1), (3, 0.1, -0.3)))
+    assert len(obstacles) < Formulation().obstacle_slots
     return PaceSetting(Knot(body, 0.01, -0.02, feet), swing, tuple(landings),
                        np.array([0.1, 0.12, 0.14]), 0.01, 0.001, Limits(), 0.15,
-                       payload=PAYLOAD)
+                       payload=PAYLOAD, obstacles=obstacles)
+
+
+def _for(pp, s: PaceSetting) -> PaceSetting:
+    """``s`` as a plain problem takes it: without obstacle boxes."""
+    return s if pp.obstacle_slots else replace(s, obstacles=())
 
 
 def _configured(pp, s):
+    s = _for(pp, s)
     pp.configure(s)
     pp.initial_guess(s)
     prob = pp.problem
@@ -146,7 +174,9 @@ def test_a_translated_setting_moves_parameters_guess_and_bounds_by_the_translati
             tuple(Landing(ld.block, (ld.box[0] + d[0], ld.box[1] + d[0], ld.box[2] + d[1],
                                      ld.box[3] + d[1]), ld.top + d[2], ld.min_lift_z + d[2])
                   for ld in s.landings), s.look_lift, s.w_mid, s.angle_margin, s.limits,
-            s.guess_advance, payload=s.payload)
+            s.guess_advance, payload=s.payload, obstacles=tuple(Obstacle(o.leg, (
+                o.box[0] + d[0], o.box[1] + d[0], o.box[2] + d[1], o.box[3] + d[1]),
+                o.top + d[2], o.bottom + d[2]) for o in s.obstacles))
         p0, x0, lo0, hi0 = _configured(pp, s)
         p1, x1, lo1, hi1 = _configured(pp, moved)
         np.testing.assert_allclose(p1, p0 + pp.p_translation @ d, atol=1e-12)
@@ -163,9 +193,13 @@ def test_a_mirrored_setting_configures_the_other_tripod_as_the_mirror_map_says(f
     a, b = problems[TRIPODS[0]], problems[TRIPODS[1]]
     s = _a_setting(TRIPODS[0])
     p_a, x_a, _, _ = _configured(a, s)
+    bounds_a = a.problem.lbg.copy(), a.problem.ubg.copy()
     p_b, x_b, _, _ = _configured(b, _mirrored(s, TRIPODS[1], legs))
     np.testing.assert_allclose(p_b, b.mirror.p @ p_a, atol=1e-12)
     np.testing.assert_allclose(x_b, b.mirror.x @ x_a, atol=1e-12)
+    # The constraints' bounds (a used box's clearances, an unused one's none) permute too.
+    for mine, theirs in zip((b.problem.lbg, b.problem.ubg), bounds_a, strict=True):
+        np.testing.assert_array_equal(mine, theirs[b.mirror.g])
 
 
 def test_a_solved_pace_decodes_into_its_five_sections_from_the_start():

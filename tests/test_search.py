@@ -11,7 +11,7 @@ from ptinto_opt.errors import NoSolutionFound
 from ptinto_opt.ground import load_terrain
 from ptinto_opt.optimiser import pace as pace_module
 from ptinto_opt.optimiser.densify import Knot
-from ptinto_opt.optimiser.params import PlannerParams, Search
+from ptinto_opt.optimiser.params import Formulation, PlannerParams, Search
 from ptinto_opt.optimiser.planner import plan
 from ptinto_opt.optimiser.search import state_key
 
@@ -162,14 +162,19 @@ def test_a_wall_clock_cap_ends_the_search_and_says_so():
 
 
 def test_the_thirty_cm_step_up_is_climbed_with_every_leg_out_of_the_step():
-    """Only the posture variants find a way: with the default posture weight every pace
-    onto the step puts a tibia into its face (invariant 8)."""
+    """The posture variants or the NLP keeping tibias out of the step find a way: with
+    the default posture weight and the plain NLP every pace onto the step puts a tibia
+    into its face (invariant 8)."""
     terrain = load_terrain("step-up:30")
     result = plan(terrain)
     assert result.status == "reached", result.reason
     assert result.extra["search_backtracks"] > 0
     _certified(result, terrain)
-    bare = plan(terrain, params=PlannerParams(search=Search(posture_factors=())))
+    no_posture = Search(posture_factors=())
+    repaired = plan(terrain, params=PlannerParams(search=no_posture))
+    assert repaired.status == "reached" and repaired.extra["solid_successes"] >= 1
+    bare = plan(terrain, params=PlannerParams(formulation=Formulation(obstacle_slots=0),
+                                              search=no_posture))
     assert bare.status == "blocked"
 
 

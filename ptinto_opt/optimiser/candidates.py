@@ -1,4 +1,5 @@
-"""Landing candidates: which block tops a swing tripod may land on, and what each demands.
+"""Landing candidates: which block tops a swing tripod may land on, and what each demands;
+and the obstacle boxes the legs' tibias stay out of.
 
 A candidate set names one flat block top per swing foot, with the box its centre may use
 (the top shrunk by the edge margin and the footprint) and the least swing height that
@@ -15,9 +16,9 @@ from collections.abc import Iterator
 import numpy as np
 
 from ..geometry import PTINTO
-from ..ground import Terrain, block_index, flat_top
-from .params import Search
-from .setting import Landing
+from ..ground import BLOCK, Terrain, block_index, flat_top
+from .params import Limits, Search
+from .setting import Landing, Obstacle
 
 # Where rough_ahead looks, relative to the body: 1 m behind to 2 m ahead, +-1.25 m [m].
 _AHEAD = np.meshgrid(np.arange(-1.0, 2.01, 0.25), np.arange(-1.25, 1.26, 0.25))
@@ -46,15 +47,31 @@ def box_along(origin, d, back: float, front: float, side: float
     xs = [x + a * d[0] - c * d[1] for a in (-back, front) for c in (-side, side)]
     ys = [y + a * d[1] + c * d[0] for a in (-back, front) for c in (-side, side)]
     return (min(xs), max(xs), min(ys), max(ys))
+# How far from its leg's feet an obstacle box is kept [m]: a tibia (1.43 m) stays within its
+# length of its foot, and a look-ahead foot within max_look_advance (1.5 m) of where it is;
+# clipping the flat tops there keeps the boxes the problem sees small (exactly as sound).
+_OBSTACLE_WINDOW = 3.0
+_BELOW = 1.0  # [m] how far an obstacle box reaches below the leg's lowest foot
 
 
 class LandingChooser:
     """Landing candidates on one terrain (it caches the flat tops it looks up)."""
 
-    def __init__(self, terrain: Terrain, search: Search):
+    def __init__(self, terrain: Terrain, search: Search, limits: Limits | None = None,
+                 obstacle_slots: int = 0):
         self.terrain = terrain
         self.search = search
+        self.limits = limits or Limits()
+        self.obstacle_slots = obstacle_slots
         self._tops: dict[tuple[int, int], tuple[float, ...]] = {}  # flat_top per block
+        geo = PTINTO
+        # The tibia leans from the vertical by |A3 - A2| <= 30 deg (Table I) in the leg
+        # plane, and the leg plane with the body by at most its tilt.
+        lean = float(max(geo.angle_max[2] - geo.angle_min[1], geo.angle_max[1]
+                         - geo.angle_min[2]))
+        tilt = float(np.arccos(np.cos(self.limits.max_tilt) ** 2))
+        self._reach = np.tan(min(lean + tilt, 1.5))  # the most [m/m] it reaches sideways
+        self._typical = np.tan(lean)  # the ranking's (a level body)
 
     def rough_ahead(self, body: np.ndarray, feet: np.ndarray, d=PLUS_X) -> bool:
         """Whether blocks of different heights lie around and up to 2 m ahead of ``body``
@@ -83,9 +100,7 @@ class LandingChooser:
 
     def landing(self, foot: np.ndarray, block: tuple[int, int], rough: bool) -> Landing:
         p, hw = self.search, PTINTO.foot_half_width
-        if block not in self._tops:
-            self._tops[block] = flat_top(self.terrain, *block)
-        x0, x1, y0, y1, top = self._tops[block]
+        x0, x1, y0, y1, top = self.flat(block)
         m = p.landing_edge_margin + hw
         box = (x0 + m, x1 - m, y0 + m, y1 - m)
         sweep = self.terrain.max_height_in(min(foot[0], box[0]) - hw, box[1] + hw,
@@ -124,6 +139,62 @@ class LandingChooser:
         # Capped: a block no leg can clear is for the candidates to fail on, not a
         # reason to make every plan before it infeasible.
         return min(max(self.min_lift(rough), ahead + p.clearance - foot[2]), p.max_look_lift)
+
+    def flat(self, block: tuple[int, int]) -> tuple[float, ...]:
+        if block not in self._tops:
+            self._tops[block] = flat_top(self.terrain, *block)
+        return self._tops[block]
+
+    def obstacles(self, feet: np.ndarray, swing: tuple[int, ...],
+                  landings: tuple[Landing, ...] | list[Landing]) -> tuple[Obstacle, ...]:
+        """The obstacle boxes of one solve (at most ``obstacle_slots``), for every leg the
+        flat tops of the blocks whose top lies more than ``obstacle_rise`` above the
+        leg's lowest foot height z of the pace and that its tibia can reach below that
+        top at its largest lean (from a stance foot; from a swing foot's lift-off point or
+        anywhere in its landing box within reach); those a tibia at Table I's largest
+        lean reaches furthest into first."""
+        if not self.obstacle_slots:
+            return ()
+        highest = float(self.terrain.heights.max(initial=0.0))
+        land = dict(zip(swing, landings, strict=True))
+        found: dict[Obstacle, float] = {}
+        for j in range(6):
+            f = feet[j]
+            x0, x1, y0, y1 = f[0], f[0], f[1], f[1]
+            z = float(f[2])
+            if j in land:
+                ld, reach = land[j], self.reach_box(f)
+                x0, x1 = min(x0, max(ld.box[0], reach[0])), max(x1, min(ld.box[1], reach[1]))
+                y0, y1 = min(y0, max(ld.box[2], reach[2])), max(y1, min(ld.box[3], reach[3]))
+                z = min(z, ld.top)
+            if highest - z > self.limits.obstacle_rise:
+                found.update(self._leg_obstacles(j, (x0, x1, y0, y1), z, highest))
+        best = sorted(found, key=lambda o: -found[o])[:self.obstacle_slots]
+        return tuple(best)
+
+    def _leg_obstacles(self, leg: int, region: tuple[float, ...], z: float, highest: float
+                       ) -> dict[Obstacle, float]:
+        """Leg ``leg``'s obstacle boxes around ``region`` (x0, x1, y0, y1) from the height
+        z, with how far a tibia at Table I's lean reaches into each [m]."""
+        x0, x1, y0, y1 = region
+        far = (highest - z) * self._reach
+        i = np.arange(int(block_index(x0 - far)), int(block_index(x1 + far)) + 1)
+        j = np.arange(int(block_index(y0 - far)), int(block_index(y1 + far)) + 1)
+        ii, jj = (a.ravel() for a in np.meshgrid(i, j, indexing="ij"))
+        top = self.terrain.height_at((ii + 0.5) * BLOCK, (jj + 0.5) * BLOCK)
+        gap = np.hypot(np.maximum(np.maximum(ii * BLOCK - x1, x0 - (ii + 1) * BLOCK), 0.0),
+                       np.maximum(np.maximum(jj * BLOCK - y1, y0 - (jj + 1) * BLOCK), 0.0))
+        near = (top > z + self.limits.obstacle_rise) & (gap < (top - z) * self._reach)
+        out: dict[Obstacle, float] = {}
+        w = _OBSTACLE_WINDOW
+        for bi, bj, t in zip(ii[near], jj[near], top[near], strict=True):
+            bx0, bx1, by0, by1, _ = self.flat((int(bi), int(bj)))
+            rect = (max(bx0, x0 - w), min(bx1, x1 + w), max(by0, y0 - w), min(by1, y1 + w))
+            d = np.hypot(max(rect[0] - x1, x0 - rect[1], 0.0),
+                         max(rect[2] - y1, y0 - rect[3], 0.0))
+            out[Obstacle(leg, rect, float(t), z - _BELOW)] = float((t - z) * self._typical
+                                                                   - d)
+        return out
 
     def candidates(self, feet: np.ndarray, swing: tuple[int, ...], free: np.ndarray,
                    rough: bool, d=PLUS_X) -> Iterator[list[Landing]]:

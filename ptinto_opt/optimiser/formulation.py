@@ -1,6 +1,7 @@
 """One pace as one NLP: the five section stages chained, plus a one-pace look-ahead (the
-next pace's raise and progress, so a pace never ends where the next cannot go on); its
-translation and mirror maps, configuration and decoding come from the declared rules.
+next pace's raise and progress, so a pace never ends where the next cannot go on), in a
+solid variant keeping tibias out of obstacle boxes; its translation and mirror
+maps, configuration and decoding come from the declared rules.
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ from .sections import (
     raise_stage,
     set_limits,
 )
-from .setting import Landing, PaceSetting
+from .setting import Landing, Obstacle, PaceSetting
 from .solvers import NLPBuilder, Problem, Solution
 from .symbolic import SymbolicKinematics
 from .variables import (
@@ -81,6 +82,7 @@ class PaceProblem:
     p_translation: np.ndarray
     mirror: MirrorMap | None = None  # the other tripod's solutions read as this one's
     family: str = ""  # problems of one family have the same variables and parameters
+    form: Formulation | None = None  # the record it was built from
 
     def start_body(self, p: np.ndarray) -> np.ndarray:
         """The start's body centre in a parameter vector [m]."""
@@ -98,6 +100,11 @@ class PaceProblem:
             mask[self.problem.p_groups[name]] = rule.exact
         return mask
 
+    @property
+    def obstacle_slots(self) -> int:
+        """Obstacle slots, each a box one leg's tibia stays out of (0: a plain problem)."""
+        return self.ctx.obstacle_slots
+
     def configure(self, s: PaceSetting) -> None:
         """Parameters and bounds of one solve, from every group's rules."""
         prob = self.problem
@@ -106,9 +113,12 @@ class PaceProblem:
         for name, rule in prob.x_rules.items():
             if rule.bounds is not None:
                 prob.set_bounds(name, *rule.bounds(s))
-        lim = s.limits
+        lim, slots = s.limits, self.obstacle_slots
+        if s.has_obstacles and not slots:
+            raise ValueError("obstacle boxes set for a pace problem without them")
         set_limits(prob, s.angle_margin, lim.stability_margin + lim.knot_stability_extra,
-                   s.lookahead, lim.max_actuator_force)
+                   s.lookahead, lim.max_actuator_force, obstacle_margin=lim.obstacle_margin,
+                   obstacles=s.obstacle_active(slots) if slots else None)
 
     def initial_guess(self, s: PaceSetting) -> None:
         """``x0`` from every variable's guess rule."""
@@ -127,14 +137,21 @@ class PaceProblem:
 def _rest_pace(pp: PaceProblem, geo=PTINTO) -> tuple[np.ndarray, np.ndarray]:
     """A point (x, p) of ``pp`` where its constraints are defined, from its rules: the
     initial guess of a pace from the rest pose at the origin (slightly tilted), landing on
-    boxes 30 cm ahead of the swing feet at three heights."""
+    boxes 30 cm ahead of the swing feet at three heights; in a solid problem, obstacle
+    boxes for legs 1-3 (a slot left unused)."""
     body = np.array([0.0, 0.0, geo.body_height])
     feet = feet_local(rest_angles(geo), geo) + body
     landings = tuple(Landing((0, 0), (f[0] + 0.2, f[0] + 0.4, f[1] - 0.1, f[1] + 0.1), top,
                              0.1 + top) for f, top in zip(feet[list(pp.swing)],
                                                            (0.0, 0.05, 0.1), strict=True))
+    # 30 cm blocks ahead of legs 1 and 2 and beside leg 3, while other slots stay unused.
+    obstacles = tuple(Obstacle(j, (f[0] + dx, f[0] + dx + 0.5, f[1] + dy, f[1] + dy + 0.5),
+                               0.3, -1.0) for j, f, dx, dy in
+                      ((0, feet[0], 0.1, -0.25), (1, feet[1], 0.1, -0.25),
+                       (2, feet[2], -0.25, 0.1)))[:max(0, min(3, pp.obstacle_slots - 1))]
     s = PaceSetting(Knot(body, 0.01, -0.02, feet, 0.03), pp.swing, landings, np.full(3, 0.1),
-                    0.01, 0.0, Limits(), 0.2, direction=(0.8, 0.6), turn_target=0.2)
+                    0.01, 0.0, Limits(), 0.2, direction=(0.8, 0.6), turn_target=0.2,
+                    obstacles=obstacles)
     pp.configure(s)
     pp.initial_guess(s)
     return pp.problem.x0.copy(), pp.problem.p.copy()
@@ -190,8 +207,10 @@ def build_pace_problem(swing: tuple[int, ...], form: Formulation, kin: SymbolicK
     ``dense_evals``: and with those the interior-point method needs."""
     stance = tuple(j for j in range(6) if j not in swing)
     nlp = NLPBuilder()
+    slots = form.obstacle_slots if form.solid else 0
     ctx = StageContext(nlp, kin, ik, form.samples, statics=form.statics,
-                       heading=form.heading, turning=form.turning)
+                       heading=form.heading, turning=form.turning, obstacle_slots=slots,
+                       sharpness=form.solid_sharpness)
     start = ctx.start_pose()
     ctx.log_start(start)
     body0, feet0 = start.body, start.feet
@@ -260,19 +279,22 @@ def build_pace_problem(swing: tuple[int, ...], form: Formulation, kin: SymbolicK
         cost += form.w_work * ctx.statics.work()
     nlp.minimize(cost)
     variant = ("" if not form.statics else f"_statics_{form.objective}") + (
-        "_turning" if form.turning else "_heading" if form.heading else "")
+        "_turning" if form.turning else "_heading" if form.heading else "") + (
+        f"_solid{slots}" if slots else "")
     name = f"pace_{''.join(str(j) for j in swing)}_s{form.samples}{variant}"
     missing = missing_rules(nlp.x.rules, nlp.p.rules)
     if missing:  # before the build, which may start a compilation
         raise ValueError(f"pace problem groups without a guess or value: {missing}")
     # Ipopt's evaluations whatever the solver sequence: Ipopt plans or gives second
-    # opinions in each.
+    # opinions in each. A solid problem only repairs a candidate that put a leg in a
+    # block (a few solves per run), so it is never compiled: its four libraries took
+    # ~10 min to compile.
     problem = nlp.build(fast_name=name if dense_evals else None, ipopt_name=f"{name}_ipopt",
-                        variant=bool(variant))
+                        variant=bool(variant), interpreted=bool(slots))
     return PaceProblem(tuple(swing), stance, problem, ctx,
                        translation_matrix(problem.x_groups, problem.x_rules, len(problem.x0)),
                        translation_matrix(problem.p_groups, problem.p_rules, len(problem.p)),
-                       family=variant)
+                       family=variant, form=form)
 
 
 _BUILT: dict[tuple[Formulation, bool], dict[tuple[int, ...], PaceProblem]] = {}

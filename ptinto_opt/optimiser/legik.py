@@ -57,13 +57,32 @@ def leg_constants(robot: RobotModel) -> LegConstants:
 
 
 class LegInverse:
-    """CasADi closed-form inverse geometry: local foot (3,) of leg j -> (A1, A2, A3)."""
+    """CasADi closed-form inverse geometry: local foot (3,) of leg j -> (A1, A2, A3), and
+    -> its knee K."""
 
     def __init__(self, robot: RobotModel):
         self.k = leg_constants(robot)
         f = ca.SX.sym("f", 3)
         self.functions = [ca.Function(f"ik_{leg}", [f], [self._expr(j, f)])
                           for j, leg in enumerate(LEG_NAMES)]
+        self.knees = [ca.Function(f"knee_{leg}", [f], [self._knee(j, f)])
+                      for j, leg in enumerate(LEG_NAMES)]
+
+    def _knee(self, j: int, f: ca.SX) -> ca.SX:
+        # K lies in the leg plane (the edge and F), femur from V1 and tibia from F, on the
+        # side of V1-F towards +z (the branch of the angles); no trigonometry, so its
+        # derivatives stay short.
+        k = self.k
+        d = f - ca.DM(k.v1[j])
+        dist2 = ca.sumsqr(d)
+        along = (k.femur ** 2 + dist2 - k.tibia ** 2) / (2 * dist2)  # of V1-F, from V1
+        # Floored like the angles' clamp: beyond reach (a solver's trial step) the
+        # derivatives stay finite.
+        across = ca.sqrt(ca.fmax(k.femur ** 2 - along ** 2 * dist2, 1e-12) / dist2)
+        u = ca.sqrt(d[0] ** 2 + d[1] ** 2 + 1e-18)
+        # (u e_z - w e_r) rotates the in-plane (u, w) of V1-F by +90 deg (e_r = d_xy / u).
+        up = ca.vertcat(-d[2] * d[0] / u, -d[2] * d[1] / u, u)
+        return ca.DM(k.v1[j]) + along * d + across * up
 
     def _expr(self, j: int, f: ca.SX) -> ca.SX:
         k = self.k
@@ -95,6 +114,9 @@ class LegInverse:
         rot = rot_rpy(attitude[0], attitude[1], yaw)
         local = ca.mtimes(rot.T, feet - ca.repmat(body, 1, 6))
         return rot, ca.vertcat(*[self.angles(j, local[:, j]) for j in range(6)])
+    def knee(self, j: int, foot_local: ca.SX | ca.MX) -> ca.SX | ca.MX:
+        """K [m] of leg j, local, from its local foot position [m] (the angles' branch)."""
+        return self.knees[j](foot_local)
 
 
 def _clamp(x: ca.SX, eps: float = 1e-9) -> ca.SX:

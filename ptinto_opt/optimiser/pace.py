@@ -3,8 +3,9 @@
 The pace's NLP is first solved with free landings (except on flat ground, where the last
 pace of the tripod names the block) to find where each swing foot wants to go; the
 candidate sets of :mod:`.candidates` are then solved exactly, and the first whose dense
-re-sampling passes the invariant checker is the pace. How an attempt solves (which
-solver, which landings it may not take) is its :class:`Mode`.
+re-sampling passes the invariant checker is the pace. A solve whose legs have obstacle
+boxes near takes the solid variant of its problem. How an attempt solves (which solver,
+which landings it may not take) is its :class:`Mode`.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from itertools import chain
 
 import numpy as np
 
-from ..checker import check_trajectory
+from ..checker import CheckReport, check_trajectory
 from ..errors import NoSolutionFound
 from ..geometry import TRIPODS
 from ..ground import Terrain
@@ -68,6 +69,9 @@ class _Attempt:
     latest: Solution | None = None
     failures: list[str] = field(default_factory=list)
     second_opinions: int = 0  # Ipopt solves of the method's failures (Search's budget)
+    # Candidates whose plain solution put a leg in a block: (landings, angle margin,
+    # look-ahead, that solution), solved again with the tibias kept out if all fail.
+    leg_in_block: list = field(default_factory=list)
 
 
 class PacePlanner:
@@ -79,7 +83,8 @@ class PacePlanner:
         self.problems, self.coarse = self.family(params.problem_formulation)
         loads = params.loads
         self.payload = (loads.payload_kg, *loads.payload_at)
-        self.chooser = LandingChooser(terrain, params.search)
+        self.chooser = LandingChooser(terrain, params.search, params.limits,
+                                      params.formulation.obstacle_slots)
         self.warm = WarmStarts()
         self.ipopt = Ipopt(max_iter=params.solver.ipopt_max_iter)
         made = {"ipm": InteriorPoint(), "ipopt": self.ipopt}
@@ -89,6 +94,8 @@ class PacePlanner:
         self.second_opinions = 0  # of those, on the interior-point method's failures
         self.second_successes = 0
         self.warm_across = 0  # solves that started from the previous pace's solution
+        self.solid_solves = 0  # solves keeping tibias out of obstacle boxes
+        self.solid_successes = 0  # of those, certified paces
 
     def family(self, form) -> tuple[dict, dict]:
         """The pace problems of a formulation and their knots-only twins, for the
@@ -113,13 +120,23 @@ class PacePlanner:
 
     # -- one solve -------------------------------------------------------------------
     def setting(self, pp: PaceProblem, start: Knot, landings: list[Landing],
-                angle_margin: float, att: _Attempt, lookahead: bool = True) -> PaceSetting:
+                angle_margin: float, att: _Attempt, lookahead: bool = True,
+                obstacles: tuple = ()) -> PaceSetting:
         it = att.intent
         return PaceSetting(start, pp.swing, tuple(landings), att.look_lift,
                            att.mode.posture * self.chooser.w_mid(att.mode.rough), angle_margin,
                            self.params.limits, self.params.search.guess_advance, lookahead,
                            self.payload, it.direction, self._turn_target(start, it),
-                           it.body_box)
+                           it.body_box, obstacles)
+
+    def solid_twin(self, pp: PaceProblem) -> PaceProblem | None:
+        """``pp``'s solid variant (the same variables, so solutions start each other), or
+        None where the formulation has no obstacle slots."""
+        form = pp.form
+        if form is None or form.solid or not form.obstacle_slots:
+            return None
+        return pace_problems(replace(form, solid=True),
+                             self.params.solver.dense_evals)[pp.swing]
 
     def _turn_target(self, start: Knot, it: Intent) -> float | None:
         """The pace's turn target: toward ``turn_to``, at most ``Limits.max_turn``."""
@@ -132,7 +149,7 @@ class PacePlanner:
         """One solve with the attempt's solver, from the attempt's latest solution (its
         free-landing solve, or the try before a retry), else from the last paces' moved
         (flat ground), else from the rules' initial guess; a warm start that fails is
-        solved once more cold. A failure of the interior-point method without evidence of
+        solved once more cold. A failure of the interior-point method without proof of
         infeasibility gets Ipopt's second opinion, within the attempt's budget."""
         prob = pp.problem
         pp.configure(s)
@@ -226,6 +243,11 @@ class PacePlanner:
                                     lookahead, att)
             if out is not None:
                 return out
+        for landings, margin, lookahead, sol in att.leg_in_block:
+            att.latest = sol
+            out = self.keep_out(pace, pp, start, start_row, landings, margin, att, lookahead)
+            if out is not None:
+                return out
         legs = ", ".join(str(j + 1) for j in swing)
         last = att.failures[-1] if att.failures else "none"
         raise NoSolutionFound(f"no landing for swing legs {legs} could be planned and "
@@ -241,6 +263,7 @@ class PacePlanner:
         # margins. On rough ground the knots-only plans lead into more dead ends.
         first = [] if att.mode.rough else [coarse]
         attempts = first + [pp] * self.params.search.retries
+        kept_out = False
         for k, problem in enumerate(attempts):
             if k > len(first):
                 margin *= 3.0
@@ -250,20 +273,56 @@ class PacePlanner:
             except NoSolutionFound as exc:
                 att.failures.append(f"blocks {[ld.block for ld in landings]}: {exc}")
                 return None
-            rows, end = self.densify(pace, pp, sol, s)
-            report = check_trajectory(Trajectory.concatenate([start_row, rows]),
-                                      self.terrain, check_start=False,
-                                      loads=self.params.loads)
-            over = self.over_force_bound(rows)
-            if report.ok and over is None and report.min_margin_m >= (
-                    self.params.limits.stability_margin - 1e-9):
-                self.warm.remember(pp, sol)
-                return PacePlan(rows, end, att.intent.advance(start, end),
-                                tuple(ld.box for ld in landings))
-            why = "; ".join(report.problems) or over or "margin"
-            att.failures.append(f"blocks {[ld.block for ld in landings]} failed the dense "
-                                f"check: {why}")
+            plan, report = self.certify(pace, pp, sol, s, start_row, landings, att)
+            if plan is not None:
+                return plan
+            if not kept_out and 8 in {v.invariant for v in report.violations}:
+                # A leg in a block: once every candidate failed, this landing again with
+                # the blocks near kept out of the tibias (from this solution).
+                kept_out = True
+                att.leg_in_block.append((landings, margin, lookahead, sol))
         return None
+
+    def keep_out(self, pace: int, pp: PaceProblem, start: Knot, start_row: Trajectory,
+                 landings: list[Landing], margin: float, att: _Attempt, lookahead: bool
+                 ) -> PacePlan | None:
+        """The pace solved with ``pp``'s solid variant, the obstacle boxes near its legs
+        kept out of their tibias at every path sample, and certified; or None."""
+        twin = self.solid_twin(pp)
+        obstacles = self.chooser.obstacles(start.feet, pp.swing, landings)
+        if twin is None or not obstacles:
+            return None
+        s = self.setting(twin, start, landings, margin, att, lookahead, obstacles)
+        self.solid_solves += 1
+        try:
+            sol = self.solve(twin, s, att)
+        except NoSolutionFound as exc:
+            att.failures.append(f"blocks {[ld.block for ld in landings]}, tibias kept out "
+                                f"of {len(obstacles)} boxes: {exc}")
+            return None
+        plan, _ = self.certify(pace, twin, sol, s, start_row, landings, att)
+        self.solid_successes += plan is not None
+        return plan
+
+    def certify(self, pace: int, pp: PaceProblem, sol: Solution, s: PaceSetting,
+                start_row: Trajectory, landings: list[Landing], att: _Attempt
+                ) -> tuple[PacePlan | None, CheckReport]:
+        """The solved pace's dense rows checked: the pace if they pass every invariant,
+        the force bound and the stability margin (else None, the failure noted), and the
+        checker's report."""
+        rows, end = self.densify(pace, pp, sol, s)
+        report = check_trajectory(Trajectory.concatenate([start_row, rows]),
+                                  self.terrain, check_start=False, loads=self.params.loads)
+        over = self.over_force_bound(rows)
+        if report.ok and over is None and report.min_margin_m >= (
+                self.params.limits.stability_margin - 1e-9):
+            self.warm.remember(pp, sol)
+            return PacePlan(rows, end, att.intent.advance(s.start, end),
+                            tuple(ld.box for ld in landings)), report
+        why = "; ".join(report.problems) or over or "margin"
+        att.failures.append(f"blocks {[ld.block for ld in landings]} failed the dense "
+                            f"check: {why}")
+        return None, report
 
     def over_force_bound(self, rows: Trajectory) -> str | None:
         """Why the dense rows break ``Limits.max_actuator_force`` by the statics of

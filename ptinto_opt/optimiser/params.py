@@ -33,6 +33,13 @@ class Formulation:
         Lz, to the pace's turn target.
     w_turn: weight of the squared distance of the end heading from the turn target
         [1/rad^2].
+    solid: whether the problems keep tibias out of obstacle boxes at every path sample
+        (docs/optimiser.md); the planner uses the variant with ``solid=True`` where a box
+        is near, the record as given elsewhere.
+    obstacle_slots: obstacle boxes (each for one leg) of a solid problem (0: the planner
+        chooses none).
+    solid_sharpness: sharpness of the smooth maximum over the separating axes [1/m]: the
+        constraint is conservative by at most log(6) / this (~6 mm).
     """
 
     samples: int = 2
@@ -46,6 +53,9 @@ class Formulation:
     heading: bool = False
     turning: bool = False
     w_turn: float = 10.0
+    solid: bool = False
+    obstacle_slots: int = 4
+    solid_sharpness: float = 300.0
 
     def __post_init__(self) -> None:
         if self.samples < 1:
@@ -54,6 +64,8 @@ class Formulation:
             raise ValueError(f"objective must be one of {OBJECTIVES}, got {self.objective!r}")
         if self.objective == "work" and not self.statics:
             raise ValueError("the work objective needs the statics variant")
+        if self.obstacle_slots < 0 or self.solid_sharpness <= 0:
+            raise ValueError("obstacle_slots must be at least 0 and solid_sharpness positive")
 
 
 @dataclass(frozen=True)
@@ -73,6 +85,12 @@ class Limits:
     max_actuator_force: bound of |F| of every hip and knee actuator [N] (None: none; a
         bound plans with the statics variant, :attr:`Formulation.statics`).
     max_turn: the most a turning pace may turn the body about its Lz [rad].
+    obstacle_margin: clearance a tibia keeps from its obstacle boxes [m] (on top of the
+        smooth maximum's conservatism).
+    obstacle_rise: a block is an obstacle box of a leg only where its top lies more than
+        this above the leg's lowest foot height of the pace [m]; lower blocks are left to
+        the dense check (docs/optimiser.md: few tibias enter them), so that the problems
+        there (paper's, whose highest rise is 20 cm) stay the plain ones.
     """
 
     angle_margin: float = 0.001  # ~0.06 deg
@@ -84,6 +102,8 @@ class Limits:
     max_look_advance: float = 1.5
     max_actuator_force: float | None = None
     max_turn: float = 0.35
+    obstacle_margin: float = 0.005
+    obstacle_rise: float = 0.2
 
 
 @dataclass(frozen=True)

@@ -1,7 +1,8 @@
 """Section stages: the paper's five movement sections as pieces of an NLP. Each builder
-declares its end-pose variables with their rules, constrains angles and stability at path
-samples, records how its end decodes into a Knot, and returns the end pose, so stages
-chain by construction (:mod:`.section_problem` makes one section a problem alone).
+declares its end-pose variables with their rules, constrains angles and stability (and, in
+a solid problem, each obstacle slot's tibia clearance) at path samples, records how its end
+decodes into a Knot, and returns the end pose, so stages chain by construction
+(:mod:`.section_problem` makes one section a problem alone).
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import numpy as np
 from ..geometry import PTINTO
 from .densify import Knot
 from .legik import LegInverse
+from .obstacles import clearance_function, obstacle_parameters
 from .setting import PaceSetting
 from .solvers import NLPBuilder, Problem, Solution
 from .statics_terms import PaceStatics
@@ -39,7 +41,7 @@ def landing_group(stage: str) -> str:
     """The name of a progress stage's landing points."""
     return f"{stage}/landing_xy"
 
-GROUP_KINDS = ("angles", "stability", "force")
+GROUP_KINDS = ("angles", "stability", "force", "solid")
 ALL_LEGS = tuple(range(6))
 
 
@@ -69,8 +71,9 @@ class Pose:
 @dataclass(frozen=True)
 class Group:
     """A constraint group's rules: the 18 angles in Table I (``kind`` "angles"), the
-    stability margins (``"stability"``) or the hip and knee actuator forces (``"force"``)
-    of one sample; ``lookahead``: a look-ahead's."""
+    stability margins (``"stability"``), the hip and knee actuator forces (``"force"``) or
+    the obstacle slots' tibia clearances (``"solid"``) of one sample; ``lookahead``: a
+    look-ahead's."""
 
     kind: str
     lookahead: bool
@@ -93,12 +96,14 @@ class StageContext:
     collects the stages declared, in order.
 
     Every path sample is constrained through one function of the pose,
-    :attr:`sample_function` (its angles and stability margins).
+    :attr:`sample_function` (its angles and stability margins), and with
+    ``obstacle_slots`` through :attr:`clearance_function` (each slot's tibia clearance
+    from its box: slots, legs and boxes declared as parameters).
     """
 
     def __init__(self, nlp: NLPBuilder, kin: SymbolicKinematics, ik: LegInverse,
                  samples: int, statics: bool = False, heading: bool = False,
-                 turning: bool = False):
+                 turning: bool = False, obstacle_slots: int = 0, sharpness: float = 300.0):
         self.nlp = nlp
         self.heading = heading or turning  # the start's yaw a parameter, not 0
         self.turning = turning  # the progress stage turns the body about its Lz
@@ -111,6 +116,12 @@ class StageContext:
         self.sample_function = _sample_function(kin, ik, self.heading)
         self.statics = (PaceStatics(nlp, kin, ik, triangle_margins, self.heading)
                         if statics else None)
+        self.obstacle_slots = obstacle_slots
+        self.boxes: ca.SX | None = None
+        if obstacle_slots:
+            self.boxes = obstacle_parameters(nlp, obstacle_slots)
+            self.clearance_function = clearance_function(ik, self.heading, obstacle_slots,
+                                                          sharpness)
 
     def constrain_pose(self, name: str, pose: Pose, support: ca.SX, look: bool = False,
                        supported: tuple[int, ...] = ALL_LEGS) -> ca.SX:
@@ -131,6 +142,11 @@ class StageContext:
             # Left out of the fast solver's Hessian, as the margins are.
             self.nlp.constrain(f"{name}/force", forces, Group("force", look),
                                in_hessian=False)
+        if self.boxes is not None:
+            clear = self.clearance_function(pose.body, rp, pose.feet, self.boxes)
+            # Curvature left out like the stability margins': a switched-off slot's row
+            # would cost the fast Hessian as much as a used one's.
+            self.nlp.constrain(f"{name}/solid", clear, Group("solid", look), in_hessian=False)
         self.last_angles = ang
         self.nlp.constrain(f"{name}/angles", ang, Group("angles", look))
         # Their curvature (the CoM's second derivatives through every leg's inverse
@@ -359,16 +375,20 @@ def height_stage(ctx: StageContext, name: str, start: Pose, support: ca.SX
 
 
 def set_limits(problem: Problem, angle_margin: float, stability_margin: float,
-               lookahead: bool = True, max_force: float | None = None, geo=PTINTO) -> None:
+               lookahead: bool = True, max_force: float | None = None, geo=PTINTO,
+               obstacle_margin: float = 0.0, obstacles: np.ndarray | None = None) -> None:
     """Per-solve bounds of every constraint group declared by the stages: angles inside
     Table I by ``angle_margin``, stability margins of at least ``stability_margin``,
-    actuator forces within +-``max_force`` (None: free); the look-ahead's unbounded unless
-    ``lookahead``."""
+    actuator forces within +-``max_force`` (None: free), clearances of at least
+    ``obstacle_margin`` in the slots ``obstacles`` says are used (the others unbounded, so
+    the method drops them); the look-ahead's unbounded unless ``lookahead``."""
     lo = np.tile(np.asarray(geo.angle_min) + angle_margin, 6)
     hi = np.tile(np.asarray(geo.angle_max) - angle_margin, 6)
     force = np.inf if max_force is None else max_force
     bounds = {"angles": (lo, hi), "stability": (stability_margin, np.inf),
               "force": (-force, force)}
+    if obstacles is not None:
+        bounds["solid"] = (np.where(obstacles, obstacle_margin, -np.inf), np.inf)
     for name, rule in problem.g_rules.items():
         if rule.lookahead and not lookahead:
             problem.bound_constraint(name, -np.inf, np.inf)

@@ -54,6 +54,29 @@ class Landing:
 
 
 @dataclass(frozen=True)
+class Obstacle:
+    """An obstacle box leg ``leg``'s tibia stays out of: solid ground (a flat top's blocks)
+    from ``bottom`` (below anything the leg reaches) up to ``top`` [m]."""
+
+    leg: int
+    box: tuple[float, float, float, float]  # x0, x1, y0, y1 [m]
+    top: float
+    bottom: float
+
+    def centre_half(self) -> np.ndarray:
+        """(cx, cy, cz, hx, hy, hz) [m]: how the problem reads it (the mirror negates cy)."""
+        x0, x1, y0, y1 = self.box
+        return np.array([(x0 + x1) / 2, (y0 + y1) / 2, (self.bottom + self.top) / 2,
+                         (x1 - x0) / 2, (y1 - y0) / 2, (self.top - self.bottom) / 2])
+
+
+# An unused slot: every leg's weight 1/6 (the mirror keeps it), a box 3 m under the start's
+# body centre, far below anything (its constraint is switched off; the values need only be
+# finite and move with the pace).
+_UNUSED_BOX = np.array([0.0, 0.0, -3.0, 0.1, 0.1, 0.5])
+
+
+@dataclass(frozen=True)
 class PaceSetting:
     """Everything a pace problem's rules read to set up one solve.
 
@@ -65,7 +88,8 @@ class PaceSetting:
     pace progresses in: a unit vector, or 0 to stay in place), ``turn_target`` (the
     turning variant's end heading [rad], continuous with the start's yaw, within
     ``Limits.max_turn`` of it), ``body_box`` (the heading variant's bounds of the body at
-    the end of the lower section).
+    the end of the lower section), ``obstacles`` (the boxes tibias stay out of, one per
+    slot; empty: none).
     """
 
     start: Knot
@@ -102,6 +126,29 @@ class PaceSetting:
 
     def _target(self) -> float:
         return self.start.yaw if self.turn_target is None else self.turn_target
+    obstacles: tuple[Obstacle, ...] = ()
+
+    @property
+    def has_obstacles(self) -> bool:
+        return bool(self.obstacles)
+
+    def obstacle_leg(self, slot: int) -> np.ndarray:
+        """Which leg slot ``slot`` keeps out: a weight per leg (6,), one 1 where used."""
+        if slot >= len(self.obstacles):
+            return np.full(6, 1.0 / 6.0)
+        return np.eye(6)[self.obstacles[slot].leg]
+
+    def obstacle_box(self, slot: int) -> np.ndarray:
+        """Slot ``slot``'s box (cx, cy, cz, hx, hy, hz) [m]."""
+        if slot >= len(self.obstacles):
+            return _UNUSED_BOX + np.r_[self.start.body, 0.0, 0.0, 0.0]
+        return self.obstacles[slot].centre_half()
+
+    def obstacle_active(self, slots: int) -> np.ndarray:
+        """Which of ``slots`` slots hold a box, (slots,)."""
+        if len(self.obstacles) > slots:
+            raise ValueError(f"{len(self.obstacles)} obstacle boxes for {slots} slots")
+        return np.arange(slots) < len(self.obstacles)
 
     def boxes(self) -> tuple[np.ndarray, np.ndarray]:
         """The landing boxes as (lower, upper) bounds of the landing points, (6,) each."""

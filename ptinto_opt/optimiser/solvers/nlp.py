@@ -70,12 +70,13 @@ class NLPBuilder:
         self.objective = self.objective + expr
 
     def build(self, fast_name: str | None = None, ipopt_name: str | None = None,
-              variant: bool = False) -> Problem:
+              variant: bool = False, interpreted: bool = False) -> Problem:
         """The unsolved problem; ``fast_name`` (a C identifier naming its compiled
         evaluations) gives it the dense evaluations the interior-point method needs,
         ``ipopt_name`` (likewise) compiled evaluations for Ipopt; ``variant``: a problem
-        variant (compiled as :func:`.evals.compile_enabled` says)."""
-        compile = compile_enabled(variant)
+        variant (compiled as :func:`.evals.compile_enabled` says); ``interpreted``: never
+        compiled (a problem solved too rarely to repay minutes of compilation)."""
+        compile = compile_enabled(variant) and not interpreted
         x, p = ca.vertcat(*self.x.exprs), ca.vertcat(*self.p.exprs)
         g = ca.vertcat(*self.g.exprs)
         nlp = {"x": x, "p": p, "f": self.objective, "g": g}

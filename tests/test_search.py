@@ -93,10 +93,13 @@ def test_the_same_terrain_and_options_give_the_same_plan():
 
 def test_a_run_that_gets_no_further_ends_blocked_within_its_budget_saying_where():
     terrain = load_terrain("step-up:60")
-    params = PlannerParams(search=Search(solve_budget=40, routes=False))  # straight at it
+    params = PlannerParams(search=Search(solve_budget=40, wide_budget=50,
+                                         routes=False))  # straight at it
     result = plan(terrain, params=params)
     assert result.status == "blocked"
-    assert result.extra["search_solves_since_best"] <= 40 + 60  # one attempt may overrun
+    # It widened once, then spent its second budget (one attempt may overrun).
+    assert result.extra["search_widened"] and "after widening" in result.reason
+    assert 50 < result.extra["search_solves_since_best"] <= 50 + 60
     x = result.trajectory.body_pos[:, 0].max()
     assert f"furthest body x = {x:.3f} m" in result.reason
     assert "row 6" in result.reason and "60 cm" in result.reason
@@ -150,7 +153,8 @@ def test_a_sixty_cm_wall_is_not_called_impassable_the_bound_does_not_prove_it():
     """docs/passability.md: a checked state stands a foot on top of it, so no bound of
     the kind proves it; the search reports how far it got instead."""
     terrain = load_terrain("bump:60")  # straight at it (routes would walk round the grid)
-    result = plan(terrain, params=PlannerParams(search=Search(solve_budget=30, routes=False)))
+    result = plan(terrain, params=PlannerParams(search=Search(solve_budget=30, wide_budget=30,
+                                                              routes=False)))
     assert result.status == "blocked" and "furthest body x" in result.reason
 
 
@@ -170,7 +174,7 @@ def test_the_thirty_cm_step_up_is_climbed_with_every_leg_out_of_the_step():
     assert result.status == "reached", result.reason
     assert result.extra["search_backtracks"] > 0
     _certified(result, terrain)
-    no_posture = Search(posture_factors=())
+    no_posture = Search(posture_factors=(), wide_posture_factors=(), wide_veer_angles=())
     repaired = plan(terrain, params=PlannerParams(search=no_posture))
     assert repaired.status == "reached" and repaired.extra["solid_successes"] >= 1
     bare = plan(terrain, params=PlannerParams(formulation=Formulation(obstacle_slots=0),
@@ -211,5 +215,33 @@ def test_the_search_veers_where_no_pace_along_the_course_can_be_planned(monkeypa
     moved = body[pace == 4][-1] - body[pace == 3][0]
     assert moved[1] > 0.05  # along +x turned by +0.5 rad: to the left
     assert check_trajectory(veering.trajectory, flat).ok
-    straight = plan(flat, max_paces=4, params=PlannerParams(search=Search(routes=False)))
-    assert straight.status == "blocked"
+    narrow = Search(routes=False, wide_posture_factors=(), wide_veer_angles=())
+    straight = plan(flat, max_paces=4, params=PlannerParams(search=narrow))
+    assert straight.status == "blocked" and not straight.extra["search_widened"]
+
+
+def test_widening_leaves_a_run_that_reaches_without_it_unchanged():
+    # It only begins where the search would end blocked.
+    terrain = load_terrain("step-down:20")
+    narrow = Search(wide_posture_factors=(), wide_veer_angles=())
+    a, b = plan(terrain), plan(terrain, params=PlannerParams(search=narrow))
+    assert a.status == b.status == "reached" and not a.extra["search_widened"]
+    np.testing.assert_array_equal(a.trajectory.body_pos, b.trajectory.body_pos)
+
+
+def test_a_widened_run_may_turn_away_from_its_course_where_the_course_is_blocked(
+        monkeypatch):
+    # Paces along +x fail from pace 3: only the widened search's other directions go on.
+    original = pace_module.PacePlanner.plan_pace
+
+    def plan_pace(self, pace, start, start_row, solver, exclude=frozenset(), posture=1.0,
+                  intent=None):
+        if pace >= 3 and (intent is None or intent.direction == (1.0, 0.0)):
+            raise NoSolutionFound("made to fail along +x")
+        return original(self, pace, start, start_row, solver, exclude, posture, intent)
+
+    monkeypatch.setattr(pace_module.PacePlanner, "plan_pace", plan_pace)
+    flat = load_terrain("flat")
+    result = plan(flat, max_paces=4, params=PlannerParams(search=Search(routes=False)))
+    assert result.paces == 4 and result.extra["search_widened"], result.reason
+    assert check_trajectory(result.trajectory, flat).ok

@@ -147,10 +147,10 @@ class Search:
     window_paces: the recent paces a run keeps in memory, which a re-plan may still
         revisit; older rows are final (streamed out when the run has a sink). At least 2.
     second_opinions: Ipopt solves, per attempt at a pace with the interior-point method,
-        of problems the method failed on without evidence of infeasibility
-        (:attr:`~.solvers.ipm.IPMResult.infeasible`), from the same start. Such failures
-        are rare (7 of 478 solves on paper and random:1..20, none on flat or paper), so
-        the budget only caps a pathological pace (~60 ms per Ipopt solve). 0: none.
+        of problems the method failed on (every failure but empty bounds, which prove
+        infeasibility: :attr:`~.solvers.ipm.IPMResult.infeasible`), from the same start.
+        The budget bounds the Ipopt time of an attempt on rough ground, where most
+        candidates fail (~60 ms per Ipopt solve). 0: none.
     alternatives: paces with other landings the search may plan from one pace state,
         after its first (docs/optimiser.md, "Search").
     posture_factors: the posture variants the search may plan from one pace state after
@@ -182,6 +182,12 @@ class Search:
         by each angle (the body keeps its heading; these paces use the heading variant).
     veer_delay: how far behind [m] a veering attempt waits in the search's queue, so
         that the attempts along the course go first.
+    wide_posture_factors, wide_veer_angles: how the search widens, once, where it would
+        end ``blocked`` (its budget spent, or nothing left to try): every pace state
+        within the window may then also plan its next pace with the posture weight times
+        each factor, and along the course's direction turned by each angle, with a fresh
+        budget of ``wide_budget`` solves. Runs that reach without it are unchanged. Both
+        empty: it never widens.
     """
 
     landing_edge_margin: float = 0.03
@@ -218,14 +224,17 @@ class Search:
     reroutes: int = 2
     veer_angles: tuple[float, ...] = ()
     veer_delay: float = 0.0
+    wide_posture_factors: tuple[float, ...] = (10.0, 0.05)
+    wide_veer_angles: tuple[float, ...] = (0.5, -0.5)
+    wide_budget: int = 1800
 
     def __post_init__(self) -> None:
         if self.second_opinions < 0:
             raise ValueError(f"second_opinions must be at least 0, got "
                              f"{self.second_opinions}")
         if self.alternatives < 0 or self.short_limit < 1 or self.solve_budget < 0 \
-                or self.ipopt_solve_cost < 1:
-            raise ValueError("alternatives and solve_budget must be at least 0, "
+                or self.wide_budget < 0 or self.ipopt_solve_cost < 1:
+            raise ValueError("alternatives, solve_budget and wide_budget must be at least 0, "
                              "short_limit and ipopt_solve_cost at least 1")
         if self.window_paces < 2:
             raise ValueError(f"window_paces must be at least 2, got {self.window_paces}")

@@ -158,9 +158,17 @@ class PaceSearch:
         self.on_pace, self.on_final = on_pace, on_final
         self.queue: list[tuple[float, int, Node, tuple[str, int]]] = []
         p = self.params  # the attempts a node makes, in order (push_next skips some)
+        self.postures = p.posture_factors + p.wide_posture_factors
+        self.veers = p.veer_angles + p.wide_veer_angles
         self.order = [(FIRST, 0), (IPOPT, 0)] + [(OTHER, k) for k in range(p.alternatives)] \
             + [(POSTURE, k) for k in range(len(p.posture_factors))] \
             + [(VEER, k) for k in range(len(p.veer_angles))]
+        # What a node may also try once the search has widened (a sequence of its own).
+        self.wide_order = [(POSTURE, k) for k in range(len(p.posture_factors),
+                                                       len(self.postures))] \
+            + [(VEER, k) for k in range(len(p.veer_angles), len(self.veers))]
+        self.widened = False
+        self.nodes = [root]  # every node kept (the live ones: the floor and its descendants)
         self.seq = 0  # queue tie-break: first come, first served
         self.floor = root  # the newest node no re-plan may leave (its rows are final)
         self.best = root  # the node furthest ahead
@@ -170,7 +178,8 @@ class PaceSearch:
         self.t0 = time.perf_counter()
         # search_most_stuck: the most solves the search spent before getting further.
         self.counters = {"search_nodes": 1, "search_dead_ends": 0, "search_duplicates": 0,
-                         "search_backtracks": 0, "search_most_stuck": 0}
+                         "search_backtracks": 0, "search_most_stuck": 0,
+                         "search_widened": False}
         self.push(root, FIRST)
 
     # -- the queue -----------------------------------------------------------------
@@ -188,7 +197,8 @@ class PaceSearch:
         """Queue the attempt that follows ``kind`` (``variant``) from ``node``: Ipopt alone
         after a first attempt that failed, then the other landings (while some were
         taken), then the posture variants."""
-        for nxt in self.order[self.order.index((kind, variant)) + 1:]:
+        order = self.order if (kind, variant) in self.order else self.wide_order
+        for nxt in order[order.index((kind, variant)) + 1:]:
             if nxt[0] == IPOPT and not (kind == FIRST and failed
                                         and len(self.planner.solvers) > 1):
                 continue
@@ -216,10 +226,10 @@ class PaceSearch:
         if kind == OTHER:
             how["exclude"] = frozenset(node.taken)
         elif kind == POSTURE:
-            how["posture"] = self.params.posture_factors[variant]
+            how["posture"] = self.postures[variant]
         intent = self.course.intent(node.end)
         if kind == VEER:  # another direction of movement (the paper's future work)
-            intent = veered(intent, self.params.veer_angles[variant])
+            intent = veered(intent, self.veers[variant])
         how["intent"] = intent
         try:
             plan = plan_pace(planner, pace, node.end, node.last_row(), **how)
@@ -252,6 +262,8 @@ class PaceSearch:
         tip: Node | None = self.floor
         while True:
             got = self.pop()
+            if got is None and self.widen():
+                continue
             if got is None:
                 return self.end("blocked", self.best, self.blocked_reason(
                     "every alternative within the window failed"))
@@ -260,9 +272,9 @@ class PaceSearch:
                 self.counters["search_backtracks"] += 1
             child = self.attempt(node, kind, variant)
             if child is None:
-                if self.stuck_solves() > self.params.solve_budget:
+                if self.stuck_solves() > self.budget() and not self.widen():
                     return self.end("blocked", self.best, self.blocked_reason(
-                        f"the search's budget of {self.params.solve_budget} solves without "
+                        f"the search's budget of {self.budget()} solves without "
                         f"getting {100 * self.params.budget_progress:g} cm further ran out"))
                 limit = self.params.time_limit_s
                 if limit is not None and time.perf_counter() - self.t0 > limit:
@@ -283,7 +295,29 @@ class PaceSearch:
             if child.depth >= self.max_paces:
                 return self.end("paces_exhausted", child)
             self.advance_floor(child)
+            self.nodes.append(child)
             self.push(child, FIRST)
+            if self.widened:
+                self.push(child, *self.wide_order[0])
+
+    def widen(self) -> bool:
+        """Widen the search once (``Search.wide_posture_factors``, ``wide_veer_angles``):
+        every live node queues its wide attempts, and the budget starts afresh. False
+        when it has widened already or has nothing to widen with."""
+        if self.widened or not self.wide_order:
+            return False
+        self.widened = True
+        self.nodes = [n for n in self.nodes if n is self.floor or n.descends_from(self.floor)]
+        for n in self.nodes:
+            self.push(n, *self.wide_order[0])
+        self.solves_at_best = self.spent()
+        self.counters["search_widened"] = True
+        return True
+
+    def budget(self) -> int:
+        """The solves the search may spend without getting further: ``solve_budget``,
+        ``wide_budget`` once widened."""
+        return self.params.wide_budget if self.widened else self.params.solve_budget
 
     def spent(self) -> int:
         """Solves so far as the budget counts them: an Ipopt solve as
@@ -316,6 +350,7 @@ class PaceSearch:
             self.best = tip
         self.queue = [e for e in self.queue if e[2] is n or e[2].descends_from(n)]
         heapq.heapify(self.queue)
+        self.nodes = [m for m in self.nodes if m is n or m.descends_from(n)]
 
     def end(self, status: str, node: Node, reason: str | None = None) -> SearchEnd:
         if status == "reached":
@@ -329,6 +364,8 @@ class PaceSearch:
         """Where the search got furthest, what lies there, and why it stopped."""
         n = self.best
         last = f"; last failure there: {n.failure}" if n.failure else ""
+        if self.widened:
+            why += " (after widening to other postures and directions, with a fresh budget)"
         if isinstance(self.course, LineCourse):
             furthest, there = f"furthest body x = {n.x:.3f} m", blocks_ahead(self.terrain,
                                                                             n.end)
@@ -338,7 +375,7 @@ class PaceSearch:
         return (f"{why}: {furthest} (pace {n.depth}); "
                 f"{there}; {self.stuck_solves()} solves (an "
                 f"Ipopt solve counting {self.params.ipopt_solve_cost}) since the search last "
-                f"got further (budget {self.params.solve_budget}), "
+                f"got further (budget {self.budget()}), "
                 f"{self.planner.solves} in all{last}")
 
 

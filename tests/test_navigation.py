@@ -184,8 +184,8 @@ def test_the_free_landing_clears_what_a_swing_can_and_leaves_walls_to_the_candid
 
 
 def test_a_blocked_way_names_the_blocks_along_its_direction_not_along_x():
+    from ptinto_opt.optimiser.blockage import blocks_along
     from ptinto_opt.optimiser.densify import Knot
-    from ptinto_opt.optimiser.search import blocks_along
 
     paper = load_terrain("paper")
     knot = Knot(np.array([2.0, 2.5, 1.2]), 0.0, 0.0, np.zeros((6, 3)), 0.0)

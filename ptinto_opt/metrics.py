@@ -37,8 +37,8 @@ def heading_deg(traj: Trajectory) -> float:
 
 
 def rounded_heading(deg: float, digits: int) -> float:
-    """A heading [deg] rounded, still in (-180, 180] (-180 reads as 180)."""
-    out = round(deg, digits)
+    """A heading [deg] rounded, still in (-180, 180] (-180 reads as 180, -0 as 0)."""
+    out = round(deg, digits) + 0.0  # + 0.0: -0.0 becomes 0.0
     return 180.0 if out <= -180.0 else out
 
 

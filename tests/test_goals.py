@@ -61,5 +61,6 @@ def test_a_rounded_heading_stays_in_the_half_open_interval():
     from ptinto_opt.metrics import rounded_heading
 
     assert rounded_heading(-179.99999999, 6) == 180.0
+    assert str(rounded_heading(-1e-9, 4)) == "0.0"  # no "-0.0" in a summary
     assert rounded_heading(-180.0, 4) == 180.0
     assert rounded_heading(-179.5, 4) == -179.5

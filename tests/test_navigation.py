@@ -16,6 +16,7 @@ from ptinto_opt.frames import rpy_from_rot
 from ptinto_opt.goals import Goal
 from ptinto_opt.ground import load_terrain
 from ptinto_opt.optimiser import plan
+from ptinto_opt.optimiser.params import PlannerParams, Search
 
 FLAT = load_terrain("flat")
 
@@ -119,7 +120,9 @@ def test_a_stretch_found_blocked_is_routed_around(monkeypatch):
         return out
 
     monkeypatch.setattr(planner_module.PacePlanner, "plan_pace", plan_pace)
-    r = plan(FLAT)
+    # Without widening: its other directions would walk round the block before a re-route.
+    narrow = Search(wide_posture_factors=(), wide_veer_angles=())
+    r = plan(FLAT, params=PlannerParams(search=narrow))
     assert r.status == "reached", r.reason
     assert r.extra["reroutes"] >= 1
     route = np.asarray(r.extra["route"])

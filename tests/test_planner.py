@@ -73,7 +73,9 @@ def test_a_wall_too_high_to_climb_ends_blocked_not_in_an_exception():
     h[5, :] = 60
     terrain = Terrain(h, "wall", (1.0, 2.5), 6.0)
     # Straight at it (with routes the planner walks round the grid's end instead).
-    result = plan(terrain, max_paces=12, params=PlannerParams(search=Search(routes=False)))
+    # Short budgets: the same verdict, a minute sooner.
+    search = Search(routes=False, solve_budget=200, wide_budget=100)
+    result = plan(terrain, max_paces=12, params=PlannerParams(search=search))
     assert result.status == "blocked"
     assert "pace" in result.reason and "body x" in result.reason
     assert result.trajectory.body_pos[:, 0].max() < 2.5  # never beyond the wall's face

@@ -128,8 +128,6 @@ def add_run_options(p: argparse.ArgumentParser) -> None:
     add_load_options(p)
 
 
-
-
 def add_heading_option(p: argparse.ArgumentParser) -> None:
     """``--start-heading-deg``: the rest pose turned about the vertical (PTINTO.md 7)."""
     p.add_argument("--start-heading-deg", type=finite_float, default=0.0,

@@ -64,6 +64,7 @@ class LandingChooser:
         self.limits = limits or Limits()
         self.obstacle_slots = obstacle_slots
         self._tops: dict[tuple[int, int], tuple[float, ...]] = {}  # flat_top per block
+        self._highest = float(terrain.heights.max(initial=0.0))  # the plane outside is 0
         geo = PTINTO
         # The tibia leans from the vertical by |A3 - A2| <= 30 deg (Table I) in the leg
         # plane, and the leg plane with the body by at most its tilt.
@@ -155,7 +156,7 @@ class LandingChooser:
         lean reaches furthest into first."""
         if not self.obstacle_slots:
             return ()
-        highest = float(self.terrain.heights.max(initial=0.0))
+        highest = self._highest
         land = dict(zip(swing, landings, strict=True))
         found: dict[Obstacle, float] = {}
         for j in range(6):

@@ -81,8 +81,12 @@ class PaceProblem:
     translation: np.ndarray
     p_translation: np.ndarray
     mirror: MirrorMap | None = None  # the other tripod's solutions read as this one's
-    family: str = ""  # problems of one family have the same variables and parameters
-    form: Formulation | None = None  # the record it was built from
+    form: Formulation = Formulation()  # the record it was built from
+
+    @property
+    def family(self) -> str:
+        """Problems of one family have the same variables and parameters."""
+        return variant_name(self.form)
 
     def start_body(self, p: np.ndarray) -> np.ndarray:
         """The start's body centre in a parameter vector [m]."""
@@ -278,9 +282,7 @@ def build_pace_problem(swing: tuple[int, ...], form: Formulation, kin: SymbolicK
     if form.objective == "work":
         cost += form.w_work * ctx.statics.work()
     nlp.minimize(cost)
-    variant = ("" if not form.statics else f"_statics_{form.objective}") + (
-        "_turning" if form.turning else "_heading" if form.heading else "") + (
-        f"_solid{slots}" if slots else "")
+    variant = variant_name(form)
     name = f"pace_{''.join(str(j) for j in swing)}_s{form.samples}{variant}"
     missing = missing_rules(nlp.x.rules, nlp.p.rules)
     if missing:  # before the build, which may start a compilation
@@ -294,7 +296,16 @@ def build_pace_problem(swing: tuple[int, ...], form: Formulation, kin: SymbolicK
     return PaceProblem(tuple(swing), stance, problem, ctx,
                        translation_matrix(problem.x_groups, problem.x_rules, len(problem.x0)),
                        translation_matrix(problem.p_groups, problem.p_rules, len(problem.p)),
-                       family=variant, form=form)
+                       form=form)
+
+
+def variant_name(form: Formulation) -> str:
+    """The variant a formulation builds, as its problems' names end ("": the plain walk
+    along +x; the number of samples apart)."""
+    slots = form.obstacle_slots if form.solid else 0
+    return ("" if not form.statics else f"_statics_{form.objective}") + (
+        "_turning" if form.turning else "_heading" if form.heading else "") + (
+        f"_solid{slots}" if slots else "")
 
 
 _BUILT: dict[tuple[Formulation, bool], dict[tuple[int, ...], PaceProblem]] = {}

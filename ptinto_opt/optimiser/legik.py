@@ -107,16 +107,22 @@ class LegInverse:
         return self.functions[j](foot_local)
 
     def pose_angles(self, body: ca.SX, attitude: ca.SX, feet: ca.SX) -> tuple[ca.SX, ca.SX]:
-        """(B, the 18 angles [rad]) of a body pose (centre [m], roll and pitch [rad], and
-        yaw where ``attitude`` has a third entry, else 0) with its feet at ``feet`` (3x6,
-        world [m])."""
-        yaw = attitude[2] if attitude.numel() > 2 else 0.0
-        rot = rot_rpy(attitude[0], attitude[1], yaw)
-        local = ca.mtimes(rot.T, feet - ca.repmat(body, 1, 6))
+        """(B, the 18 angles [rad]) of a body pose (as :func:`pose_local`)."""
+        rot, local = pose_local(body, attitude, feet)
         return rot, ca.vertcat(*[self.angles(j, local[:, j]) for j in range(6)])
+
     def knee(self, j: int, foot_local: ca.SX | ca.MX) -> ca.SX | ca.MX:
         """K [m] of leg j, local, from its local foot position [m] (the angles' branch)."""
         return self.knees[j](foot_local)
+
+
+def pose_local(body: ca.SX, attitude: ca.SX, feet: ca.SX) -> tuple[ca.SX, ca.SX]:
+    """(B, the feet 3x6 in the body frame [m]) of a body pose: centre [m], roll and pitch
+    [rad], and yaw where ``attitude`` has a third entry (else 0), with its feet at
+    ``feet`` (3x6, world [m])."""
+    yaw = attitude[2] if attitude.numel() > 2 else 0.0
+    rot = rot_rpy(attitude[0], attitude[1], yaw)
+    return rot, ca.mtimes(rot.T, feet - ca.repmat(body, 1, 6))
 
 
 def _clamp(x: ca.SX, eps: float = 1e-9) -> ca.SX:

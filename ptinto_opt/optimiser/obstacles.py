@@ -7,9 +7,8 @@ import casadi as ca
 import numpy as np
 
 from ..solids import FOOT_END
-from .legik import LegInverse
+from .legik import LegInverse, pose_local
 from .solvers import NLPBuilder
-from .symbolic import rot_rpy
 from .variables import Layout, Param, per_leg
 
 # A box (cx, cy, cz, hx, hy, hz): its centre moves and mirrors as a point.
@@ -45,9 +44,7 @@ def clearance_function(ik: LegInverse, heading: bool, slots: int, sharpness: flo
     -> each slot's clearance [m] of its leg's tibia (the weighted tibias: one leg's)."""
     body, rp = ca.SX.sym("body", 3), ca.SX.sym("rp", 2 + heading)
     feet, params = ca.SX.sym("feet", 3, 6), ca.SX.sym("obstacles", 12 * slots)
-    yaw = rp[2] if heading else 0.0
-    rot = rot_rpy(rp[0], rp[1], yaw)
-    local = ca.mtimes(rot.T, feet - ca.repmat(body, 1, 6))
+    rot, local = pose_local(body, rp, feet)
     knees = ca.repmat(body, 1, 6) + ca.mtimes(rot, ca.horzcat(
         *[ik.knee(j, local[:, j]) for j in range(6)]))
     return ca.Function("tibia_clearance", [body, rp, feet, params],

@@ -3,9 +3,10 @@
 The pace's NLP is first solved with free landings (except on flat ground, where the last
 pace of the tripod names the block) to find where each swing foot wants to go; the
 candidate sets of :mod:`.candidates` are then solved exactly, and the first whose dense
-re-sampling passes the invariant checker is the pace. A solve whose legs have obstacle
-boxes near takes the solid variant of its problem. How an attempt solves (which solver,
-which landings it may not take) is its :class:`Mode`.
+re-sampling passes the invariant checker is the pace. Where every candidate failed, those
+whose plain solution put a leg in a block are solved again with the solid variant of
+their problem (the blocks near kept out of the tibias). How an attempt solves (which
+solver, which landings it may not take) is its :class:`Mode`.
 """
 
 from __future__ import annotations
@@ -133,7 +134,7 @@ class PacePlanner:
         """``pp``'s solid variant (the same variables, so solutions start each other), or
         None where the formulation has no obstacle slots."""
         form = pp.form
-        if form is None or form.solid or not form.obstacle_slots:
+        if form.solid or not form.obstacle_slots:
             return None
         return pace_problems(replace(form, solid=True),
                              self.params.solver.dense_evals)[pp.swing]

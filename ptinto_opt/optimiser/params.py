@@ -34,8 +34,9 @@ class Formulation:
     w_turn: weight of the squared distance of the end heading from the turn target
         [1/rad^2].
     solid: whether the problems keep tibias out of obstacle boxes at every path sample
-        (docs/optimiser.md); the planner uses the variant with ``solid=True`` where a box
-        is near, the record as given elsewhere.
+        (docs/optimiser.md); the planner solves the variant with ``solid=True`` again for
+        a candidate whose plain solution put a leg in a block, the record as given
+        elsewhere.
     obstacle_slots: obstacle boxes (each for one leg) of a solid problem (0: the planner
         chooses none).
     solid_sharpness: sharpness of the smooth maximum over the separating axes [1/m]: the

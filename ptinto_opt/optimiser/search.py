@@ -196,9 +196,10 @@ class PaceSearch:
         self.seq += 1
 
     def push_next(self, node: Node, kind: str, variant: int, failed: bool) -> None:
-        """Queue the attempt that follows ``kind`` (``variant``) from ``node``: Ipopt alone
-        after a first attempt that failed, then the other landings (while some were
-        taken), then the posture variants."""
+        """Queue the attempt that follows ``kind`` (``variant``) from ``node`` in its
+        sequence: Ipopt alone after a first attempt that failed, then the other landings
+        (while some were taken), the posture variants and the veering ones; or the next
+        wide attempt."""
         order = self.order if (kind, variant) in self.order else self.wide_order
         for nxt in order[order.index((kind, variant)) + 1:]:
             if nxt[0] == IPOPT and not (kind == FIRST and failed
@@ -309,8 +310,7 @@ class PaceSearch:
         if self.widened or not self.wide_order:
             return False
         self.widened = True
-        self.nodes = [n for n in self.nodes if n is self.floor or n.descends_from(self.floor)]
-        for n in self.nodes:
+        for n in self.nodes:  # the live ones: advance_floor keeps the list so
             self.push(n, *self.wide_order[0])
         self.solves_at_best = self.spent()
         self.counters["search_widened"] = True

@@ -105,6 +105,7 @@ class PaceSetting:
     direction: tuple[float, float] = (1.0, 0.0)
     turn_target: float | None = None
     body_box: tuple[float, float, float, float] | None = None
+    obstacles: tuple[Obstacle, ...] = ()
 
     def body_bounds(self) -> tuple[list[float], list[float]]:
         """Bounds of an end body position: ``body_box`` in x and y, z free."""
@@ -126,7 +127,6 @@ class PaceSetting:
 
     def _target(self) -> float:
         return self.start.yaw if self.turn_target is None else self.turn_target
-    obstacles: tuple[Obstacle, ...] = ()
 
     @property
     def has_obstacles(self) -> bool:

@@ -162,3 +162,31 @@ def test_turn_that_cannot_be_planned_is_blocked_with_the_reason():
     end = turn_in_place(lambda pace, intent_of: f"pace {pace}: no landing", 7,
                         _fake_knot(0.0), -1.0, 400, "l:1")
     assert end.status == "blocked" and "pace 7: no landing" in end.reason
+
+
+def _same_paces(a, b) -> None:
+    """Two trajectories with the same paces: rows, pace numbers and body path (1e-6)."""
+    assert len(a) == len(b)
+    assert np.array_equal(a.pace, b.pace)
+    assert np.allclose(a.body_pos, b.body_pos, atol=1e-6, rtol=0.0)
+    assert np.allclose(a.angles, b.angles, atol=1e-6, rtol=0.0)
+
+
+@pytest.mark.parametrize("text, goal", [
+    ("walk-to 12 2.5\n", (12.0, 2.5)),  # more paces than the search's window
+    ("walk 1\nwalk-to 12 2.5\n", None),
+    ("walk-to -5 2.5 180\n", None),
+])
+def test_a_walk_to_longer_than_the_search_window_keeps_every_row(text, goal):
+    from ptinto_opt import plan
+    from ptinto_opt.goals import Goal
+
+    res = _run(text)  # certified by the checker
+    assert res.status == "reached", res.reason
+    assert res.paces > 10  # the search window is 10 paces
+    counts = np.bincount(np.asarray(res.trajectory.pace))[1:]
+    assert counts.min() > 2, counts  # no pace cut down to its last row
+    if goal is not None:  # one walk-to: the same paces as `plan` to the same point
+        ref = plan(FLAT, goal=Goal(*goal))
+        assert ref.status == "reached"
+        _same_paces(res.trajectory, ref.trajectory)

@@ -36,6 +36,18 @@ PlanStep = Callable[[int, Callable], "Stepped | str"]
 
 
 @dataclass(frozen=True)
+class FinalPace:
+    """A pace the search made final, taken when the search handed it over (the search
+    keeps only the last row of a final node afterwards): its number, its rows, its end
+    knot and what planning it took [s]."""
+
+    depth: int
+    rows: object  # Trajectory
+    end: object  # Knot
+    time: float
+
+
+@dataclass(frozen=True)
 class SteerEnd:
     """How a steered command ended: ``status`` None (done: the run goes on), blocked or
     paces_exhausted, with the ``reason``."""
@@ -82,25 +94,30 @@ def turn_in_place(plan_step: PlanStep, first: int, start, angle: float, max_pace
 
 def walk_to(planner, start, start_row, done: int, goal: Goal, max_paces: int,
             where: str, on_pace: Callable[[int], None] | None = None
-            ) -> tuple[SteerEnd, list]:
+            ) -> tuple[SteerEnd, list[FinalPace]]:
     """Optimiser paces ``done`` + 1, ... from ``start`` (the knot of ``start_row``, the
     state before the command) toward the goal point along the straight way to it
     (:class:`~ptinto_opt.optimiser.course.WayCourse`), planned by the optimiser's search
     (:class:`~ptinto_opt.optimiser.search.PaceSearch`: its alternatives, re-plans and
     stop rules): done when the goal is reached (at once if it is already); blocked or
     paces_exhausted after ``max_paces`` paces as the search says; ``on_pace``: called with
-    each pace's number as the search plans it. Returns the end and the search nodes of
-    the paces made, in order."""
+    each pace's number as the search plans it. Returns the end and the paces made, in
+    order (:class:`FinalPace`)."""
     from ..optimiser.course import WayCourse  # deferred: the optimiser package
     from ..optimiser.search import Node, PaceSearch
 
     course = WayCourse(goal, np.array([start.body[:2], goal.point], dtype=float))
     root = Node(done, start, start_row, score=course.progress(start))
-    final: list = []
+    final: list[FinalPace] = []
+
+    def on_final(node) -> None:  # its rows now: the search cuts them once it moves on
+        final.append(FinalPace(node.depth, node.rows, node.end, node.time))
+
     search = PaceSearch(planner, planner.terrain, root, None, done + max_paces,
-                        on_pace, final.append, course)
+                        on_pace, on_final, course)
     end = search.run()
-    final += end.node.path()[1:]
+    for node in end.node.path()[1:]:
+        on_final(node)
     if end.status == "reached":
         return SteerEnd(None, end.reason), final
     reason = end.reason

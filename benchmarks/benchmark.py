@@ -29,8 +29,8 @@ from tqdm import tqdm
 
 from ptinto_opt import COMPARED, check_trajectory, load_terrain, prepare, run_method
 from ptinto_opt.fileio import atomic_write_text
-from ptinto_opt.methods import BASELINES
-from ptinto_opt.metrics import path_length_m, per_metre, run_metrics
+from ptinto_opt.planners.methods import BASELINES
+from ptinto_opt.runs.metrics import path_length_m, per_metre, run_metrics
 
 ROOT = Path(__file__).resolve().parent.parent
 COLUMNS = ("terrain", "method", "status", "checker_ok", "paces", "distance_m",

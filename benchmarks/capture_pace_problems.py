@@ -16,12 +16,12 @@ import argparse
 
 import numpy as np
 
-from ptinto_opt.geometry import TRIPODS
-from ptinto_opt.ground import load_terrain
-from ptinto_opt.optimiser import planner as planner_mod
-from ptinto_opt.optimiser.formulation import pace_problems
-from ptinto_opt.optimiser.params import Formulation
-from ptinto_opt.optimiser.solvers import solvers as solvers_mod
+from ptinto_opt.planners.optimiser import planner as planner_mod
+from ptinto_opt.planners.optimiser.formulation import pace_problems
+from ptinto_opt.planners.optimiser.params import Formulation
+from ptinto_opt.planners.optimiser.solvers import solvers as solvers_mod
+from ptinto_opt.robot.geometry import TRIPODS
+from ptinto_opt.terrain.ground import load_terrain
 
 TERRAINS = ["paper"] + [f"random:{i}" for i in range(1, 21)]
 

@@ -44,9 +44,9 @@ def child(root: str) -> int:
         from ptinto_opt import load_terrain, plan
         api = "from ptinto_opt import plan, load_terrain"
     except ImportError:  # the layout before the public API
-        from ptinto_opt.ground import load_terrain
-        from ptinto_opt.optimiser.planner import plan
-        api = "ptinto_opt.optimiser.planner.plan, ptinto_opt.ground.load_terrain"
+        from ptinto_opt.planners.optimiser.planner import plan
+        from ptinto_opt.terrain.ground import load_terrain
+        api = "ptinto_opt.planners.optimiser.planner.plan, ptinto_opt.terrain.ground.load_terrain"
     proto, sys.stdout = sys.stdout, sys.stderr  # nothing the package prints reaches the pipe
     plan(load_terrain("flat"))  # warm-up: builds the pace problems (untimed)
     proto.write(json.dumps({"ready": f"{pkg} ({api})"}) + "\n")

@@ -23,8 +23,8 @@ from pathlib import Path
 
 from ptinto_opt import check_trajectory, load_terrain
 from ptinto_opt.fileio import atomic_write_text
-from ptinto_opt.optimiser import PlannerParams, plan, prepare
-from ptinto_opt.optimiser.params import Formulation, Limits
+from ptinto_opt.planners.optimiser import PlannerParams, plan, prepare
+from ptinto_opt.planners.optimiser.params import Formulation, Limits
 from ptinto_opt.statics.loads import Loads
 from ptinto_opt.statics.stream import compute_statics
 

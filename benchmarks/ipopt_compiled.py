@@ -19,10 +19,10 @@ from pathlib import Path
 import numpy as np
 
 from ptinto_opt.errors import NoSolutionFound
-from ptinto_opt.geometry import TRIPODS
-from ptinto_opt.optimiser.formulation import pace_problems
-from ptinto_opt.optimiser.params import Formulation, PlannerParams
-from ptinto_opt.optimiser.solvers import Ipopt
+from ptinto_opt.planners.optimiser.formulation import pace_problems
+from ptinto_opt.planners.optimiser.params import Formulation, PlannerParams
+from ptinto_opt.planners.optimiser.solvers import Ipopt
+from ptinto_opt.robot.geometry import TRIPODS
 
 DATA = Path(__file__).resolve().parent.parent / "tests" / "data" / "pace_problems.npz"
 VECTORS = ("p", "lbx", "ubx", "lbg", "ubg", "x0")

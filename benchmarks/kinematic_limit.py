@@ -2,7 +2,8 @@
 
 Usage: ``python benchmarks/kinematic_limit.py [--margins-deg 0 1 2] [--no-check]``.
 
-The limit is defined in :mod:`ptinto_opt.optimiser.limit`. With the check (default), the
+The limit is defined in :mod:`ptinto_opt.planners.optimiser.stride_limit`. With the check
+(default), the
 Ipopt optimum at zero margin is compared with a brute-force grid scan (1 mm in x, 2 mm in
 y) of the best per-leg range at a few heights around the optimum.
 """
@@ -17,8 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ptinto_opt.geometry import DEG, PTINTO
-from ptinto_opt.optimiser.limit import kinematic_stride_limit, max_leg_range
+from ptinto_opt.planners.optimiser.stride_limit import kinematic_stride_limit, max_leg_range
+from ptinto_opt.robot.geometry import DEG, PTINTO
 
 OUT = Path(__file__).resolve().parent.parent / "results" / "kinematic_limit.json"
 
@@ -77,7 +78,7 @@ def main(argv: list[str] | None = None) -> int:
         "definition": "largest stride per pace of a steady alternating-tripod gait on flat "
                       "ground, body level at constant height, each foot sweeping a straight "
                       "local-x segment at local z = -h during stance, all angles inside "
-                      "Table I less the margin; see ptinto_opt/optimiser/limit.py",
+                      "Table I less the margin; see ptinto_opt/planners/optimiser/stride_limit.py",
         "limits": results,
     }
     if not args.no_check and results:

@@ -32,7 +32,7 @@ from pathlib import Path
 from ptinto_opt import load_terrain, read_csv
 from ptinto_opt.cli import main as ptinto_main
 from ptinto_opt.fileio import atomic_write_text
-from ptinto_opt.methods import BASELINES
+from ptinto_opt.planners.methods import BASELINES
 from ptinto_opt.viz import render_animation, render_views, row_for_pace
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -7,7 +7,7 @@ around obstacles too tall to climb, for the optimiser (and the baseline's ``rota
   heading 180 deg).
 - ``wall-gap``, ``wall-corner`` and ``pillars`` (150 cm obstacles, docs/terrains.md): the
   body path's length against the shortest path that keeps the body centre 1.2 m from every
-  such block (``ptinto_opt.routes.shortest_clear_length``, the same for every method).
+  such block (``ptinto_opt.navigation.routes.shortest_clear_length``, the same for every method).
 
     python -m benchmarks.navigation [--out results/navigation.md]
 
@@ -24,11 +24,11 @@ from pathlib import Path
 
 from ptinto_opt import check_trajectory, load_terrain
 from ptinto_opt.fileio import atomic_write_text
-from ptinto_opt.goals import Goal
-from ptinto_opt.metrics import path_length_m
 from ptinto_opt.movement import parse_movement_list, run_movement_list
-from ptinto_opt.optimiser import plan, prepare
-from ptinto_opt.routes import shortest_clear_length
+from ptinto_opt.navigation.goals import Goal
+from ptinto_opt.navigation.routes import shortest_clear_length
+from ptinto_opt.planners.optimiser import plan, prepare
+from ptinto_opt.runs.metrics import path_length_m
 
 ROOT = Path(__file__).resolve().parent.parent
 OBSTACLES = ("wall-gap", "wall-corner", "pillars")

@@ -77,8 +77,8 @@ Pinocchio's frame placements only: V1 is the origin of joint `a1_j`; V2, knee, S
 foot centre are named frames; the body prism's corners are V2 (bottom, z = -20 cm on the
 edge) and V2 raised by the prism's 40 cm along the body's z axis (top)."""),
     ("code", """\
-from ptinto_opt.geometry import LEG_NAMES, feet_local, rest_angles
-from ptinto_opt.model import RobotModel, com_local
+from ptinto_opt.robot.geometry import LEG_NAMES, feet_local, rest_angles
+from ptinto_opt.robot.model import RobotModel, com_local
 
 robot = RobotModel()
 geo = robot.geometry
@@ -138,9 +138,9 @@ for label, walk in [("optimised", lambda: plan(terrain)),
 Every trajectory, whichever planner made it, must pass the checker (angles inside Table I,
 geometry consistent, supported feet fixed and on the floor, a supporting tripod, at most
 one Step / one Deg between rows, a rigid body). The comparison numbers come from
-`ptinto_opt.metrics.run_metrics`, as in `ptinto-opt compare`."""),
+`ptinto_opt.runs.metrics.run_metrics`, as in `ptinto-opt compare`."""),
     ("code", """\
-from ptinto_opt.metrics import run_metrics
+from ptinto_opt.runs.metrics import run_metrics
 
 reports = {label: check_trajectory(r.trajectory, terrain) for label, r in runs.items()}
 for label, rep in reports.items():

@@ -1,39 +1,41 @@
 """ptinto-opt: a constrained-optimisation gait planner for the PTinto hexapod.
 
-Layout: ``geometry``, ``urdf``, ``model`` (the robot); ``ground`` (terrain); ``errors``,
-``fileio``; ``trajectory``, ``run``, ``metrics`` (states, results, numbers); ``checker``
-(PTINTO.md section 5); ``baseline`` (the paper's method); ``optimiser`` (the planner);
-``methods`` (the compared methods); ``statics`` (PTINTO.md section 8: forces, actuator
-loads, work); ``viz`` (pictures); ``show`` (the 3-D HTML page); ``movement`` (movement
-lists); ``cli`` (the ``ptinto-opt`` command, the only place that prints and sets exit
-codes).
+The packages, lowest first (each imports only from those before it; docs/architecture.md):
+``robot`` (geometry, frames, URDF model, trajectories), ``terrain`` (the block grid, its
+families and passability bounds), ``statics`` (forces, loads, work, the stability margin),
+``verify`` (the invariant checker, leg solids, the mirror witness), ``navigation`` (goals,
+routes), ``runs`` (a run's result, metrics, certification and export), ``planners`` (the
+paper's stepwise baseline, the optimiser, the compared methods), ``movement`` (movement
+lists), ``viz`` and ``show`` (pictures, the 3-D page), ``sweep`` (many runs), ``cli`` (the
+``ptinto-opt`` command, the only place that prints and sets exit codes). The plain modules
+beside them (``errors``, ``input_limits``, ``fileio``, ``interrupts``, ``lazy``) serve all.
 The names in ``__all__`` are imported from their modules on first use.
 """
 
 from __future__ import annotations
 
-from .lazy import lazy_exports
+from ptinto_opt.lazy import lazy_exports
 
 __version__ = "0.1.0"
 
 _HOMES = {
-    "load_terrain": "ground",
-    "Terrain": "ground",
-    "plan": "optimiser",
-    "prepare": "optimiser",
-    "PlannerParams": "optimiser",
-    "Formulation": "optimiser",
-    "Limits": "optimiser",
-    "Search": "optimiser",
-    "SolverParams": "optimiser",
-    "walk_stepwise": "baseline",
-    "check_trajectory": "checker",
-    "Trajectory": "trajectory",
-    "read_csv": "trajectory",
-    "RunResult": "run",
-    "certify_and_export": "run",
-    "run_method": "methods",
-    "COMPARED": "methods",
+    "load_terrain": "terrain.ground",
+    "Terrain": "terrain.ground",
+    "plan": "planners.optimiser",
+    "prepare": "planners.optimiser",
+    "PlannerParams": "planners.optimiser",
+    "Formulation": "planners.optimiser",
+    "Limits": "planners.optimiser",
+    "Search": "planners.optimiser",
+    "SolverParams": "planners.optimiser",
+    "walk_stepwise": "planners.baseline",
+    "check_trajectory": "verify.checker",
+    "Trajectory": "robot.trajectory",
+    "read_csv": "robot.trajectory",
+    "RunResult": "runs.result",
+    "certify_and_export": "runs.export",
+    "run_method": "planners.methods",
+    "COMPARED": "planners.methods",
     "parse_movement_list": "movement",
     "run_movement_list": "movement",
     "PtintoError": "errors",

@@ -13,8 +13,8 @@ from contextlib import contextmanager, suppress
 from fnmatch import fnmatchcase
 from pathlib import Path, PurePosixPath
 
-from .errors import PtintoError
-from .interrupts import held_interrupts
+from ptinto_opt.errors import PtintoError
+from ptinto_opt.interrupts import held_interrupts
 
 
 def _hidden(target: Path, kind: str, suffix: str = "") -> Path:

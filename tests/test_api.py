@@ -23,7 +23,7 @@ def test_every_public_name_imports_from_the_root(name):
 
 def test_the_root_names_are_the_ones_of_their_modules():
     from ptinto_opt.movement import parse_movement_list
-    from ptinto_opt.optimiser.planner import plan
+    from ptinto_opt.planners.optimiser.planner import plan
 
     assert ptinto_opt.plan is plan
     assert ptinto_opt.parse_movement_list is parse_movement_list

@@ -7,13 +7,13 @@ import math
 import numpy as np
 import pytest
 
-from ptinto_opt.baseline import DEFAULT_MAX_PACES, DEG_STEP, STEP, walk_stepwise
-from ptinto_opt.baseline.stepwise import Walker
-from ptinto_opt.checker import check_trajectory
 from ptinto_opt.errors import StartError
-from ptinto_opt.frames import rotation_angle
-from ptinto_opt.geometry import PTINTO, admissible, angles_from_feet_local, rest_angles
-from ptinto_opt.ground import Terrain, load_terrain, rest_feet_world
+from ptinto_opt.planners.baseline import DEFAULT_MAX_PACES, DEG_STEP, STEP, walk_stepwise
+from ptinto_opt.planners.baseline.stepwise import Walker
+from ptinto_opt.robot.frames import rotation_angle
+from ptinto_opt.robot.geometry import PTINTO, admissible, angles_from_feet_local, rest_angles
+from ptinto_opt.terrain.ground import Terrain, load_terrain, rest_feet_world
+from ptinto_opt.verify.checker import check_trajectory
 
 H = PTINTO.body_height
 START = (1.0, 2.5)

@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 
 from ptinto_opt.errors import NoSolutionFound
-from ptinto_opt.geometry import TRIPODS
-from ptinto_opt.optimiser.formulation import pace_problems
-from ptinto_opt.optimiser.params import Formulation, PlannerParams, Search
-from ptinto_opt.optimiser.solvers import InteriorPoint, IPMFailure, Ipopt, evals
+from ptinto_opt.planners.optimiser.formulation import pace_problems
+from ptinto_opt.planners.optimiser.params import Formulation, PlannerParams, Search
+from ptinto_opt.planners.optimiser.solvers import InteriorPoint, IPMFailure, Ipopt, evals
+from ptinto_opt.robot.geometry import TRIPODS
 
 DATA = Path(__file__).parent / "data" / "pace_problems.npz"
 VECTORS = ("p", "lbx", "ubx", "lbg", "ubg", "x0", "lam0")

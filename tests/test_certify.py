@@ -6,13 +6,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ptinto_opt.certify import StreamCertifier
-from ptinto_opt.checker import check_trajectory
-from ptinto_opt.ground import load_terrain
-from ptinto_opt.metrics import pace_advances
-from ptinto_opt.optimiser.planner import plan
+from ptinto_opt.planners.optimiser.planner import plan
+from ptinto_opt.robot.trajectory import Trajectory, parse_csv_text, trajectory_csv_text
+from ptinto_opt.runs.certify import StreamCertifier
+from ptinto_opt.runs.metrics import pace_advances
 from ptinto_opt.statics.stream import StaticsStream
-from ptinto_opt.trajectory import Trajectory, parse_csv_text, trajectory_csv_text
+from ptinto_opt.terrain.ground import load_terrain
+from ptinto_opt.verify.checker import check_trajectory
 
 
 @pytest.fixture(scope="module")
@@ -75,7 +75,7 @@ def test_nothing_streamed_is_no_states():
 
 
 def test_a_streamed_export_writes_what_the_whole_export_writes(paper_run, tmp_path):
-    from ptinto_opt.run import certify_and_export, stream_and_export
+    from ptinto_opt.runs.export import certify_and_export, stream_and_export
 
     terrain, _ = paper_run
     whole = certify_and_export(plan(terrain, max_paces=4), terrain, tmp_path / "whole")
@@ -90,7 +90,8 @@ def test_a_streamed_export_writes_what_the_whole_export_writes(paper_run, tmp_pa
 
 
 def test_a_streamed_run_that_breaks_an_invariant_is_kept_as_rejected(paper_run, tmp_path):
-    from ptinto_opt.run import RunResult, stream_and_export
+    from ptinto_opt.runs.export import stream_and_export
+    from ptinto_opt.runs.result import RunResult
 
     terrain, traj = paper_run
     broken = _broken(traj, np.random.default_rng(1))

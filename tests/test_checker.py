@@ -9,12 +9,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ptinto_opt.checker import check_trajectory, stability_margins, support_margin
-from ptinto_opt.frames import axis_angle_rot
-from ptinto_opt.geometry import PTINTO, angles_from_feet_local, feet_local, rest_angles
-from ptinto_opt.ground import Terrain, load_terrain
-from ptinto_opt.model import com_local
-from ptinto_opt.trajectory import State, Trajectory, read_csv, write_csv
+from ptinto_opt.robot.frames import axis_angle_rot
+from ptinto_opt.robot.geometry import PTINTO, angles_from_feet_local, feet_local, rest_angles
+from ptinto_opt.robot.model import com_local
+from ptinto_opt.robot.trajectory import State, Trajectory, read_csv, write_csv
+from ptinto_opt.terrain.ground import Terrain, load_terrain
+from ptinto_opt.verify.checker import check_trajectory, stability_margins, support_margin
 
 CM = 0.01
 START = np.array([1.0, 2.5, PTINTO.body_height])

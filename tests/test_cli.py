@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from ptinto_opt.cli import main
-from ptinto_opt.trajectory import COLUMNS, STATICS_COLUMNS
+from ptinto_opt.robot.trajectory import COLUMNS, STATICS_COLUMNS
 
 SUMMARY_KEYS = {"method", "terrain", "status", "reason", "paces", "distance_m",
                 "min_stability_margin_m", "wall_time_s"}

@@ -5,15 +5,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from ptinto_opt.frames import rotation_angle
-from ptinto_opt.geometry import DEG_STEP, STEP, angles_from_feet_local
-from ptinto_opt.ground import rest_feet_world
-from ptinto_opt.optimiser.densify import (
+from ptinto_opt.planners.optimiser.densify import (
     Knot,
     linear_segment,
     pace_rows,
     turn_segment,
 )
+from ptinto_opt.robot.frames import rotation_angle
+from ptinto_opt.robot.geometry import DEG_STEP, STEP, angles_from_feet_local
+from ptinto_opt.terrain.ground import rest_feet_world
 
 BODY = np.array([1.0, 2.0, 1.14])
 FEET = rest_feet_world((1.0, 2.0), 0.0)

@@ -6,12 +6,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ptinto_opt.enclosure import enclosure_of
 from ptinto_opt.errors import NoRoute
-from ptinto_opt.goals import Goal
-from ptinto_opt.ground import Terrain, check_start, rest_feet_world
-from ptinto_opt.optimiser import plan
-from ptinto_opt.routes import plan_route
+from ptinto_opt.navigation.goals import Goal
+from ptinto_opt.navigation.routes import plan_route
+from ptinto_opt.planners.optimiser import plan
+from ptinto_opt.terrain.enclosure import enclosure_of
+from ptinto_opt.terrain.ground import Terrain, check_start, rest_feet_world
 
 START = (4.0, 4.0)
 

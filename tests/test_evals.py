@@ -6,8 +6,8 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from ptinto_opt.optimiser.solvers import evals
-from ptinto_opt.optimiser.solvers.evals import DenseEvals
+from ptinto_opt.planners.optimiser.solvers import evals
+from ptinto_opt.planners.optimiser.solvers.evals import DenseEvals
 
 
 def small_nlp():

@@ -17,7 +17,7 @@ import sys
 import pytest
 from test_libcache import ROOT, cache, caught, later_run, recorded, same_values, small, values
 
-from ptinto_opt.optimiser.solvers import evals
+from ptinto_opt.planners.optimiser.solvers import evals
 
 pytestmark = pytest.mark.skipif(evals._compiler() is None, reason="needs a C compiler")
 __all__ = ["cache", "later_run"]  # fixtures, used by name
@@ -54,7 +54,7 @@ import sys
 from pathlib import Path
 import tempfile
 import ptinto_opt
-from ptinto_opt.optimiser.solvers import evals
+from ptinto_opt.planners.optimiser.solvers import evals
 assert ptinto_opt.__file__.startswith(sys.argv[3]), ptinto_opt.__file__
 if sys.argv[2] == "foreign":  # every pace problem gets foreign libraries, digests and all
     sys.path.insert(0, "tests")

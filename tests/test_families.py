@@ -9,7 +9,7 @@ import pytest
 
 from ptinto_opt.cli import main
 from ptinto_opt.errors import TerrainError
-from ptinto_opt.ground import check_start, load_terrain
+from ptinto_opt.terrain.ground import check_start, load_terrain
 
 FAMILY_SPECS = ["step-up", "step-down", "bump", "trench"]
 

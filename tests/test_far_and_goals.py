@@ -9,13 +9,13 @@ import re
 import numpy as np
 import pytest
 
-from ptinto_opt.baseline import walk_stepwise
-from ptinto_opt.checker import check_trajectory
 from ptinto_opt.cli import main
 from ptinto_opt.errors import GoalError, PtintoError, StartError
-from ptinto_opt.ground import BLOCK, Terrain, flat_top, line_goal, load_terrain
 from ptinto_opt.movement import parse_movement_list, run_movement_list
-from ptinto_opt.optimiser import plan
+from ptinto_opt.planners.baseline import walk_stepwise
+from ptinto_opt.planners.optimiser import plan
+from ptinto_opt.terrain.ground import BLOCK, Terrain, flat_top, line_goal, load_terrain
+from ptinto_opt.verify.checker import check_trajectory
 
 FLAT = load_terrain("flat")
 

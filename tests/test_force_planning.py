@@ -10,17 +10,17 @@ import numpy as np
 import pytest
 
 from ptinto_opt import load_terrain, walk_stepwise
-from ptinto_opt.checker import check_trajectory
 from ptinto_opt.cli import main
-from ptinto_opt.frames import rpy_from_rot
-from ptinto_opt.optimiser import PlannerParams, plan
-from ptinto_opt.optimiser.legik import LegInverse
-from ptinto_opt.optimiser.params import Formulation, Limits
-from ptinto_opt.optimiser.sections import triangle_margins
-from ptinto_opt.optimiser.statics_terms import pose_loads_function
-from ptinto_opt.optimiser.symbolic import SymbolicKinematics
+from ptinto_opt.planners.optimiser import PlannerParams, plan
+from ptinto_opt.planners.optimiser.legik import LegInverse
+from ptinto_opt.planners.optimiser.params import Formulation, Limits
+from ptinto_opt.planners.optimiser.sections import triangle_margins
+from ptinto_opt.planners.optimiser.statics_terms import pose_loads_function
+from ptinto_opt.planners.optimiser.symbolic import SymbolicKinematics
+from ptinto_opt.robot.frames import rpy_from_rot
 from ptinto_opt.statics.loads import Loads
 from ptinto_opt.statics.stream import compute_statics
+from ptinto_opt.verify.checker import check_trajectory
 
 PAPER = load_terrain("paper")
 FLAT = load_terrain("flat")

@@ -8,15 +8,15 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from ptinto_opt.geometry import PTINTO, TRIPODS
-from ptinto_opt.ground import rest_feet_world
-from ptinto_opt.optimiser.densify import Knot
-from ptinto_opt.optimiser.formulation import mirror_legs, pace_problems
-from ptinto_opt.optimiser.obstacles import obstacle_group, obstacle_leg_group
-from ptinto_opt.optimiser.params import Formulation, Limits
-from ptinto_opt.optimiser.setting import Landing, Obstacle, PaceSetting
-from ptinto_opt.optimiser.solvers import NLPBuilder
-from ptinto_opt.optimiser.variables import Var, points, translation_matrix
+from ptinto_opt.planners.optimiser.densify import Knot
+from ptinto_opt.planners.optimiser.formulation import mirror_legs, pace_problems
+from ptinto_opt.planners.optimiser.obstacles import obstacle_group, obstacle_leg_group
+from ptinto_opt.planners.optimiser.params import Formulation, Limits
+from ptinto_opt.planners.optimiser.setting import Landing, Obstacle, PaceSetting
+from ptinto_opt.planners.optimiser.solvers import NLPBuilder
+from ptinto_opt.planners.optimiser.variables import Var, points, translation_matrix
+from ptinto_opt.robot.geometry import PTINTO, TRIPODS
+from ptinto_opt.terrain.ground import rest_feet_world
 
 # The plain problems and the statics variant (payload, actuator forces, the work
 # objective): the same contracts hold for both.
@@ -230,7 +230,7 @@ def test_a_layout_that_does_not_fit_its_vector_is_an_error():
 
 
 def test_a_pace_group_without_a_guess_or_value_is_named_before_any_build():
-    from ptinto_opt.optimiser.variables import SCALAR, Param, missing_rules
+    from ptinto_opt.planners.optimiser.variables import SCALAR, Param, missing_rules
 
     rules_x = {"a": Var(SCALAR, lambda s: 0.0), "b": Var(SCALAR)}
     rules_p = {"p": Param(SCALAR, lambda s: 1.0), "q": Param(SCALAR)}
@@ -239,7 +239,7 @@ def test_a_pace_group_without_a_guess_or_value_is_named_before_any_build():
 
 
 def test_constraint_groups_need_rules_of_a_known_kind():
-    from ptinto_opt.optimiser.sections import Group
+    from ptinto_opt.planners.optimiser.sections import Group
 
     with pytest.raises(ValueError, match="without rules"):
         NLPBuilder().constrain("g", ca.SX.sym("x"), None)

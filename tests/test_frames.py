@@ -1,4 +1,5 @@
-"""ptinto_opt.frames against Pinocchio (rpy, quaternions, SE3, exp/log) and CasADi's rot_rpy."""
+"""ptinto_opt.robot.frames against Pinocchio (rpy, quaternions, SE3, exp/log) and CasADi's
+rot_rpy."""
 
 from __future__ import annotations
 
@@ -7,7 +8,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from ptinto_opt.frames import (
+from ptinto_opt.planners.optimiser import symbolic
+from ptinto_opt.robot.frames import (
     axis_angle_rot,
     heading,
     quat_from_rot,
@@ -21,7 +23,6 @@ from ptinto_opt.frames import (
     to_local,
     to_world,
 )
-from ptinto_opt.optimiser import symbolic
 
 TOL = 1e-9
 RNG_SEED = 20240

@@ -5,8 +5,8 @@ import math
 import pytest
 
 from ptinto_opt.errors import GoalError
-from ptinto_opt.goals import Goal, make_goal, wrap_angle
-from ptinto_opt.ground import flat_terrain
+from ptinto_opt.navigation.goals import Goal, make_goal, wrap_angle
+from ptinto_opt.terrain.ground import flat_terrain
 
 FLAT = flat_terrain()
 START = FLAT.start_xy
@@ -58,7 +58,7 @@ def test_bad_goals_are_goal_errors(kwargs, words):
 
 
 def test_a_rounded_heading_stays_in_the_half_open_interval():
-    from ptinto_opt.metrics import rounded_heading
+    from ptinto_opt.runs.metrics import rounded_heading
 
     assert rounded_heading(-179.99999999, 6) == 180.0
     assert str(rounded_heading(-1e-9, 4)) == "0.0"  # no "-0.0" in a summary

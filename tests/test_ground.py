@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from ptinto_opt.errors import StartError, TerrainError
-from ptinto_opt.geometry import PTINTO
-from ptinto_opt.ground import (
+from ptinto_opt.robot.geometry import PTINTO
+from ptinto_opt.terrain.ground import (
     BLOCK,
     Terrain,
     block_index,
@@ -354,7 +354,7 @@ def _flat_top_by_walking(terrain, i, j):
 
 
 def test_flat_top_equals_growing_the_run_block_by_block_inside_and_outside_the_grid():
-    from ptinto_opt.ground import random_terrain
+    from ptinto_opt.terrain.ground import random_terrain
 
     for t in [load_terrain("paper")] + [random_terrain(s, 6, 5) for s in range(15)]:
         rows, cols = t.heights_cm.shape

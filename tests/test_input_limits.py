@@ -10,12 +10,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ptinto_opt import limits
+from ptinto_opt import input_limits
 from ptinto_opt.cli import main
 from ptinto_opt.errors import MovementListError, TerrainError
 from ptinto_opt.fileio import read_text_file
-from ptinto_opt.ground import check_size, load_terrain
 from ptinto_opt.movement import Walk, parse_movement_list, run_movement_list
+from ptinto_opt.terrain.ground import check_size, load_terrain
 
 ZERO_ROWS = "0,0,0,0,0,0,0,0,0,0\n" * 14  # the flat 14 x 10 grid as a file
 
@@ -152,9 +152,10 @@ def test_paces_option_is_bounded(tmp_path, capsys):
 def test_the_documented_limits_are_the_code_s():
     doc = (Path(__file__).resolve().parent.parent / "docs" / "reliability.md").read_text()
     section = doc.split("## Input limits", 1)[1].split("\n## ", 1)[0]
-    for value in (limits.MAX_TERRAIN_FILE_BYTES, limits.MAX_TERRAIN_BLOCKS,
-                  limits.MAX_TERRAIN_SIDE, limits.MAX_HEIGHT_CM, limits.MAX_LIST_BYTES,
-                  limits.MAX_PACES, limits.MAX_SEED_DIGITS, int(limits.MAX_COORD_M)):
+    lim = input_limits
+    for value in (lim.MAX_TERRAIN_FILE_BYTES, lim.MAX_TERRAIN_BLOCKS, lim.MAX_TERRAIN_SIDE,
+                  lim.MAX_HEIGHT_CM, lim.MAX_LIST_BYTES, lim.MAX_PACES, lim.MAX_SEED_DIGITS,
+                  int(lim.MAX_COORD_M)):
         assert str(value) in section or f"{value:,}" in section, value
 
 

@@ -17,7 +17,7 @@ import pytest
 from test_outputs import DRIVER, ENV, snapshot
 
 from ptinto_opt.interrupts import held_interrupts
-from ptinto_opt.optimiser.solvers import Ipopt, NLPBuilder
+from ptinto_opt.planners.optimiser.solvers import Ipopt, NLPBuilder
 
 
 def test_an_interrupt_in_a_held_block_is_raised_when_it_ends():

@@ -7,14 +7,14 @@ import numpy as np
 import pytest
 
 from ptinto_opt.errors import EvaluationError, NoSolutionFound
-from ptinto_opt.ground import load_terrain
-from ptinto_opt.optimiser.params import PlannerParams, SolverParams
-from ptinto_opt.optimiser.planner import plan
-from ptinto_opt.optimiser.solvers import Fallback, InteriorPoint, Ipopt, NLPBuilder, solve
-from ptinto_opt.optimiser.solvers import ipm as ipm_module
-from ptinto_opt.optimiser.solvers.evals import DenseEvals
-from ptinto_opt.optimiser.solvers.ipm import DenseIPM, IPMResult
-from ptinto_opt.optimiser.variables import SCALAR, Var
+from ptinto_opt.planners.optimiser.params import PlannerParams, SolverParams
+from ptinto_opt.planners.optimiser.planner import plan
+from ptinto_opt.planners.optimiser.solvers import Fallback, InteriorPoint, Ipopt, NLPBuilder, solve
+from ptinto_opt.planners.optimiser.solvers import ipm as ipm_module
+from ptinto_opt.planners.optimiser.solvers.evals import DenseEvals
+from ptinto_opt.planners.optimiser.solvers.ipm import DenseIPM, IPMResult
+from ptinto_opt.planners.optimiser.variables import SCALAR, Var
+from ptinto_opt.terrain.ground import load_terrain
 
 INF = np.inf
 

@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 from test_libcache import caught, forge, fresh_name, later_run
 
-from ptinto_opt.optimiser.solvers import Ipopt, NLPBuilder, evals, ipopt_evals
-from ptinto_opt.optimiser.solvers.ipopt_evals import IpoptEvals
+from ptinto_opt.planners.optimiser.solvers import Ipopt, NLPBuilder, evals, ipopt_evals
+from ptinto_opt.planners.optimiser.solvers.ipopt_evals import IpoptEvals
 
 pytestmark = pytest.mark.skipif(evals._compiler() is None, reason="needs a C compiler")
 __all__ = ["later_run"]  # a fixture, used by name

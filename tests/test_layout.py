@@ -12,6 +12,24 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent / "ptinto_opt"
 MAX_LINES = 400
+MAX_PLAIN_MODULES = 8  # plain modules at the top of ptinto_opt/, __init__ included
+# The layers, lowest first (docs/architecture.md): a module may import from its own layer
+# and the ones before it. A layer is a top-level package or a plain module's name.
+LAYERS = (
+    ("errors", "input_limits", "lazy", "interrupts", "fileio"),
+    ("robot",),
+    ("terrain",),
+    ("statics",),
+    ("verify",),
+    ("navigation",),
+    ("runs",),
+    ("planners",),
+    ("movement",),
+    ("viz",),
+    ("show",),
+    ("sweep",),
+    ("cli",),
+)
 
 
 def _modules() -> dict[str, Path]:
@@ -100,15 +118,31 @@ def _private(name: str) -> bool:
     return name.startswith("_") and not (name.startswith("__") and name.endswith("__"))
 
 
+def layer(name: str) -> int:
+    """The layer of a module ``ptinto_opt.X...``; the package root stands above all."""
+    parts = name.split(".")
+    if len(parts) == 1:
+        return len(LAYERS)
+    for i, names in enumerate(LAYERS):
+        if parts[1] in names:
+            return i
+    raise AssertionError(f"{name} is in no layer of LAYERS")
+
+
 def violations() -> set[str]:
     found = []
+    graph = _graph()
+    for name, targets in graph.items():
+        for target in targets:
+            if layer(target) > layer(name):
+                found.append(f"upward: {name} imports {target}")
     for name in MODULES:
         for module, imported in _imports(name):
             if module != name and imported is not None and _private(imported):
                 found.append(f"private: {name} imports {imported} from {module}")
             if any(_private(part) for part in module.split(".")):
                 found.append(f"private: {name} imports the private module {module}")
-    found += [f"cycle: {', '.join(c)}" for c in _cycles(_graph())]
+    found += [f"cycle: {', '.join(c)}" for c in _cycles(graph)]
     for name, path in MODULES.items():
         if len(path.read_text(encoding="utf-8").splitlines()) > MAX_LINES:
             found.append(f"long: {name}")
@@ -118,7 +152,8 @@ def violations() -> set[str]:
 def test_the_graph_sees_function_local_and_relative_imports():
     graph = _graph()
     assert "ptinto_opt.errors" in graph["ptinto_opt.cli.main"]
-    assert "ptinto_opt.optimiser" in graph["ptinto_opt.methods"]  # inside run_method
+    # inside run_method
+    assert "ptinto_opt.planners.optimiser" in graph["ptinto_opt.planners.methods"]
     assert "ptinto_opt.cli.plan" in graph["ptinto_opt.cli.main"]  # from . import plan
 
 
@@ -130,3 +165,14 @@ def test_cycles_are_found():
 def test_no_cycles_no_private_imports_no_long_modules():
     found = sorted(violations())
     assert not found, "layout violations:\n" + "\n".join(found)
+
+
+def test_layers_are_found():
+    assert layer("ptinto_opt.robot.geometry") < layer("ptinto_opt.verify.checker")
+    assert layer("ptinto_opt.errors") == 0 and layer("ptinto_opt") == len(LAYERS)
+
+
+def test_few_plain_modules_at_the_top():
+    plain = sorted(p.name for p in ROOT.glob("*.py"))
+    assert len(plain) <= MAX_PLAIN_MODULES, plain
+    assert all(layer(f"ptinto_opt.{p[:-3]}") == 0 for p in plain if p != "__init__.py")

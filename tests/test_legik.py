@@ -2,9 +2,9 @@
 
 import numpy as np
 
-from ptinto_opt.geometry import PTINTO, angles_from_feet_local, feet_local, leg_points_local
-from ptinto_opt.model import default_model
-from ptinto_opt.optimiser.legik import LegInverse, leg_constants
+from ptinto_opt.planners.optimiser.legik import LegInverse, leg_constants
+from ptinto_opt.robot.geometry import PTINTO, angles_from_feet_local, feet_local, leg_points_local
+from ptinto_opt.robot.model import default_model
 
 
 def test_leg_constants_read_from_the_model_match_the_geometry_record():

@@ -21,8 +21,8 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from ptinto_opt.optimiser.solvers import evals, libcache
-from ptinto_opt.optimiser.solvers.evals import DenseEvals
+from ptinto_opt.planners.optimiser.solvers import evals, libcache
+from ptinto_opt.planners.optimiser.solvers.evals import DenseEvals
 
 ROOT = Path(__file__).resolve().parent.parent
 pytestmark = pytest.mark.skipif(evals._compiler() is None, reason="needs a C compiler")

@@ -5,13 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ptinto_opt.geometry import DEG, PTINTO, admissible, angles_from_feet_local
-from ptinto_opt.optimiser.limit import (
+from ptinto_opt.planners.optimiser.stride_limit import (
     StrideLimit,
     kinematic_stride_limit,
     leg_runs_on_line,
     max_leg_range,
 )
+from ptinto_opt.robot.geometry import DEG, PTINTO, admissible, angles_from_feet_local
 
 
 @pytest.fixture(scope="module")

@@ -1,7 +1,7 @@
 """The compared methods: one name each, the run carrying that name."""
 
-from ptinto_opt.ground import load_terrain
-from ptinto_opt.methods import COMPARED, run_method
+from ptinto_opt.planners.methods import COMPARED, run_method
+from ptinto_opt.terrain.ground import load_terrain
 
 
 def test_each_compared_method_runs_under_its_own_name():

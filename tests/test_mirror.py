@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from ptinto_opt import check_trajectory, load_terrain, plan
-from ptinto_opt.frames import axis_angle_rot
-from ptinto_opt.mirror import LEG_MIRROR, reverse_and_mirror
-from ptinto_opt.trajectory import Trajectory
+from ptinto_opt.robot.frames import axis_angle_rot
+from ptinto_opt.robot.trajectory import Trajectory
+from ptinto_opt.verify.mirror import LEG_MIRROR, reverse_and_mirror
 
 FIELDS = ("pace", "section", "body_pos", "body_rot", "angles", "feet_world", "supp",
           "hip_act", "knee_act", "quat_norm")

@@ -10,7 +10,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from ptinto_opt.geometry import (
+from ptinto_opt.robot.geometry import (
     LEG_NAMES,
     PTINTO,
     admissible,
@@ -19,8 +19,8 @@ from ptinto_opt.geometry import (
     leg_points_local,
     rest_angles,
 )
-from ptinto_opt.model import RobotModel, com_local
-from ptinto_opt.urdf import URDF_PATH
+from ptinto_opt.robot.model import RobotModel, com_local
+from ptinto_opt.robot.urdf import URDF_PATH
 
 CM = 0.01
 HALF_MM = 0.0005

@@ -10,11 +10,8 @@ import re
 import numpy as np
 import pytest
 
-from ptinto_opt.checker import check_trajectory
 from ptinto_opt.cli import main
 from ptinto_opt.errors import MovementListError
-from ptinto_opt.geometry import TRIPODS
-from ptinto_opt.ground import Terrain, load_terrain
 from ptinto_opt.movement import (
     Angles,
     Baseline,
@@ -28,8 +25,11 @@ from ptinto_opt.movement import (
     parse_movement_list,
     run_movement_list,
 )
-from ptinto_opt.optimiser.params import PlannerParams, Search
-from ptinto_opt.trajectory import read_csv
+from ptinto_opt.planners.optimiser.params import PlannerParams, Search
+from ptinto_opt.robot.geometry import TRIPODS
+from ptinto_opt.robot.trajectory import read_csv
+from ptinto_opt.terrain.ground import Terrain, load_terrain
+from ptinto_opt.verify.checker import check_trajectory
 
 SRC = "test.moves"
 

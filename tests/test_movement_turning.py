@@ -9,14 +9,14 @@ import math
 import numpy as np
 import pytest
 
-from ptinto_opt.checker import check_trajectory
 from ptinto_opt.cli import main
 from ptinto_opt.errors import MovementListError
-from ptinto_opt.goals import wrap_angle
-from ptinto_opt.ground import load_terrain
-from ptinto_opt.metrics import heading_deg
 from ptinto_opt.movement import Turn, WalkTo, parse_movement_list, run_movement_list
-from ptinto_opt.trajectory import read_csv
+from ptinto_opt.navigation.goals import wrap_angle
+from ptinto_opt.robot.trajectory import read_csv
+from ptinto_opt.runs.metrics import heading_deg
+from ptinto_opt.terrain.ground import load_terrain
+from ptinto_opt.verify.checker import check_trajectory
 
 SRC = "t.moves"
 FLAT = load_terrain("flat")
@@ -136,7 +136,7 @@ def test_plan_to_after_a_turn_crabs_along_x_keeping_the_heading():
 
 
 def _fake_knot(yaw: float):
-    from ptinto_opt.optimiser import Knot
+    from ptinto_opt.planners.optimiser import Knot
 
     return Knot(np.zeros(3), 0.0, 0.0, np.zeros((6, 3)), yaw)
 
@@ -179,7 +179,7 @@ def _same_paces(a, b) -> None:
 ])
 def test_a_walk_to_longer_than_the_search_window_keeps_every_row(text, goal):
     from ptinto_opt import plan
-    from ptinto_opt.goals import Goal
+    from ptinto_opt.navigation.goals import Goal
 
     res = _run(text)  # certified by the checker
     assert res.status == "reached", res.reason

@@ -10,13 +10,13 @@ import math
 import numpy as np
 import pytest
 
-from ptinto_opt.checker import check_trajectory
 from ptinto_opt.cli import main
-from ptinto_opt.frames import rpy_from_rot
-from ptinto_opt.goals import Goal
-from ptinto_opt.ground import load_terrain
-from ptinto_opt.optimiser import plan
-from ptinto_opt.optimiser.params import PlannerParams, Search
+from ptinto_opt.navigation.goals import Goal
+from ptinto_opt.planners.optimiser import plan
+from ptinto_opt.planners.optimiser.params import PlannerParams, Search
+from ptinto_opt.robot.frames import rpy_from_rot
+from ptinto_opt.terrain.ground import load_terrain
+from ptinto_opt.verify.checker import check_trajectory
 
 FLAT = load_terrain("flat")
 
@@ -107,7 +107,7 @@ def test_a_stretch_found_blocked_is_routed_around(monkeypatch):
     """An obstacle the route cannot see (every pace ending in it fails): the straight walk
     is blocked, the planner routes again without the stretch ahead, and goes around."""
     from ptinto_opt.errors import NoSolutionFound
-    from ptinto_opt.optimiser import planner as planner_module
+    from ptinto_opt.planners.optimiser import planner as planner_module
 
     original = planner_module.PacePlanner.plan_pace
     hidden = (2.6, 3.6, 2.0, 3.0)  # [m] x0, x1, y0, y1: a block the route cannot see
@@ -136,8 +136,8 @@ def test_a_stretch_found_blocked_is_routed_around(monkeypatch):
 
 
 def test_a_wall_across_the_grid_is_no_proof_when_a_route_leaves_the_grid():
-    from ptinto_opt.optimiser.course import WayCourse
-    from ptinto_opt.optimiser.planner import make_course
+    from ptinto_opt.planners.optimiser.course import WayCourse
+    from ptinto_opt.planners.optimiser.planner import make_course
 
     t = load_terrain("step-up:300")
     course, why = make_course(t, t.start_xy, Goal(t.goal_x))
@@ -173,9 +173,9 @@ def test_compare_reports_the_baselines_against_the_same_point_goal(tmp_path, cap
 @pytest.mark.parametrize("height_cm, cleared", [(40, True), (150, False)])
 def test_the_free_landing_clears_what_a_swing_can_and_leaves_walls_to_the_candidates(
         height_cm, cleared):
-    from ptinto_opt.ground import Terrain
-    from ptinto_opt.optimiser.candidates import LandingChooser
-    from ptinto_opt.optimiser.params import Search
+    from ptinto_opt.planners.optimiser.candidates import LandingChooser
+    from ptinto_opt.planners.optimiser.params import Search
+    from ptinto_opt.terrain.ground import Terrain
 
     h = np.zeros((10, 10), dtype=int)
     h[4, 5] = height_cm  # x 2.0-2.5 m, y 2.5-3.0 m: within a foot's reach ahead
@@ -187,8 +187,8 @@ def test_the_free_landing_clears_what_a_swing_can_and_leaves_walls_to_the_candid
 
 
 def test_a_blocked_way_names_the_blocks_along_its_direction_not_along_x():
-    from ptinto_opt.optimiser.blockage import blocks_along
-    from ptinto_opt.optimiser.densify import Knot
+    from ptinto_opt.planners.optimiser.blockage import blocks_along
+    from ptinto_opt.planners.optimiser.densify import Knot
 
     paper = load_terrain("paper")
     knot = Knot(np.array([2.0, 2.5, 1.2]), 0.0, 0.0, np.zeros((6, 3)), 0.0)
@@ -224,7 +224,7 @@ def test_baseline_takes_line_goals_only(tmp_path, capsys, option):
 
 
 def test_a_baseline_heading_away_from_its_line_goal_makes_no_pace():
-    from ptinto_opt.baseline import walk_stepwise
+    from ptinto_opt.planners.baseline import walk_stepwise
 
     r = walk_stepwise(FLAT, lift=0.25, start_heading=math.radians(180.0))
     assert r.status == "blocked" and r.paces == 0 and "away from the line goal" in r.reason

@@ -9,20 +9,20 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from ptinto_opt.geometry import PTINTO, TRIPODS, leg_points_local
-from ptinto_opt.ground import load_terrain, rest_feet_world
-from ptinto_opt.optimiser.candidates import LandingChooser
-from ptinto_opt.optimiser.densify import Knot
-from ptinto_opt.optimiser.formulation import pace_problems
-from ptinto_opt.optimiser.legik import LegInverse
-from ptinto_opt.optimiser.obstacles import segment_box_clearance
-from ptinto_opt.optimiser.pace import PacePlanner
-from ptinto_opt.optimiser.params import Formulation, Limits, PlannerParams, Search
-from ptinto_opt.optimiser.sections import StageContext
-from ptinto_opt.optimiser.setting import Landing, PaceSetting
-from ptinto_opt.optimiser.solvers import InteriorPoint, NLPBuilder
-from ptinto_opt.optimiser.symbolic import SymbolicKinematics
-from ptinto_opt.solids import intrusions, leg_points_world
+from ptinto_opt.planners.optimiser.candidates import LandingChooser
+from ptinto_opt.planners.optimiser.densify import Knot
+from ptinto_opt.planners.optimiser.formulation import pace_problems
+from ptinto_opt.planners.optimiser.legik import LegInverse
+from ptinto_opt.planners.optimiser.obstacles import segment_box_clearance
+from ptinto_opt.planners.optimiser.pace import PacePlanner
+from ptinto_opt.planners.optimiser.params import Formulation, Limits, PlannerParams, Search
+from ptinto_opt.planners.optimiser.sections import StageContext
+from ptinto_opt.planners.optimiser.setting import Landing, PaceSetting
+from ptinto_opt.planners.optimiser.solvers import InteriorPoint, NLPBuilder
+from ptinto_opt.planners.optimiser.symbolic import SymbolicKinematics
+from ptinto_opt.robot.geometry import PTINTO, TRIPODS, leg_points_local
+from ptinto_opt.terrain.ground import load_terrain, rest_feet_world
+from ptinto_opt.verify.solids import intrusions, leg_points_world
 
 SHARP = Formulation().solid_sharpness
 

@@ -17,12 +17,12 @@ import pytest
 from test_outputs import ENV, hidden, snapshot
 
 from ptinto_opt import fileio
-from ptinto_opt.baseline import walk_stepwise
 from ptinto_opt.cli import main
 from ptinto_opt.fileio import atomic_write_text, output_set
-from ptinto_opt.ground import load_terrain
-from ptinto_opt.run import RUN_FILES, certify_and_export
-from ptinto_opt.trajectory import write_json
+from ptinto_opt.planners.baseline import walk_stepwise
+from ptinto_opt.robot.trajectory import write_json
+from ptinto_opt.runs.export import RUN_FILES, certify_and_export
+from ptinto_opt.terrain.ground import load_terrain
 
 BASELINE = ["baseline", "--terrain", "flat", "--paces", "1", "--quiet"]
 

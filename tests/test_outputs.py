@@ -73,7 +73,7 @@ def hidden(root: Path) -> list[str]:
 # command, the old run's arguments, the new run's, the output writer the command enters
 CASES = {
     "plan": (["plan", "--terrain", "random:3", "--paces", "1"],
-             ["plan", "--terrain", "flat", "--paces", "1"], "ptinto_opt.run:output_set"),
+             ["plan", "--terrain", "flat", "--paces", "1"], "ptinto_opt.runs.export:output_set"),
     "compare": (["compare", "--terrain", "random:3", "--paces", "1"],
                 ["compare", "--terrain", "flat", "--paces", "1"],
                 "ptinto_opt.cli.compare:output_set"),

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ptinto_opt.paces import PaceEnd, StopRules, run_paces
+from ptinto_opt.planners.paces import PaceEnd, StopRules, run_paces
 
 
 def _walk(ends):

@@ -10,11 +10,11 @@ import time
 import numpy as np
 import pytest
 
-from ptinto_opt.checker import check_trajectory
-from ptinto_opt.frames import axis_angle_rot, rot_from_quat, rot_rpy, to_world
-from ptinto_opt.geometry import PTINTO, STEP, TRIPODS, feet_local
-from ptinto_opt.ground import BLOCK, Terrain, load_terrain, rest_feet_world
-from ptinto_opt.passability import (
+from ptinto_opt.robot.frames import axis_angle_rot, rot_from_quat, rot_rpy, to_world
+from ptinto_opt.robot.geometry import PTINTO, STEP, TRIPODS, feet_local
+from ptinto_opt.robot.trajectory import Trajectory
+from ptinto_opt.terrain.ground import BLOCK, Terrain, load_terrain, rest_feet_world
+from ptinto_opt.terrain.passability import (
     GAP,
     climb_bound,
     foot_radius,
@@ -25,7 +25,7 @@ from ptinto_opt.passability import (
     support_sets,
     turn_allowance,
 )
-from ptinto_opt.trajectory import Trajectory
+from ptinto_opt.verify.checker import check_trajectory
 
 LO, HI = np.asarray(PTINTO.angle_min), np.asarray(PTINTO.angle_max)
 # Every leg's angles on a 25^3 grid over Table I, and its local feet, (M, 6, 3).

@@ -6,12 +6,12 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from ptinto_opt.checker import check_trajectory
 from ptinto_opt.errors import StartError
-from ptinto_opt.ground import Terrain, load_terrain, random_terrain
-from ptinto_opt.optimiser.params import Limits, PlannerParams, Search
-from ptinto_opt.optimiser.planner import DEFAULT_PARAMS, plan
-from ptinto_opt.trajectory import Trajectory
+from ptinto_opt.planners.optimiser.params import Limits, PlannerParams, Search
+from ptinto_opt.planners.optimiser.planner import DEFAULT_PARAMS, plan
+from ptinto_opt.robot.trajectory import Trajectory
+from ptinto_opt.terrain.ground import Terrain, load_terrain, random_terrain
+from ptinto_opt.verify.checker import check_trajectory
 
 MARGIN = PlannerParams().limits.stability_margin
 
@@ -36,7 +36,7 @@ def test_flat_is_reached_with_long_strides():
 def test_flat_is_reached_in_fewer_paces_than_by_the_baseline_with_lift():
     # Both reach the goal on flat ground (the optimiser in 7 paces, the lift-25 baseline
     # in 18), so the pace counts compare.
-    from ptinto_opt.baseline import walk_stepwise
+    from ptinto_opt.planners.baseline import walk_stepwise
 
     terrain = load_terrain("flat")
     result = plan(terrain)
@@ -48,7 +48,7 @@ def test_flat_is_reached_in_fewer_paces_than_by_the_baseline_with_lift():
 
 
 def test_paper_is_reached_where_the_baseline_with_lift_is_blocked():
-    from ptinto_opt.baseline import walk_stepwise
+    from ptinto_opt.planners.baseline import walk_stepwise
 
     terrain = load_terrain("paper")
     result = plan(terrain)
@@ -96,7 +96,7 @@ def test_a_dead_end_is_left_by_replanning_the_previous_pace_with_another_landing
     landing it first took: the run goes back one pace, keeps the re-planned pace 2 (its
     states replace the first ones) and goes on to the goal."""
     from ptinto_opt.errors import NoSolutionFound
-    from ptinto_opt.optimiser import planner as planner_module
+    from ptinto_opt.planners.optimiser import planner as planner_module
 
     calls, redone = [], []
     original = planner_module.PacePlanner.plan_pace
@@ -127,7 +127,7 @@ def test_a_dead_end_is_left_by_replanning_the_previous_pace_with_another_landing
 def test_a_pace_that_barely_advances_is_planned_again_with_ipopt_alone(monkeypatch):
     from dataclasses import replace as dc_replace
 
-    from ptinto_opt.optimiser import planner as planner_module
+    from ptinto_opt.planners.optimiser import planner as planner_module
 
     seen = []
     original = planner_module.PacePlanner.plan_pace
@@ -148,10 +148,10 @@ def test_a_pace_that_barely_advances_is_planned_again_with_ipopt_alone(monkeypat
 
 
 def test_prepare_loads_compiled_evaluations_for_every_pace_problem(monkeypatch):
-    from ptinto_opt.optimiser.formulation import pace_problems
-    from ptinto_opt.optimiser.planner import prepare
-    from ptinto_opt.optimiser.solvers import evals as evals_module
-    from ptinto_opt.optimiser.solvers.ipopt_evals import IpoptEvals
+    from ptinto_opt.planners.optimiser.formulation import pace_problems
+    from ptinto_opt.planners.optimiser.planner import prepare
+    from ptinto_opt.planners.optimiser.solvers import evals as evals_module
+    from ptinto_opt.planners.optimiser.solvers.ipopt_evals import IpoptEvals
 
     assert prepare() is (evals_module._compiler() is not None)
     problems = pace_problems(DEFAULT_PARAMS.formulation)

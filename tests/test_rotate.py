@@ -9,16 +9,16 @@ import math
 import numpy as np
 import pytest
 
-from ptinto_opt.baseline import Walker, rotate, walk_stepwise
-from ptinto_opt.checker import check_trajectory
 from ptinto_opt.cli import main
 from ptinto_opt.errors import MovementListError, StartError
-from ptinto_opt.frames import heading, rot_x, rotation_angle
-from ptinto_opt.geometry import DEG_STEP, PTINTO
-from ptinto_opt.ground import Terrain, load_terrain
-from ptinto_opt.metrics import path_length_m
 from ptinto_opt.movement import Rotate, parse_movement_list, run_movement_list
-from ptinto_opt.trajectory import read_csv
+from ptinto_opt.planners.baseline import Walker, rotate, walk_stepwise
+from ptinto_opt.robot.frames import heading, rot_x, rotation_angle
+from ptinto_opt.robot.geometry import DEG_STEP, PTINTO
+from ptinto_opt.robot.trajectory import read_csv
+from ptinto_opt.runs.metrics import path_length_m
+from ptinto_opt.terrain.ground import Terrain, load_terrain
+from ptinto_opt.verify.checker import check_trajectory
 
 FLAT = load_terrain("flat")
 

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from ptinto_opt.errors import NoRoute, PtintoError
-from ptinto_opt.goals import Goal
-from ptinto_opt.ground import Terrain, check_start, load_terrain
-from ptinto_opt.routes import Route, RouteParams, plan_route, shortest_clear_length
+from ptinto_opt.navigation.goals import Goal
+from ptinto_opt.navigation.routes import Route, RouteParams, plan_route, shortest_clear_length
+from ptinto_opt.terrain.ground import Terrain, check_start, load_terrain
 
 NAV = ["wall-gap", "wall-corner", "pillars"]
 

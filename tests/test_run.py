@@ -4,11 +4,11 @@ from dataclasses import replace
 
 import numpy as np
 
-from ptinto_opt.baseline import walk_stepwise
-from ptinto_opt.checker import check_trajectory
-from ptinto_opt.ground import load_terrain
-from ptinto_opt.run import certify_and_export
-from ptinto_opt.trajectory import read_csv
+from ptinto_opt.planners.baseline import walk_stepwise
+from ptinto_opt.robot.trajectory import read_csv
+from ptinto_opt.runs.export import certify_and_export
+from ptinto_opt.terrain.ground import load_terrain
+from ptinto_opt.verify.checker import check_trajectory
 
 
 def test_a_passing_run_is_exported_and_a_failing_one_replaces_it_as_rejected(tmp_path):

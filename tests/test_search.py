@@ -6,14 +6,14 @@ import math
 import numpy as np
 import pytest
 
-from ptinto_opt.checker import check_trajectory
 from ptinto_opt.errors import NoSolutionFound
-from ptinto_opt.ground import load_terrain
-from ptinto_opt.optimiser import pace as pace_module
-from ptinto_opt.optimiser.densify import Knot
-from ptinto_opt.optimiser.params import Formulation, PlannerParams, Search
-from ptinto_opt.optimiser.planner import plan
-from ptinto_opt.optimiser.search import state_key
+from ptinto_opt.planners.optimiser import pace as pace_module
+from ptinto_opt.planners.optimiser.densify import Knot
+from ptinto_opt.planners.optimiser.params import Formulation, PlannerParams, Search
+from ptinto_opt.planners.optimiser.planner import plan
+from ptinto_opt.planners.optimiser.search import state_key
+from ptinto_opt.terrain.ground import load_terrain
+from ptinto_opt.verify.checker import check_trajectory
 
 MARGIN = PlannerParams().limits.stability_margin
 
@@ -183,8 +183,8 @@ def test_the_thirty_cm_step_up_is_climbed_with_every_leg_out_of_the_step():
 
 
 def test_veered_turns_the_direction_and_leaves_no_direction_alone():
-    from ptinto_opt.optimiser.search import veered
-    from ptinto_opt.optimiser.setting import Intent
+    from ptinto_opt.planners.optimiser.search import veered
+    from ptinto_opt.planners.optimiser.setting import Intent
 
     d = veered(Intent((1.0, 0.0)), math.pi / 2).direction
     assert d == pytest.approx((0.0, 1.0), abs=1e-12)

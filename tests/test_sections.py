@@ -4,12 +4,12 @@ import numpy as np
 import pytest
 
 from ptinto_opt.errors import NoSolutionFound
-from ptinto_opt.geometry import DEG, PTINTO, TRIPODS, rest_angles
-from ptinto_opt.ground import rest_feet_world
-from ptinto_opt.optimiser.legik import LegInverse
-from ptinto_opt.optimiser.section_problem import build_section_problem
-from ptinto_opt.optimiser.solvers import solve
-from ptinto_opt.optimiser.symbolic import SymbolicKinematics
+from ptinto_opt.planners.optimiser.legik import LegInverse
+from ptinto_opt.planners.optimiser.section_problem import build_section_problem
+from ptinto_opt.planners.optimiser.solvers import solve
+from ptinto_opt.planners.optimiser.symbolic import SymbolicKinematics
+from ptinto_opt.robot.geometry import DEG, PTINTO, TRIPODS, rest_angles
+from ptinto_opt.terrain.ground import rest_feet_world
 
 SWING = TRIPODS[0]
 

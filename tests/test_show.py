@@ -17,11 +17,11 @@ from PIL import Image
 
 from ptinto_opt.cli import main
 from ptinto_opt.errors import TrajectoryFormatError
-from ptinto_opt.geometry import LEG_NAMES, PTINTO
-from ptinto_opt.ground import load_terrain
+from ptinto_opt.robot.geometry import LEG_NAMES, PTINTO
+from ptinto_opt.robot.trajectory import Trajectory, read_csv, write_csv
 from ptinto_opt.show import build_scene, read_show_csv
 from ptinto_opt.show.marks import FORCE_SCALE, MIN_FORCE
-from ptinto_opt.trajectory import Trajectory, read_csv, write_csv
+from ptinto_opt.terrain.ground import load_terrain
 from ptinto_opt.viz.scene import robot_frames
 
 CHROMIUM = shutil.which("chromium") or next(

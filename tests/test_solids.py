@@ -6,18 +6,18 @@ import numpy as np
 import pytest
 
 from ptinto_opt import plan
-from ptinto_opt.checker import check_trajectory
-from ptinto_opt.frames import to_world
-from ptinto_opt.geometry import (
+from ptinto_opt.robot.frames import to_world
+from ptinto_opt.robot.geometry import (
     PTINTO,
     angles_from_feet_local,
     feet_local,
     leg_points_local,
     rest_angles,
 )
-from ptinto_opt.ground import Terrain, load_terrain
-from ptinto_opt.solids import FOOT_END, segment_depths
-from ptinto_opt.trajectory import State, Trajectory
+from ptinto_opt.robot.trajectory import State, Trajectory
+from ptinto_opt.terrain.ground import Terrain, load_terrain
+from ptinto_opt.verify.checker import check_trajectory
+from ptinto_opt.verify.solids import FOOT_END, segment_depths
 
 START = np.array([1.25, 2.86, PTINTO.body_height])  # leg 2's foot 2.5 cm beyond y = 4.0
 

@@ -11,10 +11,11 @@ import pytest
 from scipy.optimize import minimize
 
 from ptinto_opt.errors import StaticsError
-from ptinto_opt.frames import to_world
-from ptinto_opt.geometry import LEG_NAMES, PTINTO, leg_points_local, rest_angles
-from ptinto_opt.ground import rest_feet_world
-from ptinto_opt.model import RobotModel
+from ptinto_opt.robot.frames import to_world
+from ptinto_opt.robot.geometry import LEG_NAMES, PTINTO, leg_points_local, rest_angles
+from ptinto_opt.robot.model import RobotModel
+from ptinto_opt.robot.trajectory import State, Trajectory
+from ptinto_opt.robot.urdf import URDF_PATH
 from ptinto_opt.statics.actuators import (
     actuator_loads,
     hip_arm,
@@ -27,8 +28,7 @@ from ptinto_opt.statics.forces import ForceSolver, closed_form, violation
 from ptinto_opt.statics.loads import GRAVITY, Loads
 from ptinto_opt.statics.stream import StaticsStream, compute_statics
 from ptinto_opt.statics.work import MIN_PATH_M, cost_of_transport
-from ptinto_opt.trajectory import State, Trajectory
-from ptinto_opt.urdf import URDF_PATH
+from ptinto_opt.terrain.ground import rest_feet_world
 
 TABLE_I = np.array([PTINTO.angle_min, PTINTO.angle_max])
 
@@ -331,8 +331,8 @@ def test_the_formulas_run_on_casadi_symbols_alike():
 # --- work ---------------------------------------------------------------------------
 
 def test_work_and_peaks_streamed_in_parts_are_those_of_the_whole():
-    from ptinto_opt.baseline import walk_stepwise
-    from ptinto_opt.ground import load_terrain
+    from ptinto_opt.planners.baseline import walk_stepwise
+    from ptinto_opt.terrain.ground import load_terrain
 
     traj = walk_stepwise(load_terrain("flat"), max_paces=2, lift=0.25).trajectory
     whole = compute_statics(traj)
@@ -367,7 +367,7 @@ def test_the_statics_load_no_solver_until_a_state_needs_one():
     import subprocess
     import sys
 
-    code = ("import sys, ptinto_opt.run, ptinto_opt.statics.stream, ptinto_opt.cli; "
+    code = ("import sys, ptinto_opt.runs.export, ptinto_opt.statics.stream, ptinto_opt.cli; "
             "from ptinto_opt import compute_statics, Loads; print('osqp' in sys.modules)")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           check=True)

@@ -9,18 +9,18 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ptinto_opt.checker import check_trajectory
 from ptinto_opt.cli import main
 from ptinto_opt.errors import TrajectoryFormatError
-from ptinto_opt.ground import load_terrain
-from ptinto_opt.statics.stream import compute_statics
-from ptinto_opt.trajectory import (
+from ptinto_opt.robot.trajectory import (
     COLUMNS,
     STATICS_COLUMNS,
     parse_csv_text,
     read_csv,
     trajectory_csv_text,
 )
+from ptinto_opt.statics.stream import compute_statics
+from ptinto_opt.terrain.ground import load_terrain
+from ptinto_opt.verify.checker import check_trajectory
 
 STATICS_KEYS = {"payload_kg", "payload_at_m", "mu", "actuator_work_J", "cost_of_transport",
                 "peak_hip_force_N", "peak_knee_force_N", "peak_a1_torque_Nm",

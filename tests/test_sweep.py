@@ -268,8 +268,8 @@ def test_a_run_that_raises_or_kills_its_worker_is_an_error_row_and_the_sweep_goe
 
 def test_a_ptinto_error_in_a_run_is_its_reason_and_a_refused_trajectory_is_check_failed(
         monkeypatch):
-    import ptinto_opt.methods
-    import ptinto_opt.run
+    import ptinto_opt.planners.methods
+    import ptinto_opt.runs.export
 
     task = Task("baseline_lift25", "step-up", 40, None)
 
@@ -279,7 +279,7 @@ def test_a_ptinto_error_in_a_run_is_its_reason_and_a_refused_trajectory_is_check
                 "paces": 2, "distance_m": 0.5, "mean_stride_m": 0.25,
                 "min_stability_margin_m": float("-inf"), "wall_time_s": 0.01}
 
-    monkeypatch.setattr(ptinto_opt.run, "certified_summary", refuse)
+    monkeypatch.setattr(ptinto_opt.runs.export, "certified_summary", refuse)
     row = run_task(task)
     assert row["status"] == "check_failed"
     assert "invariant 8" in row["reason"] and "reached" in row["reason"]
@@ -288,7 +288,7 @@ def test_a_ptinto_error_in_a_run_is_its_reason_and_a_refused_trajectory_is_check
     def fail(*args, **kwargs):
         raise PtintoError("the solver\nfell over")
 
-    monkeypatch.setattr(ptinto_opt.methods, "run_method", fail)
+    monkeypatch.setattr(ptinto_opt.planners.methods, "run_method", fail)
     row = run_task(task)
     assert row["status"] == ERROR
     assert row["reason"] == "PtintoError: the solver fell over"  # one line

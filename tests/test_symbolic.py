@@ -9,9 +9,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from ptinto_opt.geometry import DEG, PTINTO, leg_points_local
-from ptinto_opt.model import RobotModel, com_local, default_model
-from ptinto_opt.optimiser.symbolic import FRAME_OUTPUTS, SymbolicKinematics, rot_rpy
+from ptinto_opt.planners.optimiser.symbolic import FRAME_OUTPUTS, SymbolicKinematics, rot_rpy
+from ptinto_opt.robot.geometry import DEG, PTINTO, leg_points_local
+from ptinto_opt.robot.model import RobotModel, com_local, default_model
 
 N_CONFIGS = 200
 

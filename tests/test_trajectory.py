@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from ptinto_opt.errors import TrajectoryFormatError
-from ptinto_opt.geometry import feet_local, rest_angles
-from ptinto_opt.trajectory import (
+from ptinto_opt.robot.geometry import feet_local, rest_angles
+from ptinto_opt.robot.trajectory import (
     COLUMNS,
     State,
     Trajectory,

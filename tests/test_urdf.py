@@ -9,8 +9,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from ptinto_opt.geometry import LEG_NAMES, PTINTO
-from ptinto_opt.urdf import BODY_MESH, URDF_PATH, build_body_obj, build_urdf
+from ptinto_opt.robot.geometry import LEG_NAMES, PTINTO
+from ptinto_opt.robot.urdf import BODY_MESH, URDF_PATH, build_body_obj, build_urdf
 
 # Table I of the paper (PTINTO.md section 1), degrees: (min, max) of A1, A2, A3.
 TABLE_I_DEG = {"a1": (-30.0, 30.0), "a2": (60.0, 90.0), "a3": (60.0, 90.0)}
@@ -27,7 +27,7 @@ def urdf_tree() -> ET.Element:
 
 
 def test_committed_urdf_is_what_the_generator_writes():
-    assert URDF_PATH.exists(), f"{URDF_PATH} is missing: run `python -m ptinto_opt.urdf`"
+    assert URDF_PATH.exists(), f"{URDF_PATH} is missing: run `python -m ptinto_opt.robot.urdf`"
     committed = URDF_PATH.read_text()
     generated = build_urdf()
     if committed != generated:
@@ -35,13 +35,13 @@ def test_committed_urdf_is_what_the_generator_writes():
         first = next((k for k, (a, b) in enumerate(zip(old, new, strict=False)) if a != b),
                      min(len(old), len(new)))
         pytest.fail(
-            f"{URDF_PATH} differs from ptinto_opt.urdf.build_urdf() (first at line "
+            f"{URDF_PATH} differs from ptinto_opt.robot.urdf.build_urdf() (first at line "
             f"{first + 1}): the geometry record changed without regenerating the model; "
-            "run `python -m ptinto_opt.urdf` and commit models/ptinto.urdf")
+            "run `python -m ptinto_opt.robot.urdf` and commit models/ptinto.urdf")
 
 
 def test_urdf_generator_writes_the_file_it_is_given(tmp_path):
-    from ptinto_opt.urdf import main
+    from ptinto_opt.robot.urdf import main
 
     out = tmp_path / "sub" / "robot.urdf"
     assert main([str(out)]) == 0
@@ -129,12 +129,12 @@ def test_changing_a_mass_in_the_record_changes_the_generated_urdf():
 
 def test_committed_body_mesh_is_what_the_generator_writes():
     mesh = URDF_PATH.parent / BODY_MESH
-    assert mesh.exists(), f"{mesh} is missing: run `python -m ptinto_opt.urdf`"
+    assert mesh.exists(), f"{mesh} is missing: run `python -m ptinto_opt.robot.urdf`"
     assert mesh.read_text() == build_body_obj()
 
 
 def test_urdf_generator_writes_the_body_mesh_next_to_the_urdf(tmp_path):
-    from ptinto_opt.urdf import main
+    from ptinto_opt.robot.urdf import main
 
     assert main([str(tmp_path / "robot.urdf")]) == 0
     assert (tmp_path / BODY_MESH).read_text() == build_body_obj()

@@ -9,10 +9,10 @@ import pytest
 from PIL import Image
 
 from ptinto_opt.errors import PtintoError
-from ptinto_opt.geometry import TRIPODS, angles_from_feet_local, feet_local, rest_angles
-from ptinto_opt.ground import load_terrain
-from ptinto_opt.metrics import pace_advances
-from ptinto_opt.trajectory import State, Trajectory
+from ptinto_opt.robot.geometry import TRIPODS, angles_from_feet_local, feet_local, rest_angles
+from ptinto_opt.robot.trajectory import State, Trajectory
+from ptinto_opt.runs.metrics import pace_advances
+from ptinto_opt.terrain.ground import load_terrain
 from ptinto_opt.viz import (
     plot_comparison,
     render_animation,
@@ -247,8 +247,8 @@ def test_the_comparisons_work_legend_names_each_cost_of_transport(traj, terrain,
 
 def test_frames_put_the_runs_payload_in_the_centre_of_mass_as_the_checker_does(traj,
                                                                               terrain):
-    from ptinto_opt.checker import check_trajectory
     from ptinto_opt.statics.loads import Loads
+    from ptinto_opt.verify.checker import check_trajectory
     from ptinto_opt.viz.scene import robot_frames
     from ptinto_opt.viz.stability import support_margin
 

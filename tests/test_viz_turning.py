@@ -14,13 +14,13 @@ from matplotlib.lines import Line2D
 from matplotlib.quiver import Quiver
 from PIL import Image
 
-from ptinto_opt.baseline import walk_stepwise
 from ptinto_opt.cli import main
 from ptinto_opt.errors import PtintoError
-from ptinto_opt.frames import heading
-from ptinto_opt.geometry import PTINTO
-from ptinto_opt.ground import BLOCK, load_terrain
 from ptinto_opt.movement import parse_movement_list, run_movement_list
+from ptinto_opt.planners.baseline import walk_stepwise
+from ptinto_opt.robot.frames import heading
+from ptinto_opt.robot.geometry import PTINTO
+from ptinto_opt.terrain.ground import BLOCK, load_terrain
 from ptinto_opt.viz import plot_comparison, render_animation
 from ptinto_opt.viz.animate import TOP_HALF_WINDOW, animation_scene
 from ptinto_opt.viz.compare import _colours, paths_figure

@@ -2,6 +2,6 @@
 
 import sys
 
-from .main import main
+from ptinto_opt.cli.main import main
 
 sys.exit(main())

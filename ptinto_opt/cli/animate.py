@@ -4,14 +4,19 @@ from __future__ import annotations
 
 import argparse
 
-from ..errors import PtintoError
-from ..ground import load_terrain
-from ..trajectory import read_csv
-from .options import add_drawing_arguments, check_out_file, input_trajectory, route_beside
+from ptinto_opt.cli.options import (
+    add_drawing_arguments,
+    check_out_file,
+    input_trajectory,
+    route_beside,
+)
+from ptinto_opt.errors import PtintoError
+from ptinto_opt.robot.trajectory import read_csv
+from ptinto_opt.terrain.ground import load_terrain
 
 
 def cmd_animate(args: argparse.Namespace) -> int:
-    from ..viz import render_animation  # deferred: matplotlib
+    from ptinto_opt.viz import render_animation  # deferred: matplotlib
 
     if args.fps < 1 or args.max_frames < 2 or (args.every is not None and args.every < 1):
         raise PtintoError("--fps, --every must be >= 1 and --max-frames >= 2")

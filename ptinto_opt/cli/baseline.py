@@ -5,12 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ..baseline import walk_stepwise
-from ..errors import PtintoError
-from ..ground import load_terrain
-from ..run import certify_and_export
-from ..statics.loads import Loads
-from .options import (
+from ptinto_opt.cli.options import (
     add_heading_option,
     add_run_options,
     check_paces,
@@ -21,6 +16,11 @@ from .options import (
     start_heading,
     start_xy,
 )
+from ptinto_opt.errors import PtintoError
+from ptinto_opt.planners.baseline import walk_stepwise
+from ptinto_opt.runs.export import certify_and_export
+from ptinto_opt.statics.loads import Loads
+from ptinto_opt.terrain.ground import load_terrain
 
 
 def run_baseline(args: argparse.Namespace, terrain, lift: float | None, out: Path,

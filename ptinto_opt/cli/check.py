@@ -6,14 +6,20 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ..ground import load_terrain
-from ..statics.loads import Loads, loads_from_summary
-from ..trajectory import read_csv
-from .options import TERRAIN_HELP, add_load_options, beside, input_trajectory, loads_of
+from ptinto_opt.cli.options import (
+    TERRAIN_HELP,
+    add_load_options,
+    beside,
+    input_trajectory,
+    loads_of,
+)
+from ptinto_opt.robot.trajectory import read_csv
+from ptinto_opt.statics.loads import Loads, loads_from_summary
+from ptinto_opt.terrain.ground import load_terrain
 
 
 def cmd_check(args: argparse.Namespace) -> int:
-    from ..checker import check_trajectory  # deferred: pinocchio
+    from ptinto_opt.verify.checker import check_trajectory  # deferred: pinocchio
 
     terrain = load_terrain(args.terrain)
     path = input_trajectory(args.trajectory)
@@ -37,7 +43,7 @@ def cmd_check(args: argparse.Namespace) -> int:
 
 def statics_line(traj, loads: Loads, work: float | None) -> str:
     """What the statics columns say: the loads used, peaks and work."""
-    from ..statics.checks import recorded_work
+    from ptinto_opt.statics.checks import recorded_work
 
     at = ",".join(f"{v:g}" for v in loads.payload_at)
     against = "" if work is None else f" (summary: {work:.1f} J)"

@@ -5,15 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ..fileio import atomic_write_text, output_set
-from ..ground import load_terrain
-from ..methods import BASELINES, baseline_toward
-from ..metrics import run_metrics
-from ..optimiser.params import PlannerParams
-from ..run import RUN_FILES, RunResult, certify_and_export
-from ..statics.loads import Loads
-from ..statics.stream import StaticsStream
-from .options import (
+from ptinto_opt.cli.options import (
     add_goal_options,
     add_run_options,
     check_paces,
@@ -21,7 +13,16 @@ from .options import (
     start_heading,
     start_xy,
 )
-from .plan import add_optimiser_options, planner_params, run_optimiser
+from ptinto_opt.cli.plan import add_optimiser_options, planner_params, run_optimiser
+from ptinto_opt.fileio import atomic_write_text, output_set
+from ptinto_opt.planners.methods import BASELINES, baseline_toward
+from ptinto_opt.planners.optimiser.params import PlannerParams
+from ptinto_opt.runs.export import RUN_FILES, certify_and_export
+from ptinto_opt.runs.metrics import run_metrics
+from ptinto_opt.runs.result import RunResult
+from ptinto_opt.statics.loads import Loads
+from ptinto_opt.statics.stream import StaticsStream
+from ptinto_opt.terrain.ground import load_terrain
 
 # PTINTO.md section 8's figures of each run, from its summary (statics are timed apart:
 # the planning times leave them out).
@@ -96,7 +97,7 @@ def export(runs: list[RunResult], terrain, out: Path, stage: Path,
     atomic_write_text(stage / "comparison.csv", "\n".join(csv_lines) + "\n")
     table = format_table(rows)
     atomic_write_text(stage / "comparison.txt", table + "\n")
-    from ..viz import plot_comparison, plot_forces  # deferred: matplotlib
+    from ptinto_opt.viz import plot_comparison, plot_forces  # deferred: matplotlib
 
     # The runs' statics again for the pictures (milliseconds; the files have them too).
     loaded = {r.method: StaticsStream(loads).add(r.trajectory, strict=False) for r in runs}

@@ -12,8 +12,8 @@ import os
 import sys
 from collections.abc import Sequence
 
-from ..errors import PtintoError
-from . import animate, baseline, check, compare, plan, run, show, sweep, view
+from ptinto_opt.cli import animate, baseline, check, compare, plan, run, show, sweep, view
+from ptinto_opt.errors import PtintoError
 
 DESCRIPTION = "The ``ptinto-opt`` command line."
 COMMANDS = (baseline, check, view, animate, show, plan, compare, run, sweep)  # --help order

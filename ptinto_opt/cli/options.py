@@ -10,19 +10,19 @@ import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from ..errors import LoadError, PtintoError
-from ..fileio import check_output_dir, recover_output_dir
-from ..goals import MAX_HEADING_DEG
-from ..ground import check_start
-from ..limits import MAX_PACES
-from ..run import RUN_FILES
-from ..statics.loads import (
+from ptinto_opt.errors import LoadError, PtintoError
+from ptinto_opt.fileio import check_output_dir, recover_output_dir
+from ptinto_opt.input_limits import MAX_PACES
+from ptinto_opt.navigation.goals import MAX_HEADING_DEG
+from ptinto_opt.runs.export import RUN_FILES
+from ptinto_opt.statics.loads import (
     DEFAULT_LOADS,
     MAX_PAYLOAD_KG,
     PAYLOAD_BOX_M,
     Loads,
     loads_from_summary,
 )
+from ptinto_opt.terrain.ground import check_start
 
 TERRAIN_HELP = ("paper | flat | random:SEED[:ROWSxCOLS[:AMP]] (0-20 cm, or 0-AMP cm, in "
                 "5 cm steps) | step-up:H | step-down:H | bump:H | trench:H (H in cm, "
@@ -98,7 +98,7 @@ def route_beside(path: Path):
     record = beside(path)
     if record is None or record.get("route") is None:
         return None
-    from ..viz.paths import as_route  # deferred: matplotlib
+    from ptinto_opt.viz.paths import as_route  # deferred: matplotlib
 
     return as_route(record["route"], f"{path.parent / 'summary.json'}: route")
 
@@ -147,8 +147,8 @@ def add_goal_options(p: argparse.ArgumentParser) -> None:
 
 
 def goal_of(args: argparse.Namespace, terrain, start: tuple[float, float]):
-    """The run's goal (:class:`~ptinto_opt.goals.Goal`) from the options, checked."""
-    from ..goals import make_goal
+    """The run's goal (:class:`~ptinto_opt.navigation.goals.Goal`) from the options, checked."""
+    from ptinto_opt.navigation.goals import make_goal
 
     return make_goal(terrain, start, getattr(args, "goal_x_m", None),
                      getattr(args, "goal_y_m", None), getattr(args, "goal_radius_m", None),

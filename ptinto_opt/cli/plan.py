@@ -5,11 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from ..errors import PtintoError
-from ..ground import load_terrain
-from ..optimiser.params import OBJECTIVES, Formulation, Limits, PlannerParams, Search
-from ..run import RunResult, stream_and_export
-from .options import (
+from ptinto_opt.cli.options import (
     add_goal_options,
     add_run_options,
     check_paces,
@@ -22,6 +18,17 @@ from .options import (
     start_heading,
     start_xy,
 )
+from ptinto_opt.errors import PtintoError
+from ptinto_opt.planners.optimiser.params import (
+    OBJECTIVES,
+    Formulation,
+    Limits,
+    PlannerParams,
+    Search,
+)
+from ptinto_opt.runs.export import stream_and_export
+from ptinto_opt.runs.result import RunResult
+from ptinto_opt.terrain.ground import load_terrain
 
 
 def add_optimiser_options(p: argparse.ArgumentParser) -> None:
@@ -56,9 +63,9 @@ def run_optimiser(args: argparse.Namespace, terrain, quiet: bool, params: Planne
                   sink=None, start: tuple[float, float] | None = None) -> RunResult:
     """Plan ``terrain`` with the optimiser and ``params`` (its final rows to ``sink`` as
     it goes) from ``start`` (default: the checked start of ``args``)."""
-    from ..optimiser import plan, prepare  # deferred: casadi
-    from ..optimiser.course import LineCourse
-    from ..optimiser.planner import make_course
+    from ptinto_opt.planners.optimiser import plan, prepare  # deferred: casadi
+    from ptinto_opt.planners.optimiser.course import LineCourse
+    from ptinto_opt.planners.optimiser.planner import make_course
 
     def note() -> None:
         if not quiet:

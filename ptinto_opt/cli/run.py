@@ -5,14 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ..errors import MovementListError
-from ..fileio import read_text_file
-from ..ground import load_terrain
-from ..limits import MAX_LIST_BYTES
-from ..movement import parse_movement_list, run_movement_list
-from ..optimiser.params import PlannerParams
-from ..run import certify_and_export
-from .options import (
+from ptinto_opt.cli.options import (
     TERRAIN_HELP,
     add_heading_option,
     add_load_options,
@@ -25,6 +18,13 @@ from .options import (
     start_heading,
     start_xy,
 )
+from ptinto_opt.errors import MovementListError
+from ptinto_opt.fileio import read_text_file
+from ptinto_opt.input_limits import MAX_LIST_BYTES
+from ptinto_opt.movement import parse_movement_list, run_movement_list
+from ptinto_opt.planners.optimiser.params import PlannerParams
+from ptinto_opt.runs.export import certify_and_export
+from ptinto_opt.terrain.ground import load_terrain
 
 
 def cmd_run(args: argparse.Namespace) -> int:

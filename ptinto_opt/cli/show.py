@@ -5,9 +5,14 @@ from __future__ import annotations
 import argparse
 import time
 
-from ..errors import PtintoError
-from ..ground import load_terrain
-from .options import add_drawing_arguments, check_out_file, input_trajectory, loads_beside
+from ptinto_opt.cli.options import (
+    add_drawing_arguments,
+    check_out_file,
+    input_trajectory,
+    loads_beside,
+)
+from ptinto_opt.errors import PtintoError
+from ptinto_opt.terrain.ground import load_terrain
 
 
 def cmd_show(args: argparse.Namespace) -> int:
@@ -18,7 +23,7 @@ def cmd_show(args: argparse.Namespace) -> int:
     if args.out.suffix.lower() not in (".html", ".htm"):
         raise PtintoError(f"--out {args.out}: give an .html file name")
     terrain = load_terrain(args.terrain)
-    from ..show import MAX_FRAMES, build_scene, check_on_terrain, read_show_csv, write_page
+    from ptinto_opt.show import MAX_FRAMES, build_scene, check_on_terrain, read_show_csv, write_page
 
     path = input_trajectory(args.trajectory)
     traj, forces = read_show_csv(path)

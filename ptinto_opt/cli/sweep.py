@@ -7,11 +7,11 @@ import argparse
 import sys
 from pathlib import Path
 
-from ..methods import COMPARED
-from ..sweep import LocalPool, SweepStore, executor, run_sweep, sweep_options
-from ..sweep.executors import SCHEDULER_TIMEOUT_S
-from ..sweep.tasks import SWEEP_FAMILIES
-from .options import add_load_options, finite_float, loads_of
+from ptinto_opt.cli.options import add_load_options, finite_float, loads_of
+from ptinto_opt.planners.methods import COMPARED
+from ptinto_opt.sweep import LocalPool, SweepStore, executor, run_sweep, sweep_options
+from ptinto_opt.sweep.executors import SCHEDULER_TIMEOUT_S
+from ptinto_opt.sweep.tasks import SWEEP_FAMILIES
 
 
 def _note(quiet: bool, text: str) -> None:
@@ -33,8 +33,8 @@ def _resume_note(store: SweepStore) -> str | None:
 def _prepare_here(quiet: bool, task) -> None:
     """Build the optimiser's problems in this process first: a machine's first compile
     happens once, with its note, instead of in every worker."""
-    from ..optimiser import prepare  # deferred: casadi
-    from ..sweep.row import planner_params
+    from ptinto_opt.planners.optimiser import prepare  # deferred: casadi
+    from ptinto_opt.sweep.row import planner_params
 
     prepare(planner_params(task), on_compile=lambda: _note(
         quiet, "compiling the optimiser's evaluations for this machine (once, a few "

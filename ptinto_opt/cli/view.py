@@ -4,20 +4,20 @@ from __future__ import annotations
 
 import argparse
 
-from ..errors import PtintoError
-from ..ground import load_terrain
-from ..trajectory import read_csv
-from .options import (
+from ptinto_opt.cli.options import (
     add_drawing_arguments,
     check_out_file,
     input_trajectory,
     loads_beside,
     route_beside,
 )
+from ptinto_opt.errors import PtintoError
+from ptinto_opt.robot.trajectory import read_csv
+from ptinto_opt.terrain.ground import load_terrain
 
 
 def cmd_view(args: argparse.Namespace) -> int:
-    from ..viz import render_views, row_for_pace  # deferred: matplotlib
+    from ptinto_opt.viz import render_views, row_for_pace  # deferred: matplotlib
 
     check_out_file(args.out)
     terrain = load_terrain(args.terrain)

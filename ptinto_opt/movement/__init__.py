@@ -4,7 +4,7 @@
 with either planner. The ``ptinto-opt run`` command is in :mod:`ptinto_opt.cli.run`.
 """
 
-from .parse import (
+from ptinto_opt.movement.parse import (
     USAGE,
     Angles,
     Baseline,
@@ -21,7 +21,7 @@ from .parse import (
     check_sequence,
     parse_movement_list,
 )
-from .run import MAX_YAW, knot_from_state, run_movement_list
+from ptinto_opt.movement.runner import MAX_YAW, knot_from_state, run_movement_list
 
 __all__ = ["MAX_YAW", "USAGE", "Angles", "Baseline", "Command", "Height", "Lower", "PlanTo",
            "Progress", "Raise", "Rotate", "Turn", "Walk", "WalkTo", "check_sequence",

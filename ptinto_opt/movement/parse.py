@@ -12,8 +12,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import ClassVar
 
-from ..errors import MovementListError
-from ..limits import MAX_COORD_M, MAX_PACES, count_digits, quote
+from ptinto_opt.errors import MovementListError
+from ptinto_opt.input_limits import MAX_COORD_M, MAX_PACES, count_digits, quote
 
 # --- commands ------------------------------------------------------------------------
 

@@ -1,6 +1,6 @@
 """The optimiser's steered commands of a movement list: ``turn A`` and ``walk-to X Y [H]``.
 
-Each is a loop of optimiser paces with an :class:`~ptinto_opt.optimiser.setting.Intent`
+Each is a loop of optimiser paces with an :class:`~ptinto_opt.planners.optimiser.setting.Intent`
 per pace and its own stop rules (``docs/movement-lists.md``); the runner plans and records
 each pace through a :data:`PlanStep`.
 """
@@ -13,8 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..geometry import DEG_STEP
-from ..goals import Goal, wrap_angle
+from ptinto_opt.navigation.goals import Goal, wrap_angle
+from ptinto_opt.robot.geometry import DEG_STEP
 
 TURN_DONE = math.radians(0.5)  # [rad] a turn with less than this left is completed
 TURN_BOX = 0.1  # [m] a turn in place keeps the body centre within this of its start, per axis
@@ -62,7 +62,7 @@ def turn_in_place(plan_step: PlanStep, first: int, start, angle: float, max_pace
     ``angle`` [rad]: done when less than 0.5 deg is left; blocked by a pace that cannot be
     planned or by two consecutive paces that each turned less than one Deg while 1 deg or
     more is left; paces_exhausted after ``max_paces`` paces."""
-    from ..optimiser.setting import Intent  # deferred: the optimiser package
+    from ptinto_opt.planners.optimiser.setting import Intent  # deferred: the optimiser package
 
     target = float(start.yaw) + angle
     x, y = (float(v) for v in start.body[:2])
@@ -97,14 +97,14 @@ def walk_to(planner, start, start_row, done: int, goal: Goal, max_paces: int,
             ) -> tuple[SteerEnd, list[FinalPace]]:
     """Optimiser paces ``done`` + 1, ... from ``start`` (the knot of ``start_row``, the
     state before the command) toward the goal point along the straight way to it
-    (:class:`~ptinto_opt.optimiser.course.WayCourse`), planned by the optimiser's search
-    (:class:`~ptinto_opt.optimiser.search.PaceSearch`: its alternatives, re-plans and
+    (:class:`~ptinto_opt.planners.optimiser.course.WayCourse`), planned by the optimiser's search
+    (:class:`~ptinto_opt.planners.optimiser.search.PaceSearch`: its alternatives, re-plans and
     stop rules): done when the goal is reached (at once if it is already); blocked or
     paces_exhausted after ``max_paces`` paces as the search says; ``on_pace``: called with
     each pace's number as the search plans it. Returns the end and the paces made, in
     order (:class:`FinalPace`)."""
-    from ..optimiser.course import WayCourse  # deferred: the optimiser package
-    from ..optimiser.search import Node, PaceSearch
+    from ptinto_opt.planners.optimiser.course import WayCourse  # deferred: the optimiser package
+    from ptinto_opt.planners.optimiser.search import Node, PaceSearch
 
     course = WayCourse(goal, np.array([start.body[:2], goal.point], dtype=float))
     root = Node(done, start, start_row, score=course.progress(start))

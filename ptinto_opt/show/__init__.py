@@ -9,9 +9,9 @@ with warnings.catch_warnings():  # meshcat imports its server, which show never 
     warnings.simplefilter("ignore", DeprecationWarning)  # and that a deprecated pyzmq part
     import meshcat  # noqa: F401
 
-from .page import page_html, write_page  # noqa: E402
-from .reader import read_show_csv  # noqa: E402
-from .render import MAX_FRAMES, Scene, build_scene, check_on_terrain  # noqa: E402
+from ptinto_opt.show.page import page_html, write_page  # noqa: E402
+from ptinto_opt.show.reader import read_show_csv  # noqa: E402
+from ptinto_opt.show.render import MAX_FRAMES, Scene, build_scene, check_on_terrain  # noqa: E402
 
 __all__ = ["MAX_FRAMES", "Scene", "build_scene", "check_on_terrain", "page_html",
            "read_show_csv", "write_page"]

@@ -16,13 +16,13 @@ import meshcat.geometry as mg
 import meshcat.transformations as tf
 import numpy as np
 
-from ..geometry import LEG_NAMES
-from ..trajectory import Trajectory
-from ..viz.draw import COLORS
-from ..viz.scene import robot_frames
-from ..viz.stability import support_hull
-from .record import ROOT, Animation
-from .terrain import colour
+from ptinto_opt.robot.geometry import LEG_NAMES
+from ptinto_opt.robot.trajectory import Trajectory
+from ptinto_opt.show.record import ROOT, Animation
+from ptinto_opt.show.terrain import colour
+from ptinto_opt.viz.draw import COLORS
+from ptinto_opt.viz.scene import robot_frames
+from ptinto_opt.viz.stability import support_hull
 
 FORCE_SCALE = 1e-3  # [m/N] arrow length per newton: 1 m per kN
 MIN_FORCE = 1.0  # [N] smaller forces draw no arrow

@@ -13,10 +13,10 @@ from pathlib import Path
 
 import meshcat
 
-from ..fileio import atomic_path
-from ..viz.draw import COLORS
-from .marks import FORCE_COLOUR, FORCE_SCALE
-from .render import Scene
+from ptinto_opt.fileio import atomic_path
+from ptinto_opt.show.marks import FORCE_COLOUR, FORCE_SCALE
+from ptinto_opt.show.render import Scene
+from ptinto_opt.viz.draw import COLORS
 
 ASSETS = Path(__file__).resolve().parent / "assets"
 VIEWER_JS = Path(meshcat.__file__).resolve().parent / "viewer" / "dist" / "main.min.js"

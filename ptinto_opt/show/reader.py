@@ -1,4 +1,4 @@
-"""A trajectory CSV for the viewer: :func:`ptinto_opt.trajectory.read_csv` (section 6's
+"""A trajectory CSV for the viewer: :func:`ptinto_opt.robot.trajectory.read_csv` (section 6's
 columns, with section 8's or without), and the foot forces the viewer draws as arrows."""
 
 from __future__ import annotations
@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..trajectory import Trajectory, read_csv
+from ptinto_opt.robot.trajectory import Trajectory, read_csv
 
 
 def read_show_csv(path: str | Path) -> tuple[Trajectory, np.ndarray | None]:

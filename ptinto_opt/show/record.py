@@ -6,7 +6,7 @@ of sending them, so no server process or socket is ever opened; the page replays
 with meshcat's own viewer. :class:`Animation` is meshcat's ``set_animation`` command with
 every track in three.js's own JSON form (``times`` and ``values`` arrays, here float32
 typed arrays, which meshcat's decoder reads natively): its keys are trajectory rows and its
-clips run at :data:`ptinto_opt.trajectory.STEPS_PER_SECOND`, so its time is ``t_s``.
+clips run at :data:`ptinto_opt.robot.trajectory.STEPS_PER_SECOND`, so its time is ``t_s``.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ import meshcat
 import numpy as np
 import umsgpack
 
-from ..trajectory import STEPS_PER_SECOND
+from ptinto_opt.robot.trajectory import STEPS_PER_SECOND
 
 ROOT = "ptinto"  # every node of the scene is under /meshcat/ptinto
 FLOAT32_ARRAY = 0x17  # msgpack extension code of a Float32Array (meshcat, msgpack-lite)

@@ -11,14 +11,20 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import PtintoError
-from ..ground import Terrain
-from ..trajectory import STEPS_PER_SECOND, Trajectory
-from ..viz.animate import frame_rows
-from .marks import add_actuators, add_com, add_crosses_and_polygons, add_forces, points
-from .record import Animation, recording_visualizer
-from .robot import BODY_NODE, RobotScene
-from .terrain import add_terrain
+from ptinto_opt.errors import PtintoError
+from ptinto_opt.robot.trajectory import STEPS_PER_SECOND, Trajectory
+from ptinto_opt.show.marks import (
+    add_actuators,
+    add_com,
+    add_crosses_and_polygons,
+    add_forces,
+    points,
+)
+from ptinto_opt.show.record import Animation, recording_visualizer
+from ptinto_opt.show.robot import BODY_NODE, RobotScene
+from ptinto_opt.show.terrain import add_terrain
+from ptinto_opt.terrain.ground import Terrain
+from ptinto_opt.viz.animate import frame_rows
 
 MAX_FRAMES = 5000  # default: every row of a 40-pace plan; about 10 MB of page at most
 MARGIN = 1.0  # [m] of terrain drawn around everything the robot reaches

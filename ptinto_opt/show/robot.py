@@ -15,11 +15,11 @@ import numpy as np
 import pinocchio as pin
 from pinocchio.visualize import MeshcatVisualizer
 
-from ..fileio import atomic_write_text
-from ..model import default_model
-from ..trajectory import Trajectory
-from ..urdf import BODY_MESH, URDF_PATH, build_body_obj, build_urdf
-from .record import ROOT, Animation
+from ptinto_opt.fileio import atomic_write_text
+from ptinto_opt.robot.model import default_model
+from ptinto_opt.robot.trajectory import Trajectory
+from ptinto_opt.robot.urdf import BODY_MESH, URDF_PATH, build_body_obj, build_urdf
+from ptinto_opt.show.record import ROOT, Animation
 
 BODY_NODE = f"{ROOT}/visuals/body_0"  # the body prism's node: the camera follows it
 

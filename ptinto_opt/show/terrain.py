@@ -13,9 +13,9 @@ import meshcat.transformations as tf
 import numpy as np
 from matplotlib.colors import to_hex
 
-from ..ground import BLOCK, Terrain
-from ..viz.draw import TERRAIN_CMAP, height_norm
-from .record import ROOT
+from ptinto_opt.show.record import ROOT
+from ptinto_opt.terrain.ground import BLOCK, Terrain
+from ptinto_opt.viz.draw import TERRAIN_CMAP, height_norm
 
 EDGE_COLOUR = 0x6B4A1F
 

@@ -14,8 +14,8 @@ from types import ModuleType
 
 import numpy as np
 
-from ..geometry import PTINTO, RobotGeometry
-from .loads import DEFAULT_LOADS, Loads
+from ptinto_opt.robot.geometry import PTINTO, RobotGeometry
+from ptinto_opt.statics.loads import DEFAULT_LOADS, Loads
 
 Vec = tuple  # three local components (x, y, z), each an array or a CasADi scalar
 

@@ -1,7 +1,7 @@
 """The checks of PTINTO.md section 8 on recorded statics columns, with its tolerances:
 equilibrium, f_z >= 0 and friction, no force on unsupported feet, the actuator loads from
 the recorded angles and forces, and the run's work. The checker
-(:mod:`ptinto_opt.checker`) lists them after section 5's invariants, as 9 to 13.
+(:mod:`ptinto_opt.verify.checker`) lists them after section 5's invariants, as 9 to 13.
 """
 
 from __future__ import annotations
@@ -11,13 +11,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..frames import to_world
-from ..geometry import PTINTO, RobotGeometry
-from ..trajectory import Trajectory
-from .actuators import actuator_loads
-from .forces import violation
-from .loads import Loads
-from .work import recorded_step_work
+from ptinto_opt.robot.frames import to_world
+from ptinto_opt.robot.geometry import PTINTO, RobotGeometry
+from ptinto_opt.robot.trajectory import Trajectory
+from ptinto_opt.statics.actuators import actuator_loads
+from ptinto_opt.statics.forces import violation
+from ptinto_opt.statics.loads import Loads
+from ptinto_opt.statics.work import recorded_step_work
 
 FORCE_TOL = 0.5  # [N] equilibrium, friction, f_z >= 0
 MOMENT_TOL = 0.5  # [N m] equilibrium

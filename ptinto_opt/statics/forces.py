@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .loads import Loads
+from ptinto_opt.statics.loads import Loads
 
 # A state's closed form needs the QP when an inequality is violated by more than this
 # fraction of the weight (1e-12: round-off only), or when the feet are (nearly) collinear.
@@ -125,7 +125,7 @@ def _least_squares(r: np.ndarray) -> np.ndarray:
 
 
 def _why(feet: np.ndarray, supp: np.ndarray, com: np.ndarray) -> str:
-    from ..margins import support_margin
+    from ptinto_opt.statics.margins import support_margin
 
     margin = support_margin(com[:2], feet[supp, :2])
     legs = ",".join(str(j + 1) for j in np.flatnonzero(supp))

@@ -1,7 +1,7 @@
 """The loads of PTINTO.md section 8: gravity on the body, femurs, tibias and an optional
 payload, the friction coefficient, and the centre of mass they give.
 
-The masses come from :class:`~ptinto_opt.geometry.RobotGeometry` (the URDF is generated
+The masses come from :class:`~ptinto_opt.robot.geometry.RobotGeometry` (the URDF is generated
 from the same record); the payload and mu from the run's options.
 """
 
@@ -12,8 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import LoadError
-from ..geometry import PTINTO, RobotGeometry
+from ptinto_opt.errors import LoadError
+from ptinto_opt.robot.geometry import PTINTO, RobotGeometry
 
 GRAVITY = 9.81  # [m/s^2] along -Z
 MAX_PAYLOAD_KG = 1000.0  # a documented sanity limit: over 4 times the robot's own mass
@@ -66,7 +66,7 @@ class Loads:
 
     def com_local(self, pts) -> np.ndarray:
         """Centre of mass in the local frame from the leg points (..., 6, 3), (..., 3) [m];
-        with no payload, the robot's (``ptinto_opt.model.com_from_points``)."""
+        with no payload, the robot's (``ptinto_opt.robot.model.com_from_points``)."""
         moment = pts.mass_moment(self.femur_mass, self.tibia_mass)
         if self.payload_kg:
             moment = moment + self.payload_kg * np.asarray(self.payload_at)

@@ -12,14 +12,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import StaticsError
-from ..frames import to_world
-from ..geometry import PTINTO, RobotGeometry, leg_points_local
-from ..trajectory import Trajectory
-from .actuators import actuator_loads
-from .forces import ForceSolver
-from .loads import Loads
-from .work import cost_of_transport, path_steps, step_work
+from ptinto_opt.errors import StaticsError
+from ptinto_opt.robot.frames import to_world
+from ptinto_opt.robot.geometry import PTINTO, RobotGeometry, leg_points_local
+from ptinto_opt.robot.trajectory import Trajectory
+from ptinto_opt.statics.actuators import actuator_loads
+from ptinto_opt.statics.forces import ForceSolver
+from ptinto_opt.statics.loads import Loads
+from ptinto_opt.statics.work import cost_of_transport, path_steps, step_work
 
 
 @dataclass(frozen=True)

@@ -12,10 +12,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..geometry import PTINTO, RobotGeometry
+from ptinto_opt.robot.geometry import PTINTO, RobotGeometry
 
 if TYPE_CHECKING:
-    from ..trajectory import Trajectory
+    from ptinto_opt.robot.trajectory import Trajectory
 
 MIN_PATH_M = 0.01  # [m] below this a cost of transport is undefined
 

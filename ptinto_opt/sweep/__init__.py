@@ -7,10 +7,10 @@ and :mod:`.plots` (summary.md, success.png, time.png), :mod:`.driver` (all of it
 Importing the package loads neither matplotlib nor dask nor a planner.
 """
 
-from .driver import SweepOutcome, run_sweep
-from .executors import DaskCluster, LocalPool, executor
-from .store import SweepStore
-from .tasks import SweepOptions, Task, sweep_options
+from ptinto_opt.sweep.driver import SweepOutcome, run_sweep
+from ptinto_opt.sweep.executors import DaskCluster, LocalPool, executor
+from ptinto_opt.sweep.store import SweepStore
+from ptinto_opt.sweep.tasks import SweepOptions, Task, sweep_options
 
 __all__ = ["DaskCluster", "LocalPool", "SweepOptions", "SweepOutcome", "SweepStore", "Task",
            "executor", "run_sweep", "sweep_options"]

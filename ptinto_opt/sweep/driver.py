@@ -7,10 +7,10 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from .report import cells, summary_markdown, write_summary
-from .row import ERROR, run_task
-from .store import SWEEP_CSV, SweepStore
-from .tasks import Task
+from ptinto_opt.sweep.report import cells, summary_markdown, write_summary
+from ptinto_opt.sweep.row import ERROR, run_task
+from ptinto_opt.sweep.store import SWEEP_CSV, SweepStore
+from ptinto_opt.sweep.tasks import Task
 
 
 @dataclass(frozen=True)
@@ -50,7 +50,7 @@ def run_sweep(store: SweepStore, executor, progress: Callable[[int, int], None] 
         ordered = store.finish(rows)
         table = cells(store.options, ordered)
         files = [write_summary(store.options, table, store.out)]
-        from .plots import plot_success, plot_time  # deferred: matplotlib
+        from ptinto_opt.sweep.plots import plot_success, plot_time  # deferred: matplotlib
 
         files += [plot_success(store.options, table, store.out / "success.png"),
                   plot_time(store.options, table, store.out / "time.png")]

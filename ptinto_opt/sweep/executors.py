@@ -16,9 +16,9 @@ from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 
-from ..errors import SweepError
-from .row import error_row
-from .tasks import Task
+from ptinto_opt.errors import SweepError
+from ptinto_opt.sweep.row import error_row
+from ptinto_opt.sweep.tasks import Task
 
 MAX_JOBS = 1024  # local worker processes
 SCHEDULER_TIMEOUT_S = 30.0  # [s] a scheduler that does not answer within it is an error

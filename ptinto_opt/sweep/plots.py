@@ -11,9 +11,9 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from ..viz.output import save_figure  # noqa: E402
-from .report import Cell  # noqa: E402
-from .tasks import SweepOptions  # noqa: E402
+from ptinto_opt.sweep.report import Cell  # noqa: E402
+from ptinto_opt.sweep.tasks import SweepOptions  # noqa: E402
+from ptinto_opt.viz.output import save_figure  # noqa: E402
 
 MARKERS = {"optimised": "o", "baseline": "s", "baseline_lift25": "^"}
 

@@ -10,9 +10,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from statistics import median
 
-from ..fileio import atomic_write_text
-from .row import ERROR, STATUSES
-from .tasks import RANDOM, RANDOM_GOAL_X, RANDOM_SHAPE, SweepOptions
+from ptinto_opt.fileio import atomic_write_text
+from ptinto_opt.sweep.row import ERROR, STATUSES
+from ptinto_opt.sweep.tasks import RANDOM, RANDOM_GOAL_X, RANDOM_SHAPE, SweepOptions
 
 SHORT = {"impassable": "i", "blocked": "b", "paces_exhausted": "p", "check_failed": "c",
          ERROR: "e"}

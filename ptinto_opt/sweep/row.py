@@ -11,7 +11,7 @@ import math
 import threading
 import time
 
-from .tasks import Task
+from ptinto_opt.sweep.tasks import Task
 
 COLUMNS = ("method", "family", "value", "seed", "status", "reason", "paces", "distance_m",
            "mean_stride_m", "min_stability_margin_m", "wall_time_s")
@@ -60,7 +60,7 @@ def _row(task: Task, status: str, reason: str, numbers: dict, wall_time_s: float
 
 def task_loads(task: Task):
     """The :class:`~ptinto_opt.statics.loads.Loads` of ``task``."""
-    from ..statics.loads import Loads
+    from ptinto_opt.statics.loads import Loads
 
     payload, at, mu = task.loads
     return Loads.of(payload_kg=payload, payload_at=at, mu=mu)
@@ -69,8 +69,8 @@ def task_loads(task: Task):
 def planner_params(task: Task):
     """The optimiser's parameters of ``task``: its payload in the planner's margin, and
     no routes: a sweep measures crossing the obstacle, not walking around the grid."""
-    from ..optimiser import PlannerParams  # deferred: casadi
-    from ..optimiser.params import Search
+    from ptinto_opt.planners.optimiser import PlannerParams  # deferred: casadi
+    from ptinto_opt.planners.optimiser.params import Search
 
     return PlannerParams(search=Search(routes=False), loads=task_loads(task))
 
@@ -79,16 +79,16 @@ def _prepare_once(params) -> None:
     """Build (or load) the optimiser's problems before the first optimised run of this
     process, outside its planning time."""
     if params not in _PREPARED:
-        from ..optimiser import prepare  # deferred: casadi
+        from ptinto_opt.planners.optimiser import prepare  # deferred: casadi
 
         prepare(params)
         _PREPARED.append(params)
 
 
 def _certified(task: Task) -> dict:
-    from ..ground import load_terrain
-    from ..methods import run_method
-    from ..run import certified_summary
+    from ptinto_opt.planners.methods import run_method
+    from ptinto_opt.runs.export import certified_summary
+    from ptinto_opt.terrain.ground import load_terrain
 
     terrain = load_terrain(task.terrain_spec)
     goal = {} if task.goal_x is None else {"goal_x": task.goal_x}

@@ -19,10 +19,10 @@ import json
 import os
 from pathlib import Path
 
-from ..errors import SweepError
-from ..fileio import atomic_write_text
-from .row import COLUMNS, ERROR, STATUSES, row_key
-from .tasks import NO_LOADS, SweepOptions, Task
+from ptinto_opt.errors import SweepError
+from ptinto_opt.fileio import atomic_write_text
+from ptinto_opt.sweep.row import COLUMNS, ERROR, STATUSES, row_key
+from ptinto_opt.sweep.tasks import NO_LOADS, SweepOptions, Task
 
 try:
     import fcntl

@@ -5,10 +5,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..errors import PtintoError, SweepError
-from ..families import AMP_STEP_CM, FAMILIES, parse_family, parse_random
-from ..limits import MAX_HEIGHT_CM, quote
-from ..methods import COMPARED
+from ptinto_opt.errors import PtintoError, SweepError
+from ptinto_opt.input_limits import MAX_HEIGHT_CM, quote
+from ptinto_opt.planners.methods import COMPARED
+from ptinto_opt.terrain.families import AMP_STEP_CM, FAMILIES, parse_family, parse_random
 
 RANDOM = "random"
 SWEEP_FAMILIES = (*FAMILIES, RANDOM)
@@ -54,7 +54,7 @@ class SweepOptions:
     """A sweep's identity: the same options resume it, others make a different sweep.
 
     ``values`` sorted and without repeats, ``methods`` in the order of
-    :data:`~ptinto_opt.methods.COMPARED`, ``seeds`` None for the families other than
+    :data:`~ptinto_opt.planners.methods.COMPARED`, ``seeds`` None for the families other than
     random (one terrain per value)."""
 
     family: str

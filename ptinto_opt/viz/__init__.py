@@ -3,11 +3,11 @@ animations, comparison plots; it imports the robot, ground and trajectory module
 never a planner.
 """
 
-from .animate import render_animation
-from .compare import plot_comparison
-from .forces import plot_forces
-from .stability import stability_margins, support_hull
-from .views import render_views, row_for_pace
+from ptinto_opt.viz.animate import render_animation
+from ptinto_opt.viz.compare import plot_comparison
+from ptinto_opt.viz.forces import plot_forces
+from ptinto_opt.viz.stability import stability_margins, support_hull
+from ptinto_opt.viz.views import render_views, row_for_pace
 
 __all__ = ["render_animation", "plot_comparison", "plot_forces", "render_views",
            "row_for_pace",

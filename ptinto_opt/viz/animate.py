@@ -22,10 +22,10 @@ from matplotlib import animation  # noqa: E402
 from PIL import Image  # noqa: E402
 from tqdm import tqdm  # noqa: E402
 
-from ..errors import PtintoError  # noqa: E402
-from ..ground import BLOCK, Terrain  # noqa: E402
-from ..trajectory import Trajectory  # noqa: E402
-from .draw import (  # noqa: E402
+from ptinto_opt.errors import PtintoError  # noqa: E402
+from ptinto_opt.robot.trajectory import Trajectory  # noqa: E402
+from ptinto_opt.terrain.ground import BLOCK, Terrain  # noqa: E402
+from ptinto_opt.viz.draw import (  # noqa: E402
     COLORS,
     Robot2D,
     Robot3D,
@@ -37,9 +37,9 @@ from .draw import (  # noqa: E402
     set_equal_3d,
     terrain_3d,
 )
-from .output import atomic_path  # noqa: E402
-from .paths import as_route, draw_route  # noqa: E402
-from .scene import RobotFrame, robot_frames  # noqa: E402
+from ptinto_opt.viz.output import atomic_path  # noqa: E402
+from ptinto_opt.viz.paths import as_route, draw_route  # noqa: E402
+from ptinto_opt.viz.scene import RobotFrame, robot_frames  # noqa: E402
 
 VIEWS = ("side", "3d", "top")
 TOP_HALF_WINDOW = 3.0  # [m] the top view's window: 6 m x 6 m about the body centre

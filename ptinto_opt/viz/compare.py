@@ -15,15 +15,15 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from ..errors import PtintoError  # noqa: E402
-from ..geometry import PTINTO  # noqa: E402
-from ..ground import BLOCK, Terrain  # noqa: E402
-from ..metrics import pace_advances  # noqa: E402
-from ..trajectory import STEPS_PER_SECOND, Trajectory  # noqa: E402
-from .draw import TERRAIN_CMAP, draw_height_map, height_norm  # noqa: E402
-from .forces import plot_compare_forces  # noqa: E402
-from .output import save_figure  # noqa: E402
-from .paths import (  # noqa: E402
+from ptinto_opt.errors import PtintoError  # noqa: E402
+from ptinto_opt.robot.geometry import PTINTO  # noqa: E402
+from ptinto_opt.robot.trajectory import STEPS_PER_SECOND, Trajectory  # noqa: E402
+from ptinto_opt.runs.metrics import pace_advances  # noqa: E402
+from ptinto_opt.terrain.ground import BLOCK, Terrain  # noqa: E402
+from ptinto_opt.viz.draw import TERRAIN_CMAP, draw_height_map, height_norm  # noqa: E402
+from ptinto_opt.viz.forces import plot_compare_forces  # noqa: E402
+from ptinto_opt.viz.output import save_figure  # noqa: E402
+from ptinto_opt.viz.paths import (  # noqa: E402
     ARROW_TURN,
     arrow_length,
     arrow_spacing,
@@ -32,7 +32,7 @@ from .paths import (  # noqa: E402
     draw_heading_arrows,
     draw_route,
 )
-from .stability import stability_margins  # noqa: E402
+from ptinto_opt.viz.stability import stability_margins  # noqa: E402
 
 ANGLE_NAMES = ("A1", "A2", "A3")
 ANGLE_MEANINGS = ("leg-plane rotation", "femur from the edge", "knee interior angle")

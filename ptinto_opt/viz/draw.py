@@ -19,9 +19,9 @@ from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import FancyArrow, Patch, Polygon, Rectangle  # noqa: E402
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
 
-from ..ground import BLOCK, Terrain  # noqa: E402
-from .scene import RobotFrame  # noqa: E402
-from .stability import support_hull, support_margin  # noqa: E402
+from ptinto_opt.terrain.ground import BLOCK, Terrain  # noqa: E402
+from ptinto_opt.viz.scene import RobotFrame  # noqa: E402
+from ptinto_opt.viz.stability import support_hull, support_margin  # noqa: E402
 
 COLORS = {
     "body": "#404040",

@@ -13,10 +13,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 
-from ..statics.work import recorded_step_work  # noqa: E402
-from ..trajectory import STEPS_PER_SECOND, Trajectory  # noqa: E402
-from .draw import PLANES  # noqa: E402
-from .output import save_figure  # noqa: E402
+from ptinto_opt.robot.trajectory import STEPS_PER_SECOND, Trajectory  # noqa: E402
+from ptinto_opt.statics.work import recorded_step_work  # noqa: E402
+from ptinto_opt.viz.draw import PLANES  # noqa: E402
+from ptinto_opt.viz.output import save_figure  # noqa: E402
 
 ARROW_M_PER_N = 0.5 / 1000.0  # a ground force's arrow: 0.5 m per 1000 N
 ARROW_COLOUR = "#8b0000"  # dark red: the hip actuators are red

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..fileio import atomic_path
+from ptinto_opt.fileio import atomic_path
 
 
 def save_figure(fig, out: str | Path, dpi: int = 110) -> Path:

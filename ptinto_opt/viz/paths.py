@@ -9,10 +9,10 @@ import math
 
 import numpy as np
 
-from ..errors import PtintoError
-from ..frames import heading
-from ..ground import MAX_COORD_M
-from ..trajectory import Trajectory
+from ptinto_opt.errors import PtintoError
+from ptinto_opt.robot.frames import heading
+from ptinto_opt.robot.trajectory import Trajectory
+from ptinto_opt.terrain.ground import MAX_COORD_M
 
 ARROW_SPACING = 0.5  # [m] of body path between heading arrows
 ARROW_TURN = math.radians(20.0)  # ... or this much turning since the last arrow

@@ -1,7 +1,7 @@
 """The robot's world points at chosen rows of a trajectory, ready to draw.
 
 Points come from the recorded angles by direct geometry (:func:`leg_points_local`) and the
-recorded body pose (:func:`ptinto_opt.frames.to_world`, PTINTO.md section 2).
+recorded body pose (:func:`ptinto_opt.robot.frames.to_world`, PTINTO.md section 2).
 """
 
 from __future__ import annotations
@@ -10,10 +10,10 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from ..frames import heading, to_world
-from ..geometry import PTINTO, LegPoints, RobotGeometry, leg_points_local
-from ..statics.loads import Loads
-from ..trajectory import STEPS_PER_SECOND, Trajectory
+from ptinto_opt.robot.frames import heading, to_world
+from ptinto_opt.robot.geometry import PTINTO, LegPoints, RobotGeometry, leg_points_local
+from ptinto_opt.robot.trajectory import STEPS_PER_SECOND, Trajectory
+from ptinto_opt.statics.loads import Loads
 
 
 @dataclass(frozen=True)

@@ -17,10 +17,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from ..errors import PtintoError  # noqa: E402
-from ..ground import Terrain  # noqa: E402
-from ..trajectory import Trajectory  # noqa: E402
-from .draw import (  # noqa: E402
+from ptinto_opt.errors import PtintoError  # noqa: E402
+from ptinto_opt.robot.trajectory import Trajectory  # noqa: E402
+from ptinto_opt.terrain.ground import Terrain  # noqa: E402
+from ptinto_opt.viz.draw import (  # noqa: E402
     COLORS,
     Robot2D,
     Robot3D,
@@ -33,10 +33,10 @@ from .draw import (  # noqa: E402
     set_equal_3d,
     terrain_3d,
 )
-from .forces import draw_force_arrows, draw_force_arrows_3d, force_handle  # noqa: E402
-from .output import save_figure  # noqa: E402
-from .paths import as_route, draw_route  # noqa: E402
-from .scene import RobotFrame, robot_frames  # noqa: E402
+from ptinto_opt.viz.forces import draw_force_arrows, draw_force_arrows_3d, force_handle  # noqa: E402
+from ptinto_opt.viz.output import save_figure  # noqa: E402
+from ptinto_opt.viz.paths import as_route, draw_route  # noqa: E402
+from ptinto_opt.viz.scene import RobotFrame, robot_frames  # noqa: E402
 
 HALF_WINDOW = 1.5  # [m] half-size of the horizontal window about the body centre
 HEAD_ROOM = 0.15  # [m] above the robot's highest point

@@ -1,0 +1,142 @@
+"""Courses: how a run's goal (and its route, where there is one) steers each pace.
+
+A course scores a pace state by its progress [m] (the search's priority), says when the
+goal is reached, and gives the next pace its :class:`~.setting.Intent`: a line goal along
++x walks straight ahead (the plain paces); a point goal or a route walks toward the next
+point of the way, and turns to a goal heading near the end (docs/navigation.md).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from ptinto_opt.navigation.goals import Goal, wrap_angle
+from ptinto_opt.navigation.routes import Route
+from ptinto_opt.planners.optimiser.densify import Knot
+from ptinto_opt.planners.optimiser.setting import STRAIGHT, TURN_RADIUS, Intent
+from ptinto_opt.planners.paces import exhausted_reason, reached_reason
+
+NEAR = 1.2  # [m] within this of a goal point, a pace may not overshoot it
+TURN_NEAR = 0.8  # [m] within this of a goal point with a heading, paces turn toward it
+BOX_SLACK = 0.1  # [m] how far past the goal point a pace may end, per axis
+
+
+def heading_of(knot: Knot) -> float:
+    """The heading of a pace state [rad], continuous with its yaw."""
+    return float(knot.yaw)
+
+
+@dataclass(frozen=True)
+class LineCourse:
+    """A line goal x >= ``goal_x`` walked straight along +x (today's walk)."""
+
+    goal_x: float
+
+    def progress(self, knot: Knot) -> float:
+        return float(knot.body[0])
+
+    def reached(self, knot: Knot) -> bool:
+        return float(knot.body[0]) >= self.goal_x
+
+    def intent(self, knot: Knot) -> Intent:
+        return STRAIGHT
+
+    def reached_reason(self, knot: Knot, pace: int | None) -> str:
+        return reached_reason(float(knot.body[0]), self.goal_x, pace)
+
+    def exhausted_reason(self, max_paces: int, knot: Knot) -> str:
+        return exhausted_reason(max_paces, float(knot.body[0]), self.goal_x)
+
+    def where(self, knot: Knot) -> str:
+        return f"body x = {float(knot.body[0]):.3f} m"
+
+
+@dataclass(frozen=True)
+class WayCourse:
+    """A goal reached along a way: the route's polyline (n, 2) [m] (for a point goal
+    without a route, the straight segment to it). Progress is the arc length covered
+    less the distance from the way, less ``TURN_RADIUS`` times the heading error at a
+    goal with a heading."""
+
+    goal: Goal
+    way: np.ndarray  # (n, 2) world points, the last one on the goal
+    lookahead: float = 1.0
+
+    @cached_property
+    def route(self) -> Route:
+        return Route(self.way)
+
+    @property
+    def length(self) -> float:
+        return self.route.length
+
+    def _project(self, xy: np.ndarray) -> tuple[float, float]:
+        """(arc length of xy's closest point on the way, its distance from it) [m]."""
+        arc = self.route.progress(xy)
+        return arc, float(np.linalg.norm(self.route.point_at(arc) - xy))
+
+    def remaining(self, knot: Knot) -> float:
+        """The way still to go from the body [m]."""
+        arc, off = self._project(np.asarray(knot.body[:2], dtype=float))
+        return self.length - arc + off
+
+    def progress(self, knot: Knot) -> float:
+        err = 0.0 if self.goal.heading is None else self.goal.heading_error(heading_of(knot))
+        return -self.remaining(knot) - TURN_RADIUS * err
+
+    def reached(self, knot: Knot) -> bool:
+        return self.goal.reached(knot.body[:2], heading_of(knot))
+
+    def _aim(self, xy: np.ndarray) -> np.ndarray:
+        """The point ``lookahead`` further along the way than xy's closest point."""
+        return self.route.point_at(self.route.progress(xy) + self.lookahead)
+
+    def intent(self, knot: Knot) -> Intent:
+        xy = np.asarray(knot.body[:2], dtype=float)
+        end = self.way[-1]
+        to_end = float(np.linalg.norm(end - xy))
+        g, yaw = self.goal, heading_of(knot)
+        turn = None
+        if g.heading is not None and (to_end < TURN_NEAR or g.distance(xy) <= 0.0):
+            turn = yaw + wrap_angle(g.heading - yaw)
+        inside = not g.is_line and g.distance(xy) <= 0.0
+        if inside or (to_end < 1e-6):
+            box = None if g.is_line else _box(xy, xy, g.radius / 2)
+            return Intent((0.0, 0.0), turn, box)
+        aim = self._aim(xy)
+        step = aim - xy
+        n = float(np.linalg.norm(step))
+        if n < 1e-9:
+            return Intent((0.0, 0.0), turn)
+        direction = (float(step[0] / n), float(step[1] / n))
+        box = None
+        if not g.is_line and to_end < NEAR:
+            box = _box(xy, end, BOX_SLACK)
+        return Intent(direction, turn, box)
+
+    def reached_reason(self, knot: Knot, pace: int | None) -> str:
+        when = "before the first pace" if pace is None else f"at the end of pace {pace}"
+        if self.goal.is_line:
+            return reached_reason(float(knot.body[0]), self.goal.x, pace)
+        return (f"the body centre reached {self.where(knot)}, within the goal "
+                f"{self.goal.describe()}, {when}")
+
+    def exhausted_reason(self, max_paces: int, knot: Knot) -> str:
+        if self.goal.is_line:
+            return exhausted_reason(max_paces, float(knot.body[0]), self.goal.x)
+        return (f"{max_paces} paces done without reaching the goal {self.goal.describe()}: "
+                f"the body centre is at {self.where(knot)}, "
+                f"{self.remaining(knot):.3f} m of the way to go")
+
+    def where(self, knot: Knot) -> str:
+        return (f"({float(knot.body[0]):.3f} m, {float(knot.body[1]):.3f} m), heading "
+                f"{math.degrees(wrap_angle(heading_of(knot))):.1f} deg")
+
+
+def _box(a: np.ndarray, b: np.ndarray, slack: float) -> tuple[float, float, float, float]:
+    return (float(min(a[0], b[0]) - slack), float(max(a[0], b[0]) + slack),
+            float(min(a[1], b[1]) - slack), float(max(a[1], b[1]) + slack))

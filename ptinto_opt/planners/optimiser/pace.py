@@ -1,0 +1,369 @@
+"""One pace: choose landings, solve, re-sample at Step/Deg resolution and certify.
+
+The pace's NLP is first solved with free landings (except on flat ground, where the last
+pace of the tripod names the block) to find where each swing foot wants to go; the
+candidate sets of :mod:`.candidates` are then solved exactly, and the first whose dense
+re-sampling passes the invariant checker is the pace. Where every candidate failed, those
+whose plain solution put a leg in a block are solved again with the solid variant of
+their problem (the blocks near kept out of the tibias). How an attempt solves (which
+solver, which landings it may not take) is its :class:`Mode`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from itertools import chain
+
+import numpy as np
+
+from ptinto_opt.errors import NoSolutionFound
+from ptinto_opt.planners.optimiser.candidates import LandingChooser
+from ptinto_opt.planners.optimiser.densify import Knot, linear_segment, pace_rows, turn_segment
+from ptinto_opt.planners.optimiser.formulation import PaceProblem, pace_problems
+from ptinto_opt.planners.optimiser.params import PlannerParams
+from ptinto_opt.planners.optimiser.setting import (
+    STRAIGHT,
+    Intent,
+    Landing,
+    PaceSetting,
+    guessed_landing,
+)
+from ptinto_opt.planners.optimiser.solvers import (
+    InteriorPoint,
+    IPMFailure,
+    Ipopt,
+    Problem,
+    Solution,
+    Solver,
+)
+from ptinto_opt.planners.optimiser.warmstart import WarmStarts
+from ptinto_opt.robot.geometry import TRIPODS
+from ptinto_opt.robot.trajectory import Trajectory
+from ptinto_opt.terrain.ground import Terrain
+from ptinto_opt.verify.checker import CheckReport, check_trajectory
+
+
+@dataclass(frozen=True)
+class Mode:
+    """How one attempt at a pace solves: ``solver`` for every solve, ``exclude``: the
+    landings (as in :attr:`PacePlan.landing`) it may not take; ``rough``: blocks of
+    different heights lie ahead (set from the terrain); ``posture``: the factor of the
+    posture weight (the search's posture variants)."""
+
+    solver: Solver
+    exclude: frozenset = frozenset()
+    rough: bool = False
+    posture: float = 1.0
+
+    @property
+    def warm_across(self) -> bool:
+        """Whether solves may start from the last paces' solutions: on flat ground, with
+        the interior-point method (a primal start alone, what Ipopt takes, converges
+        slower than a fresh interior guess), and not while a landing is excluded."""
+        return not self.rough and self.solver.takes_multipliers and not self.exclude
+
+
+@dataclass(frozen=True)
+class PacePlan:
+    """A certified pace: its dense rows, its end pose and the body's advance [m]."""
+
+    traj: Trajectory
+    end: Knot
+    advance: float
+    landing: tuple = ()  # the landing boxes taken (what a re-plan may exclude)
+
+
+@dataclass
+class _Attempt:
+    """One attempt's mode and the latest solution of its pace (the next solve's start)."""
+
+    mode: Mode
+    look_lift: np.ndarray  # the look-ahead lift of each stance foot [m]: one per pace
+    intent: Intent = STRAIGHT
+    latest: Solution | None = None
+    failures: list[str] = field(default_factory=list)
+    second_opinions: int = 0  # Ipopt solves of the method's failures (Search's budget)
+    # Candidates whose plain solution put a leg in a block: (landings, angle margin,
+    # look-ahead, that solution), solved again with the tibias kept out if all fail.
+    leg_in_block: list = field(default_factory=list)
+
+
+class PacePlanner:
+    """Plans one pace at a time on a terrain; keeps the warm starts between paces."""
+
+    def __init__(self, terrain: Terrain, params: PlannerParams | None = None):
+        self.terrain = terrain
+        self.params = params = params or PlannerParams()
+        self.problems, self.coarse = self.family(params.problem_formulation)
+        loads = params.loads
+        self.payload = (loads.payload_kg, *loads.payload_at)
+        self.chooser = LandingChooser(terrain, params.search, params.limits,
+                                      params.formulation.obstacle_slots)
+        self.warm = WarmStarts()
+        self.ipopt = Ipopt(max_iter=params.solver.ipopt_max_iter)
+        made = {"ipm": InteriorPoint(), "ipopt": self.ipopt}
+        self.solvers: tuple[Solver, ...] = tuple(made[s] for s in params.solver.sequence)
+        self.solves = 0
+        self.ipopt_solves = 0  # solves Ipopt did (second opinions included)
+        self.second_opinions = 0  # of those, on the interior-point method's failures
+        self.second_successes = 0
+        self.warm_across = 0  # solves that started from the previous pace's solution
+        self.solid_solves = 0  # solves keeping tibias out of obstacle boxes
+        self.solid_successes = 0  # of those, certified paces
+
+    def family(self, form) -> tuple[dict, dict]:
+        """The pace problems of a formulation and their knots-only twins, for the
+        free-landing solve that only chooses the landing blocks (same variables, so its
+        solution warm-starts the next)."""
+        dense = self.params.solver.dense_evals
+        return pace_problems(form, dense), pace_problems(replace(form, samples=1), dense)
+
+    def families_for(self, start: Knot, intent: Intent) -> tuple[dict, dict]:
+        """The plain problems for a straight pace from a body facing +x; the heading
+        variant for any other direction or heading; the turning one for a turn."""
+        if intent.straight and start.yaw == 0.0:
+            return self.problems, self.coarse
+        form = self.params.problem_formulation
+        turn = intent.turn_to is not None and abs(intent.turn_to - start.yaw) > 1e-3
+        return self.family(replace(form, heading=True, turning=turn))
+
+    @property
+    def first_solver(self) -> Solver:
+        """The solver a pace is first planned with."""
+        return self.solvers[0]
+
+    # -- one solve -------------------------------------------------------------------
+    def setting(self, pp: PaceProblem, start: Knot, landings: list[Landing],
+                angle_margin: float, att: _Attempt, lookahead: bool = True,
+                obstacles: tuple = ()) -> PaceSetting:
+        it = att.intent
+        return PaceSetting(start, pp.swing, tuple(landings), att.look_lift,
+                           att.mode.posture * self.chooser.w_mid(att.mode.rough), angle_margin,
+                           self.params.limits, self.params.search.guess_advance, lookahead,
+                           self.payload, it.direction, self._turn_target(start, it),
+                           it.body_box, obstacles)
+
+    def solid_twin(self, pp: PaceProblem) -> PaceProblem | None:
+        """``pp``'s solid variant (the same variables, so solutions start each other), or
+        None where the formulation has no obstacle slots."""
+        form = pp.form
+        if form.solid or not form.obstacle_slots:
+            return None
+        return pace_problems(replace(form, solid=True),
+                             self.params.solver.dense_evals)[pp.swing]
+
+    def _turn_target(self, start: Knot, it: Intent) -> float | None:
+        """The pace's turn target: toward ``turn_to``, at most ``Limits.max_turn``."""
+        if it.turn_to is None:
+            return None
+        m = self.params.limits.max_turn
+        return start.yaw + min(m, max(-m, it.turn_to - start.yaw))
+
+    def solve(self, pp: PaceProblem, s: PaceSetting, att: _Attempt) -> Solution:
+        """One solve with the attempt's solver, from the attempt's latest solution (its
+        free-landing solve, or the try before a retry), else from the last paces' moved
+        (flat ground), else from the rules' initial guess; a warm start that fails is
+        solved once more cold. A failure of the interior-point method without proof of
+        infeasibility gets Ipopt's second opinion, within the attempt's budget."""
+        prob = pp.problem
+        pp.configure(s)
+        lam0 = None
+        if att.latest is not None:
+            prob.x0 = att.latest.x.copy()
+        elif att.mode.warm_across and (
+                across := self.warm.across(pp, s.start.body,
+                                           self.params.search.warm_across_tol)) is not None:
+            prob.x0, lam0 = across
+        else:
+            pp.initial_guess(s)
+        solver = att.mode.solver
+        self.solves += 1
+        self.ipopt_solves += solver.name == "ipopt"
+        try:
+            sol = solver.solve(prob, lam0)
+            self.warm_across += lam0 is not None
+        except NoSolutionFound as exc:
+            if lam0 is None:
+                sol = self.second_opinion(prob, exc, att)
+            else:
+                pp.initial_guess(s)
+                self.solves += 1
+                try:
+                    sol = solver.solve(prob)
+                except NoSolutionFound as again:
+                    sol = self.second_opinion(prob, again, att)
+        att.latest = sol
+        return sol
+
+    def second_opinion(self, prob: Problem, exc: NoSolutionFound, att: _Attempt
+                       ) -> Solution:
+        """Ipopt from the failed solve's start, where ``exc`` is an interior-point
+        failure that does not show infeasibility and the budget allows; else ``exc``."""
+        if not (isinstance(exc, IPMFailure) and not exc.infeasible
+                and att.second_opinions < self.params.search.second_opinions):
+            raise exc
+        att.second_opinions += 1
+        self.second_opinions += 1
+        self.solves += 1
+        self.ipopt_solves += 1
+        try:
+            sol = self.ipopt.solve(prob)
+        except NoSolutionFound as other:
+            raise NoSolutionFound(f"{exc}; Ipopt's second opinion: {other}") from None
+        self.second_successes += 1
+        return sol
+
+    # -- a pace ----------------------------------------------------------------------
+    def plan_pace(self, pace: int, start: Knot, start_row: Trajectory, solver: Solver,
+                  exclude: frozenset = frozenset(), posture: float = 1.0,
+                  intent: Intent = STRAIGHT) -> PacePlan:
+        """Plan and certify one pace with ``solver``; ``exclude``: landings (as in
+        :attr:`PacePlan.landing`) not to take again; ``posture``: the posture weight's
+        factor; ``intent``: where the pace goes. Raises NoSolutionFound."""
+        swing = TRIPODS[(pace - 1) % 2]
+        problems, coarse = self.families_for(start, intent)
+        pp = problems[swing]
+        d = intent.direction
+        rough = self.chooser.rough_ahead(start.body, start.feet, d)
+        att = _Attempt(Mode(solver, frozenset(exclude), rough, posture), np.array(
+            [self.chooser.look_lift(start.feet[j], rough, d) for j in pp.stance]), intent)
+        search = self.params.search
+        guess_xy = guessed_landing(start, swing, search.guess_advance, d).ravel()
+        if search.predict_landing and not rough:
+            # One solve instead of two: on flat ground any point ahead lies on the same
+            # block top, and the gait repeats the previous pace of this tripod.
+            predicted = self.warm.predicted_landing(pp, start.body)
+            free_xy = guess_xy if predicted is None else predicted
+        else:
+            free = [self.chooser.free_landing(start.feet[j], rough, d) for j in swing]
+            try:
+                sol = self.solve(coarse[swing], self.setting(
+                    pp, start, free, self.params.limits.angle_margin, att), att)
+                free_xy = pp.landing_xy(sol.x)
+                self.warm.remember(coarse[swing], sol)
+            except NoSolutionFound as exc:
+                att.failures.append(f"free landing: {exc}")
+                free_xy = guess_xy
+        tried: list[list[Landing]] = []
+        for landings, lookahead in chain(
+                ((c, True) for c in self.chooser.candidates(start.feet, swing, free_xy,
+                                                            rough, d)),
+                ((c, False) for c in tried)):
+            if tuple(ld.box for ld in landings) in exclude:
+                continue
+            if lookahead:
+                tried.append(landings)
+            out = self.try_landings(pace, pp, coarse[swing], start, start_row, landings,
+                                    lookahead, att)
+            if out is not None:
+                return out
+        for landings, margin, lookahead, sol in att.leg_in_block:
+            att.latest = sol
+            out = self.keep_out(pace, pp, start, start_row, landings, margin, att, lookahead)
+            if out is not None:
+                return out
+        legs = ", ".join(str(j + 1) for j in swing)
+        last = att.failures[-1] if att.failures else "none"
+        raise NoSolutionFound(f"no landing for swing legs {legs} could be planned and "
+                              f"certified ({len(att.failures)} attempts; last: {last})")
+
+    def try_landings(self, pace: int, pp: PaceProblem, coarse: PaceProblem, start: Knot,
+                     start_row: Trajectory, landings: list[Landing], lookahead: bool,
+                     att: _Attempt) -> PacePlan | None:
+        """The pace certified with one landing candidate, or None."""
+        margin = self.params.limits.angle_margin
+        # On flat ground a knots-only solve first (its dense check tells whether the
+        # path between the knots holds too); then the sampled problem, with growing angle
+        # margins. On rough ground the knots-only plans lead into more dead ends.
+        first = [] if att.mode.rough else [coarse]
+        attempts = first + [pp] * self.params.search.retries
+        kept_out = False
+        for k, problem in enumerate(attempts):
+            if k > len(first):
+                margin *= 3.0
+            s = self.setting(pp, start, landings, margin, att, lookahead)
+            try:
+                sol = self.solve(problem, s, att)
+            except NoSolutionFound as exc:
+                att.failures.append(f"blocks {[ld.block for ld in landings]}: {exc}")
+                return None
+            plan, report = self.certify(pace, pp, sol, s, start_row, landings, att)
+            if plan is not None:
+                return plan
+            if not kept_out and 8 in {v.invariant for v in report.violations}:
+                # A leg in a block: once every candidate failed, this landing again with
+                # the blocks near kept out of the tibias (from this solution).
+                kept_out = True
+                att.leg_in_block.append((landings, margin, lookahead, sol))
+        return None
+
+    def keep_out(self, pace: int, pp: PaceProblem, start: Knot, start_row: Trajectory,
+                 landings: list[Landing], margin: float, att: _Attempt, lookahead: bool
+                 ) -> PacePlan | None:
+        """The pace solved with ``pp``'s solid variant, the obstacle boxes near its legs
+        kept out of their tibias at every path sample, and certified; or None."""
+        twin = self.solid_twin(pp)
+        obstacles = self.chooser.obstacles(start.feet, pp.swing, landings)
+        if twin is None or not obstacles:
+            return None
+        s = self.setting(twin, start, landings, margin, att, lookahead, obstacles)
+        self.solid_solves += 1
+        try:
+            sol = self.solve(twin, s, att)
+        except NoSolutionFound as exc:
+            att.failures.append(f"blocks {[ld.block for ld in landings]}, tibias kept out "
+                                f"of {len(obstacles)} boxes: {exc}")
+            return None
+        plan, _ = self.certify(pace, twin, sol, s, start_row, landings, att)
+        self.solid_successes += plan is not None
+        return plan
+
+    def certify(self, pace: int, pp: PaceProblem, sol: Solution, s: PaceSetting,
+                start_row: Trajectory, landings: list[Landing], att: _Attempt
+                ) -> tuple[PacePlan | None, CheckReport]:
+        """The solved pace's dense rows checked: the pace if they pass every invariant,
+        the force bound and the stability margin (else None, the failure noted), and the
+        checker's report."""
+        rows, end = self.densify(pace, pp, sol, s)
+        report = check_trajectory(Trajectory.concatenate([start_row, rows]),
+                                  self.terrain, check_start=False, loads=self.params.loads)
+        over = self.over_force_bound(rows)
+        if report.ok and over is None and report.min_margin_m >= (
+                self.params.limits.stability_margin - 1e-9):
+            self.warm.remember(pp, sol)
+            return PacePlan(rows, end, att.intent.advance(s.start, end),
+                            tuple(ld.box for ld in landings)), report
+        why = "; ".join(report.problems) or over or "margin"
+        att.failures.append(f"blocks {[ld.block for ld in landings]} failed the dense "
+                            f"check: {why}")
+        return None, report
+
+    def over_force_bound(self, rows: Trajectory) -> str | None:
+        """Why the dense rows break ``Limits.max_actuator_force`` by the statics of
+        PTINTO.md section 8 (the QP's forces, as the export computes them), or None."""
+        bound = self.params.limits.max_actuator_force
+        if bound is None or len(rows) == 0:
+            return None
+        from ptinto_opt.statics.stream import compute_statics
+
+        st = compute_statics(rows, self.params.loads)
+        peak = max(st.peak_hip_force_n, st.peak_knee_force_n)
+        if peak <= bound:
+            return None
+        return f"an actuator force of {peak:.1f} N beyond the bound {bound:g} N"
+
+    def densify(self, pace: int, pp: PaceProblem, sol: Solution, s: PaceSetting
+                ) -> tuple[Trajectory, Knot]:
+        """The solved pace's rows at Step/Deg resolution, and its end knot."""
+        knots = dict(pp.decode(sol, s))
+        lifted = np.ones(6, dtype=bool)
+        lifted[list(pp.swing)] = False
+        down = np.ones(6, dtype=bool)
+        k1, k2, k3 = knots["raise"], knots["progress"], knots["lower"]
+        k4, k5 = knots["angles"], knots["height"]
+        rows = pace_rows(pace, [linear_segment("raise", s.start, k1, lifted),
+                                linear_segment("progress", k1, k2, lifted),
+                                linear_segment("lower", k2, k3, lifted, down),
+                                turn_segment(k3, k4),
+                                linear_segment("height", k4, k5, down)])
+        return rows, k5

@@ -1,0 +1,225 @@
+"""The optimising planner: pace after pace from the start to the goal, certified.
+
+Each pace is planned by :class:`~.pace.PacePlanner`; which pace is planned next, and from
+where, is the search's (:mod:`.search`): greedy where every first plan works, back to an
+earlier pace where none does. A run that cannot go on ends ``blocked`` with the search's
+report, or at once ``impassable`` where :mod:`ptinto_opt.terrain.passability` proves that no
+motion over the grid can cross a band ahead (nothing here raises for either).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import replace
+
+import numpy as np
+
+from ptinto_opt.errors import NoRoute
+from ptinto_opt.navigation.goals import Goal
+from ptinto_opt.planners.optimiser.course import LineCourse, WayCourse
+from ptinto_opt.planners.optimiser.densify import Knot
+from ptinto_opt.planners.optimiser.formulation import built_problems, pace_problems
+from ptinto_opt.planners.optimiser.pace import PacePlanner
+from ptinto_opt.planners.optimiser.params import PlannerParams
+from ptinto_opt.planners.optimiser.search import Node, PaceSearch
+from ptinto_opt.robot.frames import rot_z
+from ptinto_opt.robot.geometry import PTINTO, rest_angles
+from ptinto_opt.robot.trajectory import State, Trajectory
+from ptinto_opt.runs.result import RunResult
+from ptinto_opt.terrain.enclosure import enclosure_of
+from ptinto_opt.terrain.ground import Terrain, check_start, line_goal, rest_feet_world
+from ptinto_opt.terrain.passability import impassable_ahead
+
+DEFAULT_PARAMS = PlannerParams()
+REROUTE_AHEAD = 1.0  # [m]
+REROUTE_HALF = 0.75  # [m]
+
+
+def prepare(params: PlannerParams = DEFAULT_PARAMS,
+            on_compile: Callable[[], None] | None = None, navigation: bool = False) -> bool:
+    """Build every pace problem the planner uses and wait for their compiled evaluations,
+    the interior-point method's and Ipopt's (the first run on a machine compiles them,
+    2-3 min; later runs load them from the cache). Calls ``on_compile`` first when
+    something must be compiled. Returns whether the evaluations are compiled.
+    ``navigation``: the heading and turning variants too (a run that turns, walks
+    sideways or follows a route; a few minutes more the first time)."""
+    if params.search.routes:  # scipy's modules the routes use, loaded before planning
+        import scipy.ndimage  # noqa: F401
+        import scipy.sparse.csgraph  # noqa: F401
+
+        from ptinto_opt.navigation import routes  # noqa: F401
+    form, dense = params.problem_formulation, params.solver.dense_evals
+    forms = [form]
+    if navigation:  # a run that turns, walks sideways or follows a route
+        forms += [replace(form, heading=True), replace(form, turning=True)]
+    probs = [pp.problem for base in forms for f in (base, replace(base, samples=1))
+             for pp in pace_problems(f, dense).values()]
+    libs = [ev for p in probs for ev in (p.evals, p.ipopt_evals) if ev is not None]
+    if on_compile is not None and any(ev.compiling for ev in libs):
+        on_compile()
+    return all([ev.wait() for ev in libs]) and bool(libs)
+
+
+def make_course(terrain: Terrain, start_xy: tuple[float, float], goal: Goal,
+                params: PlannerParams = DEFAULT_PARAMS, avoid: tuple = ()
+                ) -> tuple[LineCourse | WayCourse, str | None]:
+    """How the run is steered, and why it has no route where it found none: along the
+    route over the grid (:mod:`ptinto_opt.navigation.routes`, keeping out of ``avoid``); a line
+    goal whose route is the straight way along +x (or without routes) straight ahead as
+    ever; a point goal without a route along the straight segment to it."""
+    straight: LineCourse | WayCourse = (
+        LineCourse(goal.x) if goal.is_line
+        else WayCourse(goal, np.array([start_xy, (goal.x, goal.y)], dtype=float)))
+    if not params.search.routes:
+        return straight, None
+    from ptinto_opt.navigation.routes import plan_route  # deferred: scipy
+
+    try:
+        route = plan_route(terrain, start_xy, goal, avoid=avoid)
+    except NoRoute as exc:
+        return straight, str(exc)
+    way = np.asarray(route.points, dtype=float)
+    if goal.is_line and len(way) == 2 and abs(way[1, 1] - way[0, 1]) <= 1e-9:
+        return straight, None
+    return WayCourse(goal, way), None
+
+
+def blocked_stretch(node: Node, course) -> tuple[float, float, float, float]:
+    """The stretch (x0, x1, y0, y1) [m] a re-route keeps out of: 1.5 m square, 1 m ahead
+    of where the search got furthest, along the course's direction there."""
+    d = np.asarray(course.intent(node.end).direction, dtype=float)
+    if not d.any():
+        d = np.array([np.cos(node.end.yaw), np.sin(node.end.yaw)])
+    c = node.end.body[:2] + REROUTE_AHEAD * d
+    h = REROUTE_HALF
+    return (float(c[0] - h), float(c[0] + h), float(c[1] - h), float(c[1] + h))
+
+
+def course_fields(course: LineCourse | WayCourse, start_xy: tuple[float, float]) -> dict:
+    """What the summary reports of the course: its goal, and the way where there is one."""
+    if isinstance(course, LineCourse):
+        return {}
+    g = course.goal
+    out = {"goal": g.record(start_xy)}
+    if len(course.way) > 2 or g.is_line:
+        out["route"] = np.round(course.way, 6).tolist()
+    return out
+
+
+def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
+         goal_x: float | None = None, max_paces: int | None = None,
+         params: PlannerParams = DEFAULT_PARAMS,
+         progress: Callable[[int], None] | None = None,
+         sink: Callable[[Trajectory], None] | None = None, *,
+         goal: Goal | None = None, start_heading: float = 0.0) -> RunResult:
+    """Plan from the start to the goal; never raises for a blocked terrain.
+
+    The goal is ``goal`` (PTINTO.md section 7: a line or a point, with a heading or not),
+    else the line x >= ``goal_x`` (default: the terrain's); the robot starts in the rest
+    pose turned to ``start_heading`` [rad].
+
+    Returns a :class:`RunResult` with ``method: optimised`` whose trajectory is certified
+    pace by pace by the invariant checker. With a ``sink``, rows are handed to it, in
+    order, once no re-plan can revisit them (``Search.window_paces`` paces back), so
+    memory stays flat in the walk's length; the result's trajectory is then its last row,
+    and its wall time leaves out the sink's. Status ``impassable`` (the proof's rows and
+    bound in ``extra``) comes with the rest pose alone.
+    Raises StartError or GoalError for a start or goal it cannot walk from or to
+    (:func:`~ptinto_opt.terrain.ground.line_goal`).
+    """
+    t0 = time.perf_counter()
+    start_xy = terrain.start_xy if start_xy is None else start_xy
+    if goal is None:
+        goal = Goal(line_goal(terrain, start_xy, goal_x))
+    max_paces = params.search.max_paces if max_paces is None else max_paces
+    floor_z = check_start(terrain, start_xy, heading=start_heading)
+    feet = rest_feet_world(start_xy, floor_z, heading=start_heading)
+    body = np.array([start_xy[0], start_xy[1], floor_z + PTINTO.body_height])
+    first = State(1, "raise", body, rot_z(start_heading), rest_angles(), feet,
+                  np.ones(6, dtype=bool))
+    root = Node(0, Knot(body, 0.0, 0.0, feet, float(start_heading)),
+                Trajectory.from_states([first]))
+    course, no_route = make_course(terrain, start_xy, goal, params)
+    goal_x = goal.x if goal.is_line else None
+    final: list[Trajectory] = []  # the rows no re-plan can revisit, without a sink
+    sink_time = 0.0  # what the sink took: export, not planning
+
+    def on_final(node: Node) -> None:
+        nonlocal sink_time
+        if sink is None:
+            final.append(node.rows)
+            return
+        t = time.perf_counter()
+        sink(node.rows)
+        sink_time += time.perf_counter() - t
+
+    on_final(root)
+    closed = enclosure_of(terrain, feet, goal) if no_route is not None else None
+    if closed is not None:  # no route and a proof that none exists
+        return RunResult("optimised", terrain.name, "impassable", closed.reason, 0,
+                         root.rows, time.perf_counter() - t0 - sink_time, (),
+                         {"impassable_rows": list(closed.rows),
+                          "impassable_columns": list(closed.columns),
+                          "impassable_needed_m": round(closed.needed, 6),
+                          "impassable_bound_m": round(closed.bound, 6),
+                          **course_fields(course, start_xy), "route_note": no_route})
+    proof = (impassable_ahead(terrain, start_xy, goal_x, feet=feet)
+             if isinstance(course, LineCourse) else None)
+    if proof is not None:  # no search can cross it: say so at once
+        return RunResult("optimised", terrain.name, "impassable", proof.reason, 0,
+                         root.rows, time.perf_counter() - t0 - sink_time, (),
+                         {"impassable_rows": list(proof.rows),
+                          "impassable_needed_m": round(proof.needed, 6),
+                          "impassable_bound_m": round(proof.bound, 6)})
+    planner = PacePlanner(terrain, params)
+    build_time = time.perf_counter() - t0 - sink_time
+    search = PaceSearch(planner, terrain, root, goal_x, max_paces, progress, on_final,
+                        course)
+    end = search.run()
+    avoid: list[tuple[float, float, float, float]] = []
+    counters = dict(end.counters)
+    while (end.status == "blocked" and params.search.routes
+           and len(avoid) < params.search.reroutes):
+        # The paper's "go back and search for other alternatives": route again from
+        # where the search got furthest, without the stretch ahead of it.
+        best = end.node
+        avoid.append(blocked_stretch(best, course))
+        rerouted, why = make_course(terrain, tuple(best.end.body[:2]), goal, params,
+                                    tuple(avoid))
+        if why is not None or not isinstance(rerouted, WayCourse):
+            break
+        for node in best.path()[1:]:
+            on_final(node)
+        course = rerouted
+        restart = Node(best.depth, best.end, best.last_row())
+        search = PaceSearch(planner, terrain, restart, goal_x, max_paces, progress,
+                            on_final, course)
+        end = search.run()
+        counters = {k: counters.get(k, 0) + v for k, v in end.counters.items()}
+    path = end.node.path()
+    for node in path[1:]:
+        on_final(node)
+    times = tuple(n.time for n in path[1:])
+    traj = Trajectory.concatenate(final) if sink is None else end.node.last_row()
+    reason = end.reason
+    if end.status != "reached" and no_route is not None:
+        reason += f"; and no route leads around: {no_route}"
+    return RunResult("optimised", terrain.name, end.status, reason, end.node.depth,
+                     traj, time.perf_counter() - t0 - sink_time, times,
+                     {"solves": planner.solves, "ipopt_solves": planner.ipopt_solves,
+                      "warm_across": planner.warm_across,
+                      "second_opinions": planner.second_opinions,
+                      "second_opinion_successes": planner.second_successes,
+                      "solid_solves": planner.solid_solves,
+                      "solid_successes": planner.solid_successes,
+                      **course_fields(course, start_xy),
+                      "route_note": no_route, "reroutes": len(avoid),
+                      **counters,
+                      "build_time_s": round(build_time, 3),
+                      "median_pace_time_s": float(np.median(times)) if times else 0.0,
+                      # compiled evaluations replaced by interpreted ones (this process)
+                      "solver_fallbacks": sum(
+                          ev.fallbacks for pp in built_problems(params.solver.dense_evals)
+                          for ev in (pp.problem.evals, pp.problem.ipopt_evals)
+                          if ev is not None)})

@@ -1,0 +1,242 @@
+"""A dense primal-dual interior-point method for the planner's small NLPs
+(``min f(x)  s.t.  lbg <= g(x) <= ubg,  lbx <= x <= ubx``, no equalities), on the
+dense evaluations of :mod:`.evals`; it reports failure instead of guessing (why it beats
+Ipopt here, and how: docs/optimiser.md).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg.lapack import dpotrf, dpotrs
+
+from ptinto_opt.planners.optimiser.solvers.evals import DenseEvals
+
+
+@dataclass(frozen=True)
+class IPMOptions:
+    """Tolerances and limits of :class:`DenseIPM`.
+
+    tol: dual infeasibility and largest complementarity product at convergence (both
+        scaled like Ipopt's).
+    feas_tol: largest constraint violation at convergence [same units as g].
+    slack_tol: largest mismatch between the constraints and their slacks at convergence.
+    max_iter: iterations before giving up.
+    tau_min: least fraction-to-the-boundary factor.
+    mu_init: least initial slack (multipliers start at 1, so the first barrier parameter
+        is the mean slack).
+    mu_warm: least initial slack and least complementarity product of a warm start
+        (multipliers given): small, since the start is meant to be near an optimum.
+    max_backtracks: step halvings a line search may take before the solve fails.
+    """
+
+    tol: float = 1e-5
+    feas_tol: float = 1e-8
+    slack_tol: float = 1e-6
+    max_iter: int = 60
+    tau_min: float = 0.99
+    mu_init: float = 1e-1
+    mu_warm: float = 1e-3
+    max_backtracks: int = 12
+
+
+@dataclass(frozen=True)
+class IPMResult:
+    """The last iterate (``x``, objective ``f``, constraints ``g``) and how it ended;
+    ``lam``: the multipliers of (g, x) in CasADi's sign convention (negative where a
+    lower bound holds), what :meth:`DenseIPM.solve` takes back as a warm start.
+
+    ``infeasible``: the problem has no feasible point, proven: its bounds are empty. A
+    stall (line search or iteration limit) proves nothing, however far its last iterate
+    is from feasible (``violation``, the largest violation): the method has no
+    feasibility restoration, and on random 0-30 cm ground Ipopt solves some problems it
+    stalled on at violations of 1e-2 (docs/optimiser.md, "Solving")."""
+
+    x: np.ndarray
+    f: float
+    g: np.ndarray
+    iterations: int
+    success: bool
+    status: str
+    lam: np.ndarray | None = None
+    infeasible: bool = False
+    violation: float = float("nan")
+
+
+def _finite(f: float, *arrays: np.ndarray) -> bool:
+    # NaN or inf anywhere makes the total non-finite.
+    return math.isfinite(f + sum(float(a.sum()) for a in arrays))
+
+
+def _max_step(v: np.ndarray, dv: np.ndarray, tau: float) -> float:
+    """Largest alpha in (0, 1] with v + alpha dv >= (1 - tau) v (v > 0)."""
+    worst = float(np.min(dv / v))
+    return 1.0 if worst >= -tau else -tau / worst
+
+
+class DenseIPM:
+    """Interior-point solver of one problem's :class:`DenseEvals`."""
+
+    def __init__(self, evals: DenseEvals, options: IPMOptions = IPMOptions()):
+        self.evals = evals
+        self.opt = options
+
+    def solve(self, x0, p, lbx, ubx, lbg, ubg, lam0=None) -> IPMResult:
+        """Solve from ``x0`` with parameters ``p`` and the bounds (numpy vectors);
+        ``lam0``: multipliers of (g, x) to start from (:attr:`IPMResult.lam`, for
+        example of a similar problem solved before), else a cold start."""
+        # Diverging iterates overflow on their way to an honest failure: no warnings.
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            return self._solve(x0, p, lbx, ubx, lbg, ubg, lam0)
+
+    def _solve(self, x0, p, lbx, ubx, lbg, ubg, lam0) -> IPMResult:
+        o, ev = self.opt, self.evals
+        x = np.asarray(x0, dtype=float).copy()
+        p = np.asarray(p, dtype=float)
+        nx, ng = x.size, len(lbg)
+        lo, hi = np.concatenate([lbg, lbx]), np.concatenate([ubg, ubx])
+        if np.any(lo >= hi):
+            return IPMResult(x, np.nan, np.full(ng, np.nan), 0, False,
+                             "equality or empty bounds (not handled)",
+                             infeasible=bool(np.any(lo > hi)))
+        # Every finite bound of y = (g(x), x) is one inequality c_i = sign_i y[idx_i] +
+        # off_i >= 0 (sign +1, off -lo for a lower bound; -1, +hi for an upper one), with
+        # Jacobian A = sign * dy/dx[idx]. Few numpy calls per iteration: at this size
+        # their overhead, not their arithmetic, is what an iteration costs.
+        low, up = np.flatnonzero(np.isfinite(lo)), np.flatnonzero(np.isfinite(hi))
+        idx = np.concatenate([low, up])
+        sign = np.concatenate([np.ones(len(low)), -np.ones(len(up))])
+        off = np.concatenate([-lo[low], hi[up]])
+        m, ny = len(idx), ng + nx
+        if m == 0:
+            return IPMResult(x, np.nan, np.full(ng, np.nan), 0, False, "no inequalities")
+        jy = np.zeros((ny, nx))  # dy/dx: the Jacobian of g above the identity
+        jy[ng:] = np.eye(nx)
+        yt = np.empty(ny)
+
+        def cons(g, xv):
+            yt[:ng], yt[ng:] = g, xv
+            return sign * yt[idx] + off
+
+        def net(z):  # the multiplier of each y component, CasADi's signs
+            return -np.bincount(idx, weights=sign * z, minlength=ny)
+
+        if lam0 is not None and len(lam0) == ny:  # warm: each inequality's share
+            z = np.maximum(-sign * np.asarray(lam0, dtype=float)[idx], 0.0)
+            f, g = ev.fg(x, p)
+            s = np.maximum(cons(g, x), o.mu_warm)
+            z = np.maximum(z, o.mu_warm / s)
+        else:
+            z, s = np.ones(m), None
+        f, g, gf, jg, h = ev.derivatives(x, p, net(z)[:ng])
+        if not _finite(f, g, gf, jg, h):
+            return IPMResult(x, f, g, 0, False, "non-finite start")
+        c = cons(g, x)
+        if s is None:
+            s = np.maximum(c, o.mu_init)
+        delta = 0.0  # Hessian regularisation of the last iteration
+        for it in range(o.max_iter + 1):
+            jy[:ng] = jg
+            a = jy[idx]
+            a *= sign[:, None]
+            rd = gf - a.T @ z
+            rp = c - s
+            sz = s * z
+            mu = float(sz.sum()) / m
+            sd = max(1.0, float(z.sum()) / (100.0 * m))
+            # Feasible (c >= -feas_tol) with slacks consistent to slack_tol: the slack
+            # mismatch itself needs no more, only the constraints do.
+            if (float(np.abs(rd).max()) <= o.tol * sd and -float(c.min()) <= o.feas_tol
+                    and float(np.abs(rp).max()) <= o.slack_tol
+                    and float(sz.max()) <= o.tol * sd):
+                return IPMResult(x, f, g, it, True, "converged", net(z))
+            if it == o.max_iter:
+                break
+            sig = z / s
+            kkt = a.T @ (sig[:, None] * a)
+            kkt += h
+            chol, delta = self._factor(kkt, delta)
+            if chol is None:
+                return IPMResult(x, f, g, it, False, "singular Newton system")
+            sig_rp = sig * rp
+
+            def direction(rc, chol=chol, a=a, rd=rd, sig=sig, sig_rp=sig_rp, s=s, z=z):
+                rcs = rc / s
+                dx = dpotrs(chol, -rd - a.T @ (sig_rp + rcs), lower=1)[0]
+                dz = -sig_rp - sig * (a @ dx) - rcs
+                ds = -(rc + s * dz) / z
+                return dx, ds, dz
+
+            # Mehrotra: an affine step tells how far the barrier parameter can drop.
+            dx, ds, dz = direction(sz)
+            ap, ad = _max_step(s, ds, 1.0), _max_step(z, dz, 1.0)
+            mu_aff = float((s + ap * ds) @ (z + ad * dz)) / m
+            sigma = min(1.0, (mu_aff / mu) ** 3)
+            # Not below a tenth of the tolerance: a barrier parameter far below it only
+            # degrades the conditioning of the Newton system.
+            mu_t = max(sigma * mu, min(mu, o.tol / 10))
+            dx, ds, dz = direction(sz - mu_t + ds * dz)
+            tau = max(o.tau_min, 1.0 - mu)
+            ap, ad = _max_step(s, ds, tau), _max_step(z, dz, tau)
+            # Filter conditions (Waechter & Biegler) against the current point only: a
+            # trial point must reduce the infeasibility theta or the barrier objective
+            # phi; close to feasibility a descent direction must give Armijo decrease.
+            theta0 = float(np.abs(rp).sum())
+            phi0 = f - mu_t * float(np.log(s).sum())
+            dphi = float(gf @ dx) - mu_t * float((ds / s).sum())
+            theta_max = 1e4 * max(1.0, theta0)
+            f_type = dphi < 0 and theta0 <= 1e-4 * max(1.0, theta_max / 1e4)
+            for _ in range(o.max_backtracks):
+                xt = x + ap * dx
+                st = s + ap * ds
+                ft, gt = ev.fg(xt, p)
+                if math.isfinite(ft + float(gt.sum())):
+                    thetat = float(np.abs(cons(gt, xt) - st).sum())
+                    phit = ft - mu_t * float(np.log(st).sum())
+                    if thetat <= theta_max:
+                        if f_type:
+                            if phit <= phi0 + 1e-4 * ap * dphi:
+                                break
+                        elif thetat <= (1 - 1e-5) * theta0 or phit <= phi0 - 1e-5 * theta0:
+                            break
+                ap *= 0.5
+            else:
+                return self._stalled(x, f, g, it, c, f"line search failed (dual "
+                                     f"{np.max(np.abs(rd)) / sd:.1e}, primal "
+                                     f"{np.max(np.abs(rp)):.1e}, complementarity {mu:.1e})")
+            x, s = xt, st
+            z = z + ad * dz
+            # Keep the multipliers within a band of the barrier's (Ipopt's kappa_sigma).
+            np.clip(z, mu_t / (1e10 * s), 1e10 * mu_t / s, out=z)
+            f, g, gf, jg, h = ev.derivatives(x, p, net(z)[:ng])
+            if not _finite(f, g, gf, jg, h):
+                return IPMResult(x, f, g, it, False, "non-finite derivatives")
+            c = cons(g, x)
+        return self._stalled(x, f, g, o.max_iter, c, "iteration limit")
+
+    def _stalled(self, x, f, g, it: int, c: np.ndarray, why: str) -> IPMResult:
+        """A failure where the method stopped making progress at ``x`` (constraints c)."""
+        viol = max(0.0, -float(c.min()))
+        return IPMResult(x, f, g, it, False, f"{why}, violation {viol:.1e}", None, False,
+                         viol)
+
+    @staticmethod
+    def _factor(kkt: np.ndarray, last: float) -> tuple[np.ndarray | None, float]:
+        """Cholesky factor (lower, LAPACK layout) of kkt + delta I, with the least delta
+        found (Ipopt's rule: none first, then from a third of the last one, growing
+        eightfold). LAPACK directly: numpy's wrappers cost more than the factorisation
+        itself at this size, and numpy has no triangular solve."""
+        chol, info = dpotrf(kkt, lower=1, clean=0)
+        if info == 0:
+            return chol, 0.0
+        scale = max(1.0, float(np.max(np.abs(np.diag(kkt)))))
+        delta = max(1e-8 * scale, last / 3.0) if last > 0 else 1e-4 * scale
+        eye = np.eye(kkt.shape[0])
+        for _ in range(30):
+            chol, info = dpotrf(kkt + delta * eye, lower=1, clean=0)
+            if info == 0:
+                return chol, delta
+            delta *= 8.0
+        return None, delta

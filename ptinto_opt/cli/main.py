@@ -27,6 +27,8 @@ class Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``ptinto-opt`` parser with every command's subparser (the docs' CLI reference is
+    generated from it)."""
     parser = Parser(prog="ptinto-opt", description=DESCRIPTION)
     sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
     for command in COMMANDS:

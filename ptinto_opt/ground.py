@@ -138,7 +138,7 @@ class Terrain:
         return self._padded[i[:, None], j[None, :]].max(axis=(0, 1))
 
     def max_height_in(self, x0: float, x1: float, y0: float, y1: float) -> float:
-        """Highest ground over the closed rectangle [x0, x1] x [y0, y1] [m]."""
+        """Highest ground [m] over the closed rectangle [x0, x1] x [y0, y1]."""
         rows, cols = self.heights_cm.shape
         i0, i1 = int(block_index(x0)), int(block_index(x1))
         j0, j1 = int(block_index(y0)), int(block_index(y1))

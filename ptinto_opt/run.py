@@ -14,7 +14,8 @@ from .metrics import heading_deg, pace_advances, path_length_m, rounded_heading
 from .statics.loads import Loads
 from .trajectory import Trajectory, parse_csv_text, trajectory_csv_text, write_json
 
-RUN_FILES = ("trajectory.csv", "trajectory_rejected.csv", "summary.json")  # a run's --out
+# A run's --out (trajectory.mcap with --mcap: ptinto_opt.export.mcap).
+RUN_FILES = ("trajectory.csv", "trajectory_rejected.csv", "summary.json", "trajectory.mcap")
 
 
 @dataclass(frozen=True)
@@ -176,13 +177,16 @@ def _certified(result: RunResult, terrain, out: Path | None, loads: Loads | None
 
 
 def stream_and_export(run: Callable[[Callable[[Trajectory], None]], RunResult], terrain,
-                      out_dir: str | Path, loads: Loads | None = None) -> dict:
+                      out_dir: str | Path, loads: Loads | None = None,
+                      then: Callable[[Path, dict], None] | None = None) -> dict:
     """Run ``run(sink)``, a planner handing its final rows to ``sink`` as it goes, and
     export it as :func:`certify_and_export` would: the rows are certified and written into
     the output set part by part (:class:`~ptinto_opt.certify.StreamCertifier`), so memory
     does not grow with the walk, each part with its statics (``loads``); a run that fails
     the checker is kept as ``trajectory_rejected.csv`` and its summary says
-    ``check_failed``."""
+    ``check_failed``. ``then(stage, record)``, where given, is called once the files are
+    in the staging directory ``stage`` and before it becomes ``out_dir``, to add more
+    (an error there leaves ``out_dir`` as it was)."""
     from .certify import StreamCertifier, refuse_statics  # deferred: pinocchio
 
     out = Path(out_dir)
@@ -199,6 +203,8 @@ def stream_and_export(run: Callable[[Callable[[Trajectory], None]], RunResult], 
         if name != part.name:
             os.replace(part, stage / name)
         write_json(stage / "summary.json", record)
+        if then is not None:
+            then(stage, record)
     return record
 
 

@@ -13,6 +13,7 @@ from ..optimiser.params import PlannerParams
 from ..run import RUN_FILES, RunResult, certify_and_export
 from ..statics.loads import Loads
 from ..statics.stream import StaticsStream
+from .export import MCAP_NAME, add_mcap_option, check_mcap, mcap_beside
 from .options import (
     add_goal_options,
     add_run_options,
@@ -78,14 +79,16 @@ def compare(args: argparse.Namespace, terrain, params: PlannerParams, quiet: boo
 
 
 def export(runs: list[RunResult], terrain, out: Path, stage: Path,
-           loads: Loads | None = None) -> tuple[list[dict], str, list[str]]:
-    """Write the runs (their statics with ``loads``), the comparison table and the plots
-    into ``stage`` (to become ``out``); the comparison rows, the table and the plots'
-    names."""
+           loads: Loads | None = None, mcap: bool = False) -> tuple[list[dict], str, list[str]]:
+    """Write the runs (their statics with ``loads``; with ``mcap`` each certified run's
+    trajectory.mcap too), the comparison table and the plots into ``stage`` (to become
+    ``out``); the comparison rows, the table and the plots' names."""
     rows = []
     for r in runs:
         rec = certify_and_export(r, terrain, out / r.method, into=stage / r.method,
                                  loads=loads)
+        if mcap:
+            mcap_beside(stage / r.method, rec, terrain)
         row = run_metrics(r, rec["min_stability_margin_m"])
         row["status"] = rec["status"]  # check_failed where the checker refused it
         row.update({k: rec.get(k) for k in STATICS_FIGURES})
@@ -114,17 +117,20 @@ def export(runs: list[RunResult], terrain, out: Path, stage: Path,
 
 def cmd_compare(args: argparse.Namespace) -> int:
     check_paces(args, COMPARE_FILES)
+    check_mcap(args)
     params = planner_params(args)  # a bad value before the terrain is read
     loads = params.loads
     terrain = load_terrain(args.terrain)
     runs = compare(args, terrain, params, args.quiet)
     with output_set(args.out, COMPARE_FILES) as stage:  # the whole set, or nothing
-        rows, table, pictures = export(runs, terrain, args.out, stage, loads)
+        rows, table, pictures = export(runs, terrain, args.out, stage, loads, args.mcap)
     print(f"comparison on {terrain.name}:")
     print(table)
     print(f"wrote {args.out / 'comparison.csv'}, {args.out / 'comparison.txt'}, "
           + ", ".join(str(args.out / p) for p in pictures)
-          + f"; each run's trajectory, summary.json and forces.png in {args.out}/METHOD/")
+          + "; each run's trajectory, summary.json and forces.png"
+          + (f" (and {MCAP_NAME} where certified)" if args.mcap else "")
+          + f" in {args.out}/METHOD/")
     return 1 if any(r["status"] == "check_failed" for r in rows) else 0
 
 
@@ -134,4 +140,5 @@ def register(sub) -> None:
     add_run_options(p)
     add_goal_options(p)
     add_optimiser_options(p)
+    add_mcap_option(p)
     p.set_defaults(func=cmd_compare)

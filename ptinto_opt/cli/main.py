@@ -13,10 +13,11 @@ import sys
 from collections.abc import Sequence
 
 from ..errors import PtintoError
-from . import animate, baseline, check, compare, plan, run, show, sweep, view
+from . import animate, baseline, check, compare, export, plan, run, show, sweep, view
 
 DESCRIPTION = "The ``ptinto-opt`` command line."
-COMMANDS = (baseline, check, view, animate, show, plan, compare, run, sweep)  # --help order
+# In --help order.
+COMMANDS = (baseline, check, view, animate, show, plan, compare, run, sweep, export)
 
 
 class Parser(argparse.ArgumentParser):

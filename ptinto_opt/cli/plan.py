@@ -9,6 +9,7 @@ from ..errors import PtintoError
 from ..ground import load_terrain
 from ..optimiser.params import OBJECTIVES, Formulation, Limits, PlannerParams, Search
 from ..run import RunResult, stream_and_export
+from .export import add_mcap_option, check_mcap, describe, mcap_beside
 from .options import (
     add_goal_options,
     add_run_options,
@@ -80,13 +81,24 @@ def run_optimiser(args: argparse.Namespace, terrain, quiet: bool, params: Planne
 
 def cmd_plan(args: argparse.Namespace) -> int:
     check_paces(args)
+    check_mcap(args)
     params = planner_params(args)  # a bad value before the terrain is read
     terrain = load_terrain(args.terrain)
+    written = []
+
+    def also(stage, record: dict) -> None:  # --mcap, in the output set before it lands
+        if args.mcap:
+            written.append(mcap_beside(stage, record, terrain))
+
     # Streamed: rows are certified and written as they become final (flat memory).
     record = stream_and_export(
         lambda sink: run_optimiser(args, terrain, args.quiet, params, sink), terrain,
-        args.out, params.loads)
-    return report_run(record)
+        args.out, params.loads, then=also)
+    code = report_run(record)
+    for report in written:
+        print("  " + (describe(report, args.out / report.path.name) if report else
+                      "no trajectory.mcap: the checker refused the trajectory"))
+    return code
 
 
 def register(sub) -> None:
@@ -94,4 +106,5 @@ def register(sub) -> None:
     add_run_options(p)
     add_goal_options(p)
     add_optimiser_options(p)
+    add_mcap_option(p)
     p.set_defaults(func=cmd_plan)

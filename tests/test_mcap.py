@@ -297,3 +297,49 @@ def test_schemas_carry_their_dependencies_once_each():
     assert [part.split("\n")[0] for part in text.split(f"{SEPARATOR}\n")[1:]] == [
         "MSG: std_msgs/Header", "MSG: builtin_interfaces/Time", "MSG: geometry_msgs/Pose",
         "MSG: geometry_msgs/Point", "MSG: geometry_msgs/Quaternion"]
+
+
+def test_a_run_directory_with_its_mcap_may_be_planned_again(run_dir):
+    from ptinto_opt.fileio import check_output_dir
+    from ptinto_opt.run import RUN_FILES
+
+    assert (run_dir / "trajectory.mcap").is_file()
+    check_output_dir(run_dir, RUN_FILES)  # raises where --out could not be replaced
+
+
+@pytest.mark.slow
+def test_compare_writes_an_mcap_beside_each_run(tmp_path):
+    out = tmp_path / "cmp"
+    assert main(["compare", "--terrain", "paper", "--paces", "1", "--out", str(out),
+                 "--quiet", "--mcap"]) == 0
+    for method in ("optimised", "baseline", "baseline_lift25"):
+        with open(out / method / "trajectory.csv") as fh:
+            n = sum(1 for _ in fh) - 1
+        with open(out / method / "trajectory.mcap", "rb") as fh:
+            reader = make_reader(fh, decoder_factories=[DecoderFactory()])
+            stats = reader.get_summary().statistics.channel_message_counts
+            channels = {c.id: c.topic for c in reader.get_summary().channels.values()}
+            meta = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
+        counts = {channels[k]: v for k, v in stats.items()}
+        assert counts["/joint_states"] == counts["/tf"] == n > 1
+        assert meta["summary.json"]["method"] == method
+
+
+def test_rosbags_with_ros2_jazzy_types_reads_the_same_bytes(run_dir, rows):
+    """Another implementation with the ROS 2 packages' own definitions: each message
+    decodes and encodes back to its bytes (the definitions and the encoding agree)."""
+    typesys = pytest.importorskip("rosbags.typesys")
+    store = typesys.get_typestore(typesys.Stores.ROS2_JAZZY)
+    seen: dict[str, int] = defaultdict(int)
+    with open(run_dir / "trajectory.mcap", "rb") as fh:
+        for schema, channel, message in make_reader(fh).iter_messages():
+            seen[channel.topic] += 1
+            if seen[channel.topic] > 12:  # every topic, a dozen messages each
+                continue
+            decoded = store.deserialize_cdr(message.data, schema.name)
+            assert store.serialize_cdr(decoded, schema.name) == message.data, channel.topic
+            if channel.topic == "/joint_states":
+                row = rows[seen[channel.topic] - 1]
+                k = list(decoded.name).index("a3_6")
+                assert abs(decoded.position[k] - np.radians(row["a3_6_deg"])) < 1e-9
+    assert len(seen) == 9

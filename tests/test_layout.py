@@ -28,6 +28,7 @@ LAYERS = (
     ("viz",),
     ("show",),
     ("sweep",),
+    ("ros",),
     ("cli",),
 )
 

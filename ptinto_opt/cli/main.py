@@ -12,11 +12,12 @@ import os
 import sys
 from collections.abc import Sequence
 
-from ptinto_opt.cli import animate, baseline, check, compare, plan, run, show, sweep, view
+from ptinto_opt.cli import animate, baseline, check, compare, export, plan, run, show, sweep, view
 from ptinto_opt.errors import PtintoError
 
 DESCRIPTION = "The ``ptinto-opt`` command line."
-COMMANDS = (baseline, check, view, animate, show, plan, compare, run, sweep)  # --help order
+# In --help order.
+COMMANDS = (baseline, check, view, animate, show, plan, compare, run, sweep, export)
 
 
 class Parser(argparse.ArgumentParser):

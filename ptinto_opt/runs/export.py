@@ -14,7 +14,8 @@ from ptinto_opt.runs.metrics import rounded_heading
 from ptinto_opt.runs.result import RunResult, point_goal_distance
 from ptinto_opt.statics.loads import Loads
 
-RUN_FILES = ("trajectory.csv", "trajectory_rejected.csv", "summary.json")  # a run's --out
+# A run's --out (trajectory.mcap with --mcap: ptinto_opt.ros.mcap).
+RUN_FILES = ("trajectory.csv", "trajectory_rejected.csv", "summary.json", "trajectory.mcap")
 
 
 def summary(result: RunResult, report, advances: np.ndarray, distance_m: float, rows: int,
@@ -114,13 +115,16 @@ def _certified(result: RunResult, terrain, out: Path | None, loads: Loads | None
 
 
 def stream_and_export(run: Callable[[Callable[[Trajectory], None]], RunResult], terrain,
-                      out_dir: str | Path, loads: Loads | None = None) -> dict:
+                      out_dir: str | Path, loads: Loads | None = None,
+                      then: Callable[[Path, dict], None] | None = None) -> dict:
     """Run ``run(sink)``, a planner handing its final rows to ``sink`` as it goes, and
     export it as :func:`certify_and_export` would: the rows are certified and written into
     the output set part by part (:class:`~ptinto_opt.runs.certify.StreamCertifier`), so memory
     does not grow with the walk, each part with its statics (``loads``); a run that fails
     the checker is kept as ``trajectory_rejected.csv`` and its summary says
-    ``check_failed``."""
+    ``check_failed``. ``then(stage, record)``, where given, is called once the files are
+    in the staging directory ``stage`` and before it becomes ``out_dir``, to add more
+    (an error there leaves ``out_dir`` as it was)."""
     from ptinto_opt.runs.certify import StreamCertifier, refuse_statics  # deferred: pinocchio
 
     out = Path(out_dir)
@@ -137,6 +141,8 @@ def stream_and_export(run: Callable[[Callable[[Trajectory], None]], RunResult], 
         if name != part.name:
             os.replace(part, stage / name)
         write_json(stage / "summary.json", record)
+        if then is not None:
+            then(stage, record)
     return record
 
 

@@ -232,14 +232,19 @@ def output_set(out: str | Path, names: Sequence[str]) -> Iterator[Path]:
         raise
 
 
-def read_text_file(path: str | Path, what: str, error: type[PtintoError],
-                   max_bytes: int | None = None) -> str:
-    """The text of the input file ``path`` (UTF-8, a byte-order mark dropped), or ``error``
-    with one line naming it.
+def read_input_bytes(path: str | Path, what: str, error: type[PtintoError],
+                     max_bytes: int | None = None) -> bytes:
+    """The bytes of the input file ``path``, or ``error`` with one line naming it.
 
-    ``what`` names the kind of file in the messages ("terrain file", "movement list").
-    ``max_bytes``: a larger file is an error; at most one byte more is read, so an endless
-    one (``/dev/zero``) stops at once.
+    Args:
+        path: the file.
+        what: the kind of file in the messages ("terrain file", "summary").
+        error: the :class:`PtintoError` subclass raised.
+        max_bytes: a larger file is an error [bytes]; at most one byte more is read, so an
+            endless one (``/dev/zero``) stops at once.
+
+    Returns:
+        The file's bytes, at most ``max_bytes`` of them.
     """
     path = Path(path)
     if not path.exists():
@@ -249,9 +254,21 @@ def read_text_file(path: str | Path, what: str, error: type[PtintoError],
     try:
         with open(path, "rb") as fh:
             data = fh.read(-1 if max_bytes is None else max_bytes + 1)
-        if max_bytes is not None and len(data) > max_bytes:
-            raise error(f"{path}: {what} larger than the limit of {max_bytes} bytes")
-        # As read_text() did: universal newlines.
-        return data.decode("utf-8-sig").replace("\r\n", "\n").replace("\r", "\n")
-    except (OSError, UnicodeDecodeError) as exc:
+    except OSError as exc:
         raise error(f"{path}: cannot read {what} ({exc})") from None
+    if max_bytes is not None and len(data) > max_bytes:
+        raise error(f"{path}: {what} larger than the limit of {max_bytes} bytes")
+    return data
+
+
+def read_text_file(path: str | Path, what: str, error: type[PtintoError],
+                   max_bytes: int | None = None) -> str:
+    """The text of the input file ``path`` (UTF-8, a byte-order mark dropped, universal
+    newlines), or ``error`` with one line naming it; the arguments are
+    :func:`read_input_bytes`'s."""
+    data = read_input_bytes(path, what, error, max_bytes)
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise error(f"{path}: cannot read {what} ({exc})") from None
+    return text.replace("\r\n", "\n").replace("\r", "\n")

@@ -11,6 +11,13 @@ MAX_SEED_DIGITS = 20  # SEED of random:SEED
 MAX_HEIGHT_CM = 10_000  # [cm] a block height (100 m, over 70 times the robot's height)
 MAX_LIST_BYTES = 2**20  # a movement list file
 MAX_PACES = 1_000_000  # N of walk and baseline, --paces: 100 km at 10 cm a pace
+MAX_TRAJECTORY_BYTES = 32 * 2**20  # a trajectory CSV read by check, view, show, animate
+MAX_TRAJECTORY_ROWS = 50_000  # its states (rows after the header)
+MAX_TRAJECTORY_COORD_M = 2 * MAX_COORD_M  # [m] |x|, |y|, |z| of its body centres and feet
+MIN_QUAT_NORM = 1e-6  # a body quaternion's norm: at least this to be normalised
+MAX_SUMMARY_BYTES = 8 * 2**20  # a summary.json beside a trajectory CSV
+MAX_SWEEP_JSON_BYTES = 4 * 2**20  # a sweep directory's sweep.json
+MAX_JSON_DEPTH = 32  # nesting of arrays and objects in any JSON file read
 MAX_QUOTED = 40  # characters of the user's input repeated in a message
 
 
@@ -26,3 +33,10 @@ def count_digits(token: str) -> int:
     """Significant digits of an unsigned ASCII integer token (``+`` and leading zeros
     dropped): compared with a limit's before ``int()``, which refuses over 4300."""
     return len(token.lstrip("+").lstrip("0"))
+
+
+def shown(value: float, spec: str = "g") -> str:
+    """``value`` formatted with ``spec`` for a message, without the sign of a zero it
+    rounds to ("heading 0 deg", not "-0" or "-0.0")."""
+    text = format(value, spec)
+    return text[1:] if text.startswith("-") and not text.strip("-0.") else text

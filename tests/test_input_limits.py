@@ -146,7 +146,7 @@ def test_counts_in_movement_lists_are_bounded():
 
 def test_paces_option_is_bounded(tmp_path, capsys):
     _cli_refuses(capsys, ["baseline", "--terrain", "flat", "--paces", "1000001"],
-                 tmp_path / "out", "--paces must be from 1 to 1000000")
+                 tmp_path / "out", "--paces: must be from 1 to 1000000")
 
 
 def test_the_documented_limits_are_the_code_s():
@@ -186,7 +186,7 @@ def test_view_refuses_a_negative_row(tmp_path, capsys):
     png = tmp_path / "v.png"
     assert main(["view", str(run / "trajectory.csv"), "--terrain", "flat", "--row", "-1",
                  "--out", str(png)]) == 2
-    assert "--row counts from 0, got -1" in _one_error_line(capsys)
+    assert "--row: must be from 0 to 49999, got '-1'" in _one_error_line(capsys)
     assert not png.exists()
 
 

@@ -252,7 +252,7 @@ def test_bad_input_is_one_line_exit_2_and_nothing_written(run_csv, tmp_path, cap
     (tmp_path / "dir.html").mkdir()
     assert "is a directory" in _bad([str(run_csv), "--terrain", "paper", "--out",
                                      str(tmp_path / "dir.html")], capsys)
-    assert "at least 2" in _bad([str(run_csv), "--terrain", "paper", "--out", str(out),
+    assert "from 2 to 50000" in _bad([str(run_csv), "--terrain", "paper", "--out", str(out),
                                  "--max-frames", "1"], capsys)
     assert not out_dir.exists()
     assert sorted(p.name for p in tmp_path.rglob("*")) == ["dir.html", "garbage.csv",

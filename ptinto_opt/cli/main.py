@@ -9,28 +9,47 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
 import sys
 from collections.abc import Sequence
 
 from ptinto_opt.cli import animate, baseline, check, compare, export, plan, run, show, sweep, view
 from ptinto_opt.errors import PtintoError
+from ptinto_opt.input_limits import MAX_QUOTED, quote
 
 DESCRIPTION = "The ``ptinto-opt`` command line."
 # In --help order.
 COMMANDS = (baseline, check, view, animate, show, plan, compare, run, sweep, export)
 
 
+PROG = "ptinto-opt"
+# A quoted argument in argparse's own messages ("invalid choice: '...'").
+_QUOTED = re.compile(rf"'([^']{{{MAX_QUOTED + 1},}})'")
+
+
 class Parser(argparse.ArgumentParser):
-    """An argument parser whose errors are a :class:`PtintoError` (one line, exit 2)."""
+    """An argument parser whose errors are a :class:`PtintoError` (one line, exit 2): the
+    command's name, then argparse's message with each argument quoted shortened."""
 
     def error(self, message: str) -> None:
-        raise PtintoError(f"{self.prog}: {message} (see --help)")
+        command = self.prog.removeprefix(PROG).strip()
+        message = _QUOTED.sub(lambda m: quote(m.group(1)), message)
+        raise PtintoError(f"{command + ': ' if command else ''}{message} (see {self.prog} "
+                          "--help)")
+
+    def parse_args(self, args=None, namespace=None):
+        """As argparse's, with unrecognised arguments quoted shortened."""
+        found, extra = self.parse_known_args(args, namespace)
+        if extra:
+            self.error("unrecognized arguments: " + " ".join(
+                a if len(a) <= MAX_QUOTED else quote(a) for a in extra))
+        return found
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The ``ptinto-opt`` parser with every command's subparser (the docs' CLI reference is
     generated from it)."""
-    parser = Parser(prog="ptinto-opt", description=DESCRIPTION)
+    parser = Parser(prog=PROG, description=DESCRIPTION)
     sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
     for command in COMMANDS:
         command.register(sub)

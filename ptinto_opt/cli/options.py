@@ -3,16 +3,17 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
+import re
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from ptinto_opt.errors import LoadError, PtintoError
 from ptinto_opt.fileio import check_output_dir, recover_output_dir
-from ptinto_opt.input_limits import MAX_PACES
+from ptinto_opt.input_limits import MAX_PACES, MAX_SUMMARY_BYTES, count_digits, quote, shown
+from ptinto_opt.jsonio import read_json
 from ptinto_opt.navigation.goals import MAX_HEADING_DEG
 from ptinto_opt.runs.export import RUN_FILES
 from ptinto_opt.statics.loads import (
@@ -31,22 +32,63 @@ TERRAIN_HELP = ("paper | flat | random:SEED[:ROWSxCOLS[:AMP]] (0-20 cm, or 0-AMP
                 "(block heights in integer cm)")
 
 
+# What a number option takes: ASCII digits only (float() and int() would also take "3_0"
+# and Arabic-Indic or full-width digits).
+_INTEGER = re.compile(r"[+-]?[0-9]+")
+_DECIMAL = re.compile(r"[+-]?([0-9]+(\.[0-9]*)?|\.[0-9]+)([eE][+-]?[0-9]+)?")
+_NON_FINITE = re.compile(r"[+-]?(inf|infinity|nan)", re.IGNORECASE)
+
+
 def finite_float(text: str) -> float:
-    """An argparse type: a finite number (no nan, no inf)."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"not a finite number: {text!r}")
+    """An argparse type: a finite decimal number in ASCII (no nan, no inf).
+
+    Args:
+        text: the option's argument.
+
+    Returns:
+        Its value.
+    """
+    if _NON_FINITE.fullmatch(text):
+        raise argparse.ArgumentTypeError(f"not a finite number: {quote(text)}")
+    if not _DECIMAL.fullmatch(text):
+        raise argparse.ArgumentTypeError(f"not a number (ASCII digits): {quote(text)}")
+    value = float(text)
+    if not math.isfinite(value):  # 1e999
+        raise argparse.ArgumentTypeError(f"not a finite number: {quote(text)}")
     return value
+
+
+def integer(lo: int, hi: int) -> Callable[[str], int]:
+    """An argparse type: an integer in ASCII digits from ``lo`` to ``hi``, its digits
+    counted before it is converted (so 5000 digits are beyond ``hi``, not beyond Python's
+    limit on ``int()``).
+
+    Args:
+        lo, hi: the smallest and largest value allowed.
+
+    Returns:
+        The type: the argument's value, or an ``ArgumentTypeError`` naming the range.
+    """
+    def parse(text: str) -> int:
+        if not _INTEGER.fullmatch(text):
+            raise argparse.ArgumentTypeError(f"not an integer (ASCII digits): {quote(text)}")
+        if count_digits(text.lstrip("-")) > len(str(max(abs(lo), abs(hi)))):
+            value = None
+        else:
+            value = int(text)
+        if value is None or not lo <= value <= hi:
+            raise argparse.ArgumentTypeError(f"must be from {lo} to {hi}, got {quote(text)}")
+        return value
+
+    parse.__name__ = "integer"
+    return parse
 
 
 def local_point(text: str) -> tuple[float, float, float]:
     """An argparse type: X,Y,Z, three finite numbers [m]."""
     parts = text.split(",")
     if len(parts) != 3:
-        raise argparse.ArgumentTypeError(f"give X,Y,Z (three numbers), not {text!r}")
+        raise argparse.ArgumentTypeError(f"give X,Y,Z (three numbers), not {quote(text)}")
     x, y, z = (finite_float(v) for v in parts)
     return x, y, z
 
@@ -84,10 +126,7 @@ def beside(path: Path) -> dict | None:
     where = path.parent / "summary.json"
     if not where.is_file():
         return None
-    try:
-        record = json.loads(where.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, ValueError) as exc:
-        raise LoadError(f"{where}: not a readable summary ({exc})") from None
+    record = read_json(where, "summary", LoadError, MAX_SUMMARY_BYTES)
     return record if isinstance(record, dict) else None
 
 
@@ -121,7 +160,8 @@ def add_start_and_output_options(p: argparse.ArgumentParser) -> None:
 def add_run_options(p: argparse.ArgumentParser) -> None:
     """The options of a planning run: terrain, paces, goal, start, output."""
     p.add_argument("--terrain", required=True, help=TERRAIN_HELP)
-    p.add_argument("--paces", type=int, default=None, help="maximum number of paces")
+    p.add_argument("--paces", type=integer(1, MAX_PACES), default=None,
+                   help=f"maximum number of paces (1 to {MAX_PACES})")
     p.add_argument("--goal-x-m", type=finite_float, default=None,
                    help="goal: body centre x >= X [m]")
     add_start_and_output_options(p)
@@ -160,7 +200,7 @@ def start_heading(args: argparse.Namespace) -> float:
     deg = getattr(args, "start_heading_deg", 0.0)
     if abs(deg) > MAX_HEADING_DEG:
         raise PtintoError(f"--start-heading-deg must be within +-{MAX_HEADING_DEG:g}, got "
-                          f"{deg:g}")
+                          f"{shown(deg)}")
     return math.radians(deg)
 
 
@@ -209,9 +249,8 @@ def input_trajectory(path: Path) -> Path:
 
 
 def check_paces(args: argparse.Namespace, names: Sequence[str] = RUN_FILES) -> Loads:
-    """Validate what a run's arguments can say before any planning starts; the loads."""
-    if args.paces is not None and not 1 <= args.paces <= MAX_PACES:
-        raise PtintoError(f"--paces must be from 1 to {MAX_PACES}, got {args.paces}")
+    """Validate what a run's arguments can say before any planning starts (``--paces``
+    is checked as it is parsed); the loads."""
     loads = loads_of(args)
     check_out(args.out, names)
     return loads

@@ -9,16 +9,16 @@ from ptinto_opt.cli.options import (
     add_drawing_arguments,
     check_out_file,
     input_trajectory,
+    integer,
     loads_beside,
 )
 from ptinto_opt.errors import PtintoError
+from ptinto_opt.input_limits import MAX_TRAJECTORY_ROWS
 from ptinto_opt.terrain.ground import load_terrain
 
 
 def cmd_show(args: argparse.Namespace) -> int:
     started = time.perf_counter()
-    if args.max_frames is not None and args.max_frames < 2:
-        raise PtintoError(f"--max-frames must be at least 2, got {args.max_frames}")
     check_out_file(args.out)
     if args.out.suffix.lower() not in (".html", ".htm"):
         raise PtintoError(f"--out {args.out}: give an .html file name")
@@ -41,7 +41,7 @@ def cmd_show(args: argparse.Namespace) -> int:
 def register(sub) -> None:
     p = sub.add_parser("show", help="replay a run in 3-D in one self-contained HTML page")
     add_drawing_arguments(p, "output .html")
-    p.add_argument("--max-frames", type=int, default=None,
+    p.add_argument("--max-frames", type=integer(2, MAX_TRAJECTORY_ROWS), default=None,
                    help="at most this many rows as animation keys, spread over the run "
                         "(the viewer interpolates between them); default 5000")
     p.set_defaults(func=cmd_show)

@@ -7,11 +7,11 @@ import argparse
 import sys
 from pathlib import Path
 
-from ptinto_opt.cli.options import add_load_options, finite_float, loads_of
+from ptinto_opt.cli.options import add_load_options, finite_float, integer, loads_of
 from ptinto_opt.planners.methods import COMPARED
 from ptinto_opt.sweep import LocalPool, SweepStore, executor, run_sweep, sweep_options
-from ptinto_opt.sweep.executors import SCHEDULER_TIMEOUT_S
-from ptinto_opt.sweep.tasks import SWEEP_FAMILIES
+from ptinto_opt.sweep.executors import MAX_JOBS, SCHEDULER_TIMEOUT_S
+from ptinto_opt.sweep.tasks import MAX_RUNS, SWEEP_FAMILIES
 
 
 def _note(quiet: bool, text: str) -> None:
@@ -80,14 +80,14 @@ def register(sub) -> None:
     p.add_argument("--values", required=True,
                    help="V1,V2,... in integer cm: the amplitude AMP for random "
                         "(random:SEED:20x10:AMP, goal x >= 8 m), H for the others")
-    p.add_argument("--seeds", type=int, default=None,
+    p.add_argument("--seeds", type=integer(1, MAX_RUNS), default=None,
                    help="random terrains per value, seeds 1..N (random only; default 1)")
     p.add_argument("--methods", default=",".join(COMPARED),
                    help=f"comma-separated, from {','.join(COMPARED)} (default: all)")
     p.add_argument("--out", required=True, type=Path,
                    help="sweep directory: sweep.json, sweep.csv, summary.md, success.png, "
                         "time.png; rerun with the same options to resume")
-    p.add_argument("--jobs", type=int, default=None,
+    p.add_argument("--jobs", type=integer(1, MAX_JOBS), default=None,
                    help="local worker processes (default: the number of cores)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="run on the Dask cluster whose scheduler is at ADDRESS "

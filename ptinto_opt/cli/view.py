@@ -8,10 +8,12 @@ from ptinto_opt.cli.options import (
     add_drawing_arguments,
     check_out_file,
     input_trajectory,
+    integer,
     loads_beside,
     route_beside,
 )
 from ptinto_opt.errors import PtintoError
+from ptinto_opt.input_limits import MAX_PACES, MAX_TRAJECTORY_ROWS
 from ptinto_opt.robot.trajectory import read_csv
 from ptinto_opt.terrain.ground import load_terrain
 
@@ -24,8 +26,6 @@ def cmd_view(args: argparse.Namespace) -> int:
     traj = read_csv(input_trajectory(args.trajectory))
     if args.row is not None and args.pace is not None:
         raise PtintoError("give --row or --pace, not both")
-    if args.row is not None and args.row < 0:  # the viewer would count -1 from the end
-        raise PtintoError(f"--row counts from 0, got {args.row}")
     row = row_for_pace(traj, args.pace) if args.pace is not None else (
         len(traj) - 1 if args.row is None else args.row)
     # The payload of the run, from the summary.json beside the file, in the CoM and margin;
@@ -39,6 +39,9 @@ def cmd_view(args: argparse.Namespace) -> int:
 def register(sub) -> None:
     p = sub.add_parser("view", help="front, side, top and 3-D views of one state (PNG)")
     add_drawing_arguments(p, "output PNG")
-    p.add_argument("--row", type=int, default=None, help="row (step) to draw; default last")
-    p.add_argument("--pace", type=int, default=None, help="draw the last row of this pace")
+    # --row from 0: the viewer would count -1 from the end.
+    p.add_argument("--row", type=integer(0, MAX_TRAJECTORY_ROWS - 1), default=None,
+                   help="row (step) to draw, from 0; default last")
+    p.add_argument("--pace", type=integer(1, MAX_PACES), default=None,
+                   help="draw the last row of this pace")
     p.set_defaults(func=cmd_view)

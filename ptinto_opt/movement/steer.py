@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ptinto_opt.input_limits import shown
 from ptinto_opt.navigation.goals import Goal, wrap_angle
 from ptinto_opt.robot.geometry import DEG_STEP
 
@@ -84,12 +85,14 @@ def turn_in_place(plan_step: PlanStep, first: int, start, angle: float, max_pace
             break
         if short >= 2 and abs(left) >= DEG_STEP:
             return SteerEnd("blocked", f"turn blocked at pace {n} ({where}): 2 paces in a "
-                            f"row turned less than one Deg (1 deg), {deg(left):.2f} deg left "
-                            f"of {deg(angle):g} deg")
+                            f"row turned less than one Deg (1 deg), "
+                            f"{shown(deg(left), '.2f')} deg left of {shown(deg(angle))} deg")
     else:
         return SteerEnd("paces_exhausted", f"{max_paces} turning paces done with "
-                        f"{deg(left):.2f} deg left of {deg(angle):g} deg ({where})")
-    return SteerEnd(None, f"turned {deg(angle - left):.2f} deg of {deg(angle):g} deg")
+                        f"{shown(deg(left), '.2f')} deg left of {shown(deg(angle))} deg "
+                        f"({where})")
+    return SteerEnd(None, f"turned {shown(deg(angle - left), '.2f')} deg of "
+                          f"{shown(deg(angle))} deg")
 
 
 def walk_to(planner, start, start_row, done: int, goal: Goal, max_paces: int,

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ptinto_opt.errors import GoalError
+from ptinto_opt.input_limits import shown
 from ptinto_opt.terrain.ground import MAX_COORD_M, Terrain, check_coordinates, line_goal
 
 DEFAULT_RADIUS = 0.25  # [m] section 7
@@ -73,7 +74,7 @@ class Goal:
             return f"x >= {self.x:.3f} m"
         out = f"({self.x:.3f} m, {self.y:.3f} m) within {100 * self.radius:g} cm"
         if self.heading is not None:
-            out += f", heading {math.degrees(self.heading):g} deg"
+            out += f", heading {shown(math.degrees(self.heading))} deg"
         return out
 
 
@@ -101,7 +102,7 @@ def make_goal(terrain: Terrain, start_xy: tuple[float, float], x: float | None =
     if heading_deg is not None:
         hd = float(heading_deg)
         if not (math.isfinite(hd) and abs(hd) <= MAX_HEADING_DEG):
-            raise GoalError(f"goal heading {hd:g} deg must be within "
+            raise GoalError(f"goal heading {shown(hd)} deg must be within "
                             f"+-{MAX_HEADING_DEG:g} deg")
         h = wrap_angle(math.radians(hd))
     return Goal(gx, gy, r, h)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 
+from ptinto_opt.input_limits import shown
 from ptinto_opt.planners.baseline import walk_stepwise
 from ptinto_opt.robot import frames
 from ptinto_opt.runs.result import RunResult
@@ -62,8 +63,8 @@ def baseline_toward(method: str, terrain: Terrain, start_xy: tuple[float, float]
     status = "blocked" if run.status in ("reached", "blocked") else run.status
     missed = f"{goal.distance(end[:2]):.3f} m from the goal {goal.describe()}"
     if goal.distance(end[:2]) <= 0.0:  # inside the radius: the heading was missed
-        missed = (f"inside the goal's radius, at heading {math.degrees(heading):.1f} deg "
-                  f"against the goal's {math.degrees(goal.heading):g} deg")
+        missed = (f"inside the goal's radius, at heading {shown(math.degrees(heading), '.1f')} deg "
+                  f"against the goal's {shown(math.degrees(goal.heading))} deg")
     ended = f"it ended at ({end[0]:.3f} m, {end[1]:.3f} m), {missed}"
     if run.paces == 0:  # rest_run: its reason already says why it did not walk
         return replace(run, status=status, extra=extra, reason=f"{run.reason}; {ended}")

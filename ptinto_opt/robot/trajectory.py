@@ -16,6 +16,12 @@ import numpy as np
 
 from ptinto_opt.errors import TrajectoryFormatError
 from ptinto_opt.fileio import atomic_write_text, read_text_file
+from ptinto_opt.input_limits import (
+    MAX_TRAJECTORY_BYTES,
+    MAX_TRAJECTORY_COORD_M,
+    MAX_TRAJECTORY_ROWS,
+    MIN_QUAT_NORM,
+)
 from ptinto_opt.robot.frames import quat_from_rot, rot_from_quat, to_local
 from ptinto_opt.robot.geometry import LEG_NAMES, PTINTO, RobotGeometry, leg_points_local
 
@@ -174,7 +180,11 @@ def trajectory_csv_text(traj: Trajectory, geo: RobotGeometry = PTINTO, first_row
     legs = np.concatenate([traj.supp[..., None].astype(float), traj.feet_world, deg,
                            hip[..., None], knee[..., None]], axis=2).reshape(n, 6 * 9)
     parts = [traj.body_pos, quat, legs] + ([] if loads is None else [loads])
-    values = np.concatenate(parts, axis=1).tolist()
+    decimals = np.array([10] * 3 + [12] * 4 + ([0] + [10] * 8) * 6
+                        + [6] * (0 if loads is None else len(STATICS_COLUMNS)))
+    values = np.concatenate(parts, axis=1)
+    # A value that prints as zero prints unsigned: "-0.000000000000" reads as a sign flip.
+    values = np.where(np.abs(values) < 0.5 * 10.0 ** -decimals, 0.0, values).tolist()
     fmt = ",".join(["%d,%s,%d,%.1f"] + ["%.10f"] * 3 + ["%.12f"] * 4
                    + ["%d"] + ["%.10f"] * 8 + (["%d"] + ["%.10f"] * 8) * 5
                    + ["%.6f"] * (0 if loads is None else len(STATICS_COLUMNS)))
@@ -199,8 +209,22 @@ def write_csv(path: str | Path, traj: Trajectory, geo: RobotGeometry = PTINTO) -
 
 
 def read_csv(path: str | Path) -> Trajectory:
-    """Read a trajectory CSV; anything off the schema raises TrajectoryFormatError."""
-    text = read_text_file(path, "trajectory file", TrajectoryFormatError)
+    """Read a trajectory CSV; anything off the schema raises TrajectoryFormatError.
+
+    Args:
+        path: the file, at most :data:`~ptinto_opt.input_limits.MAX_TRAJECTORY_BYTES` bytes and a
+            header and :data:`~ptinto_opt.input_limits.MAX_TRAJECTORY_ROWS` rows (counted before
+            any row is split).
+
+    Returns:
+        Its states, checked as :func:`parse_csv_text` says.
+    """
+    text = read_text_file(path, "trajectory file", TrajectoryFormatError,
+                          MAX_TRAJECTORY_BYTES)
+    lines = text.count("\n") + (not text.endswith("\n"))
+    if lines > MAX_TRAJECTORY_ROWS + 1:
+        raise TrajectoryFormatError(f"{path}: {lines} lines, beyond the limit of a header and "
+                                    f"{MAX_TRAJECTORY_ROWS} rows")
     return parse_csv_text(text, str(path))
 
 
@@ -210,10 +234,12 @@ def parse_csv_text(text: str, source: str = "<trajectory>", first_row: int = 0) 
 
     Checks the header, the field count, that every number is finite, ``pace`` an integer
     >= 1 that never decreases, ``section`` one of :data:`SECTIONS`, ``step`` the row index,
-    ``t_s`` non-negative and non-decreasing, and each ``supp_j`` 0 or 1. The quaternions'
-    norms are kept (``quat_norm``) so the checker can flag non-unit ones. ``first_row`` > 0:
-    the text is the part of a file from that step on, without the header (section 8's
-    columns are there when its first row has their fields).
+    ``t_s`` non-negative and non-decreasing, each ``supp_j`` 0 or 1, every position within
+    +-:data:`~ptinto_opt.input_limits.MAX_TRAJECTORY_COORD_M` and every quaternion's norm finite
+    and at least :data:`~ptinto_opt.input_limits.MIN_QUAT_NORM`. The quaternions' norms are kept
+    (``quat_norm``) so the checker can flag non-unit ones. ``first_row`` > 0: the text is
+    the part of a file from that step on, without the header (section 8's columns are there
+    when its first row has their fields).
     """
     lines = text.splitlines()
     if not lines:
@@ -259,6 +285,7 @@ def parse_csv_text(text: str, source: str = "<trajectory>", first_row: int = 0) 
             raise TrajectoryFormatError(f"{source}: line {line_of[np.argmax(bad)]}: "
                                         f"{message}")
     quat = values[:, 6:10]
+    _check_ranges(values[:, 3:6], legs[:, :, 1:4], quat, line_of, source)
     traj = Trajectory(
         pace=pace.astype(int),
         section=np.array([row[1] for _, row in rows], dtype=object),
@@ -275,6 +302,42 @@ def parse_csv_text(text: str, source: str = "<trajectory>", first_row: int = 0) 
         return traj
     loads = values[:, end:].reshape(-1, 6, 6)
     return traj.with_statics(loads[..., 0:3], loads[..., 3], loads[..., 4], loads[..., 5])
+
+
+def _check_ranges(body: np.ndarray, feet: np.ndarray, quat: np.ndarray, line_of: np.ndarray,
+                  source: str) -> None:
+    """Raise the format error of the first position beyond the coordinate limit or the first
+    quaternion that cannot be normalised (whatever reads the states divides by its norm).
+
+    Args:
+        body: body centres [m], (N, 3); feet: foot centres [m], (N, 6, 3).
+        quat: body quaternions (w, x, y, z), (N, 4).
+        line_of: the file line of each row, (N,).
+        source: what the messages name.
+    """
+    pos = np.concatenate([body, feet.reshape(len(body), -1)], axis=1)
+    far = np.abs(pos) > MAX_TRAJECTORY_COORD_M
+    if far.any():
+        r, c = np.unravel_index(np.argmax(far), far.shape)
+        name = COLUMNS[4 + c] if c < 3 else LEG_COLS[1 + (c - 3) % 3].format(
+            j=LEG_NAMES[(c - 3) // 3])
+        raise TrajectoryFormatError(f"{source}: line {line_of[r]} ({name}): "
+                                    f"{_plain(pos[r, c])} m is beyond the limit of "
+                                    f"+-{MAX_TRAJECTORY_COORD_M:g} m")
+    with np.errstate(over="ignore", under="ignore"):
+        norm = np.linalg.norm(quat, axis=1)
+    bad = ~(np.isfinite(norm) & (norm >= MIN_QUAT_NORM))
+    if bad.any():
+        r = int(np.argmax(bad))
+        raise TrajectoryFormatError(f"{source}: line {line_of[r]}: the body quaternion "
+                                    f"({', '.join(_plain(v) for v in quat[r])}) cannot be "
+                                    f"normalised (its norm is {_plain(norm[r])}, not a finite "
+                                    f"number of at least {MIN_QUAT_NORM:g})")
+
+
+def _plain(value: float) -> str:
+    """``value`` in a message: 10 significant digits, never ``-0``."""
+    return f"{value + 0.0:.10g}"
 
 
 def _first_bad_number(rows: list, columns: list[str], source: str) -> None:

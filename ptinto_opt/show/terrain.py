@@ -34,8 +34,12 @@ def block_quads(terrain: Terrain, lo: np.ndarray, hi: np.ndarray
     """{height [cm]: quads} of the visible faces of every block meeting the horizontal
     window [lo, hi] [m]: its top and each side whose neighbour is lower."""
     quads: dict[int, list] = {}
-    for i in range(math.floor(lo[0] / BLOCK), math.floor(hi[0] / BLOCK) + 1):
-        for j in range(math.floor(lo[1] / BLOCK), math.floor(hi[1] / BLOCK) + 1):
+    rows, cols = terrain.heights_cm.shape
+    # Only the grid's blocks can be above the floor Z = 0: the work is bounded by the grid,
+    # however far the window reaches.
+    for i in range(max(math.floor(lo[0] / BLOCK), 0), min(math.floor(hi[0] / BLOCK) + 1, rows)):
+        for j in range(max(math.floor(lo[1] / BLOCK), 0),
+                       min(math.floor(hi[1] / BLOCK) + 1, cols)):
             x0, x1, y0, y1, h = terrain.block_bounds(i, j)
             if h <= 0:
                 continue

@@ -21,6 +21,8 @@ from pathlib import Path
 
 from ptinto_opt.errors import SweepError
 from ptinto_opt.fileio import atomic_write_text
+from ptinto_opt.input_limits import MAX_SWEEP_JSON_BYTES
+from ptinto_opt.jsonio import read_json
 from ptinto_opt.sweep.row import COLUMNS, ERROR, STATUSES, row_key
 from ptinto_opt.sweep.tasks import NO_LOADS, SweepOptions, Task
 
@@ -90,9 +92,9 @@ class SweepStore:
             return
         self.exists = True
         try:
-            found = json.loads(meta.read_text(encoding="utf-8"))
+            found = read_json(meta, "sweep record", SweepError, MAX_SWEEP_JSON_BYTES)
             same = found.pop("format") == FORMAT and found == self.options.as_json()
-        except (OSError, ValueError, KeyError, AttributeError, TypeError):
+        except (SweepError, KeyError, AttributeError, TypeError):
             found, same = None, False
         if self.restart:
             return

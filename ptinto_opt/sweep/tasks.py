@@ -6,7 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ptinto_opt.errors import PtintoError, SweepError
-from ptinto_opt.input_limits import MAX_HEIGHT_CM, quote
+from ptinto_opt.input_limits import MAX_HEIGHT_CM, count_digits, quote
 from ptinto_opt.planners.methods import COMPARED
 from ptinto_opt.terrain.families import AMP_STEP_CM, FAMILIES, parse_family, parse_random
 
@@ -104,6 +104,11 @@ def parse_values(text: str) -> tuple[int, ...]:
     bad = next((t for t in tokens if not (t.isascii() and t.isdigit())), None)
     if bad is not None:
         raise SweepError(f"--values: {quote(bad)} is not a non-negative integer (cm)")
+    # Digits counted before int(), which refuses over 4300 of them.
+    long = next((t for t in tokens if count_digits(t) > len(str(MAX_HEIGHT_CM))), None)
+    if long is not None:
+        raise SweepError(f"--values: {quote(long)} cm is beyond the limit of {MAX_HEIGHT_CM} "
+                         "cm")
     return tuple(sorted({int(t) for t in tokens}))
 
 

@@ -23,6 +23,7 @@ from PIL import Image  # noqa: E402
 from tqdm import tqdm  # noqa: E402
 
 from ptinto_opt.errors import PtintoError  # noqa: E402
+from ptinto_opt.input_limits import shown  # noqa: E402
 from ptinto_opt.robot.trajectory import Trajectory  # noqa: E402
 from ptinto_opt.terrain.ground import BLOCK, Terrain  # noqa: E402
 from ptinto_opt.viz.draw import (  # noqa: E402
@@ -166,7 +167,8 @@ def animation_scene(traj: Trajectory, terrain: Terrain, frames: list[RobotFrame]
                        f"section {frame.section}, step {frame.row} of {len(traj) - 1} "
                        f"(t = {frame.t_s:.1f} s)\nbody centre x = {x:.3f} m, "
                        f"y = {y:.3f} m, z = {z:.3f} m, heading "
-                       f"{math.degrees(frame.heading):.1f} deg; crosses mark supported feet")
+                       f"{shown(math.degrees(frame.heading), '.1f')} deg; crosses mark "
+                       "supported feet")
 
     return AnimationScene(fig, ax, robot, title, draw, blit)
 

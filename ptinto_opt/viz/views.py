@@ -18,6 +18,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ptinto_opt.errors import PtintoError  # noqa: E402
+from ptinto_opt.input_limits import shown  # noqa: E402
 from ptinto_opt.robot.trajectory import Trajectory  # noqa: E402
 from ptinto_opt.terrain.ground import Terrain  # noqa: E402
 from ptinto_opt.viz.draw import (  # noqa: E402
@@ -63,7 +64,7 @@ def frame_title(frame: RobotFrame, terrain: Terrain, n_rows: int) -> str:
     return (f"PTinto on terrain '{terrain.name}': pace {frame.pace}, section "
             f"{frame.section}, step {frame.row} of {n_rows - 1} (t = {frame.t_s:.1f} s)\n"
             f"body centre at x = {x:.3f} m, y = {y:.3f} m, z = {z:.3f} m, heading "
-            f"{math.degrees(frame.heading):.1f} deg")
+            f"{shown(math.degrees(frame.heading), '.1f')} deg")
 
 
 def render_views(traj: Trajectory, terrain: Terrain, row: int, out: Path,

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ptinto_opt.input_limits import shown
 from ptinto_opt.planners.baseline.stepwise import GROUND_TOL, Walker
 from ptinto_opt.planners.baseline.walk import lower_blocked_reason
 from ptinto_opt.robot.frames import rot_z, to_local, to_world
@@ -109,11 +110,14 @@ def rotate(walker_at: Callable[[int], Walker], angle: float, lift: float | None,
 
     ``walker_at(n)`` gives the walker that records pace n (the swing tripod alternates with
     the pace number, {1,3,5} in pace 1); ``after(n)`` is called once pace n is done. Ends
-    when less than 0.5 deg is left (completed), after two consecutive paces that each
-    turned less than one Deg while 1 deg or more is left (blocked), on a blocked lower, or
-    after ``max_paces`` paces (paces_exhausted).
+    when less than 0.5 deg is left (completed; before any pace when ``angle`` is less), after
+    two consecutive paces that each turned less than one Deg while 1 deg or more is left
+    (blocked), on a blocked lower, or after ``max_paces`` paces (paces_exhausted).
     """
     turned, short, n = 0.0, 0, first - 1
+    if abs(math.degrees(angle)) < DONE_DEG:  # already within the end rule: no pace
+        return RotateEnd("completed", f"{shown(math.degrees(angle))} deg is less than "
+                         f"{DONE_DEG:g} deg: no rotating pace", n, 0.0)
     for n in range(first, first + max_paces):
         walker = walker_at(n)
         step, blocked = rotating_pace(walker, TRIPODS[(n - 1) % 2], lift, angle - turned)

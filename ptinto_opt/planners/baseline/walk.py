@@ -8,6 +8,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from ptinto_opt.input_limits import shown
 from ptinto_opt.planners.baseline.stepwise import Walker
 from ptinto_opt.planners.paces import PaceEnd, StopRules, run_paces
 from ptinto_opt.robot.geometry import PTINTO, TRIPODS, RobotGeometry
@@ -57,7 +58,7 @@ def walk_stepwise(terrain: Terrain, start_xy: tuple[float, float] | None = None,
     if math.cos(start_heading) < -1e-9:  # every pace along it goes away from the line
         return rest_run(terrain, start_xy, lift, geo, start_heading, (
             f"the paper's method walks straight along its heading "
-            f"({math.degrees(start_heading):g} deg), away from the line goal "
+            f"({shown(math.degrees(start_heading))} deg), away from the line goal "
             f"x >= {goal_x:.3f} m: no pace was made"))
     walker = Walker(terrain, geo, start_xy, floor_z, start_heading)
     impasse: list[tuple[int, int]] = []  # consecutive paces whose progress hit a block

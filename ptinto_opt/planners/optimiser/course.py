@@ -14,6 +14,7 @@ from functools import cached_property
 
 import numpy as np
 
+from ptinto_opt.input_limits import shown
 from ptinto_opt.navigation.goals import Goal, wrap_angle
 from ptinto_opt.navigation.routes import Route
 from ptinto_opt.planners.optimiser.densify import Knot
@@ -134,7 +135,7 @@ class WayCourse:
 
     def where(self, knot: Knot) -> str:
         return (f"({float(knot.body[0]):.3f} m, {float(knot.body[1]):.3f} m), heading "
-                f"{math.degrees(wrap_angle(heading_of(knot))):.1f} deg")
+                f"{shown(math.degrees(wrap_angle(heading_of(knot))), '.1f')} deg")
 
 
 def _box(a: np.ndarray, b: np.ndarray, slack: float) -> tuple[float, float, float, float]:

@@ -1,4 +1,4 @@
-"""The optimiser planning with forces (issue 13's targets), measured on flat and paper.
+"""The optimiser planning with forces, measured on flat and paper against its targets.
 
 - A force bound 10% below the peak hip/knee actuator force of the unbounded plan on paper:
   whether paper is still reached and the largest force of any exported state.

@@ -5,7 +5,7 @@
 Each walk is one ``ptinto-opt plan --terrain flat --goal-x-m X`` under ``/usr/bin/time -v``
 (its peak resident set) in a fresh process, written to a temporary directory; the time per
 metre is the summary's ``wall_time_s`` over its ``distance_m``, the median of the repeats
-(the walks taking turns), the peak the largest. Targets (issue 10): a 10 km walk under
+(the walks taking turns), the peak the largest. Targets: a 10 km walk under
 300 MB, time per metre within 20% from 100 m to 10 km.
 """
 

@@ -1,4 +1,4 @@
-"""Walking anywhere (issue 12's targets): turns in place, goal points, a U-turn, and routes
+"""Walking anywhere: turns in place, goal points, a U-turn, and routes
 around obstacles too tall to climb, for the optimiser (and the baseline's ``rotate``).
 
 - Turn in place by 90 and 180 deg on flat: the optimiser's paces (a point goal at the
@@ -104,7 +104,7 @@ def main(argv: list[str] | None = None) -> int:
     for part in (turns, points, obstacles):
         part(rows)
         print(f"{part.__name__}: done", file=sys.stderr)
-    text = ("# Navigation (issue 12)\n\n`python -m benchmarks.navigation`\n\n"
+    text = ("# Navigation\n\n`python -m benchmarks.navigation`\n\n"
             + table(rows) + "\n\nTarget ratio for the obstacles: at most "
             f"{TARGET_RATIO} (body path / shortest path keeping 1.2 m from every 150 cm "
             "block).\n")

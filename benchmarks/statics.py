@@ -25,7 +25,7 @@ from ptinto_opt.statics.stream import StaticsStream, compute_statics
 
 ROOT = Path(__file__).resolve().parent.parent
 TERRAINS = ("flat", "paper")
-BUDGET_US = 20.0  # issue 13: at most 20 us per recorded state on average
+BUDGET_US = 20.0  # the statics target: at most 20 us per recorded state on average
 
 
 def streamed_us(parts: list, repeats: int) -> float:

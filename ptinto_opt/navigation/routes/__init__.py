@@ -1,4 +1,4 @@
-"""Routes around what the robot cannot climb (issue 12): the coarse route a walker
+"""Routes around what the robot cannot climb: the coarse route a walker
 follows, and the benchmark's reference shortest clear path (docs/routes.md)."""
 
 from __future__ import annotations

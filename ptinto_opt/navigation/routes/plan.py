@@ -1,4 +1,4 @@
-"""The coarse route of issue 12: a shortest path over the cells the body centre may cross
+"""The coarse route: a shortest path over the cells the body centre may cross
 (scipy.sparse.csgraph), smoothed into a few straight segments (docs/routes.md)."""
 
 from __future__ import annotations

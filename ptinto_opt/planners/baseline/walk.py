@@ -16,10 +16,9 @@ from ptinto_opt.runs.result import RunResult
 from ptinto_opt.terrain.ground import Terrain, check_start, line_goal
 
 # The literal method stretches the stance legs to the end of their range in the raise and
-# then creeps forward by a few cm per pace (4 cm on flat ground, 1-3 cm on rough ground),
-# so a goal 5 m ahead takes 126 paces on flat ground and more on rough ground; with the
-# lift deviation a pace is up to ~30 cm. 400 paces (~1 s of compute) lets the literal
-# baseline creep 5 m at 1.25 cm per pace, while still bounding a run that makes no headway.
+# then creeps forward by a few cm per pace, so a goal 5 m ahead takes over a hundred paces;
+# with the lift deviation a pace is tens of cm. 400 paces let the literal baseline creep
+# 5 m at 1.25 cm per pace, while still bounding a run that makes no headway.
 DEFAULT_MAX_PACES = 400
 
 

@@ -151,7 +151,7 @@ class Search:
         of problems the method failed on (every failure but empty bounds, which prove
         infeasibility: :attr:`~.solvers.ipm.IPMResult.infeasible`), from the same start.
         The budget bounds the Ipopt time of an attempt on rough ground, where most
-        candidates fail (~60 ms per Ipopt solve). 0: none.
+        candidates fail (an Ipopt solve costs several interior-point solves). 0: none.
     alternatives: paces with other landings the search may plan from one pace state,
         after its first (docs/optimiser.md, "Search").
     posture_factors: the posture variants the search may plan from one pace state after
@@ -161,11 +161,11 @@ class Search:
     solve_budget: solves the search may spend without getting ``budget_progress``
         further than it ever was; then the run ends ``blocked``.
     budget_progress: the advance of the furthest body x that renews the budget [m].
-    ipopt_solve_cost: what one Ipopt solve counts in the budget (it takes 3-5 times an
+    ipopt_solve_cost: what one Ipopt solve counts in the budget (it takes several times an
         interior-point solve's time), so that the budget bounds the time too.
     ipopt_delay: how far behind [m] an attempt with Ipopt alone (after the first solver
         failed) waits in the search's queue: alternatives starting less than this behind
-        it (a pace back, ~0.7 m) are tried first, being ~6x cheaper per solve.
+        it (about a pace back) are tried first, being cheaper per solve.
     pace_cost: what each pace of a node's path costs in the search's queue [m]: an
         attempt is ordered by its node's progress less this per pace, so that a path that
         creeps (paces shorter than this) waits behind the alternatives of the paces before

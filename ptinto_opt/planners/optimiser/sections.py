@@ -150,8 +150,8 @@ class StageContext:
         self.last_angles = ang
         self.nlp.constrain(f"{name}/angles", ang, Group("angles", look))
         # Their curvature (the CoM's second derivatives through every leg's inverse
-        # geometry) is ~85% of the Hessian's code and is left out of the fast solver's:
-        # measured on flat, paper and random terrains, the same iteration counts.
+        # geometry) is most of the Hessian's code and is left out of the fast solver's:
+        # the solve converges to the same tolerances without it.
         self.nlp.constrain(f"{name}/stability", margins, Group("stability", look),
                            in_hessian=False)
         return ang

@@ -9,7 +9,7 @@ paper's stepwise baseline, the optimiser, the compared methods), ``movement`` (m
 lists), ``viz`` and ``show`` (pictures, the 3-D page), ``sweep`` (many runs), ``cli`` (the
 ``ptinto-opt`` command, the only place that prints and sets exit codes). The plain modules
 beside them (``errors``, ``input_limits``, ``fileio``, ``jsonio``, ``interrupts``,
-``lazy``) serve all.
+``notices``, ``lazy``) serve all.
 The names in ``__all__`` are imported from their modules on first use.
 """
 

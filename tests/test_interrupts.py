@@ -14,10 +14,19 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 import pytest
-from test_outputs import DRIVER, ENV, snapshot
+from test_outputs import DRIVER, ENV, interruptible, snapshot
 
 from ptinto_opt.interrupts import held_interrupts
 from ptinto_opt.planners.optimiser.solvers import Ipopt, NLPBuilder
+
+
+@pytest.fixture(autouse=True)
+def ctrl_c_raises():
+    """SIGINT raises KeyboardInterrupt in this process, as at a terminal, even when the suite
+    was started with SIGINT ignored (in the background, ``nohup``); as it was afterwards."""
+    before = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, before)
 
 
 def test_an_interrupt_in_a_held_block_is_raised_when_it_ends():
@@ -116,7 +125,8 @@ def test_ctrl_c_mid_planning_exits_130_in_one_line_and_leaves_out_as_it_was(tmp_
     # the driver holds the process at its first pace report, so the signal lands mid-run
     proc = subprocess.Popen([sys.executable, str(DRIVER), '{"pause": true}', "--", *args,
                              "--out", "out", "--quiet"], cwd=tmp_path, env=ENV,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=interruptible)
     try:
         assert proc.stderr.readline() == "paused\n"
         proc.send_signal(signal.SIGINT)

@@ -16,7 +16,7 @@ MAX_PLAIN_MODULES = 8  # plain modules at the top of ptinto_opt/, __init__ inclu
 # The layers, lowest first (docs/architecture.md): a module may import from its own layer
 # and the ones before it. A layer is a top-level package or a plain module's name.
 LAYERS = (
-    ("errors", "input_limits", "lazy", "interrupts", "fileio", "jsonio"),
+    ("errors", "input_limits", "lazy", "interrupts", "fileio", "jsonio", "notices"),
     ("robot",),
     ("terrain",),
     ("statics",),

@@ -26,6 +26,13 @@ DRIVER = Path(__file__).resolve().parent / "output_driver.py"
 ENV = {**os.environ, "PYTHONPATH": str(CHECKOUT), "PYTHONDONTWRITEBYTECODE": "1"}
 
 
+def interruptible() -> None:
+    """``preexec_fn`` for a child that is to get SIGINT: it starts with SIGINT at its default
+    even when this process has it ignored (started in the background, ``nohup``), since an
+    ignored SIGINT is inherited and Python then installs no KeyboardInterrupt handler."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def cli(args: list[str], cwd: Path, **kwargs) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "ptinto_opt.cli", *args], cwd=cwd, env=ENV,
                           capture_output=True, text=True, timeout=300, **kwargs)
@@ -33,7 +40,8 @@ def cli(args: list[str], cwd: Path, **kwargs) -> subprocess.CompletedProcess:
 
 def drive(spec: dict, args: list[str], cwd: Path) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, str(DRIVER), json.dumps(spec), "--", *args],
-                          cwd=cwd, env=ENV, capture_output=True, text=True, timeout=600)
+                          cwd=cwd, env=ENV, capture_output=True, text=True, timeout=600,
+                          preexec_fn=interruptible)
 
 
 def snapshot(root: Path) -> dict[str, bytes | None]:

@@ -4,6 +4,7 @@ one line with nothing written, no process or connection left behind."""
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import fcntl
 import json
@@ -13,10 +14,12 @@ import socket
 import subprocess
 import sys
 import time
+from multiprocessing import resource_tracker
 from pathlib import Path
 
 import psutil
 import pytest
+from test_outputs import interruptible
 
 from ptinto_opt.cli import main
 from ptinto_opt.errors import PtintoError
@@ -159,10 +162,11 @@ def test_the_dask_sweep_leaves_no_client_on_the_scheduler(tmp_path, cluster):
 
 
 def test_a_local_sweep_leaves_no_worker_process(tmp_path):
+    resource_tracker.ensure_running()  # this process's own, for its whole life: not the sweep's
     before = {p.pid for p in psutil.Process().children(recursive=True)}
     assert _sweep(tmp_path / "s", *STEPS, "--methods", "baseline_lift25", "--jobs", "2") == 0
     left = [p for p in psutil.Process().children(recursive=True) if p.pid not in before]
-    assert not _alive(left)
+    assert not _alive(left), [p.cmdline() for p in _alive(left)]
 
 
 # --- resuming ---------------------------------------------------------------------------
@@ -387,7 +391,7 @@ def test_ctrl_c_stops_the_sweep_and_its_workers_and_a_rerun_resumes_it(tmp_path)
             "--values", "20,30,40,50,60", "--methods", "baseline,baseline_lift25",
             "--jobs", "2", "--out", str(out), "--quiet"]
     proc = subprocess.Popen(args, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, start_new_session=True)
+                            text=True, start_new_session=True, preexec_fn=interruptible)
     try:
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline and (
@@ -410,6 +414,33 @@ def test_ctrl_c_stops_the_sweep_and_its_workers_and_a_rerun_resumes_it(tmp_path)
     assert rerun.returncode == 0, rerun.stderr
     assert f"ran {10 - done} runs, {done} were done before" in rerun.stdout
     assert len(_rows(out)) == 10
+
+
+@pytest.mark.slow
+def test_a_sigkill_of_the_sweep_leaves_no_process_of_it(tmp_path):
+    out = tmp_path / "kill"
+    args = [sys.executable, "-m", "ptinto_opt.cli", "sweep", "--family", "step-up",
+            "--values", "20,30,40,50,60", "--methods", "baseline,baseline_lift25",
+            "--jobs", "2", "--out", str(out), "--quiet"]
+    proc = subprocess.Popen(args, cwd=ROOT, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and (
+                not (out / "sweep.csv").exists()
+                or len((out / "sweep.csv").read_text().splitlines()) < 2):
+            time.sleep(0.05)
+        children = psutil.Process(proc.pid).children(recursive=True)
+        assert len(children) >= 3  # two workers and multiprocessing's resource tracker
+        os.kill(proc.pid, signal.SIGKILL)  # the main process only
+        proc.wait(timeout=10)
+        left = _alive(children, wait_s=10.0)
+        assert not left, [p.cmdline() for p in left]
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        with contextlib.suppress(ProcessLookupError):  # what a failure left, not the suite
+            os.killpg(proc.pid, signal.SIGKILL)
 
 
 def test_the_sweep_modules_import_no_dask_matplotlib_or_planner():

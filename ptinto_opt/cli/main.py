@@ -16,6 +16,7 @@ from collections.abc import Sequence
 from ptinto_opt.cli import animate, baseline, check, compare, export, plan, run, show, sweep, view
 from ptinto_opt.errors import PtintoError
 from ptinto_opt.input_limits import MAX_QUOTED, quote
+from ptinto_opt.notices import show_notices
 
 DESCRIPTION = "The ``ptinto-opt`` command line."
 # In --help order.
@@ -56,10 +57,16 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _notice(text: str) -> None:
+    """A notice on a line of its own, over the pace progress line (drawn with ``\r``)."""
+    print(f"\rptinto-opt: {text}", file=sys.stderr, flush=True)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``ptinto-opt`` with ``argv`` (default ``sys.argv[1:]``); the exit code."""
     try:
         args = build_parser().parse_args(argv)
+        show_notices(None if getattr(args, "quiet", False) else _notice)
         return int(args.func(args))
     except PtintoError as exc:
         print(f"ptinto-opt: error: {exc}", file=sys.stderr)
@@ -74,3 +81,5 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("ptinto-opt: interrupted", file=sys.stderr)
         return 130
+    finally:
+        show_notices(None)  # the command's: not for what the process does next

@@ -23,7 +23,8 @@ from ptinto_opt.fileio import read_text_file
 from ptinto_opt.input_limits import MAX_LIST_BYTES
 from ptinto_opt.movement import parse_movement_list, run_movement_list
 from ptinto_opt.planners.optimiser.params import PlannerParams
-from ptinto_opt.runs.export import certify_and_export
+from ptinto_opt.runs.export import stream_and_export
+from ptinto_opt.runs.result import RunResult
 from ptinto_opt.terrain.ground import load_terrain
 
 
@@ -34,13 +35,19 @@ def cmd_run(args: argparse.Namespace) -> int:
     text = read_text_file(path, "movement list", MovementListError, MAX_LIST_BYTES)
     commands = parse_movement_list(text, str(path))
     terrain = load_terrain(args.terrain)
-    # The optimiser's paces keep their margin with the payload.
-    result = run_movement_list(commands, terrain, start_xy(args, terrain),
-                               params=PlannerParams(loads=loads),
-                               progress=progress(args.quiet, "movements"),
-                               start_heading=start_heading(args))
-    end_progress(args.quiet)
-    return report_run(certify_and_export(result, terrain, args.out, loads=loads))
+    start, heading = start_xy(args, terrain), start_heading(args)
+
+    def run(sink) -> RunResult:
+        # The optimiser's paces keep their margin with the payload.
+        result = run_movement_list(commands, terrain, start,
+                                   params=PlannerParams(loads=loads),
+                                   progress=progress(args.quiet, "movements"),
+                                   start_heading=heading, sink=sink)
+        end_progress(args.quiet)
+        return result
+
+    # Streamed: rows are certified and written as paces end (flat memory).
+    return report_run(stream_and_export(run, terrain, args.out, loads))
 
 
 def register(sub) -> None:

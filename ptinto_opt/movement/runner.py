@@ -28,7 +28,7 @@ from ptinto_opt.movement.parse import (
     WalkTo,
     check_sequence,
 )
-from ptinto_opt.movement.steer import SteerEnd, Stepped, goal_of, turn_in_place, walk_to
+from ptinto_opt.movement.steer import FinalPace, SteerEnd, Stepped, goal_of, turn_in_place, walk_to
 from ptinto_opt.navigation.goals import wrap_angle
 from ptinto_opt.planners.baseline import (
     DEFAULT_MAX_PACES,
@@ -52,7 +52,8 @@ MAX_YAW = math.radians(0.5)
 def run_movement_list(commands: Sequence[Command], terrain: Terrain,
                       start_xy: tuple[float, float] | None = None, *, params=None,
                       progress: Callable[[int], None] | None = None,
-                      start_heading: float = 0.0) -> RunResult:
+                      start_heading: float = 0.0,
+                      sink: Callable[[Trajectory], None] | None = None) -> RunResult:
     """Run the commands as one trajectory from the rest pose at ``start_xy``.
 
     Pace numbers continue across commands and the swing tripod alternates with them
@@ -69,12 +70,16 @@ def run_movement_list(commands: Sequence[Command], terrain: Terrain,
         params: the optimiser's ``PlannerParams`` (default ones).
         progress: called with the pace number after each pace or section.
         start_heading: the rest pose's heading [rad] (PTINTO.md section 7).
+        sink: called with the rows in order as each pace or section is recorded (the rest
+            row first), so that memory does not grow with the run; its time is left out
+            of the wall and pace times.
 
     Returns:
         A RunResult with ``method: movements`` and status ``reached`` (every ``plan-to``
         and ``walk-to`` reached), ``completed`` (neither), ``paces_exhausted`` (a goal
         not reached after ``params.search.max_paces`` paces) or ``blocked``: a blocked
-        section or pace ends the run, it never raises for one.
+        section or pace ends the run, it never raises for one. Its trajectory holds every
+        row, or with a ``sink`` the last one.
 
     Raises:
         MovementListError: a command that cannot run where it stands.
@@ -83,7 +88,7 @@ def run_movement_list(commands: Sequence[Command], terrain: Terrain,
     check_sequence(commands)
     if not commands:
         raise MovementListError("<movements>: no commands")
-    return _Runner(terrain, start_xy, params, progress, start_heading).run(commands)
+    return _Runner(terrain, start_xy, params, progress, start_heading, sink).run(commands)
 
 
 def knot_from_state(state: State, near: float | None = None):
@@ -102,9 +107,11 @@ def knot_from_state(state: State, near: float | None = None):
 
 
 class _Runner:
-    """One run of a movement list: the rows so far, the walker, the planner, counters."""
+    """One run of a movement list: the rows so far (with a sink, the last one), the walker,
+    the planner, counters."""
 
-    def __init__(self, terrain, start_xy, params, progress, heading: float = 0.0) -> None:
+    def __init__(self, terrain, start_xy, params, progress, heading: float = 0.0,
+                 sink: Callable[[Trajectory], None] | None = None) -> None:
         from ptinto_opt.planners.optimiser import PlannerParams  # deferred: casadi
 
         self.t0 = time.perf_counter()
@@ -114,7 +121,10 @@ class _Runner:
         start_xy = terrain.start_xy if start_xy is None else start_xy
         floor_z = check_start(terrain, start_xy, PTINTO, heading)
         self.walker = Walker(terrain, PTINTO, start_xy, floor_z, heading)
-        self.parts = [self.walker.trajectory()]  # the rest row: pace 1, raise, step 0
+        self.sink = sink
+        self.sink_time = 0.0  # [s] what the sink took: export, not planning
+        self.parts: list[Trajectory] = []
+        self._record(self.walker.trajectory())  # the rest row: pace 1, raise, step 0
         self.last_pace = 0  # paces begun
         self.planner = None  # built at the first optimiser pace
         self.pace_time: dict[int, float] = {}
@@ -137,11 +147,23 @@ class _Runner:
         """The optimiser's knot of the current state, its yaw continuous over the run."""
         return knot_from_state(self.state(), self.yaw)
 
-    def _append(self, traj, pace: int, t_start: float, report: bool = True) -> None:
-        if len(traj):
+    def _record(self, traj: Trajectory) -> None:
+        """Keep ``traj``'s rows, or hand them to the sink and keep only the last (where
+        the next pace starts)."""
+        if self.sink is None:
             self.parts.append(traj)
-            self.yaw = self.knot().yaw
+            return
+        t = time.perf_counter()
+        self.sink(traj)
+        # a copy of the last row: a view would keep the whole part
+        self.parts = [Trajectory.concatenate([traj.slice(len(traj) - 1)])]
+        self.sink_time += time.perf_counter() - t
+
+    def _append(self, traj, pace: int, t_start: float, report: bool = True) -> None:
         self.pace_time[pace] = self.pace_time.get(pace, 0.0) + time.perf_counter() - t_start
+        if len(traj):
+            self._record(traj)
+            self.yaw = self.knot().yaw
         if report and self.progress is not None:
             self.progress(pace)
 
@@ -200,7 +222,7 @@ class _Runner:
         times = tuple(round(self.pace_time.get(p, 0.0), 6)
                       for p in range(1, self.last_pace + 1))
         return RunResult("movements", self.terrain.name, status, reason, self.last_pace,
-                         traj, time.perf_counter() - self.t0, times, extra)
+                         traj, time.perf_counter() - self.t0 - self.sink_time, times, extra)
 
     def execute(self, cmd: Command) -> tuple[str, str] | None:
         """Run one command; returns (status, reason) when it ends the run."""
@@ -297,16 +319,17 @@ class _Runner:
             end = turn_in_place(step, first, start, math.radians(cmd.angle_deg),
                                 DEFAULT_MAX_PACES, cmd.where)
         else:
-            self._planner()
-            end, nodes = walk_to(self.planner, start, self.last_row(), self.last_pace,
-                                 goal_of(cmd.x_m, cmd.y_m, cmd.heading_deg),
-                                 self.params.search.max_paces, cmd.where, self.progress)
-            for node in nodes:  # the search reported each pace as it was planned
+            def take(node: FinalPace) -> None:  # reported by the search as it planned it
                 self.last_pace = node.depth
                 self.counts["optimiser_paces"] += 1
                 self.pace_time[node.depth] = node.time
                 self._append(node.rows, node.depth, time.perf_counter(), report=False)
                 self.yaw = float(node.end.yaw)
+
+            self._planner()
+            end = walk_to(self.planner, start, self.last_row(), self.last_pace,
+                          goal_of(cmd.x_m, cmd.y_m, cmd.heading_deg),
+                          self.params.search.max_paces, cmd.where, self.progress, take)
         return None if end.status is None else (end.status, end.reason)
 
     def _planner(self):

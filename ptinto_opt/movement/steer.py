@@ -96,38 +96,39 @@ def turn_in_place(plan_step: PlanStep, first: int, start, angle: float, max_pace
 
 
 def walk_to(planner, start, start_row, done: int, goal: Goal, max_paces: int,
-            where: str, on_pace: Callable[[int], None] | None = None
-            ) -> tuple[SteerEnd, list[FinalPace]]:
+            where: str, on_pace: Callable[[int], None] | None,
+            on_final: Callable[[FinalPace], None]) -> SteerEnd:
     """Optimiser paces ``done`` + 1, ... from ``start`` (the knot of ``start_row``, the
     state before the command) toward the goal point along the straight way to it
     (:class:`~ptinto_opt.planners.optimiser.course.WayCourse`), planned by the optimiser's search
     (:class:`~ptinto_opt.planners.optimiser.search.PaceSearch`: its alternatives, re-plans and
     stop rules): done when the goal is reached (at once if it is already); blocked or
     paces_exhausted after ``max_paces`` paces as the search says; ``on_pace``: called with
-    each pace's number as the search plans it. Returns the end and the paces made, in
-    order (:class:`FinalPace`)."""
+    each pace's number as the search plans it; ``on_final``: with each pace made
+    (:class:`FinalPace`), in order, as soon as no re-plan can change it (at most the
+    search's window behind the pace planned), so that memory does not grow with the
+    walk. Returns the end."""
     from ptinto_opt.planners.optimiser.course import WayCourse  # deferred: the optimiser package
     from ptinto_opt.planners.optimiser.search import Node, PaceSearch
 
     course = WayCourse(goal, np.array([start.body[:2], goal.point], dtype=float))
     root = Node(done, start, start_row, score=course.progress(start))
-    final: list[FinalPace] = []
 
-    def on_final(node) -> None:  # its rows now: the search cuts them once it moves on
-        final.append(FinalPace(node.depth, node.rows, node.end, node.time))
+    def final(node) -> None:  # its rows now: the search cuts them once it moves on
+        on_final(FinalPace(node.depth, node.rows, node.end, node.time))
 
     search = PaceSearch(planner, planner.terrain, root, None, done + max_paces,
-                        on_pace, on_final, course)
+                        on_pace, final, course)
     end = search.run()
     for node in end.node.path()[1:]:
-        on_final(node)
+        final(node)
     if end.status == "reached":
-        return SteerEnd(None, end.reason), final
+        return SteerEnd(None, end.reason)
     reason = end.reason
     if end.status == "paces_exhausted":
         reason = course.exhausted_reason(max_paces, end.node.end)
     return SteerEnd(end.status, f"walk-to {end.status.replace('_', ' ')}: {reason} "
-                    f"({where})"), final
+                    f"({where})")
 
 
 def goal_of(x: float, y: float, heading_deg: float | None) -> Goal:

@@ -11,6 +11,8 @@ import logging
 import multiprocessing
 import os
 import signal
+import threading
+import time
 from collections import deque
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
@@ -26,9 +28,32 @@ DIED = "the worker process running it died (killed, out of memory or a crash)"
 RunFn = Callable[[Task], dict]
 
 
-def _ignore_sigint() -> None:
-    """Workers leave Ctrl-C to the sweep, which stops them."""
+PARENT_POLL_S = 0.5  # [s] how often a worker looks whether the sweep is still there
+
+
+def _start_worker(parent: int) -> None:
+    """Set up a worker of the sweep whose process id is ``parent``.
+
+    Workers leave Ctrl-C to the sweep, which stops them. A sweep killed outright (SIGKILL)
+    cannot stop them, and an idle worker waits for tasks on a pipe it holds both ends of,
+    so each one watches its parent and exits when it is gone; then the resource tracker,
+    whose pipe only the sweep and its workers hold, ends too.
+
+    Args:
+        parent: the process id of the sweep (passed in, so that a sweep that died before
+            this ran is noticed too).
+    """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    threading.Thread(target=_exit_without_parent, args=(parent,), daemon=True,
+                     name="ptinto-parent-watch").start()
+
+
+def _exit_without_parent(parent: int) -> None:
+    """Exit this process at once (whatever its main thread is doing) when its parent is no
+    longer ``parent``: an orphan is adopted by another process."""
+    while os.getppid() == parent:
+        time.sleep(PARENT_POLL_S)
+    os._exit(1)
 
 
 class LocalPool:
@@ -53,7 +78,8 @@ class LocalPool:
     def _start(self, workers: int) -> ProcessPoolExecutor:
         self._stop(abort=False)
         self._pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
-                                         initializer=_ignore_sigint)
+                                         initializer=_start_worker,
+                                         initargs=(os.getpid(),))
         return self._pool
 
     def _stop(self, abort: bool) -> None:

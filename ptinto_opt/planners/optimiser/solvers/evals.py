@@ -22,13 +22,14 @@ warning (counted too); an interpreted one that fails raises EvaluationError.
 
 from __future__ import annotations
 
+import ctypes
 import hashlib
 import os
 import platform
 import shutil
+import signal
 import subprocess
 import sys
-import tempfile
 import warnings
 from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
@@ -38,6 +39,7 @@ import casadi as ca
 import numpy as np
 
 from ptinto_opt.errors import EvaluationError
+from ptinto_opt.notices import notice
 from ptinto_opt.planners.optimiser.solvers import libcache
 from ptinto_opt.planners.optimiser.solvers.libcache import cache_dir
 
@@ -47,6 +49,7 @@ _PENDING: dict[Path, Future] = {}  # compilations in flight (the library or None
 _LOADED: dict[Path, list[ca.Function] | None] = {}  # per library: loaded or refused
 _POOLS: list[ThreadPoolExecutor] = []  # the compilers' pool, made on first use
 _SLOW = "the optimiser uses interpreted evaluations (slower)"
+_PR_SET_PDEATHSIG = 1  # prctl(2)
 
 
 def _pool() -> ThreadPoolExecutor:
@@ -151,6 +154,11 @@ class CompiledLibrary:
         problem's, or None). None when there is no library, or, with a warning, when it
         cannot be used (it is then removed, so that the next run builds it)."""
         if self.pending is not None:
+            if not self.pending.done():  # minutes, perhaps, with nothing else to show
+                done = sum(f.done() for f in _PENDING.values())
+                notice(f"compiling the optimiser's evaluations for this machine (once): "
+                       f"{done} of {len(_PENDING)} libraries done, waiting for "
+                       f"{self.stem.name}")
             self.lib = self.pending.result()
             self.fallbacks = int(self.lib is None)  # the build failed: warned
             self.pending = None
@@ -314,7 +322,7 @@ def _compiler() -> str | None:
 
 def _generate(funcs: list[ca.Function], stem: Path) -> Path:
     """The C source of ``funcs``, in a fresh directory next to ``stem``."""
-    tmp = tempfile.mkdtemp(prefix=stem.name + ".", suffix=".build", dir=stem.parent)
+    tmp = str(libcache.build_dir(stem))
     try:
         cg = ca.CodeGenerator("evals.c", {"with_header": False})
         for fn in funcs:
@@ -333,13 +341,34 @@ def _compile(cc: str, source: Path, stem: Path) -> Path | None:
     part = source.parent / "evals.so"
     try:
         subprocess.run([cc, "-O1", "-shared", "-fPIC", str(source), "-o", str(part)],
-                       check=True, capture_output=True, timeout=900)
+                       check=True, capture_output=True, timeout=900,
+                       preexec_fn=_ends_with_parent())
         return libcache.install(part, stem)
     except (OSError, subprocess.SubprocessError) as exc:
         warnings.warn(f"compiling {stem} failed ({_reason(exc)}); {_SLOW}", stacklevel=2)
         return None
     finally:
         shutil.rmtree(source.parent, ignore_errors=True)
+
+
+def _ends_with_parent() -> Callable[[], None] | None:
+    """A ``preexec_fn`` by which the kernel kills the compiler when the thread that started
+    it ends (Linux's PR_SET_PDEATHSIG), so that a compiler does not outlive a run killed
+    outright; None where that is not available (the compiler then finishes its file)."""
+    if not sys.platform.startswith("linux"):
+        return None
+    try:  # looked up here: the child, forked from a threaded process, only makes the call
+        prctl = ctypes.CDLL(None, use_errno=True).prctl
+    except (OSError, AttributeError):
+        return None
+    parent, kill = os.getpid(), int(signal.SIGKILL)
+
+    def set_death_signal() -> None:
+        prctl(_PR_SET_PDEATHSIG, kill)
+        if os.getppid() != parent:  # the run ended before the call
+            os._exit(1)
+
+    return set_death_signal
 
 
 def _reason(exc: Exception) -> str:

@@ -6,7 +6,9 @@ a successful build) pass the same test, and only if the library's bytes hash to 
 recorded digest. The bytes are hashed before the loader sees the file, so a truncated or
 altered library is rebuilt instead of crashing the process, and a planted one never runs.
 Builds go to fresh file names: a file another process may have mapped is never rewritten.
-Each library is verified once per process. The rules: docs/reliability.md.
+Each library is verified once per process. Builds run in directories named for their
+process; the first use of a cache in a process removes those of processes that are gone.
+The rules: docs/reliability.md.
 """
 
 from __future__ import annotations
@@ -15,8 +17,10 @@ import errno
 import hashlib
 import os
 import re
+import shutil
 import stat
 import tempfile
+import time
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,6 +28,10 @@ from pathlib import Path
 _DIRS: dict[Path, Path | None] = {}  # each cache directory's real path, None if refused
 _VERIFIED: dict[Path, Path] = {}  # per stem, the library verified or built in this process
 _SLOW = "the optimiser uses interpreted evaluations (slower)"
+# A build directory without its owner in its name is left alone for this long [s], far
+# beyond a compile's limit (evals.py: 15 min).
+UNOWNED_BUILD_AGE_S = 86400.0
+_BUILD = re.compile(r"\.(\d+)-(\d+)\.\w+\.build$")  # NAME-KEY.PID-START.RANDOM.build
 
 
 def cache_dir() -> Path:
@@ -53,7 +61,66 @@ def usable_dir(path: Path) -> Path | None:
         if refused:
             warnings.warn(f"not using the compiled-evaluation cache {path}: it {refused}; "
                           f"{_SLOW}", stacklevel=3)
+        else:
+            remove_dead_builds(_DIRS[path])
     return _DIRS[path]
+
+
+def _started(pid: int) -> int:
+    """When process ``pid`` started (clock ticks after boot, Linux), 0 where unknown."""
+    try:
+        with open(f"/proc/{pid}/stat", "rb") as fh:
+            fields = fh.read().rpartition(b")")[2].split()
+        return int(fields[19])  # field 22 of stat(5); 20 after the name
+    except (OSError, ValueError, IndexError):
+        return 0
+
+
+def build_dir(stem: Path) -> Path:
+    """A fresh private directory next to ``stem`` for one build, named for this process
+    (``NAME-KEY.PID-START.RANDOM.build``), so that a later run can tell whether the
+    process that made it is gone (killed mid-compile, it cannot remove it)."""
+    owner = f"{os.getpid()}-{_started(os.getpid())}"
+    return Path(tempfile.mkdtemp(prefix=f"{stem.name}.{owner}.", suffix=".build",
+                                 dir=stem.parent))
+
+
+def _gone(pid: int, started: int) -> bool:
+    """Whether the process ``pid`` that started at ``started`` (0: unknown) has ended; a
+    process id in use again by a later process counts as ended."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return True
+    except PermissionError:  # alive, another user's
+        return False
+    now = _started(pid)
+    return bool(started and now and now != started)
+
+
+def remove_dead_builds(cache: Path) -> list[Path]:
+    """Remove the build directories in ``cache`` of processes that have ended, and those
+    without an owner in their name once older than :data:`UNOWNED_BUILD_AGE_S`; never one
+    whose process is alive. Returns those removed."""
+    removed = []
+    try:
+        entries = list(os.scandir(cache))
+    except OSError:
+        return removed
+    for entry in entries:
+        if not (entry.name.endswith(".build") and entry.is_dir(follow_symlinks=False)):
+            continue
+        owner = _BUILD.search(entry.name)
+        try:
+            dead = (_gone(int(owner[1]), int(owner[2])) if owner else
+                    time.time() - entry.stat(follow_symlinks=False).st_mtime
+                    > UNOWNED_BUILD_AGE_S)
+        except OSError:  # removed meanwhile
+            continue
+        if dead:
+            shutil.rmtree(entry.path, ignore_errors=True)
+            removed.append(Path(entry.path))
+    return removed
 
 
 def _dir_problem(path: Path) -> str | None:

@@ -176,6 +176,7 @@ def _same_paces(a, b) -> None:
     ("walk-to 12 2.5\n", (12.0, 2.5)),  # more paces than the search's window
     ("walk 1\nwalk-to 12 2.5\n", None),
     ("walk-to -5 2.5 180\n", None),
+    pytest.param("walk-to 36 2.5\n", (36.0, 2.5), marks=pytest.mark.slow),  # 39 paces
 ])
 def test_a_walk_to_longer_than_the_search_window_keeps_every_row(text, goal):
     from ptinto_opt import plan
@@ -190,3 +191,15 @@ def test_a_walk_to_longer_than_the_search_window_keeps_every_row(text, goal):
         ref = plan(FLAT, goal=Goal(*goal))
         assert ref.status == "reached"
         _same_paces(res.trajectory, ref.trajectory)
+
+
+def test_cli_run_of_a_long_walk_to_writes_what_check_accepts(tmp_path, capsys):
+    moves = tmp_path / "wt.moves"
+    moves.write_text("walk-to 12 2.5\n")
+    out = tmp_path / "o"
+    assert main(["run", str(moves), "--terrain", "flat", "--out", str(out), "--quiet"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "reached" and summary["checker_ok"], summary["reason"]
+    assert not (out / "trajectory_rejected.csv").exists()
+    capsys.readouterr()
+    assert main(["check", str(out / "trajectory.csv"), "--terrain", "flat"]) == 0

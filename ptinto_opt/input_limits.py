@@ -17,6 +17,7 @@ MAX_TRAJECTORY_COORD_M = 2 * MAX_COORD_M  # [m] |x|, |y|, |z| of its body centre
 MIN_QUAT_NORM = 1e-6  # a body quaternion's norm: at least this to be normalised
 MAX_SUMMARY_BYTES = 8 * 2**20  # a summary.json beside a trajectory CSV
 MAX_SWEEP_JSON_BYTES = 4 * 2**20  # a sweep directory's sweep.json
+MAX_SWEEP_CSV_BYTES = 256 * 2**20  # its sweep.csv: about a million rows
 MAX_JSON_DEPTH = 32  # nesting of arrays and objects in any JSON file read
 MAX_QUOTED = 40  # characters of the user's input repeated in a message
 

@@ -243,5 +243,20 @@ def test_the_documented_file_limits_are_the_code_s():
     for value in (input_limits.MAX_TRAJECTORY_BYTES, input_limits.MAX_TRAJECTORY_ROWS,
                   input_limits.MAX_TRAJECTORY_ROWS + 1, int(input_limits.MAX_TRAJECTORY_COORD_M),
                   input_limits.MAX_SUMMARY_BYTES, input_limits.MAX_SWEEP_JSON_BYTES,
+                  input_limits.MAX_SWEEP_CSV_BYTES,
                   f"{input_limits.MIN_QUAT_NORM:g}", f"{input_limits.MAX_JSON_DEPTH} levels"):
         assert str(value) in section, value
+
+
+def test_a_sweep_table_beyond_its_limit_is_a_sweep_error(tmp_path):
+    out = tmp_path / "sweep"
+    options = SweepOptions("step-up", (5,), None, ("baseline",))
+    store = SweepStore(out, options)
+    store.open()  # the record of a sweep begun
+    store.close()
+    with open(out / "sweep.csv", "wb") as f:  # sparse: nothing is written but its end
+        f.truncate(input_limits.MAX_SWEEP_CSV_BYTES + 1)
+    started = time.perf_counter()
+    with pytest.raises(SweepError, match="sweep table"):
+        SweepStore(out, options)
+    assert time.perf_counter() - started < 5.0

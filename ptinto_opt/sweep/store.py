@@ -20,8 +20,8 @@ import os
 from pathlib import Path
 
 from ptinto_opt.errors import SweepError
-from ptinto_opt.fileio import atomic_write_text
-from ptinto_opt.input_limits import MAX_SWEEP_JSON_BYTES
+from ptinto_opt.fileio import atomic_write_text, read_input_bytes
+from ptinto_opt.input_limits import MAX_SWEEP_CSV_BYTES, MAX_SWEEP_JSON_BYTES
 from ptinto_opt.jsonio import read_json
 from ptinto_opt.sweep.row import COLUMNS, ERROR, STATUSES, row_key
 from ptinto_opt.sweep.tasks import NO_LOADS, SweepOptions, Task
@@ -111,7 +111,8 @@ class SweepStore:
         path = self.out / SWEEP_CSV
         if not path.exists():
             return
-        lines = path.read_bytes().split(b"\n")
+        lines = read_input_bytes(path, "sweep table", SweepError,
+                                 MAX_SWEEP_CSV_BYTES).split(b"\n")
         if lines.pop():  # the last line has no newline: cut off by a kill
             self.dropped += 1
         if not lines:

@@ -52,3 +52,9 @@ class StaticsError(PtintoError):
 class NoRoute(PtintoError):
     """No route leads from the start to the goal: names the blocking region (its extent in
     metres, block rows and columns, heights) and the rule (largest step, clearance)."""
+
+
+class SurveyError(TerrainError):
+    """A survey source that cannot be turned into blocks: unreadable or truncated, without
+    a CRS or a height unit that can be told, empty, outside the region, beyond the limits,
+    or needing the ``survey`` extra (names the file and the cause)."""

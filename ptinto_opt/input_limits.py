@@ -18,6 +18,11 @@ MIN_QUAT_NORM = 1e-6  # a body quaternion's norm: at least this to be normalised
 MAX_SUMMARY_BYTES = 8 * 2**20  # a summary.json beside a trajectory CSV
 MAX_SWEEP_JSON_BYTES = 4 * 2**20  # a sweep directory's sweep.json
 MAX_JSON_DEPTH = 32  # nesting of arrays and objects in any JSON file read
+MAX_SURVEY_FILE_BYTES = 8 * 2**30  # a survey source (raster, cloud, array) on disk
+MAX_SURVEY_SAMPLES = 2_000_000_000  # its raster samples or cloud points (read in windows)
+MAX_SURVEY_BLOCKS = MAX_TERRAIN_BLOCKS  # the blocks a survey makes (1 km x 1 km is 4e6)
+MAX_SURVEY_JSON_BYTES = 2**20  # a terrain.json or an array's JSON sidecar
+SURVEY_WINDOW_SAMPLES = 4_000_000  # samples a raster window or cloud chunk holds at most
 MAX_QUOTED = 40  # characters of the user's input repeated in a message
 
 

@@ -15,9 +15,10 @@ from matplotlib.colors import to_hex
 
 from ptinto_opt.show.record import ROOT
 from ptinto_opt.terrain.ground import BLOCK, Terrain
-from ptinto_opt.viz.draw import TERRAIN_CMAP, height_norm
+from ptinto_opt.viz.draw import NO_FOOTHOLD, TERRAIN_CMAP, height_norm
 
 EDGE_COLOUR = 0x6B4A1F
+NO_FOOTHOLD_KEY = "no_foothold"  # block_quads' key of the tinted tops without a foothold
 
 
 def colour(c) -> int:
@@ -30,9 +31,10 @@ def _quad(a, b, c, d) -> list[np.ndarray]:
 
 
 def block_quads(terrain: Terrain, lo: np.ndarray, hi: np.ndarray
-                ) -> dict[int, list[list[np.ndarray]]]:
+                ) -> dict[int | str, list[list[np.ndarray]]]:
     """{height [cm]: quads} of the visible faces of every block meeting the horizontal
-    window [lo, hi] [m]: its top and each side whose neighbour is lower."""
+    window [lo, hi] [m]: its top and each side whose neighbour is lower; under
+    :data:`NO_FOOTHOLD_KEY`, the tops of the blocks without a foothold, raised 3 mm."""
     quads: dict[int, list] = {}
     rows, cols = terrain.heights_cm.shape
     # Only the grid's blocks can be above the floor Z = 0: the work is bounded by the grid,
@@ -41,10 +43,14 @@ def block_quads(terrain: Terrain, lo: np.ndarray, hi: np.ndarray
         for j in range(max(math.floor(lo[1] / BLOCK), 0),
                        min(math.floor(hi[1] / BLOCK) + 1, cols)):
             x0, x1, y0, y1, h = terrain.block_bounds(i, j)
-            if h <= 0:
+            if h <= 0 and terrain.holds_foot(i, j):
                 continue
             faces = quads.setdefault(round(h * 100), [])
-            faces.append(_quad((x0, y0, h), (x1, y0, h), (x1, y1, h), (x0, y1, h)))
+            top = _quad((x0, y0, h), (x1, y0, h), (x1, y1, h), (x0, y1, h))
+            faces.append(top)
+            if not terrain.holds_foot(i, j):  # raised a little so it shows above the top
+                quads.setdefault(NO_FOOTHOLD_KEY, []).append(
+                    [p + np.array([0.0, 0.0, 0.003]) for p in top])
             for di, dj, (p, q) in (
                     (-1, 0, ((x0, y1), (x0, y0))), (1, 0, ((x1, y0), (x1, y1))),
                     (0, -1, ((x0, y0), (x1, y0))), (0, 1, ((x1, y1), (x0, y1)))):
@@ -60,7 +66,8 @@ def add_terrain(vis: meshcat.Visualizer, terrain: Terrain, lo: np.ndarray,
     norm = height_norm(terrain)
     quads = block_quads(terrain, lo, hi)
     edges = []
-    for h_cm, faces in sorted(quads.items()):
+    heights = sorted(k for k in quads if not isinstance(k, str))  # tinted tops apart
+    for h_cm, faces in ((k, quads[k]) for k in heights):
         verts = np.array([p for quad in faces for p in quad])  # 4 own corners per face
         base = 4 * np.arange(len(faces))[:, None]
         tris = np.concatenate([base + [0, 1, 2], base + [0, 2, 3]])
@@ -69,6 +76,13 @@ def add_terrain(vis: meshcat.Visualizer, terrain: Terrain, lo: np.ndarray,
             mg.MeshLambertMaterial(color=colour(TERRAIN_CMAP(norm(h_cm)))))
         tops = [quad for quad in faces if np.all([p[2] == quad[0][2] for p in quad])]
         edges += [p for quad in tops for k in range(4) for p in (quad[k], quad[(k + 1) % 4])]
+    if tinted := quads.get(NO_FOOTHOLD_KEY):
+        verts = np.array([p for quad in tinted for p in quad])
+        base = 4 * np.arange(len(tinted))[:, None]
+        vis[f"{ROOT}/terrain/no_foothold"].set_object(
+            mg.TriangularMeshGeometry(verts, np.concatenate([base + [0, 1, 2],
+                                                             base + [0, 2, 3]])),
+            mg.MeshLambertMaterial(color=colour(NO_FOOTHOLD)))
     if edges:
         vis[f"{ROOT}/terrain/edges"].set_object(mg.LineSegments(
             mg.PointsGeometry(np.array(edges, dtype=np.float32).T),

@@ -1,7 +1,7 @@
 """The ground: a grid of 50 cm blocks with integer heights in cm (PTINTO.md section 3).
 
-Entry (i, j) of the grid (0-based) is the block covering x in [0.5 i, 0.5 i + 0.5) m and
-y in [0.5 j, 0.5 j + 0.5) m; outside the grid the floor is the plane Z = 0.
+The grid itself (:class:`Terrain`, :func:`block_index`, :func:`flat_top`) is
+:mod:`ptinto_opt.terrain.grid`; this module reads, writes and names terrains.
 
 Terrain specifications understood by :func:`load_terrain`:
 
@@ -15,7 +15,8 @@ Terrain specifications understood by :func:`load_terrain`:
   :mod:`ptinto_opt.terrain.families`, each named by its spec.
 - ``wall-gap[:H]``, ``wall-corner[:H]``, ``pillars[:H]``: the navigation terrains of
   :mod:`ptinto_opt.terrain.families` (obstacles 150 cm tall unless H is given).
-- any other string: a CSV file (no header, one line per block row, integer cm).
+- any other string: a CSV file (no header, one line per block row, integer cm; a block
+  written with a trailing ``!``, ``37!``, holds no foothold, PTINTO.md section 9).
 
 A file or random terrain starts at x = 1.0 m and the middle of its width, with the goal
 1.0 m before its far end. Their sizes and heights are bounded by :mod:`ptinto_opt.input_limits`.
@@ -26,8 +27,6 @@ from __future__ import annotations
 import csv
 import math
 import re
-from dataclasses import dataclass
-from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -50,24 +49,17 @@ from ptinto_opt.terrain.families import (
     parse_random,
     random_heights,
 )
+from ptinto_opt.terrain.georef import is_survey_source, read_terrain_json
+from ptinto_opt.terrain.grid import (  # noqa: F401 (the grid's names, as before)
+    BLOCK,
+    EDGE_DECIMALS,
+    FLAT_WINDOW,
+    MapFrame,
+    Terrain,
+    block_index,
+    flat_top,
+)
 
-BLOCK = 0.5  # [m] block side
-EDGE_DECIMALS = 9  # coordinates / BLOCK are rounded to this many decimals before flooring
-_SCALE = 10.0 ** EDGE_DECIMALS
-
-
-def block_index(coord):
-    """Index of the block holding ``coord`` [m] along one axis (x in [0.5 i, 0.5 i + 0.5)).
-
-    ``coord / BLOCK`` is rounded to :data:`EDGE_DECIMALS` decimals first, so a point on a
-    block edge up to float noise (say 1.9799999999999311 + 0.02) counts as on the edge, and
-    belongs to the block that starts there, as it does once written to a CSV and read back.
-    """
-    if isinstance(coord, float) and math.isfinite(scaled := coord / BLOCK * _SCALE):
-        # One number (the planner asks for thousands): numpy's rounding in plain floats,
-        # x * 10^d rounded half to even, then divided, for the same result.
-        return math.floor(round(scaled) / _SCALE)
-    return np.floor((np.asarray(coord, dtype=float) / BLOCK).round(EDGE_DECIMALS)).astype(int)
 START_ROWS = 4  # rows of the flat start area in built-in and random terrains
 _INTEGER = re.compile(r"[+-]?[0-9]+")
 
@@ -79,136 +71,6 @@ PAPER_ROWS = (
     (10, 20, 20, 20, 10, 10, 10, 20, 10, 5),
     (10, 10, 10, 10, 10, 20, 20, 20, 10, 5),
 )
-
-
-@dataclass(frozen=True)
-class Terrain:
-    """A block terrain with its default start and goal.
-
-    Attributes:
-        heights_cm: block heights [cm], integer array of shape (rows along x, cols along y).
-        name: how the user named it (``paper``, ``flat``, ``random:7`` or a path).
-        start_xy: default start of the body centre [m].
-        goal_x: default goal: the body centre's x at least this [m].
-    """
-
-    heights_cm: np.ndarray
-    name: str
-    start_xy: tuple[float, float]
-    goal_x: float
-
-    @cached_property
-    def heights(self) -> np.ndarray:
-        """Block heights [m], shape (rows, cols)."""
-        return self.heights_cm.astype(float) * 0.01
-
-    @cached_property
-    def _padded(self) -> np.ndarray:
-        """Heights [m] with a ring of zeros around them: outside the grid Z = 0."""
-        rows, cols = self.heights_cm.shape
-        padded = np.zeros((rows + 2, cols + 2))
-        padded[1:-1, 1:-1] = self.heights
-        return padded
-
-    def _cells(self, x, y) -> tuple[np.ndarray, np.ndarray]:
-        """Indices into :attr:`_padded` of the blocks holding x and y (beyond the grid,
-        its ring of zeros)."""
-        rows, cols = self.heights_cm.shape
-        return (np.minimum(np.maximum(block_index(x) + 1, 0), rows + 1),
-                np.minimum(np.maximum(block_index(y) + 1, 0), cols + 1))
-
-    def height_at(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        """Ground height at points (x, y) [m]; 0 outside the grid."""
-        i, j = self._cells(x, y)
-        return self._padded[i, j]
-
-    def floor(self, foot_xy: np.ndarray, half_width: float = PTINTO.foot_half_width
-              ) -> np.ndarray:
-        """Floor(F): the highest ground under the four footprint corners [m].
-
-        Args:
-            foot_xy: foot centres, shape (..., 2) or (..., 3) (z ignored) [m].
-        """
-        foot_xy = np.asarray(foot_xy, dtype=float)
-        x, y = foot_xy[..., 0], foot_xy[..., 1]
-        # The four corners (x -/+ w, y -/+ w) share two x and two y coordinates: each is
-        # put in its block once, then the 2 x 2 corners are read together.
-        side = np.array([-half_width, half_width]).reshape((2,) + (1,) * x.ndim)
-        i, j = self._cells(x + side, y + side)  # (2, ...) each
-        return self._padded[i[:, None], j[None, :]].max(axis=(0, 1))
-
-    def max_height_in(self, x0: float, x1: float, y0: float, y1: float) -> float:
-        """Highest ground [m] over the closed rectangle [x0, x1] x [y0, y1]."""
-        rows, cols = self.heights_cm.shape
-        i0, i1 = int(block_index(x0)), int(block_index(x1))
-        j0, j1 = int(block_index(y0)), int(block_index(y1))
-        best = 0.0 if (i0 < 0 or j0 < 0 or i1 >= rows or j1 >= cols) else -np.inf
-        ii0, ii1 = max(i0, 0), min(i1, rows - 1)
-        jj0, jj1 = max(j0, 0), min(j1, cols - 1)
-        if ii0 <= ii1 and jj0 <= jj1:
-            best = max(best, float(self.heights[ii0:ii1 + 1, jj0:jj1 + 1].max()))
-        return float(best)
-
-    def block_bounds(self, i: int, j: int) -> tuple[float, float, float, float, float]:
-        """(x0, x1, y0, y1, top) of block (i, j) [m]; outside the grid, top 0."""
-        rows, cols = self.heights_cm.shape
-        top = float(self.heights[i, j]) if (0 <= i < rows and 0 <= j < cols) else 0.0
-        return i * BLOCK, (i + 1) * BLOCK, j * BLOCK, (j + 1) * BLOCK, top
-
-
-def flat_top(terrain: Terrain, i: int, j: int) -> tuple[float, float, float, float, float]:
-    """(x0, x1, y0, y1, top) [m] of the flat rectangle of equal-height blocks around (i, j).
-
-    Adjacent blocks of the same height form one flat top (their shared side is no edge a
-    foot can slip off), so a landing keeps its margin from real edges only. The run is
-    grown along x in column j, then along y while the whole x-run keeps that height;
-    outside the grid the floor is Z = 0, so a zero-height run that leaves the grid is
-    unbounded on that side. The rectangle is cut to the 2 km window of :func:`_window`
-    around the block: far beyond a leg's reach, anywhere within the +-100 km.
-    """
-    rows, cols = terrain.heights_cm.shape
-    wx, wy = _window(i), _window(j)
-    # Beyond the ring of zeros around the grid every block is floor alike: a block
-    # further out has the flat top of the ring block in its row or column.
-    i, j = min(max(i, -1), rows), min(max(j, -1), cols)
-    lo_i, hi_i, lo_j, hi_j, top = _flat_run(terrain._padded, i + 1, j + 1)
-    lo_i, hi_i, lo_j, hi_j = lo_i - 1, hi_i - 1, lo_j - 1, hi_j - 1
-    x0 = wx[0] if lo_i < 0 else max(lo_i * BLOCK, wx[0])
-    x1 = wx[1] if hi_i >= rows else min((hi_i + 1) * BLOCK, wx[1])
-    y0 = wy[0] if lo_j < 0 else max(lo_j * BLOCK, wy[0])
-    y1 = wy[1] if hi_j >= cols else min((hi_j + 1) * BLOCK, wy[1])
-    return x0, x1, y0, y1, top
-
-
-FLAT_WINDOW = 1e3  # [m] half the side of a flat top's window
-
-
-def _window(k: int) -> tuple[float, float]:
-    """The window [c - 1 km, c + 1 km] of block k along one axis, c the whole km nearest
-    the block's centre: the block lies at least 500 m inside it, and the optimiser's
-    slacks to the window's sides are of one size everywhere (a fixed bound lies behind a
-    distant start; one 1e5 m off would dominate the interior-point method's barrier
-    parameter). Within 500 m of the origin it is [-1 km, 1 km], the plans' old bound."""
-    c = FLAT_WINDOW * math.floor((k + 0.5) * BLOCK / FLAT_WINDOW + 0.5)
-    return c - FLAT_WINDOW, c + FLAT_WINDOW
-
-
-def _run(mask: np.ndarray, k: int) -> tuple[int, int]:
-    """The run of True in ``mask`` (1-D) around index ``k`` (which is True)."""
-    breaks = np.flatnonzero(~mask)
-    below, above = breaks[breaks < k], breaks[breaks > k]
-    return (int(below[-1]) + 1 if below.size else 0,
-            int(above[0]) - 1 if above.size else mask.size - 1)
-
-
-def _flat_run(padded: np.ndarray, i: int, j: int) -> tuple[int, int, int, int, float]:
-    """Rows and columns (indices of ``padded``) of the flat top around (i, j): grown
-    along the rows in column j first, then along the columns while the whole row run is
-    level."""
-    top = padded[i, j]
-    lo_i, hi_i = _run(padded[:, j] == top, i)
-    lo_j, hi_j = _run(np.all(padded[lo_i:hi_i + 1] == top, axis=0), j)
-    return lo_i, hi_i, lo_j, hi_j, float(top)
 
 
 def paper_terrain() -> Terrain:
@@ -267,13 +129,27 @@ def _height(cell: str, path: Path, r: int, c: int) -> int:
     return int(value)
 
 
+def _cell(cell: str, path: Path, r: int, c: int, marks: list[tuple[int, int]]) -> int:
+    """The height [cm] of a cell that is not plain digits: ``37!`` (a no-foothold block,
+    recorded in ``marks`` as its 0-based (row, column)) or the full check of
+    :func:`_height`."""
+    cell = cell.strip()
+    if cell.endswith("!"):
+        marks.append((r - 1, c - 1))
+        cell = cell[:-1]
+    return _height(cell, path, r, c)
+
+
 def read_terrain_csv(path: str | Path) -> Terrain:
-    """Read a terrain CSV (no header, integer cm); errors name file, row and column.
+    """Read a terrain CSV (no header, integer cm, ``37!`` for a block without a foothold);
+    errors name file, row and column. A ``terrain.json`` beside the file makes it a survey
+    (PTINTO.md section 9: no ground outside it, no default start or goal).
 
     The file, its size and its heights are bounded by :mod:`ptinto_opt.input_limits`."""
     path = Path(path)
     text = read_text_file(path, "terrain file", TerrainError, MAX_TERRAIN_FILE_BYTES)
     rows: list[list[int]] = []
+    marks: list[tuple[int, int]] = []
     lines = text.splitlines()
     while lines and not lines[-1].strip():  # trailing blank lines, as editors leave them
         lines.pop()
@@ -282,7 +158,7 @@ def read_terrain_csv(path: str | Path) -> Terrain:
             raise TerrainError(f"{path}: row {r}: empty row")
         check_size(r, len(line), f"{path}: row {r}")
         values = [int(cell) if cell.isascii() and cell.isdigit() and len(cell) < 5
-                  else _height(cell.strip(), path, r, c)  # else the full check
+                  else _cell(cell, path, r, c, marks)  # else the full check
                   for c, cell in enumerate(line, start=1)]
         if rows and len(values) != len(rows[0]):
             raise TerrainError(f"{path}: row {r}: {len(values)} columns, expected "
@@ -290,11 +166,32 @@ def read_terrain_csv(path: str | Path) -> Terrain:
         rows.append(values)
     if not rows:
         raise TerrainError(f"{path}: empty terrain file")
-    return _with_default_start(np.array(rows, dtype=int), str(path))
+    heights = np.array(rows, dtype=int)
+    mask = None
+    if marks:
+        mask = np.zeros(heights.shape, dtype=bool)
+        mask[tuple(np.array(marks).T)] = True
+    sidecar = path.with_name("terrain.json")
+    if sidecar.is_file():
+        return Terrain(heights, str(path), None, math.nan, mask, False,
+                       read_terrain_json(sidecar))
+    terrain = _with_default_start(heights, str(path))
+    return terrain if mask is None else Terrain(heights, str(path), terrain.start_xy,
+                                                terrain.goal_x, mask)
+
+
+def terrain_csv_text(terrain: Terrain) -> str:
+    """The terrain CSV of ``terrain`` (section 3), a no-foothold block written ``37!``."""
+    cells = terrain.heights_cm.astype(int).astype(str).astype(object)
+    if terrain.no_foothold is not None:
+        cells[terrain.no_foothold] = cells[terrain.no_foothold] + "!"
+    return "".join(",".join(row) + "\n" for row in cells)
 
 
 def load_terrain(spec: str) -> Terrain:
-    """A terrain from a specification (see the module docstring)."""
+    """A terrain from a specification (see the module docstring); a survey source (a
+    raster, point cloud or array, :mod:`ptinto_opt.terrain.survey`) is imported with the
+    default options, and a directory holding ``terrain.csv`` is read as that file."""
     if spec == "paper":
         return paper_terrain()
     if spec == "flat":
@@ -305,6 +202,12 @@ def load_terrain(spec: str) -> Terrain:
         return random_terrain(r.seed, r.rows, r.cols, r.amp_cm)
     if (family := parse_family(spec)) is not None:
         return Terrain(family.heights_cm, family.name, family.start_xy, family.goal_x)
+    if Path(spec).is_dir() and (Path(spec) / "terrain.csv").is_file():
+        return read_terrain_csv(Path(spec) / "terrain.csv")
+    if is_survey_source(spec):
+        from ptinto_opt.terrain.survey import import_survey  # deferred: rasterio, laspy
+
+        return import_survey(spec).terrain
     return read_terrain_csv(spec)
 
 
@@ -322,6 +225,8 @@ def check_start(terrain: Terrain, start_xy: tuple[float, float],
     StartError when they differ or the start is beyond the coordinate limit [m]."""
     check_coordinates(start_xy, "start", StartError)
     feet = rest_feet_world(start_xy, 0.0, geo, heading)
+    check_footholds(terrain, feet, f"start ({start_xy[0]:g} m, {start_xy[1]:g} m)",
+                    StartError)
     floors = terrain.floor(feet)
     if np.ptp(floors) > 1e-12:
         heights = ", ".join(f"{100 * z:g}" for z in floors)
@@ -332,9 +237,30 @@ def check_start(terrain: Terrain, start_xy: tuple[float, float],
     return float(floors[0])
 
 
+def check_footholds(terrain: Terrain, feet: np.ndarray, what: str,
+                    error: type[PtintoError]) -> None:
+    """``error`` when a footprint of ``feet`` ((6, 2) or (6, 3) world [m], legs 1-6) lies
+    outside a survey or on a block without a foothold (PTINTO.md section 9)."""
+    if not terrain.restricted:
+        return
+    off = terrain.off_foothold(feet)
+    if off.any():
+        legs = ", ".join(str(j + 1) for j in np.flatnonzero(off))
+        rows, cols = terrain.heights_cm.shape
+        inside = np.all((feet[:, :2] >= 0) & (feet[:, :2] < BLOCK * np.array([rows, cols])))
+        where = ("on blocks without a foothold" if inside or terrain.outside_is_ground
+                 else "outside the survey (there is no ground outside it)")
+        raise error(f"{terrain.name}: {what}: the rest footprints of legs {legs} fall "
+                    f"{where}")
+
+
 def check_coordinates(xy, what: str, error: type[PtintoError]) -> tuple[float, float]:
     """``xy`` as floats, or ``error`` unless both are finite and within +-100 km
-    (PTINTO.md section 3: float precision stays far below 0.1 mm there)."""
+    (PTINTO.md section 3: float precision stays far below 0.1 mm there); a survey has
+    no default, so None is ``error`` too."""
+    if xy is None:
+        raise error(f"no {what} given: a survey has no default {what}; give one in map "
+                    f"coordinates (--{what}-map E,N)")
     x, y = (float(v) for v in xy)
     if not all(math.isfinite(v) and abs(v) <= MAX_COORD_M for v in (x, y)):
         raise error(f"{what} ({x:g} m, {y:g} m) is beyond the coordinate limit: x and y "
@@ -349,6 +275,9 @@ def line_goal(terrain: Terrain, start_xy: tuple[float, float],
     and within the coordinate limit. The planners call it before anything else."""
     x = check_coordinates(start_xy, "start", StartError)[0]
     if goal_x is None:
+        if not math.isfinite(terrain.goal_x):
+            raise GoalError(f"{terrain.name}: no goal given: a survey has no default goal; "
+                            "give one in map coordinates (--goal-map E,N)")
         if terrain.goal_x > x:
             return terrain.goal_x
         rows = terrain.heights_cm.shape[0]

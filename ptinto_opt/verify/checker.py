@@ -34,7 +34,7 @@ from ptinto_opt.statics.loads import Loads
 from ptinto_opt.statics.margins import convex_hull as convex_hull
 from ptinto_opt.statics.margins import stability_margins
 from ptinto_opt.statics.margins import support_margin as support_margin
-from ptinto_opt.terrain.ground import Terrain
+from ptinto_opt.terrain.ground import Terrain, block_index
 from ptinto_opt.verify.solids import BLOCK_TOL, SEGMENTS, intrusions, leg_points_world
 
 ANGLE_TOL = 1e-9 * DEG  # [rad] invariant 1
@@ -253,6 +253,14 @@ def _floor(r: _Rows) -> Found:
         k, j = _first(floating)
         yield _violation(r, 4, floating.any(axis=1), kind=1, detail=f"supported leg {j + 1} is "
                          f"{z[k, j] - floor[k, j]:+.3e} m off Floor")
+    if r.terrain.restricted:  # PTINTO.md section 9: no foot on a no-foothold block
+        off = supp & r.terrain.off_foothold(feet, r.geo.foot_half_width)
+        if off.any():
+            k, j = _first(off)
+            i, jj = (int(v) for v in block_index(feet[k, j, :2]))
+            yield _violation(r, 4, off.any(axis=1), kind=2, detail=(
+                f"supported leg {j + 1}'s footprint at block ({i}, {jj}) lies on a block "
+                "without a foothold or outside the survey"))
 
 
 # A support as a six-bit code (bit j: leg j supported), and for each of the 64 codes
@@ -351,7 +359,7 @@ INVARIANTS: dict[int, Invariant] = {
                  _direct_geometry),
     3: Invariant("a foot supported in two consecutive states has not moved",
                  _supported_feet_fixed),
-    4: Invariant("no foot below Floor; supported feet on Floor", _floor),
+    4: Invariant("no foot below Floor; supported feet on Floor, on footholds", _floor),
     5: Invariant("at least three feet supported; exactly three form one tripod", _support),
     6: Invariant("per state: body moves <= Step, turns <= Deg; feet move locally <= Step + "
                  "|f| turn", _step_sizes),

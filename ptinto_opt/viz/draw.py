@@ -14,7 +14,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.collections import PatchCollection  # noqa: E402
-from matplotlib.colors import ListedColormap, Normalize  # noqa: E402
+from matplotlib.colors import ListedColormap, Normalize, to_rgba  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import FancyArrow, Patch, Polygon, Rectangle  # noqa: E402
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
@@ -289,16 +289,40 @@ def draw_height_map(ax, terrain: Terrain, norm: Normalize, window=None):
             i0, i1, j0, j1 = 0, 1, 0, 1  # colour scale, out of sight
     xe = np.arange(i0, i1 + 1) * BLOCK
     ye = np.arange(j0, j1 + 1) * BLOCK
-    ax.set_facecolor(TERRAIN_CMAP(norm(0.0)))  # outside the grid the floor is Z = 0
-    return ax.pcolormesh(xe, ye, terrain.heights_cm[i0:i1, j0:j1].T.astype(float),
+    # Outside the grid the floor is Z = 0; a survey has no ground there (grey).
+    ax.set_facecolor(TERRAIN_CMAP(norm(0.0)) if terrain.outside_is_ground else NO_GROUND)
+    mesh = ax.pcolormesh(xe, ye, terrain.heights_cm[i0:i1, j0:j1].T.astype(float),
                          cmap=TERRAIN_CMAP, norm=norm, edgecolors=(0.42, 0.29, 0.12, 0.35),
                          linewidth=0.4, zorder=0)
+    draw_no_foothold(ax, terrain, (i0, i1, j0, j1))
+    return mesh
+
+
+NO_FOOTHOLD = "#7a1f5c"  # blocks without a foothold: tinted and hatched in this colour
+NO_GROUND = "#c8c8c8"  # outside a survey
+
+
+def draw_no_foothold(ax, terrain: Terrain, blocks: tuple[int, int, int, int]) -> None:
+    """Tint and hatch the no-foothold blocks among rows i0..i1-1, columns j0..j1-1
+    (``blocks`` = (i0, i1, j0, j1)) of a top view; nothing on a terrain without them."""
+    if terrain.no_foothold is None:
+        return
+    i0, i1, j0, j1 = blocks
+    ii, jj = np.nonzero(terrain.no_foothold[i0:i1, j0:j1])
+    if not ii.size:
+        return
+    rects = [Rectangle(((i + i0) * BLOCK, (j + j0) * BLOCK), BLOCK, BLOCK)
+             for i, j in zip(ii, jj, strict=True)]
+    ax.add_collection(PatchCollection(rects, facecolor=(0.48, 0.12, 0.36, 0.35),
+                                      edgecolor=NO_FOOTHOLD, hatch="xx", linewidth=0.0,
+                                      zorder=0.5))
 
 
 def terrain_3d(ax, terrain: Terrain, xlim: tuple[float, float], ylim: tuple[float, float],
                norm: Normalize) -> Poly3DCollection:
     """Blocks inside the window as boxes: tops coloured by height, shaded visible sides."""
     polys, colours = [], []
+    rows, cols = terrain.heights_cm.shape
 
     def add(poly, h, shade):
         polys.append(np.array(poly))
@@ -316,6 +340,8 @@ def terrain_3d(ax, terrain: Terrain, xlim: tuple[float, float], ylim: tuple[floa
             hc = _height_cm(terrain, i, j)
             h = hc / 100.0
             add([(x0, y0, h), (x1, y0, h), (x1, y1, h), (x0, y1, h)], hc, 1.0)
+            if not terrain.holds_foot(i, j) and 0 <= i < rows and 0 <= j < cols:
+                colours[-1] = to_rgba(NO_FOOTHOLD)  # no foothold: the top tinted
             # Side faces where the neighbour is lower (the only visible ones).
             for di, dj, face, shade in (
                     (-1, 0, [(x0, y0), (x0, y1)], 0.72), (1, 0, [(x1, y0), (x1, y1)], 0.72),

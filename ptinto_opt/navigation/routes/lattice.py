@@ -164,6 +164,12 @@ def build_lattice(terrain: Terrain, box: tuple[float, float, float, float], res:
     for off in range(3):
         marked[2 * si + off, 2 * sj + 2] = True
     h = res / 2
+    if terrain.restricted:  # no foot may stand there: untraversable ground (section 9)
+        ha, hb = np.meshgrid(origin[0] + h * (np.arange(2 * nx + 1) - 1),
+                             origin[1] + h * (np.arange(2 * ny + 1) - 1), indexing="ij")
+        off = terrain.off_foothold(np.stack([ha, hb], axis=-1), 0.0)
+        marked |= off
+        blocked |= off[1::2, 1::2]
     for rx0, rx1, ry0, ry1 in avoid:
         a = np.arange(math.ceil((rx0 - origin[0] + h) / h - 1e-9),
                       math.floor((rx1 - origin[0] + h) / h + 1e-9) + 1)

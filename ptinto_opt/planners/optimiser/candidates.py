@@ -1,7 +1,8 @@
 """Landing candidates: which block tops a swing tripod may land on, and what each demands;
 and the obstacle boxes the legs' tibias stay out of.
 
-A candidate set names one flat block top per swing foot, with the box its centre may use
+A candidate set names one flat block top per swing foot (never a block without a
+foothold, nor one outside a survey), with the box its centre may use
 (the top shrunk by the edge margin and the footprint) and the least swing height that
 clears the blocks its footprint sweeps over. The first set is the blocks under the
 free-landing optimum; then one foot moved a block, then all feet back. "Ahead" is the
@@ -233,6 +234,8 @@ class LandingChooser:
             if len(seen) >= self.search.max_candidates:
                 return
             s = [not_behind(b, lb) for b, lb in zip(s, lift, strict=True)]
+            if self.terrain.restricted and not all(self.terrain.holds_foot(*b) for b in s):
+                continue  # a block without a foothold, or beyond a survey's edge
             cand = [self.landing(feet[j], b, rough) for b, j in zip(s, swing, strict=True)]
             key = tuple(ld.box for ld in cand)  # blocks of one flat top: one candidate
             if key not in seen and all(ld.box[0] < ld.box[1] and ld.box[2] < ld.box[3]

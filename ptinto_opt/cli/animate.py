@@ -11,9 +11,9 @@ from ptinto_opt.cli.options import (
     integer,
     route_beside,
 )
+from ptinto_opt.cli.survey import terrain_of
 from ptinto_opt.input_limits import MAX_TRAJECTORY_ROWS
 from ptinto_opt.robot.trajectory import read_csv
-from ptinto_opt.terrain.ground import load_terrain
 
 MAX_FPS = 1000  # frames per second of an animation
 
@@ -22,7 +22,7 @@ def cmd_animate(args: argparse.Namespace) -> int:
     from ptinto_opt.viz import render_animation  # deferred: matplotlib
 
     check_out_file(args.out)
-    terrain = load_terrain(args.terrain)
+    terrain = terrain_of(args)
     traj = read_csv(input_trajectory(args.trajectory))
     out = render_animation(traj, terrain, args.out, fps=args.fps, every=args.every,
                            view=args.view, max_frames=args.max_frames,

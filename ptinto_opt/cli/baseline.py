@@ -16,11 +16,11 @@ from ptinto_opt.cli.options import (
     start_heading,
     start_xy,
 )
+from ptinto_opt.cli.survey import terrain_of, write_survey_outputs
 from ptinto_opt.errors import PtintoError
 from ptinto_opt.planners.baseline import walk_stepwise
 from ptinto_opt.runs.export import certify_and_export
 from ptinto_opt.statics.loads import Loads
-from ptinto_opt.terrain.ground import load_terrain
 
 
 def run_baseline(args: argparse.Namespace, terrain, lift: float | None, out: Path,
@@ -31,12 +31,13 @@ def run_baseline(args: argparse.Namespace, terrain, lift: float | None, out: Pat
                            progress=progress(quiet, "baseline"),
                            start_heading=start_heading(args))
     end_progress(quiet)
-    return certify_and_export(result, terrain, out, loads=loads)
+    return certify_and_export(result, terrain, out, loads=loads, then=lambda stage, record:
+                              write_survey_outputs(stage, record, terrain))
 
 
 def cmd_baseline(args: argparse.Namespace) -> int:
     loads = check_paces(args)
-    terrain = load_terrain(args.terrain)
+    terrain = terrain_of(args)
     lift = None if args.lift_cm is None else args.lift_cm / 100.0
     if lift is not None and lift <= 0:
         raise PtintoError(f"--lift-cm must be positive, got {args.lift_cm}")

@@ -8,20 +8,21 @@ from pathlib import Path
 
 from ptinto_opt.cli.options import (
     TERRAIN_HELP,
+    add_import_options,
     add_load_options,
     beside,
     input_trajectory,
     loads_of,
 )
+from ptinto_opt.cli.survey import terrain_of
 from ptinto_opt.robot.trajectory import read_csv
 from ptinto_opt.statics.loads import Loads, loads_from_summary
-from ptinto_opt.terrain.ground import load_terrain
 
 
 def cmd_check(args: argparse.Namespace) -> int:
     from ptinto_opt.verify.checker import check_trajectory  # deferred: pinocchio
 
-    terrain = load_terrain(args.terrain)
+    terrain = terrain_of(args)
     path = input_trajectory(args.trajectory)
     traj = read_csv(path)
     record = beside(path) if traj.has_statics else None
@@ -59,5 +60,6 @@ def register(sub) -> None:
                                      "(and section 8's statics where it has them)")
     p.add_argument("trajectory", type=Path)
     p.add_argument("--terrain", required=True, help=TERRAIN_HELP)
+    add_import_options(p)
     add_load_options(p, defaults=False)
     p.set_defaults(func=cmd_check)

@@ -15,6 +15,7 @@ from ptinto_opt.cli.options import (
     start_xy,
 )
 from ptinto_opt.cli.plan import add_optimiser_options, planner_params, run_optimiser
+from ptinto_opt.cli.survey import terrain_of
 from ptinto_opt.fileio import atomic_write_text, output_set
 from ptinto_opt.planners.methods import BASELINES, baseline_toward
 from ptinto_opt.planners.optimiser.params import PlannerParams
@@ -23,7 +24,6 @@ from ptinto_opt.runs.metrics import run_metrics
 from ptinto_opt.runs.result import RunResult
 from ptinto_opt.statics.loads import Loads
 from ptinto_opt.statics.stream import StaticsStream
-from ptinto_opt.terrain.ground import load_terrain
 
 # PTINTO.md section 8's figures of each run, from its summary (statics are timed apart:
 # the planning times leave them out).
@@ -121,7 +121,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     check_mcap(args)
     params = planner_params(args)  # a bad value before the terrain is read
     loads = params.loads
-    terrain = load_terrain(args.terrain)
+    terrain = terrain_of(args)
     runs = compare(args, terrain, params, args.quiet)
     with output_set(args.out, COMPARE_FILES) as stage:  # the whole set, or nothing
         rows, table, pictures = export(runs, terrain, args.out, stage, loads, args.mcap)

@@ -6,9 +6,14 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ptinto_opt.cli.options import TERRAIN_HELP, check_out_file, input_trajectory
+from ptinto_opt.cli.options import (
+    TERRAIN_HELP,
+    add_import_options,
+    check_out_file,
+    input_trajectory,
+)
+from ptinto_opt.cli.survey import terrain_of
 from ptinto_opt.ros.mcap import McapReport, require_ros, write_mcap
-from ptinto_opt.terrain.ground import load_terrain
 
 MCAP_NAME = "trajectory.mcap"  # beside a run's trajectory.csv
 
@@ -46,7 +51,7 @@ def describe(report: McapReport, where: Path) -> str:
 def cmd_export(args: argparse.Namespace) -> int:
     require_ros()
     check_out_file(args.out)
-    terrain = load_terrain(args.terrain)
+    terrain = terrain_of(args)
     report = write_mcap(input_trajectory(args.trajectory), terrain, args.out)
     print(describe(report, args.out))
     return 0
@@ -57,5 +62,6 @@ def register(sub) -> None:
                                       "(Foxglove, a robot stack)")
     p.add_argument("trajectory", type=Path)
     p.add_argument("--terrain", required=True, help=TERRAIN_HELP)
+    add_import_options(p)
     p.add_argument("--out", required=True, type=Path, help="the MCAP file to write")
     p.set_defaults(func=cmd_export)

@@ -13,13 +13,25 @@ import re
 import sys
 from collections.abc import Sequence
 
-from ptinto_opt.cli import animate, baseline, check, compare, export, plan, run, show, sweep, view
+from ptinto_opt.cli import (
+    animate,
+    baseline,
+    check,
+    compare,
+    export,
+    plan,
+    run,
+    show,
+    survey,
+    sweep,
+    view,
+)
 from ptinto_opt.errors import PtintoError
 from ptinto_opt.input_limits import MAX_QUOTED, quote
 
 DESCRIPTION = "The ``ptinto-opt`` command line."
 # In --help order.
-COMMANDS = (baseline, check, view, animate, show, plan, compare, run, sweep, export)
+COMMANDS = (baseline, check, view, animate, show, plan, compare, run, sweep, export, survey)
 
 
 PROG = "ptinto-opt"

@@ -29,7 +29,9 @@ TERRAIN_HELP = ("paper | flat | random:SEED[:ROWSxCOLS[:AMP]] (0-20 cm, or 0-AMP
                 "5 cm steps) | step-up:H | step-down:H | bump:H | trench:H (H in cm, "
                 "20 x 10 blocks, the feature at row 6; docs/terrains.md) | wall-gap[:H] "
                 "| wall-corner[:H] | pillars[:H] (150 cm obstacles to walk around) | FILE.csv "
-                "(block heights in integer cm)")
+                "(block heights in integer cm, 37! without a foothold) | DIR (its terrain.csv) | "
+                "a survey: GeoTIFF or raster, LAS/LAZ, PLY, x,y,z text, .npy/.npz/PNG "
+                "with a JSON sidecar (docs/survey.md)")
 
 
 # What a number option takes: ASCII digits only (float() and int() would also take "3_0"
@@ -93,6 +95,51 @@ def local_point(text: str) -> tuple[float, float, float]:
     return x, y, z
 
 
+def _pair(text: str) -> tuple[float, float]:
+    parts = text.split(",")
+    if len(parts) != 2:
+        raise argparse.ArgumentTypeError(f"give E,N (two numbers [m]), not {text[:40]!r}")
+    return finite_float(parts[0]), finite_float(parts[1])
+
+
+def _box(text: str) -> tuple[float, float, float, float]:
+    parts = text.split(",")
+    if len(parts) != 4:
+        raise argparse.ArgumentTypeError(f"give E0,N0,E1,N1 (four numbers [m]), not "
+                                         f"{text[:40]!r}")
+    e0, n0, e1, n1 = (finite_float(v) for v in parts)
+    return e0, n0, e1, n1
+
+
+def add_import_options(p: argparse.ArgumentParser) -> None:
+    """How a survey source becomes blocks (``--origin-map`` ... ``--datum-m``)."""
+    p.add_argument("--origin-map", type=_pair, default=None, metavar="E,N",
+                   help="survey: map corner of block (0, 0) [m], snapped down to 50 cm "
+                        "(default: the data's lower-left corner)")
+    p.add_argument("--region-map", type=_box, default=None, metavar="E0,N0,E1,N1",
+                   help="survey: the part of the data to import [m]")
+    p.add_argument("--max-roughness-cm", type=finite_float, default=10.0,
+                   help="survey: a block whose samples span more holds no foothold "
+                        "(default 10)")
+    p.add_argument("--min-valid-fraction", type=finite_float, default=0.5,
+                   help="survey: a block with less of its area holding data holds no "
+                        "foothold (default 0.5)")
+    p.add_argument("--datum-m", type=finite_float, default=None, metavar="Z",
+                   help="survey: map height of the blocks' zero [m] (default: the lowest "
+                        "block)")
+
+
+def survey_options(args: argparse.Namespace):
+    """The :class:`~ptinto_opt.terrain.survey.SurveyOptions` of the options."""
+    from ptinto_opt.terrain.survey import SurveyOptions  # deferred: the survey extra
+
+    return SurveyOptions(origin_map=getattr(args, "origin_map", None),
+                         region_map=getattr(args, "region_map", None),
+                         max_roughness=getattr(args, "max_roughness_cm", 10.0) / 100.0,
+                         min_valid_fraction=getattr(args, "min_valid_fraction", 0.5),
+                         datum_m=getattr(args, "datum_m", None))
+
+
 def add_load_options(p: argparse.ArgumentParser, defaults: bool = True) -> None:
     """``--payload-kg``, ``--payload-at-m`` and ``--mu`` (PTINTO.md section 8);
     ``defaults``: None when not given (``check`` then reads them beside the file)."""
@@ -153,6 +200,11 @@ def add_start_and_output_options(p: argparse.ArgumentParser) -> None:
     """``--start-x-m``, ``--start-y-m``, ``--out`` and ``--quiet``."""
     p.add_argument("--start-x-m", type=finite_float, default=None, help="start body centre x [m]")
     p.add_argument("--start-y-m", type=finite_float, default=None, help="start body centre y [m]")
+    p.add_argument("--start-map", type=_pair, default=None, metavar="E,N",
+                   help="survey: start body centre in map coordinates [m]")
+    p.add_argument("--goal-map", type=_pair, default=None, metavar="E,N",
+                   help="survey: goal in map coordinates [m] (a point goal where the "
+                        "command takes one, else the line through it)")
     p.add_argument("--out", required=True, type=Path, help="output directory")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
 
@@ -160,6 +212,7 @@ def add_start_and_output_options(p: argparse.ArgumentParser) -> None:
 def add_run_options(p: argparse.ArgumentParser) -> None:
     """The options of a planning run: terrain, paces, goal, start, output."""
     p.add_argument("--terrain", required=True, help=TERRAIN_HELP)
+    add_import_options(p)
     p.add_argument("--paces", type=integer(1, MAX_PACES), default=None,
                    help=f"maximum number of paces (1 to {MAX_PACES})")
     p.add_argument("--goal-x-m", type=finite_float, default=None,
@@ -230,6 +283,7 @@ def add_drawing_arguments(p: argparse.ArgumentParser, out_help: str) -> None:
     """The trajectory file, ``--terrain`` and ``--out`` (a file) of a drawing command."""
     p.add_argument("trajectory", type=Path)
     p.add_argument("--terrain", required=True, help=TERRAIN_HELP)
+    add_import_options(p)
     p.add_argument("--out", required=True, type=Path, help=out_help)
 
 

@@ -19,6 +19,7 @@ from ptinto_opt.cli.options import (
     start_heading,
     start_xy,
 )
+from ptinto_opt.cli.survey import terrain_of, write_survey_outputs
 from ptinto_opt.errors import PtintoError
 from ptinto_opt.planners.optimiser.params import (
     OBJECTIVES,
@@ -29,7 +30,6 @@ from ptinto_opt.planners.optimiser.params import (
 )
 from ptinto_opt.runs.export import stream_and_export
 from ptinto_opt.runs.result import RunResult
-from ptinto_opt.terrain.ground import load_terrain
 
 
 def add_optimiser_options(p: argparse.ArgumentParser) -> None:
@@ -90,10 +90,11 @@ def cmd_plan(args: argparse.Namespace) -> int:
     check_paces(args)
     check_mcap(args)
     params = planner_params(args)  # a bad value before the terrain is read
-    terrain = load_terrain(args.terrain)
+    terrain = terrain_of(args)
     written = []
 
     def also(stage, record: dict) -> None:  # --mcap, in the output set before it lands
+        write_survey_outputs(stage, record, terrain)
         if args.mcap:
             written.append(mcap_beside(stage, record, terrain))
 

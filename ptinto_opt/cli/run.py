@@ -8,6 +8,7 @@ from pathlib import Path
 from ptinto_opt.cli.options import (
     TERRAIN_HELP,
     add_heading_option,
+    add_import_options,
     add_load_options,
     add_start_and_output_options,
     check_out,
@@ -18,13 +19,13 @@ from ptinto_opt.cli.options import (
     start_heading,
     start_xy,
 )
+from ptinto_opt.cli.survey import terrain_of
 from ptinto_opt.errors import MovementListError
 from ptinto_opt.fileio import read_text_file
 from ptinto_opt.input_limits import MAX_LIST_BYTES
 from ptinto_opt.movement import parse_movement_list, run_movement_list
 from ptinto_opt.planners.optimiser.params import PlannerParams
 from ptinto_opt.runs.export import certify_and_export
-from ptinto_opt.terrain.ground import load_terrain
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -33,7 +34,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     path: Path = args.list
     text = read_text_file(path, "movement list", MovementListError, MAX_LIST_BYTES)
     commands = parse_movement_list(text, str(path))
-    terrain = load_terrain(args.terrain)
+    terrain = terrain_of(args)
     # The optimiser's paces keep their margin with the payload.
     result = run_movement_list(commands, terrain, start_xy(args, terrain),
                                params=PlannerParams(loads=loads),
@@ -48,6 +49,7 @@ def register(sub) -> None:
     p.add_argument("list", metavar="LIST", type=Path,
                    help="movement list file (one command a line)")
     p.add_argument("--terrain", required=True, help=TERRAIN_HELP)
+    add_import_options(p)
     add_start_and_output_options(p)
     add_heading_option(p)
     add_load_options(p)

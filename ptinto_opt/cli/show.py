@@ -12,9 +12,9 @@ from ptinto_opt.cli.options import (
     integer,
     loads_beside,
 )
+from ptinto_opt.cli.survey import terrain_of
 from ptinto_opt.errors import PtintoError
 from ptinto_opt.input_limits import MAX_TRAJECTORY_ROWS
-from ptinto_opt.terrain.ground import load_terrain
 
 
 def cmd_show(args: argparse.Namespace) -> int:
@@ -22,7 +22,7 @@ def cmd_show(args: argparse.Namespace) -> int:
     check_out_file(args.out)
     if args.out.suffix.lower() not in (".html", ".htm"):
         raise PtintoError(f"--out {args.out}: give an .html file name")
-    terrain = load_terrain(args.terrain)
+    terrain = terrain_of(args)
     from ptinto_opt.show import MAX_FRAMES, build_scene, check_on_terrain, read_show_csv, write_page
 
     path = input_trajectory(args.trajectory)

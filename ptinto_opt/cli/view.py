@@ -12,17 +12,17 @@ from ptinto_opt.cli.options import (
     loads_beside,
     route_beside,
 )
+from ptinto_opt.cli.survey import terrain_of
 from ptinto_opt.errors import PtintoError
 from ptinto_opt.input_limits import MAX_PACES, MAX_TRAJECTORY_ROWS
 from ptinto_opt.robot.trajectory import read_csv
-from ptinto_opt.terrain.ground import load_terrain
 
 
 def cmd_view(args: argparse.Namespace) -> int:
     from ptinto_opt.viz import render_views, row_for_pace  # deferred: matplotlib
 
     check_out_file(args.out)
-    terrain = load_terrain(args.terrain)
+    terrain = terrain_of(args)
     traj = read_csv(input_trajectory(args.trajectory))
     if args.row is not None and args.pace is not None:
         raise PtintoError("give --row or --pace, not both")

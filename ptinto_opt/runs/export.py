@@ -14,8 +14,10 @@ from ptinto_opt.runs.metrics import rounded_heading
 from ptinto_opt.runs.result import RunResult, point_goal_distance
 from ptinto_opt.statics.loads import Loads
 
-# A run's --out (trajectory.mcap with --mcap: ptinto_opt.ros.mcap).
-RUN_FILES = ("trajectory.csv", "trajectory_rejected.csv", "summary.json", "trajectory.mcap")
+# A run's --out (trajectory.mcap with --mcap: ptinto_opt.ros.mcap; on a survey, its blocks,
+# map frame, GeoJSON and overview picture: PTINTO.md section 9).
+RUN_FILES = ("trajectory.csv", "trajectory_rejected.csv", "summary.json", "trajectory.mcap",
+             "terrain.csv", "terrain.json", "path.geojson", "route.geojson", "overview.png")
 
 
 def summary(result: RunResult, report, advances: np.ndarray, distance_m: float, rows: int,
@@ -57,7 +59,8 @@ def summary(result: RunResult, report, advances: np.ndarray, distance_m: float, 
 
 
 def certify_and_export(result: RunResult, terrain, out_dir: str | Path,
-                       into: str | Path | None = None, loads: Loads | None = None) -> dict:
+                       into: str | Path | None = None, loads: Loads | None = None,
+                       then: Callable[[Path, dict], None] | None = None) -> dict:
     """Check what will be written with the invariant checker, then export it.
 
     The checker reads the CSV text exactly as it is written (10 decimals), so the file on
@@ -71,7 +74,8 @@ def certify_and_export(result: RunResult, terrain, out_dir: str | Path,
     this run's files and nothing else, or, when the export fails or is interrupted, what it
     held before. With ``into``, the files are written there instead, a staging directory
     that the caller swaps in as ``out_dir`` (``compare`` writes three runs that way), and
-    are named as in ``out_dir``.
+    are named as in ``out_dir``. ``then(where, record)``, where given, is called once the
+    files are written there, to add more (as :func:`stream_and_export`'s).
 
     The states carry their statics (PTINTO.md section 8, with ``loads``: default no
     payload, mu 0.5), timed apart from the planning; see :func:`refuse_statics` for a
@@ -82,9 +86,13 @@ def certify_and_export(result: RunResult, terrain, out_dir: str | Path,
     if into is None:
         with output_set(out, RUN_FILES) as stage:
             _export(stage, name, text, record)
+            if then is not None:
+                then(stage, record)
     else:
         Path(into).mkdir(parents=True, exist_ok=True)
         _export(Path(into), name, text, record)
+        if then is not None:
+            then(Path(into), record)
     return record
 
 

@@ -239,3 +239,11 @@ def _flat_run(padded: np.ndarray, i: int, j: int, bad: np.ndarray | None = None
     lo_i, hi_i = _run(level[:, j], i)
     lo_j, hi_j = _run(np.all(level[lo_i:hi_i + 1], axis=0), j)
     return lo_i, hi_i, lo_j, hi_j, float(top)
+
+
+def terrain_csv_text(terrain: Terrain) -> str:
+    """The terrain CSV of ``terrain`` (section 3), a no-foothold block written ``37!``."""
+    cells = terrain.heights_cm.astype(int).astype(str).astype(object)
+    if terrain.no_foothold is not None:
+        cells[terrain.no_foothold] = cells[terrain.no_foothold] + "!"
+    return "".join(",".join(row) + "\n" for row in cells)

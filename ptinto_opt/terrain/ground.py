@@ -58,6 +58,7 @@ from ptinto_opt.terrain.grid import (  # noqa: F401 (the grid's names, as before
     Terrain,
     block_index,
     flat_top,
+    terrain_csv_text,
 )
 
 START_ROWS = 4  # rows of the flat start area in built-in and random terrains
@@ -178,14 +179,6 @@ def read_terrain_csv(path: str | Path) -> Terrain:
     terrain = _with_default_start(heights, str(path))
     return terrain if mask is None else Terrain(heights, str(path), terrain.start_xy,
                                                 terrain.goal_x, mask)
-
-
-def terrain_csv_text(terrain: Terrain) -> str:
-    """The terrain CSV of ``terrain`` (section 3), a no-foothold block written ``37!``."""
-    cells = terrain.heights_cm.astype(int).astype(str).astype(object)
-    if terrain.no_foothold is not None:
-        cells[terrain.no_foothold] = cells[terrain.no_foothold] + "!"
-    return "".join(",".join(row) + "\n" for row in cells)
 
 
 def load_terrain(spec: str) -> Terrain:

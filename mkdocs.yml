@@ -43,6 +43,7 @@ nav:
   - User guide:
       - Command line: usage.md
       - Terrains: terrains.md
+      - Survey terrain: survey.md
       - Navigation: navigation.md
       - Routes: routes.md
       - Movement lists: movement-lists.md
@@ -50,6 +51,7 @@ nav:
       - Statics: statics.md
       - Pictures (view, animate): views.md
       - 3-D replay (show): show.md
+      - Open a plan in Foxglove: foxglove.md
       - Units and conventions: conventions.md
       - Results: results.md
       - Reliability: reliability.md

@@ -11,8 +11,10 @@ import numpy as np
 import pytest
 
 from ptinto_opt.cli import main
+from ptinto_opt.errors import NoSolutionFound
 from ptinto_opt.navigation.goals import Goal
 from ptinto_opt.planners.optimiser import plan
+from ptinto_opt.planners.optimiser.pace import PacePlanner
 from ptinto_opt.planners.optimiser.params import PlannerParams, Search
 from ptinto_opt.robot.frames import rpy_from_rot
 from ptinto_opt.terrain.ground import load_terrain
@@ -103,26 +105,27 @@ def test_the_body_turns_while_it_walks_over_rough_ground():
     assert check_trajectory(r.trajectory, paper).ok
 
 
-def test_a_stretch_found_blocked_is_routed_around(monkeypatch):
-    """An obstacle the route cannot see (every pace ending in it fails): the straight walk
-    is blocked, the planner routes again without the stretch ahead, and goes around."""
-    from ptinto_opt.errors import NoSolutionFound
-    from ptinto_opt.planners.optimiser import planner as planner_module
+HIDDEN = (2.6, 3.6, 2.0, 3.0)  # [m] x0, x1, y0, y1: a block the route cannot see
 
-    original = planner_module.PacePlanner.plan_pace
-    hidden = (2.6, 3.6, 2.0, 3.0)  # [m] x0, x1, y0, y1: a block the route cannot see
+
+class HiddenBlock(PacePlanner):
+    """Every pace ending in ``HIDDEN`` fails: an obstacle the route cannot see."""
 
     def plan_pace(self, *args, **kwargs):
-        out = original(self, *args, **kwargs)
+        out = super().plan_pace(*args, **kwargs)
         x, y = out.end.body[:2]
-        if hidden[0] <= x <= hidden[1] and hidden[2] <= y <= hidden[3]:
+        if HIDDEN[0] <= x <= HIDDEN[1] and HIDDEN[2] <= y <= HIDDEN[3]:
             raise NoSolutionFound("an obstacle the route cannot see")
         return out
 
-    monkeypatch.setattr(planner_module.PacePlanner, "plan_pace", plan_pace)
+
+def test_a_stretch_found_blocked_is_routed_around():
+    """An obstacle the route cannot see (every pace ending in it fails): the straight walk
+    is blocked, the planner routes again without the stretch ahead, and goes around."""
+    hidden = HIDDEN
     # Without widening: its other directions would walk round the block before a re-route.
-    narrow = Search(wide_posture_factors=(), wide_veer_angles=())
-    r = plan(FLAT, params=PlannerParams(search=narrow))
+    params = PlannerParams(search=Search(wide_posture_factors=(), wide_veer_angles=()))
+    r = plan(FLAT, params=params, pace_planner=HiddenBlock(FLAT, params))
     assert r.status == "reached", r.reason
     assert r.extra["reroutes"] >= 1
     route = np.asarray(r.extra["route"])

@@ -1,14 +1,17 @@
 """The pace planner: reaches the goal, exports only certified plans, ends blocked honestly."""
 
+from dataclasses import replace
 
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from ptinto_opt.errors import StartError
+from ptinto_opt.errors import NoSolutionFound, StartError
+from ptinto_opt.planners.optimiser.pace import PacePlanner
 from ptinto_opt.planners.optimiser.params import Limits, PlannerParams, Search
 from ptinto_opt.planners.optimiser.planner import DEFAULT_PARAMS, plan
+from ptinto_opt.planners.optimiser.setting import STRAIGHT
 from ptinto_opt.robot.trajectory import Trajectory
 from ptinto_opt.terrain.ground import Terrain, load_terrain, random_terrain
 from ptinto_opt.verify.checker import check_trajectory
@@ -90,30 +93,33 @@ def test_a_start_that_is_not_flat_is_rejected():
         plan(Terrain(h, "bumpy", (1.0, 2.5), 6.0))
 
 
-def test_a_dead_end_is_left_by_replanning_the_previous_pace_with_another_landing(
-        monkeypatch):
+class FailPaceThreeUntilPaceTwoIsReplanned(PacePlanner):
+    """Pace 3 fails until pace 2 has been planned with a landing excluded; ``calls``: the
+    (pace, excluded?, Ipopt?) of each call, ``redone``: the re-planned paces 2."""
+
+    def __init__(self, terrain, params=None):
+        super().__init__(terrain, params)
+        self.calls, self.redone = [], []
+
+    def plan_pace(self, pace, start, start_row, solver, exclude=frozenset(), posture=1.0,
+                  intent=STRAIGHT):
+        self.calls.append((pace, bool(exclude), solver.name == "ipopt"))
+        if pace == 3 and not self.redone:
+            raise NoSolutionFound("made to fail")
+        out = super().plan_pace(pace, start, start_row, solver, exclude, posture, intent)
+        if pace == 2 and exclude:
+            self.redone.append(out)
+        return out
+
+
+def test_a_dead_end_is_left_by_replanning_the_previous_pace_with_another_landing():
     """On `paper`, pace 3 is made to fail until pace 2 has been re-planned without the
     landing it first took: the run goes back one pace, keeps the re-planned pace 2 (its
     states replace the first ones) and goes on to the goal."""
-    from ptinto_opt.errors import NoSolutionFound
-    from ptinto_opt.planners.optimiser import planner as planner_module
-
-    calls, redone = [], []
-    original = planner_module.PacePlanner.plan_pace
-
-    def plan_pace(self, pace, start, state, solver, exclude=frozenset(), posture=1.0,
-                  *intent):
-        calls.append((pace, bool(exclude), solver.name == "ipopt"))
-        if pace == 3 and not redone:
-            raise NoSolutionFound("made to fail")
-        out = original(self, pace, start, state, solver, exclude, posture, *intent)
-        if pace == 2 and exclude:
-            redone.append(out)
-        return out
-
-    monkeypatch.setattr(planner_module.PacePlanner, "plan_pace", plan_pace)
     terrain = load_terrain("paper")
-    result = plan(terrain)
+    planner = FailPaceThreeUntilPaceTwoIsReplanned(terrain)
+    result = plan(terrain, pace_planner=planner)
+    calls, redone = planner.calls, planner.redone
     assert result.status == "reached"
     assert redone and calls.index((2, True, False)) > calls.index((3, False, False))
     # No Ipopt-alone re-plan was needed: the way on came from going back.
@@ -124,26 +130,28 @@ def test_a_dead_end_is_left_by_replanning_the_previous_pace_with_another_landing
     _certified(result, terrain)
 
 
-def test_a_pace_that_barely_advances_is_planned_again_with_ipopt_alone(monkeypatch):
-    from dataclasses import replace as dc_replace
+class StallPaceTwo(PacePlanner):
+    """Pace 2 planned by the fast solver pretends to have stalled (no advance); ``seen``:
+    the (pace, Ipopt?) of each pace planned."""
 
-    from ptinto_opt.planners.optimiser import planner as planner_module
+    def __init__(self, terrain, params=None):
+        super().__init__(terrain, params)
+        self.seen = []
 
-    seen = []
-    original = planner_module.PacePlanner.plan_pace
-
-    def plan_pace(self, pace, start, state, solver, exclude=frozenset(), posture=1.0,
-                  *intent):
-        out = original(self, pace, start, state, solver, exclude, posture, *intent)
-        seen.append((pace, solver.name == "ipopt"))
+    def plan_pace(self, pace, start, start_row, solver, exclude=frozenset(), posture=1.0,
+                  intent=STRAIGHT):
+        out = super().plan_pace(pace, start, start_row, solver, exclude, posture, intent)
+        self.seen.append((pace, solver.name == "ipopt"))
         if pace == 2 and solver.name != "ipopt":
-            return dc_replace(out, advance=0.0)  # pretend the fast plan stalled
+            return replace(out, advance=0.0)
         return out
 
-    monkeypatch.setattr(planner_module.PacePlanner, "plan_pace", plan_pace)
+
+def test_a_pace_that_barely_advances_is_planned_again_with_ipopt_alone():
     terrain = load_terrain("flat")
-    result = plan(terrain, max_paces=3)
-    assert (2, True) in seen and (3, False) in seen
+    planner = StallPaceTwo(terrain)
+    result = plan(terrain, max_paces=3, pace_planner=planner)
+    assert (2, True) in planner.seen and (3, False) in planner.seen
     _certified(result, terrain)
 
 

@@ -7,11 +7,12 @@ import numpy as np
 import pytest
 
 from ptinto_opt.errors import NoSolutionFound
-from ptinto_opt.planners.optimiser import pace as pace_module
 from ptinto_opt.planners.optimiser.densify import Knot
+from ptinto_opt.planners.optimiser.pace import PacePlanner
 from ptinto_opt.planners.optimiser.params import Formulation, PlannerParams, Search
 from ptinto_opt.planners.optimiser.planner import plan
 from ptinto_opt.planners.optimiser.search import state_key
+from ptinto_opt.planners.optimiser.setting import STRAIGHT
 from ptinto_opt.terrain.ground import load_terrain
 from ptinto_opt.verify.checker import check_trajectory
 
@@ -32,38 +33,50 @@ def test_where_every_first_plan_works_the_search_never_goes_back(spec):
     assert result.extra["search_nodes"] == result.paces + 1  # the rest pose and each pace
 
 
-def _fail_pace_unless_replanned(monkeypatch, fail_pace, replan_pace):
-    """Make ``fail_pace`` fail on every path whose pace ``replan_pace`` is a first plan
-    (one planned without excluded landings); returns the (pace, excluded?) calls."""
-    original = pace_module.PacePlanner.plan_pace
-    calls, tainted = [], set()
+class FailUnlessReplanned(PacePlanner):
+    """Fails ``fail_pace`` on every path whose pace ``replan_pace`` is a first plan (one
+    planned without excluded landings); ``calls``: the (pace, excluded?) of each call."""
 
-    def end(traj):
-        return tuple(np.round(traj.body_pos[-1], 9))
+    def __init__(self, terrain, params=None, *, fail_pace, replan_pace):
+        super().__init__(terrain, params)
+        self.fail_pace, self.replan_pace = fail_pace, replan_pace
+        self.calls, self.tainted = [], set()
 
     def plan_pace(self, pace, start, start_row, solver, exclude=frozenset(), posture=1.0,
-                  *intent):
-        calls.append((pace, bool(exclude)))
-        after_first = end(start_row) in tainted
-        if pace == fail_pace and after_first:
+                  intent=STRAIGHT):
+        self.calls.append((pace, bool(exclude)))
+        after_first = _end(start_row) in self.tainted
+        if pace == self.fail_pace and after_first:
             raise NoSolutionFound("made to fail")
-        out = original(self, pace, start, start_row, solver, exclude, posture, *intent)
-        if (pace == replan_pace and not exclude) or replan_pace < pace < fail_pace \
-                and after_first:
-            tainted.add(end(out.traj))
+        out = super().plan_pace(pace, start, start_row, solver, exclude, posture, intent)
+        if (pace == self.replan_pace and not exclude) or \
+                self.replan_pace < pace < self.fail_pace and after_first:
+            self.tainted.add(_end(out.traj))
         return out
 
-    monkeypatch.setattr(pace_module.PacePlanner, "plan_pace", plan_pace)
-    return calls
+
+def _end(traj):
+    return tuple(np.round(traj.body_pos[-1], 9))
 
 
-def test_a_dead_end_is_left_by_going_back_several_paces(monkeypatch):
+class FailAlongX(PacePlanner):
+    """Fails every pace from pace 3 on that goes along +x."""
+
+    def plan_pace(self, pace, start, start_row, solver, exclude=frozenset(), posture=1.0,
+                  intent=STRAIGHT):
+        if pace >= 3 and intent.direction == (1.0, 0.0):
+            raise NoSolutionFound("made to fail along +x")
+        return super().plan_pace(pace, start, start_row, solver, exclude, posture, intent)
+
+
+def test_a_dead_end_is_left_by_going_back_several_paces():
     """Pace 6 fails after any path whose pace 3 is the first plan of pace 3: the search
     tries the alternatives of paces 5 and 4 in vain, then re-plans pace 3 with another
     landing and goes on to the goal, the plan certified."""
-    calls = _fail_pace_unless_replanned(monkeypatch, fail_pace=6, replan_pace=3)
     terrain = load_terrain("paper")
-    result = plan(terrain)
+    planner = FailUnlessReplanned(terrain, fail_pace=6, replan_pace=3)
+    result = plan(terrain, pace_planner=planner)
+    calls = planner.calls
     assert result.status == "reached", result.reason
     assert (3, True) in calls and result.extra["search_backtracks"] >= 1
     later = calls.index((3, True))
@@ -71,12 +84,13 @@ def test_a_dead_end_is_left_by_going_back_several_paces(monkeypatch):
     _certified(result, terrain)
 
 
-def test_the_search_does_not_go_back_beyond_its_window(monkeypatch):
+def test_the_search_does_not_go_back_beyond_its_window():
     """The same dead end with a window of 2 paces: pace 3 is final once pace 5 is
     planned, so the run ends blocked with the search's report."""
-    _fail_pace_unless_replanned(monkeypatch, fail_pace=6, replan_pace=3)
     terrain = load_terrain("paper")
-    result = plan(terrain, params=PlannerParams(search=Search(window_paces=2)))
+    params = PlannerParams(search=Search(window_paces=2))
+    planner = FailUnlessReplanned(terrain, params, fail_pace=6, replan_pace=3)
+    result = plan(terrain, params=params, pace_planner=planner)
     assert result.status == "blocked"
     assert "every alternative within the window failed" in result.reason
     assert result.paces == 5
@@ -192,31 +206,22 @@ def test_veered_turns_the_direction_and_leaves_no_direction_alone():
     assert veered(still, 0.5) is still
 
 
-def test_the_search_veers_where_no_pace_along_the_course_can_be_planned(monkeypatch):
+def test_the_search_veers_where_no_pace_along_the_course_can_be_planned():
     """Paces along +x are made to fail from pace 3 on: with veer angles the search goes on
     in another direction (the body keeping its heading); without, it ends blocked."""
-    from ptinto_opt.errors import NoSolutionFound
-
-    original = pace_module.PacePlanner.plan_pace
-
-    def plan_pace(self, pace, start, start_row, solver, exclude=frozenset(), posture=1.0,
-                  intent=None, **kw):
-        if pace >= 3 and (intent is None or intent.direction == (1.0, 0.0)):
-            raise NoSolutionFound("made to fail along +x")
-        return original(self, pace, start, start_row, solver, exclude, posture, intent)
-
-    monkeypatch.setattr(pace_module.PacePlanner, "plan_pace", plan_pace)
     flat = load_terrain("flat")
     search = Search(routes=False, veer_angles=(0.5,), solve_budget=60)
-    veering = plan(flat, max_paces=4, params=PlannerParams(search=search))
+    params = PlannerParams(search=search)
+    veering = plan(flat, max_paces=4, params=params, pace_planner=FailAlongX(flat, params))
     assert veering.paces == 4, veering.reason
     pace = veering.trajectory.pace
     body = veering.trajectory.body_pos
     moved = body[pace == 4][-1] - body[pace == 3][0]
     assert moved[1] > 0.05  # along +x turned by +0.5 rad: to the left
     assert check_trajectory(veering.trajectory, flat).ok
-    narrow = Search(routes=False, wide_posture_factors=(), wide_veer_angles=())
-    straight = plan(flat, max_paces=4, params=PlannerParams(search=narrow))
+    narrow = PlannerParams(search=Search(routes=False, wide_posture_factors=(),
+                                         wide_veer_angles=()))
+    straight = plan(flat, max_paces=4, params=narrow, pace_planner=FailAlongX(flat, narrow))
     assert straight.status == "blocked" and not straight.extra["search_widened"]
 
 
@@ -229,19 +234,10 @@ def test_widening_leaves_a_run_that_reaches_without_it_unchanged():
     np.testing.assert_array_equal(a.trajectory.body_pos, b.trajectory.body_pos)
 
 
-def test_a_widened_run_may_turn_away_from_its_course_where_the_course_is_blocked(
-        monkeypatch):
+def test_a_widened_run_may_turn_away_from_its_course_where_the_course_is_blocked():
     # Paces along +x fail from pace 3: only the widened search's other directions go on.
-    original = pace_module.PacePlanner.plan_pace
-
-    def plan_pace(self, pace, start, start_row, solver, exclude=frozenset(), posture=1.0,
-                  intent=None):
-        if pace >= 3 and (intent is None or intent.direction == (1.0, 0.0)):
-            raise NoSolutionFound("made to fail along +x")
-        return original(self, pace, start, start_row, solver, exclude, posture, intent)
-
-    monkeypatch.setattr(pace_module.PacePlanner, "plan_pace", plan_pace)
     flat = load_terrain("flat")
-    result = plan(flat, max_paces=4, params=PlannerParams(search=Search(routes=False)))
+    params = PlannerParams(search=Search(routes=False))
+    result = plan(flat, max_paces=4, params=params, pace_planner=FailAlongX(flat, params))
     assert result.paces == 4 and result.extra["search_widened"], result.reason
     assert check_trajectory(result.trajectory, flat).ok

@@ -112,7 +112,8 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
          params: PlannerParams = DEFAULT_PARAMS,
          progress: Callable[[int], None] | None = None,
          sink: Callable[[Trajectory], None] | None = None, *,
-         goal: Goal | None = None, start_heading: float = 0.0) -> RunResult:
+         goal: Goal | None = None, start_heading: float = 0.0,
+         pace_planner: PacePlanner | None = None) -> RunResult:
     """Plan from the start to the goal; never raises for a blocked terrain.
 
     The goal is ``goal`` (PTINTO.md section 7: a line or a point, with a heading or not),
@@ -127,6 +128,11 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
     bound in ``extra``) comes with the rest pose alone.
     Raises StartError or GoalError for a start or goal it cannot walk from or to
     (:func:`~ptinto_opt.terrain.ground.line_goal`).
+
+    Args:
+        pace_planner: what plans each pace, built by the caller for ``terrain`` and
+            ``params`` (a :class:`~.pace.PacePlanner` or a subclass); default
+            ``PacePlanner(terrain, params)``.
     """
     t0 = time.perf_counter()
     start_xy = terrain.start_xy if start_xy is None else start_xy
@@ -172,7 +178,7 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
                          {"impassable_rows": list(proof.rows),
                           "impassable_needed_m": round(proof.needed, 6),
                           "impassable_bound_m": round(proof.bound, 6)})
-    planner = PacePlanner(terrain, params)
+    planner = PacePlanner(terrain, params) if pace_planner is None else pace_planner
     build_time = time.perf_counter() - t0 - sink_time
     search = PaceSearch(planner, terrain, root, goal_x, max_paces, progress, on_final,
                         course)

@@ -79,19 +79,14 @@ def test_the_cached_library_depends_on_which_constraints_are_curvature_free(tmp_
 def test_library_is_compiled_once_and_then_loaded_from_the_cache(tmp_path, monkeypatch):
     monkeypatch.setenv("PTINTO_OPT_CACHE", str(tmp_path))
     x, p, f, g = small_nlp()
-    assert DenseEvals("small", x, p, f, g, compile=True).wait()
+    first = DenseEvals("small", x, p, f, g, compile=True)
+    assert first.wait() and first.built
     libs = list(tmp_path.glob("small-*.so"))
     assert len(libs) == 1
-
-    def no_compiling(*_args):
-        raise AssertionError("compiled again")
-
-    monkeypatch.setattr(evals, "_compile", no_compiling)
     again = DenseEvals("small", x, p, f, g, compile=True)
-    assert again.wait()
+    assert again.wait() and not again.built  # loaded: nothing derived, nothing compiled
+    assert list(tmp_path.glob("small-*.so")) == libs
     # A different problem gets a different library, never the stale one.
-    monkeypatch.undo()
-    monkeypatch.setenv("PTINTO_OPT_CACHE", str(tmp_path))
     assert DenseEvals("small", x, p, f + x[0], g, compile=True).wait()
     assert len(list(tmp_path.glob("small-*.so"))) == 2
 
@@ -99,7 +94,8 @@ def test_library_is_compiled_once_and_then_loaded_from_the_cache(tmp_path, monke
 def test_without_a_compiler_evaluations_are_interpreted_with_a_warning(tmp_path,
                                                                        monkeypatch):
     monkeypatch.setenv("PTINTO_OPT_CACHE", str(tmp_path))
-    monkeypatch.setattr(evals, "_compiler", lambda: None)
+    monkeypatch.delenv("CC", raising=False)
+    monkeypatch.setenv("PATH", str(tmp_path / "no-programs"))  # no gcc, no cc
     x, p, f, g = small_nlp()
     with pytest.warns(UserWarning, match="no C compiler"):
         ev = DenseEvals("small", x, p, f, g, compile=True)

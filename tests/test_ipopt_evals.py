@@ -8,7 +8,6 @@ from __future__ import annotations
 import os
 import re
 import subprocess
-import threading
 from pathlib import Path
 
 import casadi as ca
@@ -90,15 +89,14 @@ def test_the_expected_functions_are_those_an_ipopt_solver_evaluates(cache):
 
 
 def test_while_the_library_compiles_ipopt_solves_interpreted_without_waiting(cache,
+                                                                           tmp_path,
                                                                            monkeypatch):
-    release = threading.Event()
-    real = evals._compile
-
-    def slow(*args):
-        assert release.wait(60)
-        return real(*args)
-
-    monkeypatch.setattr(evals, "_compile", slow)
+    release = tmp_path / "release"
+    held = tmp_path / "held-cc"  # a compiler that waits for `release` (at most 60 s)
+    held.write_text(f"#!/bin/sh\nfor _ in $(seq 600); do [ -e {release} ] && break; "
+                    f"sleep 0.1; done\nexec {evals._compiler()} \"$@\"\n")
+    held.chmod(0o700)
+    monkeypatch.setenv("CC", str(held))
     prob = small()
     try:
         assert prob.ipopt_evals.compiling
@@ -107,7 +105,7 @@ def test_while_the_library_compiles_ipopt_solves_interpreted_without_waiting(cac
         fn, provisional = prob.cache[Ipopt()]
         assert provisional and fn.get_function("nlp_hess_l").class_name() == "SXFunction"
     finally:
-        release.set()
+        release.touch()
     assert prob.ipopt_evals.wait()
     again = Ipopt().solve(prob)
     assert ran_compiled(prob) and prob.ipopt_evals.fallbacks == 0
@@ -134,19 +132,15 @@ def test_with_compilation_switched_off_ipopt_is_interpreted_and_nothing_counted(
 
 
 def test_a_cached_library_is_loaded_without_compiling_and_a_changed_problem_gets_its_own(
-        cache, monkeypatch, later_run):
-    assert small().ipopt_evals.wait()
+        cache, later_run):
+    first = small()
+    assert first.ipopt_evals.wait() and first.ipopt_evals.built
+    built = sorted(cache.iterdir())
     later_run()
-
-    def no_compiling(*_args):
-        raise AssertionError("compiled again")
-
-    monkeypatch.setattr(evals, "_compile", no_compiling)
-    monkeypatch.setattr(IpoptEvals, "_derived", no_compiling)  # nothing differentiated
     again = small()
+    assert not again.ipopt_evals.built  # nothing differentiated, nothing compiled
     assert again.ipopt_evals.wait() and same_solve(again) and ran_compiled(again)
-    monkeypatch.undo()
-    monkeypatch.setenv("PTINTO_OPT_CACHE", str(cache))
+    assert sorted(cache.iterdir()) == built  # a build would have made a fresh library
     changed = small(objective_shift=0.5)
     assert changed.ipopt_evals.wait() and same_solve(changed)
     assert len(list(cache.glob("small_ipopt-*.sha256"))) == 2

@@ -67,17 +67,12 @@ def same_values(ev: DenseEvals) -> bool:
 
 
 @pytest.fixture
-def later_run(monkeypatch):
-    """Forget what this process verified and loaded, as a later run starts."""
-
-    def forget() -> None:
-        monkeypatch.setattr(libcache, "_DIRS", {})
-        monkeypatch.setattr(libcache, "_VERIFIED", {})
-        monkeypatch.setattr(evals, "_LOADED", {})
-        monkeypatch.setattr(evals, "_PENDING", {})
-
-    forget()
-    return forget
+def later_run():
+    """Forget what this process verified and loaded, as a later run starts (and once more
+    after the test, so that no test sees another's cache as checked)."""
+    evals.reset()
+    yield evals.reset
+    evals.reset()
 
 
 @pytest.fixture
@@ -312,19 +307,20 @@ def test_the_expected_shapes_are_those_of_the_derived_functions():
     assert evals._misfit(funcs, fg, 4).startswith("input 2 of its small_all is 3x1")
 
 
-def test_the_digest_is_checked_once_per_library_per_process(cache, later_run, monkeypatch):
-    reads = []
-    real = libcache._read
-
-    def counting(path, *args):
-        reads.append(path.suffix)
-        return real(path, *args)
-
-    monkeypatch.setattr(libcache, "_read", counting)
-    assert all(small().wait() for _ in range(3))
-    assert reads == [".sha256", ".so"]
+def test_the_digest_is_checked_once_per_library_per_process(cache, later_run):
+    record, lib = recorded(cache)
+    assert small().wait()
+    # Read again, either would be refused: a damaged record, a library replaced by junk.
+    record.write_text("damaged\n")
+    junk = lib.with_name("junk")
+    junk.write_bytes(b"not a library")
+    os.replace(junk, lib)  # a fresh file: the loaded library keeps its mapping
+    again, messages = caught(lambda: [small() for _ in range(3)])
+    assert all(ev.wait() for ev in again) and messages == []
     later_run()
-    assert small().wait() and reads == [".sha256", ".so"] * 2
+    ev, messages = caught(loaded)
+    assert messages == [f"the digest record {record} is damaged; rebuilding its library"]
+    assert ev.compiled and same_values(ev)
 
 
 def test_the_loader_reason_is_the_true_one_and_names_the_file_once(tmp_path):

@@ -55,6 +55,16 @@ def _pool() -> ThreadPoolExecutor:
     return _POOLS[0]
 
 
+def reset() -> None:
+    """Forget the libraries this process has loaded or refused, the compilations it has
+    started and what :mod:`.libcache` has checked, as a new process starts: evaluations
+    built afterwards look their library up in the cache again. Evaluations built before
+    keep theirs (a compilation still running finishes for those waiting on it)."""
+    _PENDING.clear()
+    _LOADED.clear()
+    libcache.reset()
+
+
 def compile_enabled(variant: bool = False) -> bool:
     """Whether evaluations are compiled: not with ``PTINTO_OPT_COMPILE=0``, nor, for a
     problem variant (a formulation beyond the plain walk along +x), with
@@ -214,6 +224,12 @@ class DenseEvals:
     @property
     def fallbacks(self) -> int:
         return self._library.fallbacks + self._failed
+
+    @property
+    def built(self) -> bool:
+        """Whether this process derived the functions to build the library (False for a
+        library loaded from the cache, or none wanted)."""
+        return self._library.derived is not None
 
     def _interpreted(self) -> list[ca.Function]:
         return self._library.derived or _derived(*self._symbols)

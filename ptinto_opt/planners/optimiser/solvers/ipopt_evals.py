@@ -43,6 +43,12 @@ class IpoptEvals:
         return self._library.fallbacks
 
     @property
+    def built(self) -> bool:
+        """Whether this process derived the functions to build the library (False for a
+        library loaded from the cache, or none wanted)."""
+        return self._library.derived is not None
+
+    @property
     def compiling(self) -> bool:
         """Whether the compilation of the library is still running."""
         return self._library.compiling

@@ -180,6 +180,13 @@ def forget(stem: Path, lib: Path) -> None:
         lib.unlink(missing_ok=True)  # a process that has it mapped keeps its copy
 
 
+def reset() -> None:
+    """Forget which cache directories and libraries this process has checked, as a new
+    process starts: each is checked again when next used."""
+    _DIRS.clear()
+    _VERIFIED.clear()
+
+
 def load_error(exc: RuntimeError, lib: Path) -> str:
     """The loader's own reason in CasADi's long message (which ends with the misleading
     reason of a search-path candidate that does not exist)."""

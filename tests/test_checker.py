@@ -357,3 +357,18 @@ def test_csv_round_trip_preserves_the_states(tmp_path):
     hip, knee = traj.actuators()
     np.testing.assert_allclose(back.hip_act, hip, atol=1e-9)
     np.testing.assert_allclose(back.knee_act, knee, atol=1e-9)
+
+
+def test_the_support_margin_is_the_distance_to_the_nearest_edge_of_the_feet_hull():
+    from ptinto_opt.statics.margins import convex_hull
+    from ptinto_opt.statics.margins import support_margin as margin
+
+    square = np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 1.0], [0.0, 1.0], [1.0, 0.5]])
+    hull = convex_hull(square)
+    assert len(hull) == 4 and {tuple(p) for p in hull} == {tuple(p) for p in square[:4]}
+    x, y = hull[:, 0], hull[:, 1]  # counter-clockwise: a positive shoelace area
+    assert 0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y) == pytest.approx(2.0)
+    assert margin(np.array([1.0, 0.5]), square) == pytest.approx(0.5)
+    assert margin(np.array([1.8, 0.5]), square) == pytest.approx(0.2)
+    assert margin(np.array([3.0, 0.5]), square) == pytest.approx(-1.0)
+    assert margin(np.array([1.0, 0.0]), square[:2]) == -np.inf  # two feet: no polygon

@@ -73,3 +73,30 @@ def test_random_terrains_draw_what_they_always_did():
 def test_malformed_random_amp_is_a_terrain_error(spec):
     with pytest.raises(TerrainError, match=re.escape(spec)):
         load_terrain(spec)
+
+
+def test_a_family_spec_makes_its_feature_at_the_feature_row_and_other_names_are_none():
+    from ptinto_opt.terrain.families import FAMILY_SHAPE, FEATURE_ROW, parse_family
+
+    grid = parse_family("step-up:35")
+    assert grid.name == "step-up:35" and grid.heights_cm.shape == FAMILY_SHAPE
+    assert not grid.heights_cm[:FEATURE_ROW].any()
+    assert (grid.heights_cm[FEATURE_ROW:] == 35).all()
+    bump = parse_family("bump:10").heights_cm
+    assert (bump[FEATURE_ROW] == 10).all() and not np.delete(bump, FEATURE_ROW, axis=0).any()
+    assert parse_family("paper") is None and parse_family("nosuch:10") is None
+    with pytest.raises(TerrainError, match="non-negative integer"):
+        parse_family("trench:-5")
+
+
+def test_random_heights_come_in_steps_within_the_amplitude_with_a_flat_start():
+    from ptinto_opt.terrain.families import AMP_STEP_CM, parse_random, random_heights
+
+    spec = parse_random("random:3:30x12:15")
+    assert (spec.seed, spec.rows, spec.cols, spec.amp_cm) == (3, 30, 12, 15)
+    assert parse_random("random:3").amp_cm is None
+    h = random_heights(spec.seed, spec.rows, spec.cols, spec.amp_cm, start_rows=5)
+    assert h.shape == (30, 12) and not h[:5].any()
+    assert (h % AMP_STEP_CM == 0).all() and h.min() >= 0 and h.max() <= 15
+    assert set(np.unique(h[5:])) == {0, 5, 10, 15}  # every step drawn somewhere
+    np.testing.assert_array_equal(h, random_heights(3, 30, 12, 15, start_rows=5))

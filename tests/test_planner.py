@@ -26,9 +26,9 @@ def _certified(result, terrain):
     return report
 
 
-def test_flat_is_reached_with_long_strides():
+def test_flat_is_reached_with_long_strides(plans):
     terrain = load_terrain("flat")
-    result = plan(terrain)
+    result = plans("flat")
     assert result.status == "reached"
     assert result.trajectory.body_pos[-1, 0] >= terrain.goal_x
     _certified(result, terrain)
@@ -36,13 +36,13 @@ def test_flat_is_reached_with_long_strides():
     assert steady.min() > 0.8  # the paper's method creeps a few cm per pace
 
 
-def test_flat_is_reached_in_fewer_paces_than_by_the_baseline_with_lift():
+def test_flat_is_reached_in_fewer_paces_than_by_the_baseline_with_lift(plans):
     # Both reach the goal on flat ground (the optimiser in 7 paces, the lift-25 baseline
     # in 18), so the pace counts compare.
     from ptinto_opt.planners.baseline import walk_stepwise
 
     terrain = load_terrain("flat")
-    result = plan(terrain)
+    result = plans("flat")
     base = walk_stepwise(terrain, lift=0.25)
     assert result.status == "reached", result.reason
     assert base.status == "reached", base.reason
@@ -50,11 +50,11 @@ def test_flat_is_reached_in_fewer_paces_than_by_the_baseline_with_lift():
     _certified(result, terrain)
 
 
-def test_paper_is_reached_where_the_baseline_with_lift_is_blocked():
+def test_paper_is_reached_where_the_baseline_with_lift_is_blocked(plans):
     from ptinto_opt.planners.baseline import walk_stepwise
 
     terrain = load_terrain("paper")
-    result = plan(terrain)
+    result = plans("paper")
     assert result.status == "reached", result.reason
     _certified(result, terrain)
     base = walk_stepwise(terrain, lift=0.25)
@@ -178,9 +178,9 @@ def test_prepare_loads_compiled_evaluations_for_every_pace_problem(monkeypatch):
             assert notes == [1]
 
 
-def test_steady_paces_on_flat_ground_start_from_the_previous_pace_moved():
+def test_steady_paces_on_flat_ground_start_from_the_previous_pace_moved(plans):
     t = load_terrain("flat")
-    warm = plan(t)
+    warm = plans("flat")
     cold = plan(t, params=PlannerParams(search=Search(warm_across_tol=-1.0)))
     # From pace 3 on every pace starts warm: from its own tripod's last pace or the
     # other tripod's, mirrored; and each such start succeeds (a failure would not count).
@@ -204,9 +204,10 @@ def test_the_fast_solver_plans_paces_whose_stability_margin_is_active():
 
 
 @pytest.mark.parametrize("window", [2, 10])
-def test_a_run_with_a_sink_streams_the_same_rows_in_order_keeping_only_its_window(window):
+def test_a_run_with_a_sink_streams_the_same_rows_in_order_keeping_only_its_window(window,
+                                                                                  plans):
     terrain = load_terrain("paper")
-    whole = plan(terrain)
+    whole = plans("paper")
     parts, arrived, done = [], [], [0]
     params = PlannerParams(search=Search(window_paces=window))
 

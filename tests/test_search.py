@@ -26,8 +26,8 @@ def _certified(result, terrain):
 
 
 @pytest.mark.parametrize("spec", ["flat", "paper"])
-def test_where_every_first_plan_works_the_search_never_goes_back(spec):
-    result = plan(load_terrain(spec))
+def test_where_every_first_plan_works_the_search_never_goes_back(spec, plans):
+    result = plans(spec)
     assert result.status == "reached"
     assert result.extra["search_backtracks"] == 0
     assert result.extra["search_nodes"] == result.paces + 1  # the rest pose and each pace
@@ -97,9 +97,9 @@ def test_the_search_does_not_go_back_beyond_its_window():
     _certified(result, terrain)
 
 
-def test_the_same_terrain_and_options_give_the_same_plan():
+def test_the_same_terrain_and_options_give_the_same_plan(plans):
     terrain = load_terrain("step-down:20")
-    a, b = plan(terrain), plan(terrain)
+    a, b = plans("step-down:20"), plan(terrain)  # the first planned earlier in the session
     assert a.status == b.status == "reached" and a.paces == b.paces
     np.testing.assert_array_equal(a.trajectory.body_pos, b.trajectory.body_pos)
     np.testing.assert_array_equal(a.trajectory.angles, b.trajectory.angles)
@@ -131,12 +131,12 @@ def test_pace_states_within_a_centimetre_and_the_same_next_tripod_are_one_state(
     assert state_key(a, 2) != state_key(c, 2)
 
 
-def test_a_twenty_centimetre_step_down_is_descended_without_a_posture_dead_end():
+def test_a_twenty_centimetre_step_down_is_descended_without_a_posture_dead_end(plans):
     """The issue's case: after the descent the body sank to 1.03 m with knees near 90 deg
     and no pace could follow; the posture weight of rough ground now holds while the
     feet stand at different heights."""
     terrain = load_terrain("step-down:20")
-    result = plan(terrain)
+    result = plans("step-down:20")
     assert result.status == "reached", result.reason
     _certified(result, terrain)
     end = result.trajectory.body_pos[-1]
@@ -225,11 +225,11 @@ def test_the_search_veers_where_no_pace_along_the_course_can_be_planned():
     assert straight.status == "blocked" and not straight.extra["search_widened"]
 
 
-def test_widening_leaves_a_run_that_reaches_without_it_unchanged():
+def test_widening_leaves_a_run_that_reaches_without_it_unchanged(plans):
     # It only begins where the search would end blocked.
     terrain = load_terrain("step-down:20")
     narrow = Search(wide_posture_factors=(), wide_veer_angles=())
-    a, b = plan(terrain), plan(terrain, params=PlannerParams(search=narrow))
+    a, b = plans("step-down:20"), plan(terrain, params=PlannerParams(search=narrow))
     assert a.status == b.status == "reached" and not a.extra["search_widened"]
     np.testing.assert_array_equal(a.trajectory.body_pos, b.trajectory.body_pos)
 

@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ptinto_opt import plan
 from ptinto_opt.robot.frames import to_world
 from ptinto_opt.robot.geometry import (
     PTINTO,
@@ -89,7 +88,7 @@ def test_segment_depths_at_a_top_and_a_side_are_within_the_tolerance():
 
 
 @pytest.mark.parametrize("name", ["flat", "paper"])
-def test_planned_trajectories_pass_invariant_8(name):
+def test_planned_trajectories_pass_invariant_8(name, plans):
     terrain = load_terrain(name)
-    report = check_trajectory(plan(terrain).trajectory, terrain)
+    report = check_trajectory(plans(name).trajectory, terrain)
     assert report.ok, report.problems

@@ -372,3 +372,32 @@ def test_the_statics_load_no_solver_until_a_state_needs_one():
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           check=True)
     assert proc.stdout.strip() == "False"
+
+
+def test_the_statics_checks_pass_a_standing_robot_and_find_each_kind_of_tampering():
+    from dataclasses import replace
+
+    from ptinto_opt.robot.geometry import leg_points_local
+    from ptinto_opt.statics.checks import CHECKS, StaticsRows, recorded_work
+
+    feet = rest_feet_world((1.0, 2.5), 0.0)
+    body = np.array([1.0, 2.5, PTINTO.body_height])
+    state = State(1, "raise", body, np.eye(3), rest_angles(), feet, np.ones(6, dtype=bool))
+    bare = Trajectory.from_states([state, state])
+    statics = compute_statics(bare)
+    traj = bare.with_statics(statics.foot_force, statics.a1_torque, statics.hip_force,
+                             statics.knee_force)
+    loads = Loads.of(PTINTO)
+    rows = StaticsRows(traj, loads, loads.com_local(leg_points_local(traj.angles)),
+                       work_j=recorded_work(traj))
+    assert {k: list(c.check(rows)) for k, c in CHECKS.items()} == {k: [] for k in CHECKS}
+
+    def found(number, tampered):
+        return [f.mask.tolist() for f in CHECKS[number].check(tampered)]
+
+    half = replace(rows, traj=replace(traj, foot_force=0.5 * traj.foot_force))
+    assert found(9, half) == [[True, True]]  # the weight no longer balanced
+    supp = traj.supp.copy()
+    supp[1, 0] = False  # a foot lifted in the second row, its force kept
+    assert found(11, replace(rows, traj=replace(traj, supp=supp))) == [[False, True]]
+    assert found(13, replace(rows, work_j=rows.work_j + 1.0)) == [[False, True]]

@@ -261,7 +261,11 @@ def test_runs_pass_the_checker(name, lift):
     res = walk_stepwise(terrain, lift=lift)
     report = check_trajectory(res.trajectory, terrain)
     assert report.ok, report.problems
-    assert res.status in ("reached", "blocked", "paces_exhausted") and res.reason
+    assert res.reason
+    reached = res.trajectory.body_pos[-1, 0] >= terrain.goal_x
+    assert (res.status == "reached") == reached, res.reason
+    assert (res.status == "paces_exhausted") == (not reached
+                                                 and res.paces == DEFAULT_MAX_PACES)
     if name == "flat":
         assert res.status == "reached" and res.distance_m >= 5.0
         assert res.trajectory.body_pos[-1, 0] >= terrain.goal_x

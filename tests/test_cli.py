@@ -7,6 +7,7 @@ import re
 import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -114,8 +115,10 @@ def test_module_entry_point_runs_the_same_main(tmp_path):
 @pytest.fixture(scope="module")
 def baseline_dir(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("cli") / "flat"
+    t0 = time.perf_counter()
     assert main(["baseline", "--terrain", "flat", "--paces", "2", "--out", str(out),
                  "--quiet"]) == 0
+    (out.parent / "elapsed_s").write_text(repr(time.perf_counter() - t0))
     return out
 
 
@@ -126,12 +129,12 @@ def test_baseline_writes_trajectory_and_summary(baseline_dir):
     assert summary["method"] == "baseline"
     assert summary["terrain"] == "flat"
     assert summary["paces"] == 2
-    assert summary["status"] in ("reached", "blocked", "paces_exhausted")
     assert summary["status"] == "paces_exhausted"  # 2 paces cannot walk 5 m
     assert isinstance(summary["reason"], str) and summary["reason"]
     assert summary["distance_m"] > 0
     assert summary["min_stability_margin_m"] > 0
-    assert summary["wall_time_s"] >= 0
+    elapsed = float((baseline_dir.parent / "elapsed_s").read_text())
+    assert 0 < summary["wall_time_s"] <= elapsed + 1e-4  # the planning, within the command
 
 
 def test_baseline_trajectory_follows_the_schema(baseline_dir):

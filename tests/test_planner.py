@@ -67,10 +67,14 @@ def test_paper_is_reached_where_the_baseline_with_lift_is_blocked(plans):
 def test_every_plan_on_random_terrain_passes_the_checker(seed):
     terrain = random_terrain(seed)
     result = plan(terrain, max_paces=3)
-    assert result.status in ("reached", "blocked", "paces_exhausted")
+    # Three paces do not reach a goal 5 m ahead: they are done, or the search is blocked.
+    assert result.trajectory.body_pos[-1, 0] < terrain.goal_x
+    assert (result.status == "paces_exhausted") == (result.paces == 3), result.reason
+    assert result.status == "paces_exhausted" or result.status == "blocked"
     _certified(result, terrain)
 
 
+@pytest.mark.slow
 def test_a_wall_too_high_to_climb_ends_blocked_not_in_an_exception():
     h = np.zeros((14, 10), dtype=int)
     h[5, :] = 60

@@ -66,6 +66,7 @@ def outcomes() -> list[dict]:
     return rows
 
 
+@pytest.mark.slow
 def test_the_set_holds_failures_of_both_kinds(outcomes):
     # Failures Ipopt solves too, and failures it does not (the recorded column
     # "infeasible" is the stall rule the method once used to skip the second opinion).
@@ -75,6 +76,7 @@ def test_the_set_holds_failures_of_both_kinds(outcomes):
     assert sum(o["ipopt"] is not None for o in fails) >= 3
 
 
+@pytest.mark.slow
 def test_ipm_succeeds_exactly_where_it_did(outcomes):
     # Equal, not a superset: the method is unchanged; an improvement updates the set.
     assert [o["ipm"] is not None for o in outcomes] == [o["rec"]["ok"] for o in outcomes]
@@ -83,6 +85,7 @@ def test_ipm_succeeds_exactly_where_it_did(outcomes):
             assert o["ipm"] == pytest.approx(o["rec"]["f"], rel=1e-9, abs=1e-12)
 
 
+@pytest.mark.slow
 def test_ipopt_reaches_the_ipm_optima(outcomes):
     for o in outcomes:
         if o["ipm"] is not None:
@@ -91,11 +94,13 @@ def test_ipopt_reaches_the_ipm_optima(outcomes):
             assert o["ipopt"] == pytest.approx(o["ipm"], rel=1e-4, abs=1e-4)
 
 
+@pytest.mark.slow
 def test_ipopt_outcomes_as_recorded(outcomes):
     assert [o["ipopt"] is not None for o in outcomes] == [o["rec"]["ipopt_ok"]
                                                          for o in outcomes]
 
 
+@pytest.mark.slow
 def test_compiled_ipopt_solves_as_interpreted_ipopt(outcomes):
     compiling = evals.compile_enabled() and evals._compiler() is not None
     assert all(o["compiled"] is compiling for o in outcomes)
@@ -106,6 +111,7 @@ def test_compiled_ipopt_solves_as_interpreted_ipopt(outcomes):
             assert o["ipopt"] == pytest.approx(o["ipopt_interpreted"], rel=1e-6, abs=1e-12)
 
 
+@pytest.mark.slow
 def test_no_stall_is_taken_as_infeasible(outcomes):
     # A stall proves nothing, however far from feasible: every failure of the set has
     # non-empty bounds, so each gets its second opinion.

@@ -60,6 +60,7 @@ def test_animate_writes_a_gif_with_many_frames(short_run, tmp_path):
     _assert_picture(out)
 
 
+@pytest.mark.slow
 def test_compare_writes_three_runs_a_table_and_plots(tmp_path, capsys):
     out = tmp_path / "cmp"
     assert main(["compare", "--terrain", "flat", "--paces", "2", "--out", str(out),

@@ -73,6 +73,7 @@ sys.exit(main(["plan", "--terrain", "paper", "--paces", "2", "--quiet", "--out",
 """
 
 
+@pytest.mark.slow
 def test_a_foreign_library_leaves_the_plan_as_with_interpreted_evaluations(tmp_path):
     """It used to make every fast solve fail silently: another, worse plan, exit 0."""
     runs = {}

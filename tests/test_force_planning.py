@@ -60,6 +60,7 @@ def test_the_nlps_statics_are_the_exports_statics():
     assert len(functions) >= 3 and checked > 40  # both tripods alone, five and six feet
 
 
+@pytest.mark.slow
 def test_the_statics_variant_without_bound_or_payload_plans_the_same_paces(interpreted):
     plain = plan(FLAT, max_paces=3)
     variant = plan(FLAT, max_paces=3,
@@ -69,6 +70,7 @@ def test_the_statics_variant_without_bound_or_payload_plans_the_same_paces(inter
     np.testing.assert_allclose(variant.trajectory.angles, plain.trajectory.angles, atol=1e-6)
 
 
+@pytest.mark.slow
 def test_a_force_bound_ten_percent_below_the_peak_is_kept_and_paper_still_reached(
         interpreted):
     free = plan(PAPER)
@@ -83,6 +85,7 @@ def test_a_force_bound_ten_percent_below_the_peak_is_kept_and_paper_still_reache
     assert check_trajectory(bounded.trajectory, PAPER).ok
 
 
+@pytest.mark.slow
 def test_the_work_objective_lowers_the_work_per_metre(interpreted):
     def per_metre(params):  # over the first paces on paper (its blocks come later)
         run = plan(PAPER, params=params, max_paces=3)

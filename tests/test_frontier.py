@@ -2,9 +2,12 @@
 
 import csv
 
+import pytest
+
 from benchmarks import frontier
 
 
+@pytest.mark.slow
 def test_a_tiny_frontier_run_writes_its_table_runs_and_plot_with_every_verdict(tmp_path):
     out = tmp_path / "frontier.md"
     assert frontier.main(["--seeds", "1", "--values", "20", "--amps", "30",

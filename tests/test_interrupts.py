@@ -74,6 +74,7 @@ def _interrupt_when_solving(main: int) -> None:
         time.sleep(0.002)
 
 
+@pytest.mark.slow
 def test_ctrl_c_during_an_ipopt_solve_is_a_keyboard_interrupt():
     problem, solver = _chain(), SlowIpopt(max_iter=400)
     started = time.perf_counter()

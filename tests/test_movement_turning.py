@@ -57,6 +57,7 @@ def test_bad_turn_and_walk_to_lines_name_the_line(line, message):
     assert len(str(err.value).splitlines()) == 1
 
 
+@pytest.mark.slow
 def test_turn_90_on_flat_turns_in_place_and_is_certified():
     res = _run("turn 90\n")
     traj = res.trajectory
@@ -74,6 +75,7 @@ def test_turns_add_up_across_commands_past_a_half_turn():
                ) < 1.0
 
 
+@pytest.mark.slow
 def test_walk_to_a_point_to_the_side_is_reached_and_certified():
     start = np.array(FLAT.start_xy)
     goal = start + (0.0, 1.5)
@@ -102,6 +104,7 @@ def test_walk_after_a_rotate_goes_along_the_new_heading():
     assert abs(heading_deg(traj) - 90.0) < 1.0  # it kept its heading
 
 
+@pytest.mark.slow
 def test_cli_run_with_turn_and_walk_to_writes_a_trajectory_check_accepts(tmp_path, capsys):
     x, y = FLAT.start_xy
     moves = tmp_path / "nav.moves"
@@ -177,6 +180,7 @@ def _same_paces(a, b) -> None:
     ("walk 1\nwalk-to 12 2.5\n", None),
     ("walk-to -5 2.5 180\n", None),
 ])
+@pytest.mark.slow
 def test_a_walk_to_longer_than_the_search_window_keeps_every_row(text, goal):
     from ptinto_opt import plan
     from ptinto_opt.navigation.goals import Goal

@@ -50,6 +50,7 @@ def test_a_point_to_the_side_is_walked_to_without_turning():
     assert check_trajectory(r.trajectory, FLAT).ok
 
 
+@pytest.mark.slow
 def test_a_wall_with_a_gap_is_walked_around_along_a_route():
     t = load_terrain("wall-gap")
     r = plan(t)
@@ -63,6 +64,7 @@ def test_a_wall_with_a_gap_is_walked_around_along_a_route():
     assert h.max() < 1.0
 
 
+@pytest.mark.slow
 def test_plan_reports_the_point_goal_and_its_distance(tmp_path, capsys):
     out = tmp_path / "run"
     x, y = FLAT.start_xy
@@ -92,6 +94,7 @@ def test_bad_goals_are_one_error_line_and_nothing_written(tmp_path, capsys, args
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_the_body_turns_while_it_walks_over_rough_ground():
     paper = load_terrain("paper")
     r = plan(paper, goal=Goal(3.5, 1.5, heading=math.radians(-60.0)))
@@ -119,6 +122,7 @@ class HiddenBlock(PacePlanner):
         return out
 
 
+@pytest.mark.slow
 def test_a_stretch_found_blocked_is_routed_around():
     """An obstacle the route cannot see (every pace ending in it fails): the straight walk
     is blocked, the planner routes again without the stretch ahead, and goes around."""
@@ -158,6 +162,7 @@ def test_a_turned_start_walks_to_a_line_goal_keeping_its_heading():
     assert check_trajectory(r.trajectory, FLAT).ok
 
 
+@pytest.mark.slow
 def test_compare_reports_the_baselines_against_the_same_point_goal(tmp_path, capsys):
     out = tmp_path / "cmp"
     x, y = FLAT.start_xy
@@ -202,6 +207,7 @@ def test_a_blocked_way_names_the_blocks_along_its_direction_not_along_x():
     assert "(7, 5): 10 cm" in text  # paper's row 7 is 10 cm high at column 5
 
 
+@pytest.mark.slow
 def test_the_comparison_table_gives_section_7s_distance_path_and_heading(tmp_path):
     out = tmp_path / "cmp"
     x, y = FLAT.start_xy
@@ -249,6 +255,7 @@ def test_plan_takes_a_start_heading_and_reports_it(tmp_path):
     assert abs(s["heading_deg"] - 90.0) <= 5.0
 
 
+@pytest.mark.slow
 def test_a_point_to_the_side_with_a_quarter_turn_is_reached():
     """Turning while walking sideways right up to the goal once found no landing."""
     x, y = FLAT.start_xy

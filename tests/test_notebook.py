@@ -51,6 +51,7 @@ def test_notebook_matches_its_generator():
         "notebooks/walkthrough.ipynb is stale: run python notebooks/make_walkthrough.py"
 
 
+@pytest.mark.slow
 def test_notebook_runs_and_writes_its_pictures(tmp_path, monkeypatch):
     nbclient = pytest.importorskip("nbclient")
     pytest.importorskip("ipykernel")

@@ -37,6 +37,7 @@ def _inside(a, b, box, n=2001) -> bool:
     return bool((np.abs(p - box[:3]) < box[3:]).all(axis=1).any())
 
 
+@pytest.mark.slow
 def test_a_positive_clearance_keeps_the_whole_segment_out_of_its_box():
     f = _clearance()
     rng = np.random.default_rng(7)
@@ -129,6 +130,7 @@ PACE4 = Knot(np.array([2.369825, 2.296164, 1.161186]), -0.012330, -0.032720, np.
     [1.277729, 1.505720, 0.0], [2.710390, 1.197393, 0.0], [2.949997, 1.504401, 0.0]]))
 
 
+@pytest.mark.slow
 def test_a_pace_next_to_a_tall_block_keeps_its_tibias_out_where_the_plain_nlp_does_not():
     terrain = load_terrain("step-up:30")
     params = PlannerParams()

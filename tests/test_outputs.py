@@ -109,7 +109,9 @@ class Sets:
         return self.base / name
 
 
-@pytest.fixture(scope="module", params=sorted(CASES))
+# compare's set has many more writes, each a process killed: in the full suite only.
+@pytest.fixture(scope="module", params=[pytest.param(c, marks=pytest.mark.slow)
+                                        if c == "compare" else c for c in sorted(CASES)])
 def sets(request, tmp_path_factory) -> Sets:
     case = request.param
     old_args, new_args, _ = CASES[case]

@@ -84,6 +84,7 @@ def test_a_dead_end_is_left_by_going_back_several_paces():
     _certified(result, terrain)
 
 
+@pytest.mark.slow
 def test_the_search_does_not_go_back_beyond_its_window():
     """The same dead end with a window of 2 paces: pace 3 is final once pace 5 is
     planned, so the run ends blocked with the search's report."""
@@ -105,6 +106,7 @@ def test_the_same_terrain_and_options_give_the_same_plan(plans):
     np.testing.assert_array_equal(a.trajectory.angles, b.trajectory.angles)
 
 
+@pytest.mark.slow
 def test_a_run_that_gets_no_further_ends_blocked_within_its_budget_saying_where():
     terrain = load_terrain("step-up:60")
     params = PlannerParams(search=Search(solve_budget=40, wide_budget=50,
@@ -163,6 +165,7 @@ def test_a_wall_the_bound_proves_uncrossable_ends_impassable_at_once_with_its_pr
     assert record["status"] == "impassable" and record["reason"] == result.reason
 
 
+@pytest.mark.slow
 def test_a_sixty_cm_wall_is_not_called_impassable_the_bound_does_not_prove_it():
     """docs/passability.md: a checked state stands a foot on top of it, so no bound of
     the kind proves it; the search reports how far it got instead."""
@@ -179,6 +182,7 @@ def test_a_wall_clock_cap_ends_the_search_and_says_so():
     assert result.status == "blocked" and "the wall-clock cap of 0 s ran out" in result.reason
 
 
+@pytest.mark.slow
 def test_the_thirty_cm_step_up_is_climbed_with_every_leg_out_of_the_step():
     """The posture variants or the NLP keeping tibias out of the step find a way: with
     the default posture weight and the plain NLP every pace onto the step puts a tibia

@@ -98,6 +98,7 @@ def cluster():
 
 # --- what a sweep writes --------------------------------------------------------------
 
+@pytest.mark.slow
 def test_a_sweep_writes_a_row_per_method_value_and_seed_its_options_summary_and_plots(
         tmp_path, capsys):
     out = tmp_path / "random"
@@ -121,6 +122,7 @@ def test_a_sweep_writes_a_row_per_method_value_and_seed_its_options_summary_and_
     assert "ran 4 runs, 0 were done before" in printed and str(out / "sweep.csv") in printed
 
 
+@pytest.mark.slow
 def test_a_sweep_row_has_the_numbers_of_the_plan_summary(tmp_path, mixed_one):
     assert main(["plan", "--terrain", "step-down:20", "--out", str(tmp_path / "p"),
                  "--quiet"]) == 0
@@ -134,6 +136,7 @@ def test_a_sweep_row_has_the_numbers_of_the_plan_summary(tmp_path, mixed_one):
         assert float(row[key]) == pytest.approx(summary[key], abs=1e-6), key
 
 
+@pytest.mark.slow
 def test_the_table_is_the_same_with_one_process_two_processes_and_a_dask_cluster(
         tmp_path, mixed_one, cluster):
     two = tmp_path / "two"
@@ -158,6 +161,7 @@ def test_the_dask_sweep_leaves_no_client_on_the_scheduler(tmp_path, cluster):
     assert not clients
 
 
+@pytest.mark.slow
 def test_a_local_sweep_leaves_no_worker_process(tmp_path):
     before = {p.pid for p in psutil.Process().children(recursive=True)}
     assert _sweep(tmp_path / "s", *STEPS, "--methods", "baseline_lift25", "--jobs", "2") == 0
@@ -174,6 +178,7 @@ def _copy(src: Path, dst: Path) -> Path:
     return dst
 
 
+@pytest.mark.slow
 def test_an_interrupted_sweep_runs_only_its_missing_rows_and_ends_as_a_fresh_one(
         tmp_path, baselines, capsys):
     out = _copy(baselines, tmp_path / "cut")
@@ -195,6 +200,7 @@ def test_an_interrupted_sweep_runs_only_its_missing_rows_and_ends_as_a_fresh_one
     assert (out / "summary.md").read_text() != "stale"
 
 
+@pytest.mark.slow
 def test_error_rows_are_run_again_when_the_sweep_is_resumed(tmp_path, baselines, capsys):
     out = _copy(baselines, tmp_path / "err")
     rows = _rows(out)
@@ -210,6 +216,7 @@ def test_error_rows_are_run_again_when_the_sweep_is_resumed(tmp_path, baselines,
     assert _timeless(out) == _timeless(baselines)
 
 
+@pytest.mark.slow
 def test_other_options_on_a_sweep_directory_are_an_error_unless_restart(
         tmp_path, baselines, capsys):
     out = _copy(baselines, tmp_path / "other")
@@ -254,6 +261,7 @@ def flaky_run(task: Task) -> dict:
     return run_task(task)
 
 
+@pytest.mark.slow
 def test_a_run_that_raises_or_kills_its_worker_is_an_error_row_and_the_sweep_goes_on():
     tasks = SweepOptions("step-up", (30, 40), None, ("baseline", "baseline_lift25")).tasks()
     with LocalPool(2) as pool:
@@ -381,6 +389,7 @@ def test_options_name_the_same_sweep_whatever_their_order():
 
 # --- Ctrl-C, imports ----------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_ctrl_c_stops_the_sweep_and_its_workers_and_a_rerun_resumes_it(tmp_path):
     out = tmp_path / "int"
     args = [sys.executable, "-m", "ptinto_opt.cli", "sweep", "--family", "step-up",
@@ -421,6 +430,7 @@ def test_the_sweep_modules_import_no_dask_matplotlib_or_planner():
     assert json.loads(proc.stdout) == []
 
 
+@pytest.mark.slow
 def test_a_payload_is_in_every_rows_margin_and_in_the_sweeps_identity(tmp_path, capsys):
     family = ["--family", "step-up", "--values", "10", "--methods", "baseline_lift25",
               "--jobs", "1"]
@@ -451,6 +461,7 @@ def test_bad_loads_are_one_error_line_and_nothing_written(tmp_path, capsys, bad)
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_an_optimised_row_plans_with_the_payload(tmp_path, monkeypatch):
     monkeypatch.setenv("PTINTO_OPT_COMPILE", "0")  # the statics variant, interpreted
     out = tmp_path / "sweep"

@@ -108,6 +108,7 @@ def test_row_for_pace(traj):
         row_for_pace(traj, 7)
 
 
+@pytest.mark.slow
 def test_render_views(traj, terrain, tmp_path):
     pictures = []
     for row in (0, 5, row_for_pace(traj, 2)):
@@ -166,6 +167,7 @@ def test_pace_advances_and_margins(traj):
     assert np.all(m > 0.2)
 
 
+@pytest.mark.slow
 def test_plot_comparison(traj, terrain, tmp_path):
     other = _walk(paces=3, lift_cm=2, advance_cm=2)
     paths = plot_comparison({"baseline": traj, "optimised": other}, terrain, tmp_path)
@@ -192,6 +194,7 @@ def _red(path: Path, box: tuple[float, float, float, float] = (0, 0, 1, 1)) -> i
     return int((np.abs(rgb - want).sum(axis=2) < 40).sum())
 
 
+@pytest.mark.slow
 def test_views_draw_the_ground_forces_where_the_trajectory_has_them(traj, terrain,
                                                                     tmp_path):
     from ptinto_opt.statics.stream import compute_statics
@@ -207,6 +210,7 @@ def test_views_draw_the_ground_forces_where_the_trajectory_has_them(traj, terrai
     assert _red(tmp_path / "forces.png", three_d) > _red(tmp_path / "plain.png", three_d) + 50
 
 
+@pytest.mark.slow
 def test_the_forces_plot_and_the_comparisons_loads(traj, terrain, tmp_path):
     from ptinto_opt.statics.stream import compute_statics
     from ptinto_opt.viz import plot_forces

@@ -96,6 +96,7 @@ def test_the_work_objective_lowers_the_work_per_metre(interpreted):
     assert per_metre(work) < 0.8 * per_metre(PlannerParams())
 
 
+@pytest.mark.slow
 def test_a_payload_ahead_of_the_centre_is_in_the_planners_margin(interpreted):
     loads = Loads.of(payload_kg=200.0, payload_at=(0.5, 0.0, 0.0))
     run = plan(PAPER, params=replace(PlannerParams(), loads=loads))

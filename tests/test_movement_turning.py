@@ -68,6 +68,7 @@ def test_turn_90_on_flat_turns_in_place_and_is_certified():
     assert np.abs(traj.body_pos[:, :2] - traj.body_pos[0, :2]).max() <= 0.1 + 1e-9
 
 
+@pytest.mark.slow
 def test_turns_add_up_across_commands_past_a_half_turn():
     res = _run("turn 120\nturn 120\n")  # 240 deg in all: through the +-180 deg seam
     assert res.status == "completed", res.reason

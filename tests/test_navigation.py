@@ -245,6 +245,7 @@ def test_a_goal_heading_beyond_a_turn_is_refused(tmp_path, capsys):
     assert code == 2 and "within +-360" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_plan_takes_a_start_heading_and_reports_it(tmp_path):
     out = tmp_path / "o"
     assert main(["plan", "--terrain", "flat", "--start-heading-deg", "180", "--goal-x-m",

@@ -21,6 +21,8 @@ from pathlib import Path
 
 import pytest
 
+# Every test kills or interrupts a command at each of its writes, a process each.
+pytestmark = pytest.mark.slow
 CHECKOUT = Path(__file__).resolve().parent.parent
 DRIVER = Path(__file__).resolve().parent / "output_driver.py"
 ENV = {**os.environ, "PYTHONPATH": str(CHECKOUT), "PYTHONDONTWRITEBYTECODE": "1"}
@@ -109,9 +111,7 @@ class Sets:
         return self.base / name
 
 
-# compare's set has many more writes, each a process killed: in the full suite only.
-@pytest.fixture(scope="module", params=[pytest.param(c, marks=pytest.mark.slow)
-                                        if c == "compare" else c for c in sorted(CASES)])
+@pytest.fixture(scope="module", params=sorted(CASES))
 def sets(request, tmp_path_factory) -> Sets:
     case = request.param
     old_args, new_args, _ = CASES[case]

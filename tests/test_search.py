@@ -175,6 +175,7 @@ def test_a_sixty_cm_wall_is_not_called_impassable_the_bound_does_not_prove_it():
     assert result.status == "blocked" and "furthest body x" in result.reason
 
 
+@pytest.mark.slow
 def test_a_wall_clock_cap_ends_the_search_and_says_so():
     terrain = load_terrain("bump:60")
     result = plan(terrain, params=PlannerParams(search=Search(time_limit_s=0.0,

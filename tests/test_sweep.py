@@ -149,6 +149,7 @@ def test_the_table_is_the_same_with_one_process_two_processes_and_a_dask_cluster
     assert (dask / "summary.md").is_file()
 
 
+@pytest.mark.slow
 def test_the_dask_sweep_leaves_no_client_on_the_scheduler(tmp_path, cluster):
     assert _sweep(tmp_path / "d", *STEPS, "--methods", "baseline_lift25", "--scheduler",
                   cluster.scheduler_address) == 0
@@ -232,6 +233,7 @@ def test_other_options_on_a_sweep_directory_are_an_error_unless_restart(
     assert json.loads((out / "sweep.json").read_text())["values"] == [30]
 
 
+@pytest.mark.slow
 def test_a_directory_that_is_not_a_sweep_or_is_in_use_is_refused(tmp_path, baselines,
                                                                   capsys):
     foreign = tmp_path / "foreign"

@@ -120,6 +120,7 @@ def test_bad_force_options_are_one_error_line(tmp_path, capsys, args, message):
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_plan_with_a_bound_writes_states_within_it(tmp_path, interpreted):
     import json
 

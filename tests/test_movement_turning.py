@@ -131,6 +131,7 @@ def test_cli_bad_walk_to_is_one_error_line_and_writes_nothing(tmp_path, capsys):
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_plan_to_after_a_turn_crabs_along_x_keeping_the_heading():
     x0 = FLAT.start_xy[0]
     res = _run(f"turn 90\nplan-to {x0 + 1.0:g}\n")

@@ -118,7 +118,13 @@ def _quick_pictures() -> None:
                 tmp.write_bytes(b"picture")
         return paths
 
+    def plot_forces(traj, out, title=""):
+        with atomic_path(out) as tmp:
+            tmp.write_bytes(b"picture")
+        return Path(out)
+
     ptinto_opt.viz.plot_comparison = plot_comparison
+    ptinto_opt.viz.plot_forces = plot_forces
 
 
 def main() -> int:

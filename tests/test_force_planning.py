@@ -72,8 +72,8 @@ def test_the_statics_variant_without_bound_or_payload_plans_the_same_paces(inter
 
 @pytest.mark.slow
 def test_a_force_bound_ten_percent_below_the_peak_is_kept_and_paper_still_reached(
-        interpreted):
-    free = plan(PAPER)
+        interpreted, plans):
+    free = plans("paper")
     peak = max(compute_statics(free.trajectory).peak_hip_force_n,
                compute_statics(free.trajectory).peak_knee_force_n)
     bound = 0.9 * peak

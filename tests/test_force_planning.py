@@ -60,6 +60,7 @@ def test_the_nlps_statics_are_the_exports_statics():
     assert len(functions) >= 3 and checked > 40  # both tripods alone, five and six feet
 
 
+@pytest.mark.slow
 def test_the_statics_variant_without_bound_or_payload_plans_the_same_paces(interpreted):
     plain = plan(FLAT, max_paces=3)
     variant = plan(FLAT, max_paces=3,
@@ -69,9 +70,10 @@ def test_the_statics_variant_without_bound_or_payload_plans_the_same_paces(inter
     np.testing.assert_allclose(variant.trajectory.angles, plain.trajectory.angles, atol=1e-6)
 
 
+@pytest.mark.slow
 def test_a_force_bound_ten_percent_below_the_peak_is_kept_and_paper_still_reached(
-        interpreted):
-    free = plan(PAPER)
+        interpreted, plans):
+    free = plans("paper")
     peak = max(compute_statics(free.trajectory).peak_hip_force_n,
                compute_statics(free.trajectory).peak_knee_force_n)
     bound = 0.9 * peak
@@ -83,6 +85,7 @@ def test_a_force_bound_ten_percent_below_the_peak_is_kept_and_paper_still_reache
     assert check_trajectory(bounded.trajectory, PAPER).ok
 
 
+@pytest.mark.slow
 def test_the_work_objective_lowers_the_work_per_metre(interpreted):
     def per_metre(params):  # over the first paces on paper (its blocks come later)
         run = plan(PAPER, params=params, max_paces=3)
@@ -93,6 +96,7 @@ def test_the_work_objective_lowers_the_work_per_metre(interpreted):
     assert per_metre(work) < 0.8 * per_metre(PlannerParams())
 
 
+@pytest.mark.slow
 def test_a_payload_ahead_of_the_centre_is_in_the_planners_margin(interpreted):
     loads = Loads.of(payload_kg=200.0, payload_at=(0.5, 0.0, 0.0))
     run = plan(PAPER, params=replace(PlannerParams(), loads=loads))
@@ -116,6 +120,7 @@ def test_bad_force_options_are_one_error_line(tmp_path, capsys, args, message):
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_plan_with_a_bound_writes_states_within_it(tmp_path, interpreted):
     import json
 

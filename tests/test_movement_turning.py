@@ -57,6 +57,7 @@ def test_bad_turn_and_walk_to_lines_name_the_line(line, message):
     assert len(str(err.value).splitlines()) == 1
 
 
+@pytest.mark.slow
 def test_turn_90_on_flat_turns_in_place_and_is_certified():
     res = _run("turn 90\n")
     traj = res.trajectory
@@ -67,6 +68,7 @@ def test_turn_90_on_flat_turns_in_place_and_is_certified():
     assert np.abs(traj.body_pos[:, :2] - traj.body_pos[0, :2]).max() <= 0.1 + 1e-9
 
 
+@pytest.mark.slow
 def test_turns_add_up_across_commands_past_a_half_turn():
     res = _run("turn 120\nturn 120\n")  # 240 deg in all: through the +-180 deg seam
     assert res.status == "completed", res.reason
@@ -74,6 +76,7 @@ def test_turns_add_up_across_commands_past_a_half_turn():
                ) < 1.0
 
 
+@pytest.mark.slow
 def test_walk_to_a_point_to_the_side_is_reached_and_certified():
     start = np.array(FLAT.start_xy)
     goal = start + (0.0, 1.5)
@@ -102,6 +105,7 @@ def test_walk_after_a_rotate_goes_along_the_new_heading():
     assert abs(heading_deg(traj) - 90.0) < 1.0  # it kept its heading
 
 
+@pytest.mark.slow
 def test_cli_run_with_turn_and_walk_to_writes_a_trajectory_check_accepts(tmp_path, capsys):
     x, y = FLAT.start_xy
     moves = tmp_path / "nav.moves"
@@ -127,6 +131,7 @@ def test_cli_bad_walk_to_is_one_error_line_and_writes_nothing(tmp_path, capsys):
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_plan_to_after_a_turn_crabs_along_x_keeping_the_heading():
     x0 = FLAT.start_xy[0]
     res = _run(f"turn 90\nplan-to {x0 + 1.0:g}\n")
@@ -178,6 +183,7 @@ def _same_paces(a, b) -> None:
     ("walk-to -5 2.5 180\n", None),
     pytest.param("walk-to 36 2.5\n", (36.0, 2.5), marks=pytest.mark.slow),  # 39 paces
 ])
+@pytest.mark.slow
 def test_a_walk_to_longer_than_the_search_window_keeps_every_row(text, goal):
     from ptinto_opt import plan
     from ptinto_opt.navigation.goals import Goal

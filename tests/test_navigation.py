@@ -11,8 +11,10 @@ import numpy as np
 import pytest
 
 from ptinto_opt.cli import main
+from ptinto_opt.errors import NoSolutionFound
 from ptinto_opt.navigation.goals import Goal
 from ptinto_opt.planners.optimiser import plan
+from ptinto_opt.planners.optimiser.pace import PacePlanner
 from ptinto_opt.planners.optimiser.params import PlannerParams, Search
 from ptinto_opt.robot.frames import rpy_from_rot
 from ptinto_opt.terrain.ground import load_terrain
@@ -48,6 +50,7 @@ def test_a_point_to_the_side_is_walked_to_without_turning():
     assert check_trajectory(r.trajectory, FLAT).ok
 
 
+@pytest.mark.slow
 def test_a_wall_with_a_gap_is_walked_around_along_a_route():
     t = load_terrain("wall-gap")
     r = plan(t)
@@ -61,6 +64,7 @@ def test_a_wall_with_a_gap_is_walked_around_along_a_route():
     assert h.max() < 1.0
 
 
+@pytest.mark.slow
 def test_plan_reports_the_point_goal_and_its_distance(tmp_path, capsys):
     out = tmp_path / "run"
     x, y = FLAT.start_xy
@@ -90,6 +94,7 @@ def test_bad_goals_are_one_error_line_and_nothing_written(tmp_path, capsys, args
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_the_body_turns_while_it_walks_over_rough_ground():
     paper = load_terrain("paper")
     r = plan(paper, goal=Goal(3.5, 1.5, heading=math.radians(-60.0)))
@@ -103,26 +108,28 @@ def test_the_body_turns_while_it_walks_over_rough_ground():
     assert check_trajectory(r.trajectory, paper).ok
 
 
-def test_a_stretch_found_blocked_is_routed_around(monkeypatch):
-    """An obstacle the route cannot see (every pace ending in it fails): the straight walk
-    is blocked, the planner routes again without the stretch ahead, and goes around."""
-    from ptinto_opt.errors import NoSolutionFound
-    from ptinto_opt.planners.optimiser import planner as planner_module
+HIDDEN = (2.6, 3.6, 2.0, 3.0)  # [m] x0, x1, y0, y1: a block the route cannot see
 
-    original = planner_module.PacePlanner.plan_pace
-    hidden = (2.6, 3.6, 2.0, 3.0)  # [m] x0, x1, y0, y1: a block the route cannot see
+
+class HiddenBlock(PacePlanner):
+    """Every pace ending in ``HIDDEN`` fails: an obstacle the route cannot see."""
 
     def plan_pace(self, *args, **kwargs):
-        out = original(self, *args, **kwargs)
+        out = super().plan_pace(*args, **kwargs)
         x, y = out.end.body[:2]
-        if hidden[0] <= x <= hidden[1] and hidden[2] <= y <= hidden[3]:
+        if HIDDEN[0] <= x <= HIDDEN[1] and HIDDEN[2] <= y <= HIDDEN[3]:
             raise NoSolutionFound("an obstacle the route cannot see")
         return out
 
-    monkeypatch.setattr(planner_module.PacePlanner, "plan_pace", plan_pace)
+
+@pytest.mark.slow
+def test_a_stretch_found_blocked_is_routed_around():
+    """An obstacle the route cannot see (every pace ending in it fails): the straight walk
+    is blocked, the planner routes again without the stretch ahead, and goes around."""
+    hidden = HIDDEN
     # Without widening: its other directions would walk round the block before a re-route.
-    narrow = Search(wide_posture_factors=(), wide_veer_angles=())
-    r = plan(FLAT, params=PlannerParams(search=narrow))
+    params = PlannerParams(search=Search(wide_posture_factors=(), wide_veer_angles=()))
+    r = plan(FLAT, params=params, pace_planner=HiddenBlock(FLAT, params))
     assert r.status == "reached", r.reason
     assert r.extra["reroutes"] >= 1
     route = np.asarray(r.extra["route"])
@@ -155,6 +162,7 @@ def test_a_turned_start_walks_to_a_line_goal_keeping_its_heading():
     assert check_trajectory(r.trajectory, FLAT).ok
 
 
+@pytest.mark.slow
 def test_compare_reports_the_baselines_against_the_same_point_goal(tmp_path, capsys):
     out = tmp_path / "cmp"
     x, y = FLAT.start_xy
@@ -199,6 +207,7 @@ def test_a_blocked_way_names_the_blocks_along_its_direction_not_along_x():
     assert "(7, 5): 10 cm" in text  # paper's row 7 is 10 cm high at column 5
 
 
+@pytest.mark.slow
 def test_the_comparison_table_gives_section_7s_distance_path_and_heading(tmp_path):
     out = tmp_path / "cmp"
     x, y = FLAT.start_xy
@@ -236,6 +245,7 @@ def test_a_goal_heading_beyond_a_turn_is_refused(tmp_path, capsys):
     assert code == 2 and "within +-360" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_plan_takes_a_start_heading_and_reports_it(tmp_path):
     out = tmp_path / "o"
     assert main(["plan", "--terrain", "flat", "--start-heading-deg", "180", "--goal-x-m",
@@ -246,6 +256,7 @@ def test_plan_takes_a_start_heading_and_reports_it(tmp_path):
     assert abs(s["heading_deg"] - 90.0) <= 5.0
 
 
+@pytest.mark.slow
 def test_a_point_to_the_side_with_a_quarter_turn_is_reached():
     """Turning while walking sideways right up to the goal once found no landing."""
     x, y = FLAT.start_xy

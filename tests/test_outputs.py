@@ -21,6 +21,8 @@ from pathlib import Path
 
 import pytest
 
+# Every test kills or interrupts a command at each of its writes, a process each.
+pytestmark = pytest.mark.slow
 CHECKOUT = Path(__file__).resolve().parent.parent
 DRIVER = Path(__file__).resolve().parent / "output_driver.py"
 ENV = {**os.environ, "PYTHONPATH": str(CHECKOUT), "PYTHONDONTWRITEBYTECODE": "1"}

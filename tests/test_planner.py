@@ -1,14 +1,17 @@
 """The pace planner: reaches the goal, exports only certified plans, ends blocked honestly."""
 
+from dataclasses import replace
 
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from ptinto_opt.errors import StartError
+from ptinto_opt.errors import NoSolutionFound, StartError
+from ptinto_opt.planners.optimiser.pace import PacePlanner
 from ptinto_opt.planners.optimiser.params import Limits, PlannerParams, Search
 from ptinto_opt.planners.optimiser.planner import DEFAULT_PARAMS, plan
+from ptinto_opt.planners.optimiser.setting import STRAIGHT
 from ptinto_opt.robot.trajectory import Trajectory
 from ptinto_opt.terrain.ground import Terrain, load_terrain, random_terrain
 from ptinto_opt.verify.checker import check_trajectory
@@ -23,9 +26,9 @@ def _certified(result, terrain):
     return report
 
 
-def test_flat_is_reached_with_long_strides():
+def test_flat_is_reached_with_long_strides(plans):
     terrain = load_terrain("flat")
-    result = plan(terrain)
+    result = plans("flat")
     assert result.status == "reached"
     assert result.trajectory.body_pos[-1, 0] >= terrain.goal_x
     _certified(result, terrain)
@@ -33,13 +36,13 @@ def test_flat_is_reached_with_long_strides():
     assert steady.min() > 0.8  # the paper's method creeps a few cm per pace
 
 
-def test_flat_is_reached_in_fewer_paces_than_by_the_baseline_with_lift():
+def test_flat_is_reached_in_fewer_paces_than_by_the_baseline_with_lift(plans):
     # Both reach the goal on flat ground (the optimiser in 7 paces, the lift-25 baseline
     # in 18), so the pace counts compare.
     from ptinto_opt.planners.baseline import walk_stepwise
 
     terrain = load_terrain("flat")
-    result = plan(terrain)
+    result = plans("flat")
     base = walk_stepwise(terrain, lift=0.25)
     assert result.status == "reached", result.reason
     assert base.status == "reached", base.reason
@@ -47,11 +50,11 @@ def test_flat_is_reached_in_fewer_paces_than_by_the_baseline_with_lift():
     _certified(result, terrain)
 
 
-def test_paper_is_reached_where_the_baseline_with_lift_is_blocked():
+def test_paper_is_reached_where_the_baseline_with_lift_is_blocked(plans):
     from ptinto_opt.planners.baseline import walk_stepwise
 
     terrain = load_terrain("paper")
-    result = plan(terrain)
+    result = plans("paper")
     assert result.status == "reached", result.reason
     _certified(result, terrain)
     base = walk_stepwise(terrain, lift=0.25)
@@ -64,10 +67,14 @@ def test_paper_is_reached_where_the_baseline_with_lift_is_blocked():
 def test_every_plan_on_random_terrain_passes_the_checker(seed):
     terrain = random_terrain(seed)
     result = plan(terrain, max_paces=3)
-    assert result.status in ("reached", "blocked", "paces_exhausted")
+    # Three paces do not reach a goal 5 m ahead: they are done, or the search is blocked.
+    assert result.trajectory.body_pos[-1, 0] < terrain.goal_x
+    assert (result.status == "paces_exhausted") == (result.paces == 3), result.reason
+    assert result.status == "paces_exhausted" or result.status == "blocked"
     _certified(result, terrain)
 
 
+@pytest.mark.slow
 def test_a_wall_too_high_to_climb_ends_blocked_not_in_an_exception():
     h = np.zeros((14, 10), dtype=int)
     h[5, :] = 60
@@ -90,30 +97,33 @@ def test_a_start_that_is_not_flat_is_rejected():
         plan(Terrain(h, "bumpy", (1.0, 2.5), 6.0))
 
 
-def test_a_dead_end_is_left_by_replanning_the_previous_pace_with_another_landing(
-        monkeypatch):
+class FailPaceThreeUntilPaceTwoIsReplanned(PacePlanner):
+    """Pace 3 fails until pace 2 has been planned with a landing excluded; ``calls``: the
+    (pace, excluded?, Ipopt?) of each call, ``redone``: the re-planned paces 2."""
+
+    def __init__(self, terrain, params=None):
+        super().__init__(terrain, params)
+        self.calls, self.redone = [], []
+
+    def plan_pace(self, pace, start, start_row, solver, exclude=frozenset(), posture=1.0,
+                  intent=STRAIGHT):
+        self.calls.append((pace, bool(exclude), solver.name == "ipopt"))
+        if pace == 3 and not self.redone:
+            raise NoSolutionFound("made to fail")
+        out = super().plan_pace(pace, start, start_row, solver, exclude, posture, intent)
+        if pace == 2 and exclude:
+            self.redone.append(out)
+        return out
+
+
+def test_a_dead_end_is_left_by_replanning_the_previous_pace_with_another_landing():
     """On `paper`, pace 3 is made to fail until pace 2 has been re-planned without the
     landing it first took: the run goes back one pace, keeps the re-planned pace 2 (its
     states replace the first ones) and goes on to the goal."""
-    from ptinto_opt.errors import NoSolutionFound
-    from ptinto_opt.planners.optimiser import planner as planner_module
-
-    calls, redone = [], []
-    original = planner_module.PacePlanner.plan_pace
-
-    def plan_pace(self, pace, start, state, solver, exclude=frozenset(), posture=1.0,
-                  *intent):
-        calls.append((pace, bool(exclude), solver.name == "ipopt"))
-        if pace == 3 and not redone:
-            raise NoSolutionFound("made to fail")
-        out = original(self, pace, start, state, solver, exclude, posture, *intent)
-        if pace == 2 and exclude:
-            redone.append(out)
-        return out
-
-    monkeypatch.setattr(planner_module.PacePlanner, "plan_pace", plan_pace)
     terrain = load_terrain("paper")
-    result = plan(terrain)
+    planner = FailPaceThreeUntilPaceTwoIsReplanned(terrain)
+    result = plan(terrain, pace_planner=planner)
+    calls, redone = planner.calls, planner.redone
     assert result.status == "reached"
     assert redone and calls.index((2, True, False)) > calls.index((3, False, False))
     # No Ipopt-alone re-plan was needed: the way on came from going back.
@@ -124,26 +134,28 @@ def test_a_dead_end_is_left_by_replanning_the_previous_pace_with_another_landing
     _certified(result, terrain)
 
 
-def test_a_pace_that_barely_advances_is_planned_again_with_ipopt_alone(monkeypatch):
-    from dataclasses import replace as dc_replace
+class StallPaceTwo(PacePlanner):
+    """Pace 2 planned by the fast solver pretends to have stalled (no advance); ``seen``:
+    the (pace, Ipopt?) of each pace planned."""
 
-    from ptinto_opt.planners.optimiser import planner as planner_module
+    def __init__(self, terrain, params=None):
+        super().__init__(terrain, params)
+        self.seen = []
 
-    seen = []
-    original = planner_module.PacePlanner.plan_pace
-
-    def plan_pace(self, pace, start, state, solver, exclude=frozenset(), posture=1.0,
-                  *intent):
-        out = original(self, pace, start, state, solver, exclude, posture, *intent)
-        seen.append((pace, solver.name == "ipopt"))
+    def plan_pace(self, pace, start, start_row, solver, exclude=frozenset(), posture=1.0,
+                  intent=STRAIGHT):
+        out = super().plan_pace(pace, start, start_row, solver, exclude, posture, intent)
+        self.seen.append((pace, solver.name == "ipopt"))
         if pace == 2 and solver.name != "ipopt":
-            return dc_replace(out, advance=0.0)  # pretend the fast plan stalled
+            return replace(out, advance=0.0)
         return out
 
-    monkeypatch.setattr(planner_module.PacePlanner, "plan_pace", plan_pace)
+
+def test_a_pace_that_barely_advances_is_planned_again_with_ipopt_alone():
     terrain = load_terrain("flat")
-    result = plan(terrain, max_paces=3)
-    assert (2, True) in seen and (3, False) in seen
+    planner = StallPaceTwo(terrain)
+    result = plan(terrain, max_paces=3, pace_planner=planner)
+    assert (2, True) in planner.seen and (3, False) in planner.seen
     _certified(result, terrain)
 
 
@@ -170,9 +182,9 @@ def test_prepare_loads_compiled_evaluations_for_every_pace_problem(monkeypatch):
             assert notes == [1]
 
 
-def test_steady_paces_on_flat_ground_start_from_the_previous_pace_moved():
+def test_steady_paces_on_flat_ground_start_from_the_previous_pace_moved(plans):
     t = load_terrain("flat")
-    warm = plan(t)
+    warm = plans("flat")
     cold = plan(t, params=PlannerParams(search=Search(warm_across_tol=-1.0)))
     # From pace 3 on every pace starts warm: from its own tripod's last pace or the
     # other tripod's, mirrored; and each such start succeeds (a failure would not count).
@@ -196,9 +208,10 @@ def test_the_fast_solver_plans_paces_whose_stability_margin_is_active():
 
 
 @pytest.mark.parametrize("window", [2, 10])
-def test_a_run_with_a_sink_streams_the_same_rows_in_order_keeping_only_its_window(window):
+def test_a_run_with_a_sink_streams_the_same_rows_in_order_keeping_only_its_window(window,
+                                                                                  plans):
     terrain = load_terrain("paper")
-    whole = plan(terrain)
+    whole = plans("paper")
     parts, arrived, done = [], [], [0]
     params = PlannerParams(search=Search(window_paces=window))
 

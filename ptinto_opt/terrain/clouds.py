@@ -81,10 +81,10 @@ def open_cloud(path: Path, side: dict) -> Source:
     if needs_utm(crs):
         pyproj = require("pyproj")
         first = next(raw())
-        to_ll = pyproj.Transformer.fromsource_crs(crs, "EPSG:4326", always_xy=True)
+        to_ll = pyproj.Transformer.from_crs(crs, "EPSG:4326", always_xy=True)
         lon, lat = to_ll.transform(first[:, 0].mean(), first[:, 1].mean())
         utm = utm_of(crs, float(lon), float(lat))
-        transform = pyproj.Transformer.fromsource_crs(crs, utm, always_xy=True)
+        transform = pyproj.Transformer.from_crs(crs, utm, always_xy=True)
         crs = utm
 
     def chunks() -> Iterator[Chunk]:

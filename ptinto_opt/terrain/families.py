@@ -7,6 +7,11 @@
 - ``wall-gap[:H]``, ``wall-corner[:H]``, ``pillars[:H]``: navigation terrains, obstacles
   H cm tall (default 150: beyond any climb), each with its own grid, start and goal
   (docs/terrains.md); every passage is at least 2.5 m wide.
+- ``clutter:SEED[:ROWSxCOLS]``: single and double blocks of 60-150 cm placed at random,
+  at least 3 m apart, on a 30 x 20 grid by default; start (1.0 m, COLS / 4), goal x
+  2 m before the far end.
+- ``corridor:W``: a room of 4 m walls whose only door is a corridor W m wide (a multiple
+  of 0.5 m) and 6 m long; the goal is a point inside the room.
 - ``random:SEED``, ``random:SEED:ROWSxCOLS``: heights 0-20 cm in 5 cm steps;
   ``random:SEED:ROWSxCOLS:AMP``: heights 0-AMP cm (AMP a multiple of 5). The first 4
   rows are flat (0) as the start area.
@@ -29,6 +34,7 @@ from ptinto_opt.input_limits import (
     count_digits,
     quote,
 )
+from ptinto_opt.terrain.rooms import clutter_grid, corridor_grid
 
 FAMILY_SHAPE = (20, 10)  # blocks: 10 m along x, 5 m across
 FEATURE_ROW = 6  # the step, bump or trench: x in [3.0, 3.5) m, 2 m ahead of the start
@@ -104,12 +110,13 @@ NAV_FAMILIES = {"wall-gap": (_wall_gap, (1.0, 3.0), 7.0),
 @dataclass(frozen=True)
 class FamilyGrid:
     """A family terrain's grid, name (its canonical spec, e.g. ``step-up:20``), start
-    [m] and line goal x [m]."""
+    [m], goal x [m] and, for a point goal, goal y [m] (None: the line x >= goal_x)."""
 
     heights_cm: np.ndarray
     name: str
     start_xy: tuple[float, float] = FAMILY_START
     goal_x: float = FAMILY_GOAL_X
+    goal_y: float | None = None
 
 
 def _height_cm(token: str, spec: str, what: str) -> int:
@@ -124,9 +131,11 @@ def _height_cm(token: str, spec: str, what: str) -> int:
 
 
 def parse_family(spec: str) -> FamilyGrid | None:
-    """The grid of a family spec ``NAME:H`` (or a navigation terrain ``NAME[:H]``); None
-    when ``spec`` names no family."""
+    """The grid of a family spec ``NAME:H`` (or a navigation terrain ``NAME[:H]``,
+    ``clutter:SEED[:ROWSxCOLS]``, ``corridor:W``); None when ``spec`` names no family."""
     name, sep, value = spec.partition(":")
+    if name in ("clutter", "corridor"):
+        return FamilyGrid(*(clutter_grid if name == "clutter" else corridor_grid)(spec))
     if name in NAV_FAMILIES:
         make, start, goal_x = NAV_FAMILIES[name]
         h = _height_cm(value, spec, "H") if sep else NAV_OBSTACLE_CM

@@ -90,12 +90,14 @@ class Terrain:
         name: how the user named it (``paper``, ``flat``, ``random:7`` or a path).
         start_xy: default start of the body centre [m].
         goal_x: default goal: the body centre's x at least this [m].
+        goal_y: with it, the default goal is the point (goal_x, goal_y) instead [m].
     """
 
     heights_cm: np.ndarray
     name: str
     start_xy: tuple[float, float]
     goal_x: float
+    goal_y: float | None = None
 
     @cached_property
     def heights(self) -> np.ndarray:
@@ -304,7 +306,8 @@ def load_terrain(spec: str) -> Terrain:
         check_size(r.rows, r.cols, spec)
         return random_terrain(r.seed, r.rows, r.cols, r.amp_cm)
     if (family := parse_family(spec)) is not None:
-        return Terrain(family.heights_cm, family.name, family.start_xy, family.goal_x)
+        return Terrain(family.heights_cm, family.name, family.start_xy, family.goal_x,
+                       family.goal_y)
     return read_terrain_csv(spec)
 
 

@@ -29,6 +29,7 @@ from ptinto_opt.robot.trajectory import State, Trajectory
 from ptinto_opt.runs.result import RunResult
 from ptinto_opt.terrain.enclosure import enclosure_of
 from ptinto_opt.terrain.ground import Terrain, check_start, line_goal, rest_feet_world
+from ptinto_opt.terrain.narrow import narrow_passage
 from ptinto_opt.terrain.passability import impassable_ahead
 
 DEFAULT_PARAMS = PlannerParams()
@@ -96,6 +97,12 @@ def blocked_stretch(node: Node, course) -> tuple[float, float, float, float]:
     return (float(c[0] - h), float(c[0] + h), float(c[1] - h), float(c[1] + h))
 
 
+def planner_tilt(params: PlannerParams) -> float:
+    """The most the body tilts in this planner's paces [rad]: roll and pitch each within
+    ``limits.max_tilt``, so Lz within arccos(cos^2) of Z."""
+    return float(np.arccos(np.cos(params.limits.max_tilt) ** 2))
+
+
 def course_fields(course: LineCourse | WayCourse, start_xy: tuple[float, float]) -> dict:
     """What the summary reports of the course: its goal, and the way where there is one."""
     if isinstance(course, LineCourse):
@@ -116,7 +123,8 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
     """Plan from the start to the goal; never raises for a blocked terrain.
 
     The goal is ``goal`` (PTINTO.md section 7: a line or a point, with a heading or not),
-    else the line x >= ``goal_x`` (default: the terrain's); the robot starts in the rest
+    else the line x >= ``goal_x`` (default: the terrain's goal, a point where it has a
+    ``goal_y``); the robot starts in the rest
     pose turned to ``start_heading`` [rad].
 
     Returns a :class:`RunResult` with ``method: optimised`` whose trajectory is certified
@@ -130,6 +138,8 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
     """
     t0 = time.perf_counter()
     start_xy = terrain.start_xy if start_xy is None else start_xy
+    if goal is None and goal_x is None and terrain.goal_y is not None:
+        goal = Goal(terrain.goal_x, terrain.goal_y)  # the terrain's default goal point
     if goal is None:
         goal = Goal(line_goal(terrain, start_xy, goal_x))
     max_paces = params.search.max_paces if max_paces is None else max_paces
@@ -163,6 +173,17 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
                           "impassable_columns": list(closed.columns),
                           "impassable_needed_m": round(closed.needed, 6),
                           "impassable_bound_m": round(closed.bound, 6),
+                          **course_fields(course, start_xy), "route_note": no_route})
+    narrow = (narrow_passage(terrain, start_xy, goal, planner_tilt(params))
+              if no_route is not None else None)
+    if narrow is not None:  # no route and a passage narrower than the robot can be
+        return RunResult("optimised", terrain.name, "impassable", narrow.reason, 0,
+                         root.rows, time.perf_counter() - t0 - sink_time, (),
+                         {"impassable_rows": list(narrow.rows),
+                          "impassable_columns": list(narrow.columns),
+                          "impassable_width_m": round(narrow.width, 6),
+                          "impassable_bound_m": round(narrow.least, 6),
+                          "impassable_tilt_deg": round(float(np.degrees(narrow.tilt)), 3),
                           **course_fields(course, start_xy), "route_note": no_route})
     proof = (impassable_ahead(terrain, start_xy, goal_x, feet=feet)
              if isinstance(course, LineCourse) else None)

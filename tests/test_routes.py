@@ -10,6 +10,7 @@ import pytest
 from ptinto_opt.errors import NoRoute, PtintoError
 from ptinto_opt.navigation.goals import Goal
 from ptinto_opt.navigation.routes import Route, RouteParams, plan_route, shortest_clear_length
+from ptinto_opt.robot.footprint import route_footprint
 from ptinto_opt.terrain.ground import Terrain, check_start, load_terrain
 
 NAV = ["wall-gap", "wall-corner", "pillars"]
@@ -31,6 +32,26 @@ def _tall_distance(terrain: Terrain, pts: np.ndarray, cm: int = 150) -> np.ndarr
     ti, tj = np.nonzero(terrain.heights_cm >= cm)
     return np.min([_rect_distance(pts, 0.5 * i, 0.5 * i + 0.5, 0.5 * j, 0.5 * j + 0.5)
                    for i, j in zip(ti, tj, strict=True)], axis=0)
+
+
+def _fits(terrain: Terrain, route, margin: float = 0.07, cm: int = 150) -> bool:
+    """Whether the rest footprint grown by ``margin`` [m], turned to the route's heading,
+    holds no point of a block at least ``cm`` tall (sampled every 5 cm) all along it."""
+    ti, tj = np.nonzero(terrain.heights_cm >= cm)
+    g = np.linspace(0.0, 0.5, 11)
+    blocks = np.concatenate([np.stack(np.meshgrid(0.5 * i + g, 0.5 * j + g), -1).reshape(-1, 2)
+                             for i, j in zip(ti, tj, strict=True)])
+    poly = route_footprint(margin)
+    for s in np.arange(0.0, route.length + 0.1, 0.1):
+        p, psi = route.point_at(s), route.heading_at(s) or 0.0
+        c, si = np.cos(psi), np.sin(psi)
+        loc = (blocks - p) @ np.array([[c, -si], [si, c]])
+        inside = np.ones(len(loc), dtype=bool)
+        for a, b in zip(poly, np.roll(poly, -1, axis=0), strict=True):
+            inside &= (b[0] - a[0]) * (loc[:, 1] - a[1]) - (b[1] - a[1]) * (loc[:, 0] - a[0]) >= 0
+        if inside.any():
+            return False
+    return True
 
 
 def _ring(inner: int = 6) -> Terrain:
@@ -101,7 +122,7 @@ def test_navigation_terrains_start_flat_and_clear_and_need_a_detour(spec):
     ref = shortest_clear_length(t, t.start_xy, g)
     assert not r.is_straight_x() and ref > straight * 1.01
     assert r.length <= 1.15 * ref
-    assert _tall_distance(t, _samples(r)).min() >= 1.2 - 0.01
+    assert _fits(t, r)
 
 
 def test_the_corner_detour_first_goes_sideways_behind_the_arm():
@@ -123,7 +144,7 @@ def test_a_point_goal_route_ends_on_the_point():
     t = load_terrain("wall-gap")
     r = plan_route(t, t.start_xy, Goal(6.0, 2.0))
     np.testing.assert_allclose(r.points[-1], (6.0, 2.0))
-    assert _tall_distance(t, _samples(r)).min() >= 1.2 - 0.01
+    assert _fits(t, r)
 
 
 def test_a_goal_point_beside_a_wall_is_no_route_saying_so():
@@ -137,7 +158,7 @@ def test_a_start_beside_a_wall_leads_away_from_it():
     start = (3.2, 2.0)  # 0.8 m before the wall
     r = plan_route(t, start, Goal(t.goal_x))
     d = _tall_distance(t, _samples(r))
-    assert d.min() >= 0.8 - 0.01 and d[-1] >= 1.2 - 0.01
+    assert d.min() >= 0.8 - 0.1 and d[-1] >= 1.2 - 0.01  # poses near the start are free
 
 
 def test_an_enclosed_start_is_no_route_naming_the_ring():
@@ -157,14 +178,16 @@ def test_a_start_too_tight_to_escape_is_no_route():
         plan_route(_ring(inner=2), (3.0, 3.0), Goal(9.0))
 
 
-def test_a_lower_clearance_opens_a_narrow_gap():
-    h = np.zeros((16, 16), dtype=int)
-    h[8, :6] = h[8, 10:] = 150  # a 2 m gap at y 3-5 m in a full-width wall
-    t = Terrain(h, "slot", (1.0, 4.0), 7.0)
-    narrow = plan_route(t, (1.0, 4.0), Goal(7.0))
-    assert narrow.points[:, 1].max() > 8.0 or narrow.points[:, 1].min() < 0.0
-    assert plan_route(t, (1.0, 4.0), Goal(7.0), params=RouteParams(clearance=0.8)
-                      ).is_straight_x()
+def test_a_slot_narrower_than_the_robot_is_wide_is_passed_turned_across_it():
+    h = np.zeros((16, 40), dtype=int)
+    h[8, :16] = h[8, 20:] = 150  # a 2 m gap at y 8-10 m in a 20 m wall
+    t = Terrain(h, "slot", (1.0, 9.0), 7.0)
+    r = plan_route(t, (1.0, 9.0), Goal(7.0))
+    assert 8.0 < r.points[:, 1].min() and r.points[:, 1].max() < 10.0  # through the slot
+    s = r.progress((4.25, 9.0))
+    assert abs(np.degrees(r.heading_at(s)) - 90) < 1e-9 and _fits(t, r)
+    wide = plan_route(t, (1.0, 9.0), Goal(7.0), params=RouteParams(footprint_margin=0.3))
+    assert wide.points[:, 1].max() > 20.0 or wide.points[:, 1].min() < 0.0
 
 
 def test_progress_remaining_and_direction_follow_a_hand_made_polyline():
@@ -210,7 +233,7 @@ def test_a_flat_detour_of_similar_length_beats_a_climb():
     t = Terrain(h, "pad", (1.0, 4.2), 7.0)
     flat = plan_route(t, (1.0, 4.2), Goal(7.0))
     climbing = plan_route(t, (1.0, 4.2), Goal(7.0), params=RouteParams(w_climb=0.0))
-    assert flat.points[:, 1].max() <= 4.2 and climbing.points[:, 1].min() >= 4.2
+    assert flat.points[:, 1].max() <= 4.2 + 0.125 and climbing.points[:, 1].min() >= 4.2 - 0.125
     assert climbing.length < flat.length < 1.1 * climbing.length
 
 
@@ -219,6 +242,6 @@ def test_a_far_start_and_goal_are_reached_from_the_window_round_the_grid():
     far = (-5000.0, 3.0)  # the wall on the straight way, 5 km ahead
     r = plan_route(t, far, Goal(6.0, 2.0))
     np.testing.assert_allclose([r.points[0], r.points[-1]], [far, (6.0, 2.0)])
-    assert _tall_distance(t, _samples(r, 0.5)).min() >= 1.2 - 0.01
+    assert _fits(t, r)
     ref = shortest_clear_length(t, far, Goal(6.0, 2.0))
-    assert ref * (1 - 1e-3) <= r.length <= ref + 0.1
+    assert ref - 0.5 <= r.length <= ref + 1.0  # entered from the window's nearest node

@@ -1,5 +1,7 @@
-"""The coarse route of issue 12: a shortest path over the cells the body centre may cross
-(scipy.sparse.csgraph), smoothed into a few straight segments (docs/routes.md)."""
+"""The route: the straight way where the robot's footprint fits along it, else the
+cheapest path over the body's poses (:mod:`.poses`), else a shortest path over the cells
+the body centre may cross keeping a clearance (scipy.sparse.csgraph), smoothed into a few
+straight segments (docs/routes.md)."""
 
 from __future__ import annotations
 
@@ -12,6 +14,12 @@ from ptinto_opt.errors import NoRoute, StartError
 from ptinto_opt.navigation.goals import Goal
 from ptinto_opt.navigation.routes.blocking import blocking_region
 from ptinto_opt.navigation.routes.lattice import Lattice, Rect, build_lattice, window
+from ptinto_opt.navigation.routes.poses import (
+    PoseAvoid,
+    PoseLattice,
+    pose_route,
+    pull_tight_poses,
+)
 from ptinto_opt.navigation.routes.route import DEFAULT_LOOKAHEAD, Route, pull_tight
 from ptinto_opt.terrain.ground import Terrain, check_coordinates
 
@@ -32,6 +40,10 @@ class RouteParams:
         clearance: the least distance of the body centre from any untraversable step [m].
         w_climb: extra cost per metre of height climbed or descended [m/m].
         lookahead: the route's default lookahead for :meth:`Route.direction` [m].
+        footprint_margin: how far the route keeps the robot's rest footprint (body,
+            knees, feet) from every untraversable step [m].
+        headings: how many headings over [0, pi) the pose lattice has.
+        w_turn: the cost of turning in place [m/rad].
     """
 
     resolution: float = 0.25
@@ -40,10 +52,15 @@ class RouteParams:
     clearance: float = 1.2
     w_climb: float = 2.0
     lookahead: float = DEFAULT_LOOKAHEAD
+    footprint_margin: float = 0.10
+    headings: int = 8
+    w_turn: float = 1.0
 
     def __post_init__(self) -> None:
+        if not (isinstance(self.headings, int) and 1 <= self.headings <= 64):
+            raise ValueError(f"RouteParams.headings = {self.headings!r} must be 1-64")
         for name in ("resolution", "margin", "max_step", "clearance", "w_climb",
-                     "lookahead"):
+                     "lookahead", "footprint_margin", "w_turn"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0.0):
                 raise ValueError(f"RouteParams.{name} = {v!r} must be finite and >= 0")
@@ -165,13 +182,19 @@ def _clamp(xy: np.ndarray, box) -> np.ndarray:
 
 
 def plan_route(terrain: Terrain, start_xy, goal: Goal, *, avoid: tuple[Rect, ...] = (),
-               params: RouteParams = RouteParams()) -> Route:
-    """The route of the body centre from ``start_xy`` to ``goal`` [m] over ``terrain``.
+               params: RouteParams = RouteParams(), start_heading: float = 0.0,
+               avoid_poses: tuple[PoseAvoid, ...] = ()) -> Route:
+    """The route of the body from ``start_xy`` [m] turned to ``start_heading`` [rad] to
+    ``goal`` over ``terrain``.
 
-    It crosses no step higher than ``params.max_step`` and keeps ``params.clearance`` from
-    every such step and from each rectangle (x0, x1, y0, y1) [m] of ``avoid``; where the
-    straight way does, it is the straight segment (climbable ground is the walker's
-    business). NoRoute when no way exists, naming the region that closes it off.
+    Where the robot's footprint at the start heading fits all along the straight way,
+    it is the straight segment (climbable ground is the walker's business). Else it is
+    the cheapest path over the poses (x, y, psi) where the footprint holds no step
+    higher than ``params.max_step`` and no point of a rectangle (x0, x1, y0, y1) [m] of
+    ``avoid``, nor lies within r of a pose (x, y, psi, r) of ``avoid_poses`` at a heading
+    within one lattice step of psi; the route's ``headings`` say where it turns. Where no
+    pose path exists, the body centre's route keeping ``params.clearance`` is tried.
+    NoRoute when no way exists, naming the region that closes it off.
     """
     from scipy.sparse.csgraph import dijkstra
 
@@ -185,8 +208,23 @@ def plan_route(terrain: Terrain, start_xy, goal: Goal, *, avoid: tuple[Rect, ...
     box, res = _frame(terrain, [start, end], avoid, goal.x if line else None, p)
     lat = build_lattice(terrain, box, res, p.max_step, p.clearance, avoid)
     relax = (start, float(lat.dist_at(start)))
-    if lat.segment_clear(start, end, relax):
+    if not (lat.marked.any() or avoid_poses):  # nothing untraversable: the straight way
         return Route(np.array([start, end]), p.lookahead)
+    poses = PoseLattice(terrain, box, p, avoid, avoid_poses, start)
+    k0 = poses.heading_index(start_heading)
+    if poses.segment_free(start, end, k0):
+        return Route(np.array([start, end]), p.lookahead)
+    found = pose_route(poses, start, goal, start_heading, p)
+    if found is not None:
+        pts, psi = pull_tight_poses(poses, *found)
+        if np.hypot(*(pts[0] - start)) > 1e-9:  # from the exact start (or beyond the window)
+            pts, psi = [start, *pts], [psi[0], *psi]
+        if not line:
+            pts, psi = [*pts, end], [*psi, psi[-1]]
+        else:
+            pts = _cut_at_line(pts, goal.x)
+            psi = psi[:len(pts)]
+        return Route(np.array(pts), p.lookahead, np.array(psi))
     # A start or goal beyond the window: planned from the window's nearest point, which
     # the straight way outside reaches (no step lies beyond the margin).
     s_in, e_in = _clamp(start, box), _clamp(end, box)

@@ -19,6 +19,7 @@ class Route:
 
     points: np.ndarray
     lookahead: float = DEFAULT_LOOKAHEAD
+    headings: np.ndarray | None = None
     length: float = field(init=False)
 
     def __post_init__(self) -> None:
@@ -27,6 +28,12 @@ class Route:
             raise ValueError("a route needs at least one finite point")
         pts.setflags(write=False)
         object.__setattr__(self, "points", pts)
+        if self.headings is not None:
+            psi = np.array(self.headings, dtype=float).reshape(-1)
+            if psi.shape != (len(pts),):
+                raise ValueError("a route's headings need one per point")
+            psi.setflags(write=False)
+            object.__setattr__(self, "headings", psi)
         object.__setattr__(self, "length", float(self._cumulative[-1]))
 
     @property
@@ -60,6 +67,16 @@ class Route:
         span = cum[k + 1] - cum[k]
         t = 0.0 if span <= 0 else (s - cum[k]) / span
         return self.points[k] + t * (self.points[k + 1] - self.points[k])
+
+    def heading_at(self, s: float) -> float | None:
+        """The heading [rad, modulo pi] the route holds at arc length ``s`` [m] (after
+        every turn made at that point); None for a route without headings."""
+        if self.headings is None:
+            return None
+        cum = self._cumulative
+        k = int(np.searchsorted(cum, min(max(float(s), 0.0), self.length) + 1e-9,
+                                side="right")) - 1
+        return float(self.headings[max(k, 0)])
 
     def progress(self, xy) -> float:
         """Arc length [m] of the projection of ``xy`` onto the route (its nearest point)."""

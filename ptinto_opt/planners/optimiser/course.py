@@ -23,6 +23,14 @@ from ptinto_opt.planners.paces import exhausted_reason, reached_reason
 NEAR = 1.2  # [m] within this of a goal point, a pace may not overshoot it
 TURN_NEAR = 0.8  # [m] within this of a goal point with a heading, paces turn toward it
 BOX_SLACK = 0.1  # [m] how far past the goal point a pace may end, per axis
+TURN_AHEAD = 0.75  # [m] paces turn toward the route's heading this far ahead of them
+HEADING_TOL = math.radians(4.0)  # [rad] a route heading this close is held already
+
+
+def half_turn_error(target: float, yaw: float) -> float:
+    """target - yaw wrapped to [-pi/2, pi/2) [rad]: the footprint is the same turned by
+    a half turn, so a route heading is held either way round."""
+    return (target - yaw + math.pi / 2) % math.pi - math.pi / 2
 
 
 def heading_of(knot: Knot) -> float:
@@ -65,10 +73,21 @@ class WayCourse:
     goal: Goal
     way: np.ndarray  # (n, 2) world points, the last one on the goal
     lookahead: float = 1.0
+    headings: np.ndarray | None = None  # (n,) the route's heading from each point [rad]
 
     @cached_property
     def route(self) -> Route:
-        return Route(self.way)
+        return Route(self.way, headings=self.headings)
+
+    def heading_error(self, knot: Knot, ahead: float = 0.0) -> float:
+        """The route's heading ``ahead`` [m] beyond the body's projection less the body's
+        heading, modulo a half turn [rad] (0 within HEADING_TOL, or without headings)."""
+        if self.headings is None:
+            return 0.0
+        xy = np.asarray(knot.body[:2], dtype=float)
+        psi = self.route.heading_at(self.route.progress(xy) + ahead)
+        err = half_turn_error(float(psi), heading_of(knot))
+        return 0.0 if abs(err) <= HEADING_TOL else err
 
     @property
     def length(self) -> float:
@@ -86,6 +105,7 @@ class WayCourse:
 
     def progress(self, knot: Knot) -> float:
         err = 0.0 if self.goal.heading is None else self.goal.heading_error(heading_of(knot))
+        err += max(0.0, abs(self.heading_error(knot)) - HEADING_TOL)
         return -self.remaining(knot) - TURN_RADIUS * err
 
     def reached(self, knot: Knot) -> bool:
@@ -103,6 +123,8 @@ class WayCourse:
         turn = None
         if g.heading is not None and (to_end < TURN_NEAR or g.distance(xy) <= 0.0):
             turn = yaw + wrap_angle(g.heading - yaw)
+        elif (err := self.heading_error(knot, TURN_AHEAD)) != 0.0:
+            turn = yaw + err  # toward the route's heading ahead
         inside = not g.is_line and g.distance(xy) <= 0.0
         if inside or (to_end < 1e-6):
             box = None if g.is_line else _box(xy, xy, g.radius / 2)

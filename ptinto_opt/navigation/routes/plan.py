@@ -15,7 +15,6 @@ from ptinto_opt.navigation.goals import Goal
 from ptinto_opt.navigation.routes.blocking import blocking_region
 from ptinto_opt.navigation.routes.lattice import Lattice, Rect, build_lattice, window
 from ptinto_opt.navigation.routes.poses import (
-    PoseAvoid,
     PoseLattice,
     pose_route,
     pull_tight_poses,
@@ -182,8 +181,7 @@ def _clamp(xy: np.ndarray, box) -> np.ndarray:
 
 
 def plan_route(terrain: Terrain, start_xy, goal: Goal, *, avoid: tuple[Rect, ...] = (),
-               params: RouteParams = RouteParams(), start_heading: float = 0.0,
-               avoid_poses: tuple[PoseAvoid, ...] = ()) -> Route:
+               params: RouteParams = RouteParams(), start_heading: float = 0.0) -> Route:
     """The route of the body from ``start_xy`` [m] turned to ``start_heading`` [rad] to
     ``goal`` over ``terrain``.
 
@@ -191,9 +189,8 @@ def plan_route(terrain: Terrain, start_xy, goal: Goal, *, avoid: tuple[Rect, ...
     it is the straight segment (climbable ground is the walker's business). Else it is
     the cheapest path over the poses (x, y, psi) where the footprint holds no step
     higher than ``params.max_step`` and no point of a rectangle (x0, x1, y0, y1) [m] of
-    ``avoid``, nor lies within r of a pose (x, y, psi, r) of ``avoid_poses`` at a heading
-    within one lattice step of psi; the route's ``headings`` say where it turns. Where no
-    pose path exists, the body centre's route keeping ``params.clearance`` is tried.
+    ``avoid``; the route's ``headings`` say where it turns. Where no pose path exists,
+    the body centre's route keeping ``params.clearance`` is tried.
     NoRoute when no way exists, naming the region that closes it off.
     """
     from scipy.sparse.csgraph import dijkstra
@@ -208,9 +205,9 @@ def plan_route(terrain: Terrain, start_xy, goal: Goal, *, avoid: tuple[Rect, ...
     box, res = _frame(terrain, [start, end], avoid, goal.x if line else None, p)
     lat = build_lattice(terrain, box, res, p.max_step, p.clearance, avoid)
     relax = (start, float(lat.dist_at(start)))
-    if not (lat.marked.any() or avoid_poses):  # nothing untraversable: the straight way
+    if not lat.marked.any():  # nothing untraversable: the straight way
         return Route(np.array([start, end]), p.lookahead)
-    poses = PoseLattice(terrain, box, p, avoid, avoid_poses, start)
+    poses = PoseLattice(terrain, box, p, avoid, start)
     k0 = poses.heading_index(start_heading)
     if poses.segment_free(start, end, k0):
         return Route(np.array([start, end]), p.lookahead)

@@ -24,7 +24,6 @@ from ptinto_opt.terrain.ground import Terrain
 
 FINE = 0.05  # [m] the step points' sampling and the admissibility grid
 START_FREE = 0.6  # [m] poses this close to the start are admissible (a robot beside a wall)
-PoseAvoid = tuple[float, float, float, float]  # (x, y, psi, radius) [m, m, rad, m]
 
 
 def _inside(pts: np.ndarray, poly: np.ndarray) -> np.ndarray:
@@ -40,8 +39,7 @@ class PoseLattice:
     """Admissible poses over a window (x0, x1, y0, y1) [m]: ``free[k]`` on the fine grid
     (points (x0 + FINE a, y0 + FINE b)) for heading k pi / K."""
 
-    def __init__(self, terrain: Terrain, box, params, avoid_rects=(), avoid_poses=(),
-                 start=None):
+    def __init__(self, terrain: Terrain, box, params, avoid_rects=(), start=None):
         from scipy.signal import fftconvolve
 
         self.K = int(params.headings)
@@ -76,12 +74,7 @@ class PoseLattice:
             kern = _inside(np.stack([oa, ob], -1), turned).astype(float)
             hit = (fftconvolve(steps.astype(float), kern, mode="same") > 0.5
                    if steps.any() else np.zeros((na, nb), dtype=bool))
-            free = ~hit | near
-            for ax, ay, apsi, ar in avoid_poses:
-                d = abs((apsi - k * math.pi / self.K + math.pi / 2) % math.pi - math.pi / 2)
-                if d <= math.pi / self.K + 1e-9:
-                    free &= np.hypot(px - ax, py - ay) > ar
-            self.free[k] = free
+            self.free[k] = ~hit | near
 
     def index(self, xy) -> tuple[int, int]:
         """The fine grid point nearest ``xy``, clipped."""

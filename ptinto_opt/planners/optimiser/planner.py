@@ -34,7 +34,7 @@ from ptinto_opt.terrain.passability import impassable_ahead
 
 DEFAULT_PARAMS = PlannerParams()
 REROUTE_AHEAD = 1.0  # [m]
-REROUTE_RADIUS = 0.75  # [m]
+REROUTE_HALF = 0.75  # [m]
 
 
 def prepare(params: PlannerParams = DEFAULT_PARAMS,
@@ -69,7 +69,7 @@ def make_course(terrain: Terrain, start_xy: tuple[float, float], goal: Goal,
     route over the grid (:mod:`ptinto_opt.navigation.routes`, keeping out of ``avoid``); a line
     goal whose route is the straight way along +x (or without routes) straight ahead as
     ever; a point goal without a route along the straight segment to it. ``avoid``:
-    poses (x, y, psi, r) where a run got blocked (:func:`blocked_pose`)."""
+    stretches (x0, x1, y0, y1) [m] where a run got blocked (:func:`blocked_stretch`)."""
     straight: LineCourse | WayCourse = (
         LineCourse(goal.x) if goal.is_line
         else WayCourse(goal, np.array([start_xy, (goal.x, goal.y)], dtype=float)))
@@ -78,7 +78,7 @@ def make_course(terrain: Terrain, start_xy: tuple[float, float], goal: Goal,
     from ptinto_opt.navigation.routes import plan_route  # deferred: scipy
 
     try:
-        route = plan_route(terrain, start_xy, goal, avoid_poses=avoid,
+        route = plan_route(terrain, start_xy, goal, avoid=avoid,
                            start_heading=start_heading)
     except NoRoute as exc:
         return straight, str(exc)
@@ -88,16 +88,15 @@ def make_course(terrain: Terrain, start_xy: tuple[float, float], goal: Goal,
     return WayCourse(goal, way, headings=route.headings), None
 
 
-def blocked_pose(node: Node, course) -> tuple[float, float, float, float]:
-    """What a re-route learns from a blocked run: the pose (x, y, psi, r) [m, m, rad, m]
-    it could not reach, ``REROUTE_AHEAD`` ahead of where the search got furthest along
-    the course's direction there, at the heading it had; the route then keeps out of
-    the poses within r of that place at that heading (another heading may pass)."""
+def blocked_stretch(node: Node, course) -> tuple[float, float, float, float]:
+    """The stretch (x0, x1, y0, y1) [m] a re-route keeps out of: 1.5 m square, 1 m ahead
+    of where the search got furthest, along the course's direction there."""
     d = np.asarray(course.intent(node.end).direction, dtype=float)
     if not d.any():
         d = np.array([np.cos(node.end.yaw), np.sin(node.end.yaw)])
     c = node.end.body[:2] + REROUTE_AHEAD * d
-    return (float(c[0]), float(c[1]), float(node.end.yaw), REROUTE_RADIUS)
+    h = REROUTE_HALF
+    return (float(c[0] - h), float(c[0] + h), float(c[1] - h), float(c[1] + h))
 
 
 def planner_tilt(params: PlannerParams) -> float:
@@ -206,9 +205,9 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
     while (end.status == "blocked" and params.search.routes
            and len(avoid) < params.search.reroutes):
         # The paper's "go back and search for other alternatives": route again from
-        # where the search got furthest, without the pose it could not reach.
+        # where the search got furthest, without the stretch ahead of it.
         best = end.node
-        avoid.append(blocked_pose(best, course))
+        avoid.append(blocked_stretch(best, course))
         rerouted, why = make_course(terrain, tuple(best.end.body[:2]), goal, params,
                                     tuple(avoid), float(best.end.yaw))
         if why is not None or not isinstance(rerouted, WayCourse):

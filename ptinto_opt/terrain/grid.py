@@ -79,6 +79,7 @@ class Terrain:
         outside_is_ground: whether the plane Z = 0 outside the grid is ground a foot may
             stand on (False for a survey: there is no ground outside it).
         georef: a survey's map frame; None for a terrain of local blocks only.
+        goal_y: with it, the default goal is the point (goal_x, goal_y) instead [m].
     """
 
     heights_cm: np.ndarray
@@ -88,6 +89,7 @@ class Terrain:
     no_foothold: np.ndarray | None = None
     outside_is_ground: bool = True
     georef: MapFrame | None = None
+    goal_y: float | None = None
 
     @cached_property
     def restricted(self) -> bool:

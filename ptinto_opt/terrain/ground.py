@@ -194,7 +194,8 @@ def load_terrain(spec: str) -> Terrain:
         check_size(r.rows, r.cols, spec)
         return random_terrain(r.seed, r.rows, r.cols, r.amp_cm)
     if (family := parse_family(spec)) is not None:
-        return Terrain(family.heights_cm, family.name, family.start_xy, family.goal_x)
+        return Terrain(family.heights_cm, family.name, family.start_xy, family.goal_x,
+                       goal_y=family.goal_y)
     if Path(spec).is_dir() and (Path(spec) / "terrain.csv").is_file():
         return read_terrain_csv(Path(spec) / "terrain.csv")
     if is_survey_source(spec):

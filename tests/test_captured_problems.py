@@ -69,7 +69,7 @@ def outcomes() -> list[dict]:
 @pytest.mark.slow
 def test_the_set_holds_failures_of_both_kinds(outcomes):
     # Failures Ipopt solves too, and failures it does not (the recorded column
-    # "infeasible" is the stall rule the method once used to skip the second opinion).
+    # "infeasible" is a stall rule: stalls are not proofs of infeasibility).
     fails = [o for o in outcomes if o["ipm"] is None]
     assert len(outcomes) >= 40
     assert sum(o["ipopt"] is None for o in fails) >= 20
@@ -117,7 +117,7 @@ def test_no_stall_is_taken_as_infeasible(outcomes):
     # non-empty bounds, so each gets its second opinion.
     fails = [o for o in outcomes if o["ipm"] is None]
     assert fails and not any(o["infeasible"] for o in fails)
-    assert sum(o["rec"]["infeasible"] for o in fails) >= 20  # the old rule skipped these
+    assert sum(o["rec"]["infeasible"] for o in fails) >= 20  # stalls, each given a second opinion
 
 
 def test_the_budget_is_not_negative():

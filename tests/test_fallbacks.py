@@ -2,8 +2,8 @@
 
 A compiled evaluation that fails falls back to the interpreted one with a warning; foreign
 libraries (the interior-point method's and Ipopt's) make the planner plan exactly as with
-interpreted evaluations, with ``solver_fallbacks`` in summary.json (a foreign library
-used to make every fast solve fail silently: another, worse plan, exit 0).
+interpreted evaluations, with ``solver_fallbacks`` in summary.json (a foreign library must
+not make every fast solve fail silently: another, worse plan, exit 0).
 """
 
 from __future__ import annotations
@@ -75,7 +75,7 @@ sys.exit(main(["plan", "--terrain", "paper", "--paces", "2", "--quiet", "--out",
 
 @pytest.mark.slow
 def test_a_foreign_library_leaves_the_plan_as_with_interpreted_evaluations(tmp_path):
-    """It used to make every fast solve fail silently: another, worse plan, exit 0."""
+    """It must not make every fast solve fail silently: another, worse plan, exit 0."""
     runs = {}
     for kind, env in (("foreign", {"PTINTO_OPT_CACHE": str(tmp_path / "cache")}),
                       ("interpreted", {"PTINTO_OPT_COMPILE": "0"})):

@@ -35,7 +35,7 @@ def _cli_refuses(capsys, argv: list[str], out: Path, pattern: str) -> None:
     assert not out.exists()
 
 
-# --- 6: numbers beyond Python's int-string limit, a 74 GiB random terrain ----------------
+# --- numbers beyond Python's int-string limit, a 74 GiB random terrain -------------------
 
 def test_a_terrain_cell_of_5001_digits_is_one_error_line(tmp_path, capsys):
     p = tmp_path / "big.csv"
@@ -83,7 +83,7 @@ def test_odd_random_specifications_are_terrain_errors(spec):
         load_terrain(spec)
 
 
-# --- 7: bounded file size, grid size, heights -------------------------------------------
+# --- bounded file size, grid size, heights ----------------------------------------------
 
 @pytest.mark.skipif(not os.path.exists("/dev/zero"), reason="no /dev/zero")
 def test_dev_zero_stops_at_once_as_a_terrain_and_as_a_movement_list(tmp_path, capsys):
@@ -159,7 +159,7 @@ def test_the_documented_limits_are_the_code_s():
         assert str(value) in section or f"{value:,}" in section, value
 
 
-# --- 10: byte-order marks, Unicode digits, negative rows, a tripod left in the air ------
+# --- byte-order marks, Unicode digits, negative rows, a tripod left in the air ---------
 
 def test_a_utf8_byte_order_mark_is_accepted_in_terrain_files_and_movement_lists(tmp_path):
     p = tmp_path / "bom.csv"

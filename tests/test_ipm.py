@@ -162,7 +162,7 @@ def test_problem_falls_back_to_ipopt_when_the_fast_try_fails(monkeypatch, tmp_pa
 @pytest.mark.parametrize("error", [EvaluationError("fallback_case_all: broken"),
                                    TypeError("a bug")])
 def test_a_broken_evaluation_is_an_error_not_a_fallback_to_ipopt(monkeypatch, error):
-    """It used to be swallowed: every fast solve 'failed' and Ipopt planned instead."""
+    """Swallowed, it would make every fast solve 'fail' and Ipopt plan instead."""
     monkeypatch.setenv("PTINTO_OPT_COMPILE", "0")
     nlp = NLPBuilder()
     x = nlp.variable("x", 2, Var(SCALAR))

@@ -152,7 +152,8 @@ def test_a_truncated_or_bit_flipped_library_is_rebuilt_in_a_fresh_file(cache, tm
         else:
             os.truncate(target, 4096 if damage == "4k" else size // 2)
         caches.append(copy)
-    # A later run in its own process: it used to die of SIGBUS or SIGSEGV here.
+    # A later run in its own process: a damaged library loaded would die of SIGBUS or
+    # SIGSEGV here.
     proc = subprocess.run([sys.executable, "-c", DAMAGED, *map(str, caches)], cwd=ROOT,
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr

@@ -1,4 +1,4 @@
-"""Walking anywhere (issue 12): turning in place, point goals, routes around obstacles, and
+"""Walking anywhere: turning in place, point goals, routes around obstacles, and
 the CLI's goal options (the heading and turning problems interpreted, tests/conftest.py)."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Routes around what the robot cannot climb (issue 12) and the benchmark's reference."""
+"""Routes around what the robot cannot climb and the benchmark's reference."""
 
 from __future__ import annotations
 

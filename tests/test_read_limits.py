@@ -176,6 +176,25 @@ def test_a_deep_sweep_record_is_a_sweep_error(tmp_path, capsys):
 
 # --- in a child process: time and memory -------------------------------------------------
 
+# The CLI in a child, its peak resident memory written at exit from /proc/self/status
+# (VmHWM belongs to the child's own address space; ru_maxrss of a child forked from this
+# process would count this process's memory too).
+LAUNCH = """
+import sys
+out = sys.argv[1]
+code = 1
+try:
+    from ptinto_opt.cli import main
+    code = main(sys.argv[2:])
+finally:
+    with open("/proc/self/status") as fh:
+        hwm = [line.split()[1] for line in fh if line.startswith("VmHWM")]
+    with open(out, "w") as fh:
+        fh.write(hwm[0])
+sys.exit(code)
+"""
+
+
 def _child(argv: list[str], cwd: Path) -> tuple[int, str, float, float]:
     """Run the CLI in a child process (address space capped at 2 GiB so that a reader
     without a bound fails fast); its exit code, stderr, wall time [s] and peak RSS [MB]."""
@@ -183,16 +202,14 @@ def _child(argv: list[str], cwd: Path) -> tuple[int, str, float, float]:
         resource.setrlimit(resource.RLIMIT_AS, (2 * 2**30, 2 * 2**30))
 
     env = dict(os.environ, PYTHONPATH=str(ROOT))
-    err = cwd / "stderr.txt"
+    err, peak = cwd / "stderr.txt", cwd / "peak_kb.txt"
     started = time.perf_counter()
     with open(err, "wb") as fh:
-        proc = subprocess.Popen([sys.executable, "-m", "ptinto_opt.cli", *argv], cwd=cwd,
-                                env=env, stdout=subprocess.DEVNULL, stderr=fh,
-                                preexec_fn=cap)
-        _, status, usage = os.wait4(proc.pid, 0)
-    proc.returncode = os.waitstatus_to_exitcode(status)
+        proc = subprocess.run([sys.executable, "-c", LAUNCH, str(peak), *argv], cwd=cwd,
+                              env=env, stdout=subprocess.DEVNULL, stderr=fh,
+                              preexec_fn=cap, check=False)
     return (proc.returncode, err.read_text(), time.perf_counter() - started,
-            usage.ru_maxrss / 1024)
+            int(peak.read_text()) / 1024)
 
 
 def _inputs(run_dir: Path, tmp: Path) -> dict[str, Path]:

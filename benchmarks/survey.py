@@ -26,14 +26,14 @@ print(time.perf_counter() - t0, resource.getrusage(resource.RUSAGE_SELF).ru_maxr
 def write_dem(path: Path, side_m: float) -> None:
     """A GeoTIFF of side ``side_m`` at 5 cm, written in row bands (bounded memory)."""
     import rasterio
-    from rasterio.transform import from_origin
+    from affine import Affine
     from rasterio.windows import Window
 
     n = round(side_m / 0.05)
     rng = np.random.default_rng(0)
     with rasterio.open(path, "w", driver="GTiff", height=n, width=n, count=1,
                        dtype="float32", crs="EPSG:32633", nodata=-9999.0, tiled=True,
-                       transform=from_origin(400000.0, 5000000.0 + side_m, 0.05, 0.05)) as ds:
+                       transform=Affine(0.05, 0.0, 400000.0, 0.0, -0.05, 5000000.0 + side_m)) as ds:
         step = 512
         for r in range(0, n, step):
             h = min(step, n - r)

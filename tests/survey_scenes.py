@@ -28,15 +28,22 @@ def river_bank_surface() -> np.ndarray:
     return z
 
 
+def north_up(west: float, north: float, dx: float, dy: float):
+    """The affine transform of a north-up raster whose north-west corner is (west, north)
+    [m] with pixels dx east by dy south [m]."""
+    from affine import Affine
+
+    return Affine(dx, 0.0, west, 0.0, -dy, north)
+
+
 def write_river_bank_tif(path, z: np.ndarray | None = None, crs: str = "EPSG:32633",
                          units: str | None = None) -> None:
     import rasterio
-    from rasterio.transform import from_origin
 
     z = river_bank_surface() if z is None else z
     with rasterio.open(path, "w", driver="GTiff", height=z.shape[0], width=z.shape[1],
                        count=1, dtype="float32", crs=crs, nodata=NODATA,
-                       transform=from_origin(WEST, NORTH, PIXEL, PIXEL)) as ds:
+                       transform=north_up(WEST, NORTH, PIXEL, PIXEL)) as ds:
         ds.write(np.where(np.isnan(z), NODATA, z).astype(np.float32), 1)
         if units:
             ds.units = (units,)

@@ -16,6 +16,7 @@ from survey_scenes import (  # noqa: E402
     PIXEL,
     POND,
     WEST,
+    north_up,
     river_bank_points,
     river_bank_surface,
     write_las,
@@ -95,13 +96,12 @@ def test_feet_raster_is_converted(tmp_path):
 
 def test_geographic_raster_is_reprojected_to_utm(tmp_path):
     import rasterio
-    from rasterio.transform import from_origin
 
     z = np.full((50, 50), 200.0, np.float32)
     z[10:20, 10:20] = 201.0
     with rasterio.open(tmp_path / "geo.tif", "w", driver="GTiff", height=50, width=50,
                        count=1, dtype="float32", crs="EPSG:4326",
-                       transform=from_origin(13.0, 45.0, 1e-5, 1e-5)) as ds:
+                       transform=north_up(13.0, 45.0, 1e-5, 1e-5)) as ds:
         ds.write(z, 1)
     t = import_survey(tmp_path / "geo.tif").terrain
     assert t.georef.crs == "EPSG:32633"
@@ -145,12 +145,11 @@ def test_rotated_raster_is_refused(tmp_path):
 
 def test_non_square_pixels_are_handled(tmp_path):
     import rasterio
-    from rasterio.transform import from_origin
 
     z = np.tile(np.arange(20, dtype=np.float32) * 0.01, (30, 1))  # 1 cm per column east
     with rasterio.open(tmp_path / "ns.tif", "w", driver="GTiff", height=30, width=20,
                        count=1, dtype="float32", crs="EPSG:32633",
-                       transform=from_origin(400000.0, 5000003.0, 0.1, 0.05)) as ds:
+                       transform=north_up(400000.0, 5000003.0, 0.1, 0.05)) as ds:
         ds.write(z, 1)
     t = import_survey(tmp_path / "ns.tif").terrain
     assert t.heights_cm.shape == (4, 3)
@@ -176,7 +175,7 @@ def test_bad_inputs_are_one_line_and_write_nothing(tmp_path, capsys, bank):
     import rasterio
 
     with rasterio.open(tmp_path / "nocrs.tif", "w", driver="GTiff", height=4, width=4,
-                       count=1, dtype="float32") as ds:
+                       count=1, dtype="float32", transform=north_up(0.0, 4.0, 1.0, 1.0)) as ds:
         ds.write(np.zeros((4, 4), np.float32), 1)
     _cli_refuses(capsys, tmp_path, [str(tmp_path / "nocrs.tif")], "has no CRS")
     write_river_bank_tif(tmp_path / "fur.tif", np.zeros((4, 4)), units="furlong")

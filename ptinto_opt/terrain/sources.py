@@ -128,7 +128,7 @@ def check_file_size(path: Path) -> None:
 
 def array_dataset(path: Path, side: dict, rasterio, stack: ExitStack):
     """An in-memory raster of the array in ``path`` placed by its sidecar."""
-    from rasterio.transform import from_origin
+    from affine import Affine
 
     if not side:
         raise SurveyError(f"{path}: an array needs a sidecar ({path.name}.json) giving "
@@ -167,11 +167,11 @@ def array_dataset(path: Path, side: dict, rasterio, stack: ExitStack):
     if "nodata" in side:
         z[a == side["nodata"]] = np.nan
     mem = stack.enter_context(rasterio.io.MemoryFile())
-    ds = stack.enter_context(mem.open(driver="GTiff", width=a.shape[1], height=a.shape[0], count=1,
+    with mem.open(driver="GTiff", width=a.shape[1], height=a.shape[0], count=1,
                   dtype="float64", nodata=np.nan, crs=None,
-                  transform=from_origin(west, north, dx, dy)))
-    ds.write(z, 1)
-    return ds
+                  transform=Affine(dx, 0.0, west, 0.0, -dy, north)) as ds:
+        ds.write(z, 1)
+    return stack.enter_context(mem.open())  # read-only, as a warped view wants its source
 
 
 def open_raster(path: Path, ds, side: dict, stack: ExitStack, rasterio) -> Source:

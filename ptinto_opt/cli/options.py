@@ -23,7 +23,7 @@ from ptinto_opt.statics.loads import (
     Loads,
     loads_from_summary,
 )
-from ptinto_opt.terrain.ground import check_start
+from ptinto_opt.statics.start import start_pose
 
 TERRAIN_HELP = ("paper | flat | random:SEED[:ROWSxCOLS[:AMP]] (0-20 cm, or 0-AMP cm, in "
                 "5 cm steps) | step-up:H | step-down:H | bump:H | trench:H (H in cm, "
@@ -266,7 +266,7 @@ def start_xy(args: argparse.Namespace, terrain) -> tuple[float, float]:
     start = terrain.start_xy if args.start_x_m is None else (args.start_x_m, args.start_y_m)
     if hasattr(args, "goal_x_m"):
         goal_of(args, terrain, start)
-    check_start(terrain, start, heading=start_heading(args))
+    start_pose(terrain, start, heading=start_heading(args))
     return start
 
 

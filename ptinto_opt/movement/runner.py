@@ -42,7 +42,8 @@ from ptinto_opt.robot.frames import rpy_from_rot
 from ptinto_opt.robot.geometry import PTINTO, STEP, TRIPODS
 from ptinto_opt.robot.trajectory import State, Trajectory
 from ptinto_opt.runs.result import RunResult
-from ptinto_opt.terrain.ground import Terrain, check_start
+from ptinto_opt.statics.start import start_pose
+from ptinto_opt.terrain.ground import Terrain
 
 # [rad] the most yaw a straight optimiser pace (a walk along +x) drops: the plain pace
 # turns it back in its first state, as it does after a partial stepwise angles section.
@@ -119,8 +120,8 @@ class _Runner:
         self.params = PlannerParams() if params is None else params
         self.progress = progress
         start_xy = terrain.start_xy if start_xy is None else start_xy
-        floor_z = check_start(terrain, start_xy, PTINTO, heading)
-        self.walker = Walker(terrain, PTINTO, start_xy, floor_z, heading)
+        pose = start_pose(terrain, start_xy, PTINTO, heading)
+        self.walker = Walker(terrain, PTINTO, start_xy, pose.floor_z, heading, pose)
         self.sink = sink
         self.sink_time = 0.0  # [s] what the sink took: export, not planning
         self.parts: list[Trajectory] = []

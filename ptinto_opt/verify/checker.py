@@ -17,7 +17,7 @@ from functools import cached_property
 
 import numpy as np
 
-from ptinto_opt.robot.frames import heading, rot_z, rotation_angle
+from ptinto_opt.robot.frames import rotation_angle
 from ptinto_opt.robot.geometry import (
     DEG,
     DEG_STEP,
@@ -34,6 +34,7 @@ from ptinto_opt.statics.loads import Loads
 from ptinto_opt.statics.margins import convex_hull as convex_hull
 from ptinto_opt.statics.margins import stability_margins
 from ptinto_opt.statics.margins import support_margin as support_margin
+from ptinto_opt.statics.start import start_fault
 from ptinto_opt.terrain.ground import Terrain, block_index
 from ptinto_opt.verify.solids import BLOCK_TOL, SEGMENTS, intrusions, leg_points_world
 
@@ -183,13 +184,12 @@ def _through_blocks(r: _Rows) -> Found:
 
 
 def _rest_pose(r: _Rows) -> Found:
-    t, geo = r.traj, r.geo
-    # B = Rz(psi0) for the start heading psi0 (PTINTO.md section 7).
-    turned = rot_z(heading(t.body_rot[0]))
-    rest_err = max(np.abs(t.angles[0] - np.asarray(geo.rest_angles)).max(),
-                   np.abs(t.body_rot[0] - turned).max())
-    if not (rest_err < 1e-6 and t.supp[0].all()):
-        yield Violation(0, 0, 1, "the first row is not the rest pose")
+    t = r.traj
+    # B = Rz(psi0) for the start heading psi0 (PTINTO.md sections 7 and 9).
+    fault = start_fault(t.body_pos[0], t.body_rot[0], t.angles[0], t.feet_world[0],
+                        t.supp[0], r.terrain, r.geo)
+    if fault is not None:
+        yield Violation(0, 0, 1, fault)
 
 
 def _angle_ranges(r: _Rows) -> Found:
@@ -352,8 +352,9 @@ class Invariant:
 
 
 INVARIANTS: dict[int, Invariant] = {
-    0: Invariant("first row is the rest pose (angles 0/75/75 deg, B = Rz(start heading), "
-                 "all feet supported)", _rest_pose),
+    0: Invariant("first row is the start pose (the rest pose: angles 0/75/75 deg, B = "
+                 "Rz(start heading), all feet supported; on a survey, section 9's)",
+                 _rest_pose),
     1: Invariant("all 18 angles inside Table I", _angle_ranges),
     2: Invariant("feet, actuators and body pose agree with the direct geometry",
                  _direct_geometry),

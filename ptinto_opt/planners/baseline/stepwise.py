@@ -22,6 +22,7 @@ from ptinto_opt.robot.geometry import (
     rest_angles,
 )
 from ptinto_opt.robot.trajectory import Trajectory
+from ptinto_opt.statics.start import StartPose
 from ptinto_opt.terrain.ground import Terrain, rest_feet_world
 
 _E_Z = np.array([0.0, 0.0, 1.0])  # global vertical
@@ -64,18 +65,23 @@ class Walker:
     """
 
     def __init__(self, terrain: Terrain, geo: RobotGeometry, start_xy: tuple[float, float],
-                 floor_z: float, heading: float = 0.0) -> None:
+                 floor_z: float, heading: float = 0.0, pose: StartPose | None = None
+                 ) -> None:
         self.terrain = terrain
         self.geo = geo
         self.floor = terrain.floor
         self.pace = 1
-        # Rest pose (PTINTO.md sections 2, 7): B = Rz(heading), body H above the floor,
-        # angles (0, 75, 75).
-        self.pos = np.array([start_xy[0], start_xy[1], floor_z + geo.body_height])
-        self.rot = rot_z(heading)
         self.heading = float(heading)
-        self.feet = rest_feet_world(start_xy, floor_z, geo, heading)
-        self.angles = rest_angles(geo)
+        if pose is not None:  # the start pose of PTINTO.md section 9 (or the rest pose)
+            self.pos, self.rot = np.array(pose.body_pos), np.array(pose.body_rot)
+            self.feet, self.angles = np.array(pose.feet), np.array(pose.angles)
+        else:
+            # Rest pose (PTINTO.md sections 2, 7): B = Rz(heading), body H above the
+            # floor, angles (0, 75, 75).
+            self.pos = np.array([start_xy[0], start_xy[1], floor_z + geo.body_height])
+            self.rot = rot_z(heading)
+            self.feet = rest_feet_world(start_xy, floor_z, geo, heading)
+            self.angles = rest_angles(geo)
         self.supp = np.ones(6, dtype=bool)
         self._rows: list[tuple] = []
         self.record("raise", self.pos[None], self.rot, self.feet[None], self.angles[None],

@@ -13,7 +13,8 @@ from ptinto_opt.planners.baseline.stepwise import Walker
 from ptinto_opt.planners.paces import PaceEnd, StopRules, run_paces
 from ptinto_opt.robot.geometry import PTINTO, TRIPODS, RobotGeometry
 from ptinto_opt.runs.result import RunResult
-from ptinto_opt.terrain.ground import Terrain, check_start, line_goal
+from ptinto_opt.statics.start import start_pose
+from ptinto_opt.terrain.ground import Terrain, line_goal
 
 # The literal method stretches the stance legs to the end of their range in the raise and
 # then creeps forward by a few cm per pace, so a goal 5 m ahead takes over a hundred paces;
@@ -53,13 +54,13 @@ def walk_stepwise(terrain: Terrain, start_xy: tuple[float, float] | None = None,
     t_start = time.perf_counter()
     start_xy = terrain.start_xy if start_xy is None else start_xy
     goal_x = line_goal(terrain, start_xy, goal_x)
-    floor_z = check_start(terrain, start_xy, geo, start_heading)
+    pose = start_pose(terrain, start_xy, geo, start_heading)
     if math.cos(start_heading) < -1e-9:  # every pace along it goes away from the line
         return rest_run(terrain, start_xy, lift, geo, start_heading, (
             f"the paper's method walks straight along its heading "
             f"({shown(math.degrees(start_heading))} deg), away from the line goal "
             f"x >= {goal_x:.3f} m: no pace was made"))
-    walker = Walker(terrain, geo, start_xy, floor_z, start_heading)
+    walker = Walker(terrain, geo, start_xy, pose.floor_z, start_heading, pose)
     impasse: list[tuple[int, int]] = []  # consecutive paces whose progress hit a block
 
     def pace(n: int) -> PaceEnd:
@@ -138,8 +139,8 @@ def rest_run(terrain: Terrain, start_xy: tuple[float, float], lift: float | None
     """A baseline run that does not walk: the rest pose alone, ``blocked`` for ``reason``
     (a goal the paper's straight walk cannot head for)."""
     t0 = time.perf_counter()
-    floor_z = check_start(terrain, start_xy, geo, start_heading)
-    walker = Walker(terrain, geo, start_xy, floor_z, start_heading)
+    pose = start_pose(terrain, start_xy, geo, start_heading)
+    walker = Walker(terrain, geo, start_xy, pose.floor_z, start_heading, pose)
     method = method_name(lift)
     return RunResult(method, terrain.name, "blocked", reason, 0, walker.trajectory(),
                      time.perf_counter() - t0, (),

@@ -23,12 +23,11 @@ from ptinto_opt.planners.optimiser.formulation import built_problems, pace_probl
 from ptinto_opt.planners.optimiser.pace import PacePlanner
 from ptinto_opt.planners.optimiser.params import PlannerParams
 from ptinto_opt.planners.optimiser.search import Node, PaceSearch
-from ptinto_opt.robot.frames import rot_z
-from ptinto_opt.robot.geometry import PTINTO, rest_angles
 from ptinto_opt.robot.trajectory import State, Trajectory
 from ptinto_opt.runs.result import RunResult
+from ptinto_opt.statics.start import start_pose
 from ptinto_opt.terrain.enclosure import enclosure_of
-from ptinto_opt.terrain.ground import Terrain, check_start, line_goal, rest_feet_world
+from ptinto_opt.terrain.ground import Terrain, line_goal
 from ptinto_opt.terrain.passability import impassable_ahead
 
 DEFAULT_PARAMS = PlannerParams()
@@ -133,11 +132,9 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
     if goal is None:
         goal = Goal(line_goal(terrain, start_xy, goal_x))
     max_paces = params.search.max_paces if max_paces is None else max_paces
-    floor_z = check_start(terrain, start_xy, heading=start_heading)
-    feet = rest_feet_world(start_xy, floor_z, heading=start_heading)
-    body = np.array([start_xy[0], start_xy[1], floor_z + PTINTO.body_height])
-    first = State(1, "raise", body, rot_z(start_heading), rest_angles(), feet,
-                  np.ones(6, dtype=bool))
+    pose = start_pose(terrain, start_xy, heading=start_heading)  # sections 3 and 9
+    feet, body = pose.feet, pose.body_pos
+    first = State(1, "raise", body, pose.body_rot, pose.angles, feet, np.ones(6, dtype=bool))
     root = Node(0, Knot(body, 0.0, 0.0, feet, float(start_heading)),
                 Trajectory.from_states([first]))
     course, no_route = make_course(terrain, start_xy, goal, params)

@@ -15,7 +15,7 @@ from ptinto_opt.cli.options import (
     start_xy,
 )
 from ptinto_opt.cli.plan import add_optimiser_options, planner_params, run_optimiser
-from ptinto_opt.cli.survey import terrain_of
+from ptinto_opt.cli.survey import terrain_of, write_survey_outputs
 from ptinto_opt.fileio import atomic_write_text, output_set
 from ptinto_opt.planners.methods import BASELINES, baseline_toward
 from ptinto_opt.planners.optimiser.params import PlannerParams
@@ -82,12 +82,14 @@ def compare(args: argparse.Namespace, terrain, params: PlannerParams, quiet: boo
 def export(runs: list[RunResult], terrain, out: Path, stage: Path,
            loads: Loads | None = None, mcap: bool = False) -> tuple[list[dict], str, list[str]]:
     """Write the runs (their statics with ``loads``; with ``mcap`` each certified run's
-    trajectory.mcap too), the comparison table and the plots into ``stage`` (to become
+    trajectory.mcap too; on a survey each run's blocks, map frame, GeoJSON and overview,
+    as ``plan`` writes them), the comparison table and the plots into ``stage`` (to become
     ``out``); the comparison rows, the table and the plots' names."""
     rows = []
     for r in runs:
         rec = certify_and_export(r, terrain, out / r.method, into=stage / r.method,
-                                 loads=loads)
+                                 loads=loads, then=lambda where, record:
+                                 write_survey_outputs(where, record, terrain))
         if mcap:
             mcap_beside(stage / r.method, rec, terrain)
         row = run_metrics(r, rec["min_stability_margin_m"])

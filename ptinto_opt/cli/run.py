@@ -19,7 +19,7 @@ from ptinto_opt.cli.options import (
     start_heading,
     start_xy,
 )
-from ptinto_opt.cli.survey import terrain_of
+from ptinto_opt.cli.survey import terrain_of, write_survey_outputs
 from ptinto_opt.errors import MovementListError
 from ptinto_opt.fileio import read_text_file
 from ptinto_opt.input_limits import MAX_LIST_BYTES
@@ -47,8 +47,11 @@ def cmd_run(args: argparse.Namespace) -> int:
         end_progress(args.quiet)
         return result
 
-    # Streamed: rows are certified and written as paces end (flat memory).
-    return report_run(stream_and_export(run, terrain, args.out, loads))
+    # Streamed: rows are certified and written as paces end (flat memory); on a survey
+    # the blocks, map frame, GeoJSON and overview beside them, as plan writes them.
+    return report_run(stream_and_export(
+        run, terrain, args.out, loads,
+        then=lambda stage, record: write_survey_outputs(stage, record, terrain)))
 
 
 def register(sub) -> None:

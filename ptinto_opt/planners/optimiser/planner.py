@@ -155,7 +155,8 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
     first = State(1, "raise", body, pose.body_rot, pose.angles, feet, np.ones(6, dtype=bool))
     root = Node(0, Knot(body, 0.0, 0.0, feet, float(start_heading)),
                 Trajectory.from_states([first]))
-    course, no_route = make_course(terrain, start_xy, goal, params)
+    course, no_route = make_course(terrain, start_xy, goal, params,
+                                   start_heading=float(start_heading))
     goal_x = goal.x if goal.is_line else None
     final: list[Trajectory] = []  # the rows no re-plan can revisit, without a sink
     sink_time = 0.0  # what the sink took: export, not planning

@@ -27,8 +27,6 @@ from ptinto_opt.robot.geometry import (
     feet_local,
     rest_angles,
 )
-from ptinto_opt.robot.model import com_local
-from ptinto_opt.statics.margins import support_margin
 from ptinto_opt.terrain.ground import (
     Terrain,
     check_coordinates,
@@ -102,6 +100,9 @@ def start_pose(terrain: Terrain, start_xy: tuple[float, float],
     rot = rot_z(heading)
     angles = angles_from_feet_local(to_local(body, rot, feet), geo)
     ok = admissible(angles, geo)
+    from ptinto_opt.robot.model import com_local  # deferred: pinocchio
+    from ptinto_opt.statics.margins import support_margin
+
     margin = (support_margin(to_world(body, rot, com_local(angles, geo))[:2], feet[:, :2])
               if ok.all() else -np.inf)
     if not ok.all() or not margin >= START_MARGIN:
@@ -145,6 +146,9 @@ def start_fault(body_pos: np.ndarray, body_rot: np.ndarray, angles: np.ndarray,
                 "feet supported, the rest layout in plan view, the body the rest height "
                 f"above the feet's mean height): feet {100 * off:.4f} cm off the layout, "
                 f"body {100 * high:.4f} cm off its height")
+    from ptinto_opt.robot.model import com_local  # deferred: pinocchio
+    from ptinto_opt.statics.margins import support_margin
+
     margin = support_margin(to_world(body_pos, body_rot, com_local(angles, geo))[:2],
                             feet[:, :2])
     if not margin >= START_MARGIN - 1e-9:

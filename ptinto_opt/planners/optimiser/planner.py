@@ -171,10 +171,14 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
         sink_time += time.perf_counter() - t
 
     on_final(root)
+
+    def impassable(reason: str, fields: dict) -> RunResult:  # proven before any pace
+        return RunResult("optimised", terrain.name, "impassable", reason, 0, root.rows,
+                         time.perf_counter() - t0 - sink_time, (), fields)
+
     closed = enclosure_of(terrain, feet, goal) if no_route is not None else None
     if closed is not None:  # no route and a proof that none exists
-        return RunResult("optimised", terrain.name, "impassable", closed.reason, 0,
-                         root.rows, time.perf_counter() - t0 - sink_time, (),
+        return impassable(closed.reason,
                          {"impassable_rows": list(closed.rows),
                           "impassable_columns": list(closed.columns),
                           "impassable_needed_m": round(closed.needed, 6),
@@ -183,8 +187,7 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
     narrow = (narrow_passage(terrain, start_xy, goal, planner_tilt(params))
               if no_route is not None else None)
     if narrow is not None:  # no route and a passage narrower than the robot can be
-        return RunResult("optimised", terrain.name, "impassable", narrow.reason, 0,
-                         root.rows, time.perf_counter() - t0 - sink_time, (),
+        return impassable(narrow.reason,
                          {"impassable_rows": list(narrow.rows),
                           "impassable_columns": list(narrow.columns),
                           "impassable_width_m": round(narrow.width, 6),
@@ -194,8 +197,7 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
     proof = (impassable_ahead(terrain, start_xy, goal_x, feet=feet)
              if isinstance(course, LineCourse) else None)
     if proof is not None:  # no search can cross it: say so at once
-        return RunResult("optimised", terrain.name, "impassable", proof.reason, 0,
-                         root.rows, time.perf_counter() - t0 - sink_time, (),
+        return impassable(proof.reason,
                          {"impassable_rows": list(proof.rows),
                           "impassable_needed_m": round(proof.needed, 6),
                           "impassable_bound_m": round(proof.bound, 6)})

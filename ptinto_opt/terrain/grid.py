@@ -131,7 +131,7 @@ class Terrain:
         return self.heights_cm.astype(float) * 0.01
 
     @cached_property
-    def _padded(self) -> np.ndarray:
+    def heights_padded(self) -> np.ndarray:
         """Heights [m] with a ring of zeros around them: outside the grid Z = 0."""
         rows, cols = self.heights_cm.shape
         padded = np.zeros((rows + 2, cols + 2))
@@ -139,7 +139,7 @@ class Terrain:
         return padded
 
     def _cells(self, x, y) -> tuple[np.ndarray, np.ndarray]:
-        """Indices into :attr:`_padded` of the blocks holding x and y (beyond the grid,
+        """Indices into :attr:`heights_padded` of the blocks holding x and y (beyond the grid,
         its ring of zeros)."""
         rows, cols = self.heights_cm.shape
         return (np.minimum(np.maximum(block_index(x) + 1, 0), rows + 1),
@@ -148,7 +148,7 @@ class Terrain:
     def height_at(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Ground height at points (x, y) [m]; 0 outside the grid."""
         i, j = self._cells(x, y)
-        return self._padded[i, j]
+        return self.heights_padded[i, j]
 
     def floor(self, foot_xy: np.ndarray, half_width: float = PTINTO.foot_half_width
               ) -> np.ndarray:
@@ -163,7 +163,7 @@ class Terrain:
         # put in its block once, then the 2 x 2 corners are read together.
         side = np.array([-half_width, half_width]).reshape((2,) + (1,) * x.ndim)
         i, j = self._cells(x + side, y + side)  # (2, ...) each
-        return self._padded[i[:, None], j[None, :]].max(axis=(0, 1))
+        return self.heights_padded[i[:, None], j[None, :]].max(axis=(0, 1))
 
     def max_height_in(self, x0: float, x1: float, y0: float, y1: float) -> float:
         """Highest ground [m] over the closed rectangle [x0, x1] x [y0, y1]."""
@@ -200,7 +200,7 @@ def flat_top(terrain: Terrain, i: int, j: int) -> tuple[float, float, float, flo
     # further out has the flat top of the ring block in its row or column.
     i, j = min(max(i, -1), rows), min(max(j, -1), cols)
     bad = terrain.no_foothold_padded if terrain.restricted else None
-    lo_i, hi_i, lo_j, hi_j, top = _flat_run(terrain._padded, i + 1, j + 1, bad)
+    lo_i, hi_i, lo_j, hi_j, top = _flat_run(terrain.heights_padded, i + 1, j + 1, bad)
     lo_i, hi_i, lo_j, hi_j = lo_i - 1, hi_i - 1, lo_j - 1, hi_j - 1
     x0 = wx[0] if lo_i < 0 else max(lo_i * BLOCK, wx[0])
     x1 = wx[1] if hi_i >= rows else min((hi_i + 1) * BLOCK, wx[1])

@@ -93,6 +93,13 @@ def leg_height_range(n: np.ndarray, geo: RobotGeometry = PTINTO
     return lo.reshape(n.shape[:-1] + (6,)), hi.reshape(n.shape[:-1] + (6,))
 
 
+@lru_cache(maxsize=8)
+def level_leg_span(geo: RobotGeometry = PTINTO) -> float:
+    """The least vertical span of a leg's workspace, the body level [m] (``geo``'s constant)."""
+    lo, hi = leg_height_range(np.array([0.0, 0.0, 1.0]), geo)
+    return float(np.min(hi - lo))
+
+
 def support_sets() -> tuple[tuple[int, tuple[int, ...]], ...]:
     """(raised leg i, supported legs J) pairs that every crossing state contains (0-based).
 
@@ -355,8 +362,7 @@ def impassable_ahead(terrain: Terrain, body_xy: tuple[float, float],
         return None  # a foot could step over a whole row between two states
     # Every bound is at least the level body's vertical leg span, which a real pose
     # attains: walls no higher than that above their ground need no bound computed.
-    lo, hi = leg_height_range(np.array([0.0, 0.0, 1.0]), geo)
-    if float(np.max(heights.min(axis=1) - highest[:-1])) <= float(np.min(hi - lo)):
+    if float(np.max(heights.min(axis=1) - highest[:-1])) <= level_leg_span(geo):
         return None
     least = climb_bound(0.0, max_tilt, geo)  # the bound grows with the spread
     for r0 in range(rows):

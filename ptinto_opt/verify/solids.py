@@ -51,11 +51,12 @@ def _cell(coord: np.ndarray) -> np.ndarray:
 
 
 def _top(terrain: Terrain, i: np.ndarray, j: np.ndarray) -> np.ndarray:
-    """The top of block (i, j) [m]; 0 outside the grid."""
-    h = terrain.heights
-    rows, cols = h.shape
-    on = (i >= 0) & (i < rows) & (j >= 0) & (j < cols)
-    return np.where(on, h[np.clip(i, 0, rows - 1), np.clip(j, 0, cols - 1)], 0.0)
+    """The top of block (i, j) [m]; 0 outside the grid (the padded heights' ring)."""
+    pad = terrain.heights_padded
+    rows, cols = pad.shape
+    # Flat indices and min/max, not np.clip: at a check's sizes the wrappers cost most.
+    return pad.ravel().take(np.minimum(np.maximum(i + 1, 0), rows - 1) * cols
+                            + np.minimum(np.maximum(j + 1, 0), cols - 1))
 
 
 def _bbox_top(terrain: Terrain, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:

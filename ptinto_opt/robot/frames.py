@@ -190,7 +190,7 @@ def rotation_angle(a, b=None) -> np.ndarray:
         tr = np.trace(a, axis1=-2, axis2=-1)
     else:
         tr = np.einsum("...ij,...ij->...", a, np.asarray(b, dtype=float))
-    return np.arccos(np.clip((tr - 1.0) / 2.0, -1.0, 1.0))
+    return np.arccos(np.minimum(np.maximum((tr - 1.0) / 2.0, -1.0), 1.0))  # not np.clip: slower
 
 
 FRONT_BACK = np.array([-1.0, 1.0, 1.0])  # the diagonal of M, the mirror x -> -x

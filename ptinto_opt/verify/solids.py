@@ -59,6 +59,11 @@ def _top(terrain: Terrain, i: np.ndarray, j: np.ndarray) -> np.ndarray:
                             + np.minimum(np.maximum(j + 1, 0), cols - 1))
 
 
+def _unit(t: np.ndarray) -> np.ndarray:
+    """``t`` clipped to [0, 1] (ufuncs: np.clip's wrapper costs more at these sizes)."""
+    return np.minimum(np.maximum(t, 0.0), 1.0)
+
+
 def _bbox_top(terrain: Terrain, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     """An upper bound of the block tops under each x-y box (lo, hi) (M, 2+) [m]: the four
     corner blocks' tops where the box spans at most two blocks each way, else the highest
@@ -99,7 +104,7 @@ def segment_depths(a: np.ndarray, b: np.ndarray, terrain: Terrain, tol: float = 
             return depth, block
         d = q - p
         with np.errstate(divide="ignore", invalid="ignore"):
-            t = np.clip(np.where(d[:, 2] == 0, 0.0, (top - p[:, 2]) / d[:, 2]), 0.0, 1.0)
+            t = _unit(np.where(d[:, 2] == 0, 0.0, (top - p[:, 2]) / d[:, 2]))
         up = d[:, 2:] > 0  # z rises from p to q: keep p to the top, else the top to q
         cut = p + t[:, None] * d
         p, q = np.where(up, p, cut), np.where(up, cut, q)
@@ -112,7 +117,7 @@ def segment_depths(a: np.ndarray, b: np.ndarray, terrain: Terrain, tol: float = 
         lines = _side_lines(lo[:, ax], hi[:, ax], tol)
         with np.errstate(divide="ignore", invalid="ignore"):
             t = (lines - p[:, ax, None]) / d[:, ax, None]
-        cuts.append(np.clip(np.nan_to_num(t, nan=0.0, posinf=0.0, neginf=0.0), 0.0, 1.0))
+        cuts.append(_unit(np.where(np.isfinite(t), t, 0.0)))
     t = np.sort(np.concatenate(cuts, axis=1), axis=1)
     ta, tb = t[:, :-1], t[:, 1:]
     mid = p[:, None, :] + (0.5 * (ta + tb))[..., None] * d[:, None, :]

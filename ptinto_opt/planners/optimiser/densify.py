@@ -76,7 +76,7 @@ def linear_segment(section: str, a: Knot, b: Knot, supp: np.ndarray,
     # feet_move - body_move; a turn adds |f| times the turn per row, which invariant 6
     # allows on top of Step.
     move = math.sqrt(max(float(body_move @ body_move),
-                         float(np.max(np.sum((feet_move - body_move) ** 2, axis=1)))))
+                         float(((feet_move - body_move) ** 2).sum(axis=1).max())))
     turn = abs(b.yaw - a.yaw)
     if move < 1e-9 and turn < 1e-12:
         return None

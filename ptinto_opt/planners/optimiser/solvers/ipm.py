@@ -72,7 +72,7 @@ def _finite(f: float, *arrays: np.ndarray) -> bool:
 
 def _max_step(v: np.ndarray, dv: np.ndarray, tau: float) -> float:
     """Largest alpha in (0, 1] with v + alpha dv >= (1 - tau) v (v > 0)."""
-    worst = float(np.min(dv / v))
+    worst = float((dv / v).min())  # the method, not np.min: a wrapper less per call
     return 1.0 if worst >= -tau else -tau / worst
 
 
@@ -209,7 +209,7 @@ class DenseIPM:
             x, s = xt, st
             z = z + ad * dz
             # Keep the multipliers within a band of the barrier's (Ipopt's kappa_sigma).
-            np.clip(z, mu_t / (1e10 * s), 1e10 * mu_t / s, out=z)
+            np.minimum(np.maximum(z, mu_t / (1e10 * s), out=z), 1e10 * mu_t / s, out=z)
             f, g, gf, jg, h = ev.derivatives(x, p, net(z)[:ng])
             if not _finite(f, g, gf, jg, h):
                 return IPMResult(x, f, g, it, False, "non-finite derivatives")

@@ -59,6 +59,7 @@ nav:
       - Architecture: architecture.md
       - The optimiser: optimiser.md
       - Passability: passability.md
+      - Speed: speed.md
   - Reference:
       - CLI reference: cli.md
       - Python API: api.md

@@ -2,6 +2,9 @@
 
     python benchmarks/profile_planner.py                     # flat, paper, random:3
     python benchmarks/profile_planner.py --runs 5 --terrains flat,random:7 --out FILE.md
+    python benchmarks/profile_planner.py --runs 1 --terrains random:3:20x10:30@8
+
+(``SPEC@X``: the terrain planned to the goal line x >= X [m], as benchmarks/frontier.py does.)
 
 Each terrain is planned ``--runs`` times after an untimed warm-up plan. (a) The
 breakdown: the functions below are wrapped with a timer that charges each call's own time
@@ -114,12 +117,13 @@ def breakdown_table(name: str, b: Breakdown, paces: int, path_m: float, wall: fl
     return lines + [""]
 
 
-def top_functions(terrain, runs: int, count: int) -> list[str]:
-    """cProfile's functions with the most own time over ``runs`` plans of ``terrain``."""
+def top_functions(terrain, goal_x: float | None, runs: int, count: int) -> list[str]:
+    """cProfile's functions with the most own time over ``runs`` plans of ``terrain``
+    (to the goal line x >= ``goal_x`` [m], None: the terrain's goal)."""
     prof = cProfile.Profile()
     prof.enable()
     for _ in range(runs):
-        planner.plan(terrain)
+        planner.plan(terrain, goal_x=goal_x)
     prof.disable()
     out = io.StringIO()
     st = pstats.Stats(prof, stream=out)
@@ -148,18 +152,20 @@ def main(argv: list[str] | None = None) -> int:
     lines = ["## Breakdown", "", f"`{command.strip()}`, {datetime.date.today()}.", ""]
     tops = ["## cProfile: most own time", ""]
     for name in names:
-        terrain = load_terrain(name)
-        planner.plan(terrain)  # this terrain's first plan (untimed)
+        spec, _, goal = name.partition("@")
+        goal_x = float(goal) if goal else None
+        terrain = load_terrain(spec)
+        planner.plan(terrain, goal_x=goal_x)  # this terrain's first plan (untimed)
         b.reset()
         paces, path, wall = 0, 0.0, 0.0
         for _ in range(args.runs):
-            r = planner.plan(terrain)
+            r = planner.plan(terrain, goal_x=goal_x)
             xy = np.asarray(r.trajectory.body_pos)[:, :2]
             paces += r.paces
             path += float(np.linalg.norm(np.diff(xy, axis=0), axis=1).sum())
             wall += r.wall_time_s
         lines += breakdown_table(name, b, paces, path, wall, args.runs)
-        tops += [f"### {name}", "", *top_functions(terrain, args.runs, args.top)]
+        tops += [f"### {name}", "", *top_functions(terrain, goal_x, args.runs, args.top)]
     text = "\n".join(lines + tops)
     print(text)
     if args.out:

@@ -183,7 +183,7 @@ def set_rows(name: str, terrains: list[str], runs: dict, has_ref: bool) -> tuple
         pace_med = float(np.median([np.median(r["pace_times_s"]) for r in mine
                                     if r["pace_times_s"]] or [np.nan]))
         paces += [t for r in mine for t in r["pace_times_s"]]
-        ref_cell = "-"
+        ref_cell = "- | -"
         if has_ref:
             refs.append(pm["NEW/optimised"] / pm["REF/optimised"])
             ref_cell = f"{1e3 * pm['REF/optimised']:.1f} | {refs[-1]:.2f}"
@@ -216,7 +216,7 @@ def report(sets, runs: dict, has_ref: bool, command: str, ref_label: str) -> str
                                          if rough else "")
         summary.append(f"| {name} ({rounds} rounds) | {s['ratio']:.2f} | {target}: "
                        f"{'met' if ok else 'NOT met'} | {1e3 * s['pace_s']:.1f} | "
-                       f"{s['ref_ratio']:.2f} |")
+                       f"{s['ref_ratio']:.2f} |".replace("nan", "-"))
         body += [f"### {name}", "", *head, *rows, ""]
     date = datetime.date.today().isoformat()
     return "\n".join([

@@ -179,28 +179,28 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
     closed = enclosure_of(terrain, feet, goal) if no_route is not None else None
     if closed is not None:  # no route and a proof that none exists
         return impassable(closed.reason,
-                         {"impassable_rows": list(closed.rows),
-                          "impassable_columns": list(closed.columns),
-                          "impassable_needed_m": round(closed.needed, 6),
-                          "impassable_bound_m": round(closed.bound, 6),
-                          **course_fields(course, start_xy), "route_note": no_route})
+                          {"impassable_rows": list(closed.rows),
+                           "impassable_columns": list(closed.columns),
+                           "impassable_needed_m": round(closed.needed, 6),
+                           "impassable_bound_m": round(closed.bound, 6),
+                           **course_fields(course, start_xy), "route_note": no_route})
     narrow = (narrow_passage(terrain, start_xy, goal, planner_tilt(params))
               if no_route is not None else None)
     if narrow is not None:  # no route and a passage narrower than the robot can be
         return impassable(narrow.reason,
-                         {"impassable_rows": list(narrow.rows),
-                          "impassable_columns": list(narrow.columns),
-                          "impassable_width_m": round(narrow.width, 6),
-                          "impassable_bound_m": round(narrow.least, 6),
-                          "impassable_tilt_deg": round(float(np.degrees(narrow.tilt)), 3),
-                          **course_fields(course, start_xy), "route_note": no_route})
+                          {"impassable_rows": list(narrow.rows),
+                           "impassable_columns": list(narrow.columns),
+                           "impassable_width_m": round(narrow.width, 6),
+                           "impassable_bound_m": round(narrow.least, 6),
+                           "impassable_tilt_deg": round(float(np.degrees(narrow.tilt)), 3),
+                           **course_fields(course, start_xy), "route_note": no_route})
     proof = (impassable_ahead(terrain, start_xy, goal_x, feet=feet)
              if isinstance(course, LineCourse) else None)
     if proof is not None:  # no search can cross it: say so at once
         return impassable(proof.reason,
-                         {"impassable_rows": list(proof.rows),
-                          "impassable_needed_m": round(proof.needed, 6),
-                          "impassable_bound_m": round(proof.bound, 6)})
+                          {"impassable_rows": list(proof.rows),
+                           "impassable_needed_m": round(proof.needed, 6),
+                           "impassable_bound_m": round(proof.bound, 6)})
     planner = PacePlanner(terrain, params) if pace_planner is None else pace_planner
     build_time = time.perf_counter() - t0 - sink_time
     search = PaceSearch(planner, terrain, root, goal_x, max_paces, progress, on_final,

@@ -18,14 +18,12 @@ plans differ or speed fails. Progress goes to stderr, the markdown table to stdo
 from __future__ import annotations
 
 import argparse
-import json
-import os
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
 
 import numpy as np
+from checkouts import CheckoutChild, serve
 
 TOL = 1e-6  # [m] for positions, [rad] for angles (and the rotation matrices' entries)
 PLAN_TERRAINS = ["flat", "paper"] + [f"random:{s}" for s in range(1, 21)]
@@ -36,60 +34,38 @@ EXACT = ("supp", "pace", "section")
 
 def child(root: str) -> int:
     """Serve plan requests for the checkout at ``root`` (the child process)."""
-    import ptinto_opt
-
-    pkg = Path(ptinto_opt.__file__).resolve()
-    assert pkg.is_relative_to(Path(root).resolve()), f"{pkg} is not inside {root}"
     try:
         from ptinto_opt import load_terrain, plan
         api = "from ptinto_opt import plan, load_terrain"
-    except ImportError:  # the layout before the public API
-        from ptinto_opt.planners.optimiser.planner import plan
-        from ptinto_opt.terrain.ground import load_terrain
-        api = "ptinto_opt.planners.optimiser.planner.plan, ptinto_opt.terrain.ground.load_terrain"
-    proto, sys.stdout = sys.stdout, sys.stderr  # nothing the package prints reaches the pipe
-    plan(load_terrain("flat"))  # warm-up: builds the pace problems (untimed)
-    proto.write(json.dumps({"ready": f"{pkg} ({api})"}) + "\n")
-    proto.flush()
-    for line in sys.stdin:
-        req = json.loads(line)
+    except ImportError:  # a checkout from before the public API, in its flat layout
+        from ptinto_opt.ground import load_terrain
+        from ptinto_opt.optimiser.planner import plan
+        api = "ptinto_opt.optimiser.planner.plan, ptinto_opt.ground.load_terrain"
+
+    def warm_up() -> str:
+        plan(load_terrain("flat"))  # builds the pace problems (untimed)
+        return f" ({api})"
+
+    def answer(req: dict) -> dict:
         r = plan(load_terrain(req["terrain"]))
-        reply = {"status": r.status, "paces": r.paces, "rows": len(r.trajectory),
-                 "wall_time_s": r.wall_time_s, "distance_m": r.distance_m}
         if req.get("npz"):
             t = r.trajectory
             np.savez(req["npz"], section=np.asarray(t.section, dtype=str),
                      **{k: getattr(t, k) for k in (*FLOATS, "supp", "pace")})
-        proto.write(json.dumps(reply) + "\n")
-        proto.flush()
-    return 0
+        return {"status": r.status, "paces": r.paces, "rows": len(r.trajectory),
+                "wall_time_s": r.wall_time_s, "distance_m": r.distance_m}
+
+    return serve(root, warm_up, answer)
 
 
-class Checkout:
+class Checkout(CheckoutChild):
     """A child process planning with the checkout at ``root``."""
 
     def __init__(self, label: str, root: Path):
-        self.label, self.root = label, root
-        env = {**os.environ, "PYTHONPATH": str(root), "PYTHONDONTWRITEBYTECODE": "1"}
-        self.proc = subprocess.Popen(
-            [sys.executable, str(Path(__file__).resolve()), "--child", str(root)],
-            stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=env, cwd=root)
-        self.package = self._read()["ready"]
-
-    def _read(self) -> dict:
-        line = self.proc.stdout.readline()
-        if not line:
-            raise RuntimeError(f"the {self.label} child ({self.root}) exited: see above")
-        return json.loads(line)
+        super().__init__(label, root, __file__)
 
     def plan(self, terrain: str, npz: Path | None = None) -> dict:
-        self.proc.stdin.write(json.dumps({"terrain": terrain, "npz": str(npz or "")}) + "\n")
-        self.proc.stdin.flush()
-        return self._read()
-
-    def close(self) -> None:
-        self.proc.stdin.close()
-        self.proc.wait(timeout=60)
+        return self.ask({"terrain": terrain, "npz": str(npz or "")})
 
 
 def compare_plans(a: dict, b: dict, fa: Path, fb: Path) -> tuple[dict, list[str]]:

@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import argparse
 import datetime
-import json
 import os
 import shlex
 import subprocess
@@ -38,6 +37,7 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+from checkouts import CheckoutChild, serve
 
 ROOT = Path(__file__).resolve().parent.parent
 REFERENCE = "1dddfe4"  # fixed: slow accumulation since this commit shows
@@ -57,11 +57,7 @@ def child(root: str) -> int:
     Returns:
         The exit code (0).
     """
-    import ptinto_opt
     from ptinto_opt import load_terrain, plan
-
-    pkg = Path(ptinto_opt.__file__).resolve()
-    assert pkg.is_relative_to(Path(root).resolve()), f"{pkg} is not inside {root}"
 
     def run(method: str, terrain, goal_x):
         kwargs = {} if goal_x is None else {"goal_x": goal_x}
@@ -71,49 +67,30 @@ def child(root: str) -> int:
 
         return run_method(method, terrain, **kwargs)
 
-    proto, sys.stdout = sys.stdout, sys.stderr  # nothing the package prints reaches the pipe
-    run("optimised", load_terrain("flat"), None)  # warm-up: builds the pace problems
-    proto.write(json.dumps({"ready": str(pkg)}) + "\n")
-    proto.flush()
-    for line in sys.stdin:
-        req = json.loads(line)
+    def warm_up() -> str:
+        run("optimised", load_terrain("flat"), None)  # builds the pace problems
+        return ""
+
+    def answer(req: dict) -> dict:
         r = run(req["method"], load_terrain(req["terrain"]), req["goal_x"])
         xy = np.asarray(r.trajectory.body_pos)[:, :2]
         path = float(np.linalg.norm(np.diff(xy, axis=0), axis=1).sum())  # [m]
-        proto.write(json.dumps({"status": r.status, "paces": r.paces, "path_m": path,
-                                "wall_time_s": r.wall_time_s,
-                                "pace_times_s": list(getattr(r, "pace_times_s", ()) or ())}) + "\n")
-        proto.flush()
-    return 0
+        return {"status": r.status, "paces": r.paces, "path_m": path,
+                "wall_time_s": r.wall_time_s,
+                "pace_times_s": list(getattr(r, "pace_times_s", ()) or ())}
+
+    return serve(root, warm_up, answer)
 
 
-class Child:
+class Child(CheckoutChild):
     """A child process planning with the checkout at ``root``."""
 
     def __init__(self, label: str, root: Path):
-        self.label, self.root = label, root
-        env = {**os.environ, "PYTHONPATH": str(root), "PYTHONDONTWRITEBYTECODE": "1"}
-        self.proc = subprocess.Popen(
-            [sys.executable, str(Path(__file__).resolve()), "--child", str(root)],
-            stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=env, cwd=root)
-        self.package = self._read()["ready"]
-
-    def _read(self) -> dict:
-        line = self.proc.stdout.readline()
-        if not line:
-            raise RuntimeError(f"the {self.label} child ({self.root}) exited: see above")
-        return json.loads(line)
+        super().__init__(label, root, __file__)
 
     def plan(self, method: str, terrain: str, goal_x: float | None) -> dict:
         """One run's status, paces, path length [m], wall time [s] and pace times [s]."""
-        self.proc.stdin.write(json.dumps({"method": method, "terrain": terrain,
-                                          "goal_x": goal_x}) + "\n")
-        self.proc.stdin.flush()
-        return self._read()
-
-    def close(self) -> None:
-        self.proc.stdin.close()
-        self.proc.wait(timeout=60)
+        return self.ask({"method": method, "terrain": terrain, "goal_x": goal_x})
 
 
 def terrain_sets(runs: int, random_runs: int, frontier_seeds: int

@@ -396,7 +396,7 @@ def test_the_statics_checks_pass_a_standing_robot_and_find_each_kind_of_tamperin
         return [f.mask.tolist() for f in CHECKS[number].check(tampered)]
 
     half = replace(rows, traj=replace(traj, foot_force=0.5 * traj.foot_force))
-    assert found(9, half) == [[True, True]]  # the weight no longer balanced
+    assert found(9, half) == [[True, True]]  # half the forces: the weight unbalanced
     supp = traj.supp.copy()
     supp[1, 0] = False  # a foot lifted in the second row, its force kept
     assert found(11, replace(rows, traj=replace(traj, supp=supp))) == [[False, True]]

@@ -21,6 +21,7 @@ Only the grids and the parsing live here; :mod:`ptinto_opt.terrain.ground` makes
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass
 
@@ -34,7 +35,13 @@ from ptinto_opt.input_limits import (
     count_digits,
     quote,
 )
-from ptinto_opt.terrain.rooms import clutter_grid, corridor_grid
+from ptinto_opt.terrain.rooms import (
+    CLUTTER_SHAPE,
+    CORRIDOR_GOAL,
+    CORRIDOR_START,
+    clutter_heights,
+    corridor_heights,
+)
 
 FAMILY_SHAPE = (20, 10)  # blocks: 10 m along x, 5 m across
 FEATURE_ROW = 6  # the step, bump or trench: x in [3.0, 3.5) m, 2 m ahead of the start
@@ -134,8 +141,10 @@ def parse_family(spec: str) -> FamilyGrid | None:
     """The grid of a family spec ``NAME:H`` (or a navigation terrain ``NAME[:H]``,
     ``clutter:SEED[:ROWSxCOLS]``, ``corridor:W``); None when ``spec`` names no family."""
     name, sep, value = spec.partition(":")
-    if name in ("clutter", "corridor"):
-        return FamilyGrid(*(clutter_grid if name == "clutter" else corridor_grid)(spec))
+    if name == "clutter":
+        return _clutter(spec)
+    if name == "corridor":
+        return _corridor(spec)
     if name in NAV_FAMILIES:
         make, start, goal_x = NAV_FAMILIES[name]
         h = _height_cm(value, spec, "H") if sep else NAV_OBSTACLE_CM
@@ -156,25 +165,62 @@ class RandomSpec:
     amp_cm: int | None
 
 
-def parse_random(spec: str) -> RandomSpec:
-    """``random:SEED[:ROWSxCOLS[:AMP]]`` (the size is checked by the caller)."""
-    parts = spec.split(":")
-    sizes = parts[2].lower().split("x") if len(parts) >= 3 else ["14", "10"]
-    # ASCII digits only, and counted before int(), which refuses more than 4300.
-    if (len(parts) > 4 or len(sizes) != 2
-            or not all(_DIGITS.fullmatch(v) for v in [parts[1], *sizes])):
-        raise TerrainError(f"{quote(spec)}: expected random:SEED, random:SEED:ROWSxCOLS "
-                           "or random:SEED:ROWSxCOLS:AMP with non-negative integers")
+def _seed_and_size(spec: str, parts: list[str], default: tuple[int, int], ok: bool,
+                   usage: str) -> tuple[int, int, int]:
+    """SEED and ROWSxCOLS (``parts[1]``, ``parts[2]`` or ``default``) of a generated
+    terrain's spec, each checked in ASCII digits and counted before int(), which refuses
+    more than 4300; ``ok``: the spec has a number of parts its family takes."""
+    sizes = parts[2].lower().split("x") if len(parts) >= 3 else [str(v) for v in default]
+    if not ok or len(sizes) != 2 or not all(_DIGITS.fullmatch(v) for v in [parts[1], *sizes]):
+        raise TerrainError(f"{quote(spec)}: expected {usage} with non-negative integers")
     if count_digits(parts[1]) > MAX_SEED_DIGITS:
         raise TerrainError(f"{quote(spec)}: SEED has more than {MAX_SEED_DIGITS} digits")
     if any(count_digits(v) > len(str(MAX_TERRAIN_SIDE)) for v in sizes):
         raise TerrainError(f"{quote(spec)}: rows and columns must be 1 to "
                            f"{MAX_TERRAIN_SIDE} (100 km)")
+    return int(parts[1]), int(sizes[0]), int(sizes[1])
+
+
+def parse_random(spec: str) -> RandomSpec:
+    """``random:SEED[:ROWSxCOLS[:AMP]]`` (the size is checked by the caller)."""
+    parts = spec.split(":")
+    seed, rows, cols = _seed_and_size(
+        spec, parts, (14, 10), len(parts) <= 4,
+        "random:SEED, random:SEED:ROWSxCOLS or random:SEED:ROWSxCOLS:AMP")
     amp = _height_cm(parts[3], spec, "AMP") if len(parts) == 4 else None
     if amp is not None and amp % AMP_STEP_CM:
         raise TerrainError(f"{quote(spec)}: AMP must be a multiple of {AMP_STEP_CM} cm "
                            "(heights come in 5 cm steps)")
-    return RandomSpec(int(parts[1]), int(sizes[0]), int(sizes[1]), amp)
+    return RandomSpec(seed, rows, cols, amp)
+
+
+def _clutter(spec: str) -> FamilyGrid:
+    """``clutter:SEED[:ROWSxCOLS]``: start (1.0 m, COLS / 4), line goal 2 m before the end."""
+    parts = spec.split(":")
+    seed, rows, cols = _seed_and_size(spec, parts, CLUTTER_SHAPE, len(parts) in (2, 3),
+                                      "clutter:SEED or clutter:SEED:ROWSxCOLS")
+    if not (12 <= rows <= 400 and 4 <= cols <= 400):
+        raise TerrainError(f"{quote(spec)}: a clutter field has 12-400 rows and 4-400 "
+                           "columns")
+    return FamilyGrid(clutter_heights(seed, rows, cols), spec, (1.0, cols / 4),
+                      0.5 * rows - 2.0)
+
+
+def _corridor(spec: str) -> FamilyGrid:
+    """``corridor:W``: W in m, a multiple of 0.5 from 0.5 to 6; the goal a point."""
+    value = spec.partition(":")[2]
+    try:
+        width = float(value) if len(value) <= 8 else math.nan
+    except ValueError:
+        width = math.nan
+    k = width / 0.5 if math.isfinite(width) else math.nan
+    if not (math.isfinite(k) and abs(k - round(k)) < 1e-9 and 1 <= round(k) <= 12):
+        raise TerrainError(f"{quote(spec)}: W must be a width in m, a multiple of 0.5 from "
+                           "0.5 to 6")
+    name = f"corridor:{round(k) * 0.5:g}"
+    if "." not in name:
+        name += ".0"
+    return FamilyGrid(corridor_heights(width), name, CORRIDOR_START, *CORRIDOR_GOAL)
 
 
 def random_heights(seed: int, rows: int, cols: int, amp_cm: int = RANDOM_AMP_CM,

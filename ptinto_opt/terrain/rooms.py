@@ -1,4 +1,5 @@
-"""The families whose obstacles the robot's shape decides about (docs/terrains.md):
+"""The grids of the families whose obstacles the robot's shape decides about (their specs
+are parsed in :mod:`ptinto_opt.terrain.families`; docs/terrains.md):
 
 - ``clutter:SEED[:ROWSxCOLS]`` (default 30 x 20 blocks, 15 m x 10 m): single blocks and
   doubles (two blocks side by side along x or y), 60-150 cm high in 10 cm steps, placed at
@@ -15,9 +16,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-
-from ptinto_opt.errors import TerrainError
-from ptinto_opt.input_limits import MAX_SEED_DIGITS, MAX_TERRAIN_SIDE, count_digits, quote
 
 CLUTTER_SHAPE = (30, 20)
 CLUTTER_GAP = 3.0  # [m] the least distance between two obstacles' squares
@@ -59,31 +57,6 @@ def clutter_heights(seed: int, rows: int, cols: int) -> np.ndarray:
     return grid
 
 
-Layout = tuple[np.ndarray, str, tuple[float, float], float, float | None]
-
-
-def clutter_grid(spec: str) -> Layout:
-    """``clutter:SEED[:ROWSxCOLS]``: (heights [cm], name, start [m], goal x [m], None)."""
-    parts = spec.split(":")
-    sizes = (parts[2].lower().split("x") if len(parts) == 3
-             else [str(v) for v in CLUTTER_SHAPE])
-    if (len(parts) not in (2, 3) or len(sizes) != 2
-            or not all(v.isascii() and v.isdigit() for v in [parts[1], *sizes])):
-        raise TerrainError(f"{quote(spec)}: expected clutter:SEED or clutter:SEED:ROWSxCOLS "
-                           "with non-negative integers")
-    if count_digits(parts[1]) > MAX_SEED_DIGITS:
-        raise TerrainError(f"{quote(spec)}: SEED has more than {MAX_SEED_DIGITS} digits")
-    if any(count_digits(v) > len(str(MAX_TERRAIN_SIDE)) for v in sizes):
-        raise TerrainError(f"{quote(spec)}: rows and columns must be 1 to "
-                           f"{MAX_TERRAIN_SIDE} (100 km)")
-    rows, cols = int(sizes[0]), int(sizes[1])
-    if not (12 <= rows <= 400 and 4 <= cols <= 400):
-        raise TerrainError(f"{quote(spec)}: a clutter field has 12-400 rows and 4-400 "
-                           "columns")
-    grid = clutter_heights(int(parts[1]), rows, cols)
-    return grid, spec, (1.0, cols / 4), 0.5 * rows - 2.0, None
-
-
 def corridor_heights(width: float) -> np.ndarray:
     """The corridor terrain [cm] for a corridor ``width`` [m] wide."""
     k = round(width / 0.5)
@@ -94,20 +67,3 @@ def corridor_heights(width: float) -> np.ndarray:
     c0 = round(CORRIDOR_START[1] / 0.5 - k / 2)  # the corridor's first column
     grid[f0:f1, c0:c0 + k] = 0
     return grid
-
-
-def corridor_grid(spec: str) -> Layout:
-    """``corridor:W``: (heights [cm], name, start [m], goal x, goal y [m])."""
-    value = spec.partition(":")[2]
-    try:
-        width = float(value) if len(value) <= 8 else math.nan
-    except ValueError:
-        width = math.nan
-    k = width / 0.5 if math.isfinite(width) else math.nan
-    if not (math.isfinite(k) and abs(k - round(k)) < 1e-9 and 1 <= round(k) <= 12):
-        raise TerrainError(f"{quote(spec)}: W must be a width in m, a multiple of 0.5 from "
-                           "0.5 to 6")
-    name = f"corridor:{round(k) * 0.5:g}"
-    if "." not in name:
-        name += ".0"
-    return corridor_heights(width), name, CORRIDOR_START, CORRIDOR_GOAL[0], CORRIDOR_GOAL[1]

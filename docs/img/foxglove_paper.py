@@ -19,14 +19,12 @@ import numpy as np  # noqa: E402
 from mcap.reader import make_reader  # noqa: E402
 from mcap_ros2.decoder import DecoderFactory  # noqa: E402
 
+from ptinto_opt.robot.frames import rot_from_quat  # noqa: E402
+
 
 def _pose(tf):
     t, q = tf.transform.translation, tf.transform.rotation
-    x, y, z, w = q.x, q.y, q.z, q.w
-    rot = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                    [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                    [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
-    return np.array([t.x, t.y, t.z]), rot
+    return np.array([t.x, t.y, t.z]), rot_from_quat([q.w, q.x, q.y, q.z])
 
 
 def world_points(static, dynamic) -> dict[str, np.ndarray]:

@@ -395,20 +395,30 @@ def test_options_name_the_same_sweep_whatever_their_order():
 
 # --- Ctrl-C, imports ----------------------------------------------------------------------
 
+def _sweep_args(out: Path) -> list[str]:
+    """A two-worker sweep of 10 runs into ``out``, as a command line."""
+    return [sys.executable, "-m", "ptinto_opt.cli", "sweep", "--family", "step-up",
+            "--values", "20,30,40,50,60", "--methods", "baseline,baseline_lift25",
+            "--jobs", "2", "--out", str(out), "--quiet"]
+
+
+def _until_a_row(out: Path, timeout_s: float = 60.0) -> None:
+    """Wait until the sweep in ``out`` has written its first row (or ``timeout_s``)."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline and (
+            not (out / "sweep.csv").exists()
+            or len((out / "sweep.csv").read_text().splitlines()) < 2):
+        time.sleep(0.05)
+
+
 @pytest.mark.slow
 def test_ctrl_c_stops_the_sweep_and_its_workers_and_a_rerun_resumes_it(tmp_path):
     out = tmp_path / "int"
-    args = [sys.executable, "-m", "ptinto_opt.cli", "sweep", "--family", "step-up",
-            "--values", "20,30,40,50,60", "--methods", "baseline,baseline_lift25",
-            "--jobs", "2", "--out", str(out), "--quiet"]
+    args = _sweep_args(out)
     proc = subprocess.Popen(args, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True, start_new_session=True, preexec_fn=interruptible)
     try:
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline and (
-                not (out / "sweep.csv").exists()
-                or len((out / "sweep.csv").read_text().splitlines()) < 2):
-            time.sleep(0.05)
+        _until_a_row(out)
         workers = psutil.Process(proc.pid).children(recursive=True)
         assert workers
         os.killpg(proc.pid, signal.SIGINT)  # as Ctrl-C in a terminal: the whole group
@@ -430,17 +440,10 @@ def test_ctrl_c_stops_the_sweep_and_its_workers_and_a_rerun_resumes_it(tmp_path)
 @pytest.mark.slow
 def test_a_sigkill_of_the_sweep_leaves_no_process_of_it(tmp_path):
     out = tmp_path / "kill"
-    args = [sys.executable, "-m", "ptinto_opt.cli", "sweep", "--family", "step-up",
-            "--values", "20,30,40,50,60", "--methods", "baseline,baseline_lift25",
-            "--jobs", "2", "--out", str(out), "--quiet"]
-    proc = subprocess.Popen(args, cwd=ROOT, stdout=subprocess.DEVNULL,
+    proc = subprocess.Popen(_sweep_args(out), cwd=ROOT, stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL, start_new_session=True)
     try:
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline and (
-                not (out / "sweep.csv").exists()
-                or len((out / "sweep.csv").read_text().splitlines()) < 2):
-            time.sleep(0.05)
+        _until_a_row(out)
         children = psutil.Process(proc.pid).children(recursive=True)
         assert len(children) >= 3  # two workers and multiprocessing's resource tracker
         os.kill(proc.pid, signal.SIGKILL)  # the main process only

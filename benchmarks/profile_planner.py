@@ -50,7 +50,7 @@ CATEGORIES = {  # category: the (owner, attribute) pairs it is charged for
     "pace bookkeeping (attempts, candidate loop)": [
         (pace.PacePlanner, n) for n in ("plan_pace", "try_landings", "keep_out", "solve",
                                         "second_opinion")],
-    "search bookkeeping": [(search.PaceSearch, "run"), (search, "plan_pace")],
+    "search bookkeeping": [(search.PaceSearch, "run"), (pace.PacePlanner, "plan_request")],
     "output and set-up (routes, bounds, joining the plan)": [(planner, "plan")],
 }
 

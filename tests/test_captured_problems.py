@@ -13,7 +13,7 @@ import pytest
 
 from ptinto_opt.errors import NoSolutionFound
 from ptinto_opt.planners.optimiser.formulation import pace_problems
-from ptinto_opt.planners.optimiser.params import Formulation, PlannerParams, Search
+from ptinto_opt.planners.optimiser.params import Formulation, PlannerParams, SolverParams
 from ptinto_opt.planners.optimiser.solvers import InteriorPoint, IPMFailure, Ipopt, evals
 from ptinto_opt.robot.geometry import TRIPODS
 
@@ -122,4 +122,4 @@ def test_no_stall_is_taken_as_infeasible(outcomes):
 
 def test_the_budget_is_not_negative():
     with pytest.raises(ValueError, match="second_opinions"):
-        Search(second_opinions=-1)
+        SolverParams(second_opinions=-1)

@@ -56,6 +56,13 @@ def test_limit_values(lim):
     assert lim.binding_legs == (1, 3, 4, 6)
 
 
+def test_the_searchs_pace_reach_is_at_least_the_stride_limit(lim):
+    """The search's estimate of the paces left never counts more than it takes."""
+    from ptinto_opt.planners.optimiser.params import PACE_REACH
+
+    assert lim.stride_m <= PACE_REACH < lim.stride_m + 0.01
+
+
 def test_two_percent_longer_is_infeasible_for_a_binding_leg(lim):
     """At the found height, leg 1 has no admissible x-run 2% longer, whatever its y."""
     h = lim.body_height_m

@@ -128,7 +128,7 @@ def test_a_stretch_found_blocked_is_routed_around():
     is blocked, the planner routes again without the stretch ahead, and goes around."""
     hidden = HIDDEN
     # Without widening: its other directions would walk round the block before a re-route.
-    params = PlannerParams(search=Search(wide_posture_factors=(), wide_veer_angles=()))
+    params = PlannerParams(search=Search(wide_expansions=()))
     r = plan(FLAT, params=params, pace_planner=HiddenBlock(FLAT, params))
     assert r.status == "reached", r.reason
     assert r.extra["reroutes"] >= 1
@@ -182,16 +182,16 @@ def test_compare_reports_the_baselines_against_the_same_point_goal(tmp_path, cap
 def test_the_free_landing_clears_what_a_swing_can_and_leaves_walls_to_the_candidates(
         height_cm, cleared):
     from ptinto_opt.planners.optimiser.candidates import LandingChooser
-    from ptinto_opt.planners.optimiser.params import Search
+    from ptinto_opt.planners.optimiser.params import PaceParams
     from ptinto_opt.terrain.ground import Terrain
 
     h = np.zeros((10, 10), dtype=int)
     h[4, 5] = height_cm  # x 2.0-2.5 m, y 2.5-3.0 m: within a foot's reach ahead
-    chooser = LandingChooser(Terrain(h, "block", (1.0, 2.5), 4.0), Search())
+    chooser = LandingChooser(Terrain(h, "block", (1.0, 2.5), 4.0), PaceParams())
     foot = np.array([1.2, 2.6, 0.0])
     free = chooser.free_landing(foot, rough=True)
     assert bool(free.min_lift_z >= height_cm / 100) is cleared
-    assert free.min_lift_z >= foot[2] + Search().min_lift_rough
+    assert free.min_lift_z >= foot[2] + PaceParams().min_lift_rough
 
 
 def test_a_blocked_way_names_the_blocks_along_its_direction_not_along_x():

@@ -15,7 +15,7 @@ from ptinto_opt.planners.optimiser.formulation import pace_problems
 from ptinto_opt.planners.optimiser.legik import LegInverse
 from ptinto_opt.planners.optimiser.obstacles import segment_box_clearance
 from ptinto_opt.planners.optimiser.pace import PacePlanner
-from ptinto_opt.planners.optimiser.params import Formulation, Limits, PlannerParams, Search
+from ptinto_opt.planners.optimiser.params import Formulation, Limits, PaceParams, PlannerParams
 from ptinto_opt.planners.optimiser.sections import StageContext
 from ptinto_opt.planners.optimiser.setting import Landing, PaceSetting
 from ptinto_opt.planners.optimiser.solvers import InteriorPoint, NLPBuilder
@@ -95,7 +95,7 @@ def test_the_clearance_jacobian_matches_finite_differences():
 
 
 def _chooser(name: str) -> LandingChooser:
-    return LandingChooser(load_terrain(name), Search(), Limits(), Formulation().obstacle_slots)
+    return LandingChooser(load_terrain(name), PaceParams(), Limits(), Formulation().obstacle_slots)
 
 
 def test_the_obstacles_are_the_tall_blocks_a_tibia_can_reach():
@@ -141,8 +141,8 @@ def test_a_pace_next_to_a_tall_block_keeps_its_tibias_out_where_the_plain_nlp_do
     boxes = planner.chooser.obstacles(PACE4.feet, swing, landings)
     assert boxes and all(o.top == pytest.approx(0.3) for o in boxes)
     s = PaceSetting(PACE4, swing, tuple(landings), np.array([0.02, 0.02, 0.3]),
-                    params.search.w_mid_rough, params.limits.angle_margin, params.limits,
-                    params.search.guess_advance, obstacles=boxes)
+                    params.pace.w_mid_rough, params.limits.angle_margin, params.limits,
+                    params.pace.guess_advance, obstacles=boxes)
     depth = {}
     for solid in (False, True):
         pp = pace_problems(replace(params.formulation, solid=solid))[swing]

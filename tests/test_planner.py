@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from ptinto_opt.errors import NoSolutionFound, StartError
 from ptinto_opt.planners.optimiser.pace import PacePlanner
-from ptinto_opt.planners.optimiser.params import Limits, PlannerParams, Search
+from ptinto_opt.planners.optimiser.params import Limits, PaceParams, PlannerParams, Routing, Search
 from ptinto_opt.planners.optimiser.planner import DEFAULT_PARAMS, plan
 from ptinto_opt.planners.optimiser.setting import STRAIGHT
 from ptinto_opt.robot.trajectory import Trajectory
@@ -81,8 +81,9 @@ def test_a_wall_too_high_to_climb_ends_blocked_not_in_an_exception():
     terrain = Terrain(h, "wall", (1.0, 2.5), 6.0)
     # Straight at it (with routes the planner walks round the grid's end instead).
     # Short budgets: the same verdict, a minute sooner.
-    search = Search(routes=False, solve_budget=200, wide_budget=100)
-    result = plan(terrain, max_paces=12, params=PlannerParams(search=search))
+    search = Search(budget=200, wide_budget=100)
+    result = plan(terrain, max_paces=12,
+                  params=PlannerParams(search=search, routing=Routing(routes=False)))
     assert result.status == "blocked"
     assert "pace" in result.reason and "body x" in result.reason
     assert result.trajectory.body_pos[:, 0].max() < 2.5  # never beyond the wall's face
@@ -185,7 +186,7 @@ def test_prepare_loads_compiled_evaluations_for_every_pace_problem(monkeypatch):
 def test_steady_paces_on_flat_ground_start_from_the_previous_pace_moved(plans):
     t = load_terrain("flat")
     warm = plans("flat")
-    cold = plan(t, params=PlannerParams(search=Search(warm_across_tol=-1.0)))
+    cold = plan(t, params=PlannerParams(pace=PaceParams(warm_across_tol=-1.0)))
     # From pace 3 on every pace starts warm: from its own tripod's last pace or the
     # other tripod's, mirrored; and each such start succeeds (a failure would not count).
     assert warm.extra["warm_across"] == warm.paces - 2 and cold.extra["warm_across"] == 0

@@ -8,8 +8,9 @@ import pytest
 
 from ptinto_opt.errors import NoSolutionFound
 from ptinto_opt.planners.optimiser.densify import Knot
+from ptinto_opt.planners.optimiser.expansions import EXPANSIONS, Expansion
 from ptinto_opt.planners.optimiser.pace import PacePlanner
-from ptinto_opt.planners.optimiser.params import Formulation, PlannerParams, Search
+from ptinto_opt.planners.optimiser.params import Formulation, PlannerParams, Routing, Search
 from ptinto_opt.planners.optimiser.planner import plan
 from ptinto_opt.planners.optimiser.search import state_key
 from ptinto_opt.planners.optimiser.setting import STRAIGHT
@@ -109,8 +110,8 @@ def test_the_same_terrain_and_options_give_the_same_plan(plans):
 @pytest.mark.slow
 def test_a_run_that_gets_no_further_ends_blocked_within_its_budget_saying_where():
     terrain = load_terrain("step-up:60")
-    params = PlannerParams(search=Search(solve_budget=40, wide_budget=50,
-                                         routes=False))  # straight at it
+    params = PlannerParams(search=Search(budget=40, wide_budget=50),
+                           routing=Routing(routes=False))  # straight at it
     result = plan(terrain, params=params)
     assert result.status == "blocked"
     # It widened once, then spent its second budget (one attempt may overrun).
@@ -153,7 +154,7 @@ def test_a_wall_the_bound_proves_uncrossable_ends_impassable_at_once_with_its_pr
 
     terrain = load_terrain("step-up:300")
     # Straight at it: with routes the way round the grid's end is open.
-    result = plan(terrain, params=PlannerParams(search=Search(routes=False)))
+    result = plan(terrain, params=PlannerParams(routing=Routing(routes=False)))
     assert result.status == "impassable" and result.paces == 0
     assert "rows 6-19" in result.reason and "251.6 cm" in result.reason
     assert result.extra["impassable_rows"] == [6, 19]
@@ -170,16 +171,16 @@ def test_a_sixty_cm_wall_is_not_called_impassable_the_bound_does_not_prove_it():
     """docs/passability.md: a checked state stands a foot on top of it, so no bound of
     the kind proves it; the search reports how far it got instead."""
     terrain = load_terrain("bump:60")  # straight at it (routes would walk round the grid)
-    result = plan(terrain, params=PlannerParams(search=Search(solve_budget=30, wide_budget=30,
-                                                              routes=False)))
+    result = plan(terrain, params=PlannerParams(search=Search(budget=30, wide_budget=30),
+                                                routing=Routing(routes=False)))
     assert result.status == "blocked" and "furthest body x" in result.reason
 
 
 @pytest.mark.slow
 def test_a_wall_clock_cap_ends_the_search_and_says_so():
     terrain = load_terrain("bump:60")
-    result = plan(terrain, params=PlannerParams(search=Search(time_limit_s=0.0,
-                                                              routes=False)))
+    result = plan(terrain, params=PlannerParams(search=Search(time_limit_s=0.0),
+                                                routing=Routing(routes=False)))
     assert result.status == "blocked" and "the wall-clock cap of 0 s ran out" in result.reason
 
 
@@ -193,7 +194,8 @@ def test_the_thirty_cm_step_up_is_climbed_with_every_leg_out_of_the_step():
     assert result.status == "reached", result.reason
     assert result.extra["search_backtracks"] > 0
     _certified(result, terrain)
-    no_posture = Search(posture_factors=(), wide_posture_factors=(), wide_veer_angles=())
+    no_posture = Search(expansions=tuple(e for e in EXPANSIONS if e.name != "posture"),
+                        wide_expansions=())
     repaired = plan(terrain, params=PlannerParams(search=no_posture))
     assert repaired.status == "reached" and repaired.extra["solid_successes"] >= 1
     bare = plan(terrain, params=PlannerParams(formulation=Formulation(obstacle_slots=0),
@@ -215,8 +217,8 @@ def test_the_search_veers_where_no_pace_along_the_course_can_be_planned():
     """Paces along +x are made to fail from pace 3 on: with veer angles the search goes on
     in another direction (the body keeping its heading); without, it ends blocked."""
     flat = load_terrain("flat")
-    search = Search(routes=False, veer_angles=(0.5,), solve_budget=60)
-    params = PlannerParams(search=search)
+    search = Search(expansions=EXPANSIONS + (Expansion("veer", veer=0.5),), budget=60)
+    params = PlannerParams(search=search, routing=Routing(routes=False))
     veering = plan(flat, max_paces=4, params=params, pace_planner=FailAlongX(flat, params))
     assert veering.paces == 4, veering.reason
     pace = veering.trajectory.pace
@@ -224,8 +226,7 @@ def test_the_search_veers_where_no_pace_along_the_course_can_be_planned():
     moved = body[pace == 4][-1] - body[pace == 3][0]
     assert moved[1] > 0.05  # along +x turned by +0.5 rad: to the left
     assert check_trajectory(veering.trajectory, flat).ok
-    narrow = PlannerParams(search=Search(routes=False, wide_posture_factors=(),
-                                         wide_veer_angles=()))
+    narrow = PlannerParams(search=Search(wide_expansions=()), routing=Routing(routes=False))
     straight = plan(flat, max_paces=4, params=narrow, pace_planner=FailAlongX(flat, narrow))
     assert straight.status == "blocked" and not straight.extra["search_widened"]
 
@@ -233,7 +234,7 @@ def test_the_search_veers_where_no_pace_along_the_course_can_be_planned():
 def test_widening_leaves_a_run_that_reaches_without_it_unchanged(plans):
     # It only begins where the search would end blocked.
     terrain = load_terrain("step-down:20")
-    narrow = Search(wide_posture_factors=(), wide_veer_angles=())
+    narrow = Search(wide_expansions=())
     a, b = plans("step-down:20"), plan(terrain, params=PlannerParams(search=narrow))
     assert a.status == b.status == "reached" and not a.extra["search_widened"]
     np.testing.assert_array_equal(a.trajectory.body_pos, b.trajectory.body_pos)
@@ -242,7 +243,7 @@ def test_widening_leaves_a_run_that_reaches_without_it_unchanged(plans):
 def test_a_widened_run_may_turn_away_from_its_course_where_the_course_is_blocked():
     # Paces along +x fail from pace 3: only the widened search's other directions go on.
     flat = load_terrain("flat")
-    params = PlannerParams(search=Search(routes=False))
+    params = PlannerParams(routing=Routing(routes=False))
     result = plan(flat, max_paces=4, params=params, pace_planner=FailAlongX(flat, params))
     assert result.paces == 4 and result.extra["search_widened"], result.reason
     assert check_trajectory(result.trajectory, flat).ok

@@ -12,7 +12,7 @@ from ptinto_opt.errors import GoalError, StartError
 from ptinto_opt.navigation.routes.lattice import build_lattice
 from ptinto_opt.planners.baseline.walk import walk_stepwise
 from ptinto_opt.planners.optimiser.candidates import LandingChooser
-from ptinto_opt.planners.optimiser.params import Search
+from ptinto_opt.planners.optimiser.params import PaceParams
 from ptinto_opt.robot.geometry import PTINTO, feet_local, rest_angles
 from ptinto_opt.runs.export import certified_summary
 from ptinto_opt.terrain.ground import (
@@ -100,7 +100,7 @@ def test_landing_candidates_avoid_no_foothold_blocks(tmp_path):
     for r in (4, 5):
         rows[r] = ",".join(["0!"] * 10)
     t = _marked(tmp_path, rows)
-    chooser = LandingChooser(t, Search())
+    chooser = LandingChooser(t, PaceParams())
     feet = np.c_[feet_local(rest_angles(), PTINTO)[:, :2] + np.array([1.9, 2.5]), np.zeros(6)]
     swing = (0, 2, 4)
     free = (feet[list(swing), :2] + np.array([0.6, 0.0])).ravel()
@@ -113,7 +113,7 @@ def test_landing_candidates_avoid_no_foothold_blocks(tmp_path):
             assert not t.off_foothold(corners).any()
         seen += 1
     assert seen > 0
-    plain = LandingChooser(load_terrain("flat"), Search())
+    plain = LandingChooser(load_terrain("flat"), PaceParams())
     blocks = {ld.block for c in plain.candidates(feet, swing, free, False) for ld in c}
     assert any(not t.holds_foot(*b) for b in blocks)  # without marks they were chosen
 

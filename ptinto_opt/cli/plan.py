@@ -26,7 +26,7 @@ from ptinto_opt.planners.optimiser.params import (
     Formulation,
     Limits,
     PlannerParams,
-    Search,
+    Routing,
 )
 from ptinto_opt.runs.export import stream_and_export
 from ptinto_opt.runs.result import RunResult
@@ -56,7 +56,7 @@ def planner_params(args: argparse.Namespace) -> PlannerParams:
     return PlannerParams(formulation=Formulation(statics=work,
                                                  objective=args.objective),
                          limits=Limits(max_actuator_force=bound),
-                         search=Search(routes=not getattr(args, "no_routes", False)),
+                         routing=Routing(routes=not getattr(args, "no_routes", False)),
                          loads=loads_of(args))
 
 

@@ -279,9 +279,7 @@ class _Runner:
         intent ``intent_of(knot)``; the pace, or why it could not be planned. ``straight``:
         a start turned by at most :data:`MAX_YAW` from +x counts as facing +x (the plain
         pace turns it back in its first state)."""
-        from ptinto_opt.planners.optimiser.search import (
-            plan_pace as plan_with_solvers,  # deferred: casadi
-        )
+        from ptinto_opt.planners.optimiser.attempt import PaceRequest  # deferred: casadi
 
         t = time.perf_counter()
         self.last_pace = pace
@@ -295,8 +293,8 @@ class _Runner:
                 plan = self.planner.plan_pace(pace, knot, self.last_row(),
                                               self.planner.first_solver)
             else:  # each of the planner's solvers in turn, as the optimiser's search does
-                plan = plan_with_solvers(self.planner, pace, knot, self.last_row(),
-                                         intent=intent)
+                plan = self.planner.plan_request(pace, knot, self.last_row(),
+                                                 PaceRequest(intent=intent))
         except NoSolutionFound as exc:
             self.pace_time[pace] = time.perf_counter() - t
             x, y = (float(v) for v in knot.body[:2])

@@ -70,9 +70,9 @@ def planner_params(task: Task):
     """The optimiser's parameters of ``task``: its payload in the planner's margin, and
     no routes: a sweep measures crossing the obstacle, not walking around the grid."""
     from ptinto_opt.planners.optimiser import PlannerParams  # deferred: casadi
-    from ptinto_opt.planners.optimiser.params import Search
+    from ptinto_opt.planners.optimiser.params import Routing
 
-    return PlannerParams(search=Search(routes=False), loads=task_loads(task))
+    return PlannerParams(routing=Routing(routes=False), loads=task_loads(task))
 
 
 def _prepare_once(params) -> None:

@@ -16,7 +16,7 @@ from collections.abc import Iterator
 
 import numpy as np
 
-from ptinto_opt.planners.optimiser.params import Limits, Search
+from ptinto_opt.planners.optimiser.params import Limits, PaceParams
 from ptinto_opt.planners.optimiser.setting import Landing, Obstacle
 from ptinto_opt.robot.geometry import PTINTO
 from ptinto_opt.terrain.ground import BLOCK, Terrain, block_index, flat_top
@@ -58,10 +58,10 @@ _BELOW = 1.0  # [m] how far an obstacle box reaches below the leg's lowest foot
 class LandingChooser:
     """Landing candidates on one terrain (it caches the flat tops it looks up)."""
 
-    def __init__(self, terrain: Terrain, search: Search, limits: Limits | None = None,
+    def __init__(self, terrain: Terrain, params: PaceParams, limits: Limits | None = None,
                  obstacle_slots: int = 0):
         self.terrain = terrain
-        self.search = search
+        self.params = params
         self.limits = limits or Limits()
         self.obstacle_slots = obstacle_slots
         self._tops: dict[tuple[int, int], tuple[float, ...]] = {}  # flat_top per block
@@ -95,13 +95,13 @@ class LandingChooser:
         return bool(np.ptp(h) > 1e-9)
 
     def min_lift(self, rough: bool) -> float:
-        return self.search.min_lift_rough if rough else self.search.min_lift
+        return self.params.min_lift_rough if rough else self.params.min_lift
 
     def w_mid(self, rough: bool) -> float:
-        return self.search.w_mid_rough if rough else self.search.w_mid
+        return self.params.w_mid_rough if rough else self.params.w_mid
 
     def landing(self, foot: np.ndarray, block: tuple[int, int], rough: bool) -> Landing:
-        p, hw = self.search, PTINTO.foot_half_width
+        p, hw = self.params, PTINTO.foot_half_width
         x0, x1, y0, y1, top = self.flat(block)
         m = p.landing_edge_margin + hw
         box = (x0 + m, x1 - m, y0 + m, y1 - m)
@@ -114,7 +114,7 @@ class LandingChooser:
     def reach_box(self, foot: np.ndarray, d=PLUS_X) -> tuple[float, float, float, float]:
         """Where a swing foot may land at all, from its lift-off point, on a pace along
         ``d`` [m]."""
-        p = self.search
+        p = self.params
         if d[0] == 0.0 and d[1] == 0.0:
             return box_along(foot, d, IN_PLACE, IN_PLACE, IN_PLACE)
         return box_along(foot, d, p.max_reach_back, p.max_reach_x, p.max_reach_y)
@@ -124,17 +124,17 @@ class LandingChooser:
         hw = PTINTO.foot_half_width
         box = self.reach_box(foot, d)
         sweep = self.terrain.max_height_in(box[0] - hw, box[1] + hw, box[2] - hw, box[3] + hw)
-        if sweep - foot[2] > self.search.max_clear_height:
+        if sweep - foot[2] > self.params.max_clear_height:
             # No swing clears it (a wall to walk round): the candidates fail on it, and
             # the free solve still says where the foot wants to go.
             sweep = float(foot[2])
         return Landing((-1, -1), box, float(foot[2]),
-                       max(foot[2] + self.min_lift(rough), sweep + self.search.clearance))
+                       max(foot[2] + self.min_lift(rough), sweep + self.params.clearance))
 
     def look_lift(self, foot: np.ndarray, rough: bool, d=PLUS_X) -> float:
         """Lift the look-ahead demands of a foot that swings next pace [m]: enough to
         clear the blocks within ``look_reach_x`` ahead of it along ``d``."""
-        p, hw = self.search, PTINTO.foot_half_width
+        p, hw = self.params, PTINTO.foot_half_width
         ex, ey = foot[0] + p.look_reach_x * d[0], foot[1] + p.look_reach_x * d[1]
         ahead = self.terrain.max_height_in(min(foot[0] - hw, ex), max(foot[0] + hw, ex),
                                            min(foot[1] - hw, ey), max(foot[1] + hw, ey))
@@ -231,7 +231,7 @@ class LandingChooser:
 
         seen: set = set()
         for s in sets:
-            if len(seen) >= self.search.max_candidates:
+            if len(seen) >= self.params.max_candidates:
                 return
             s = [not_behind(b, lb) for b, lb in zip(s, lift, strict=True)]
             if self.terrain.restricted and not all(self.terrain.holds_foot(*b) for b in s):

@@ -17,6 +17,7 @@ from itertools import chain
 import numpy as np
 
 from ptinto_opt.errors import NoSolutionFound
+from ptinto_opt.planners.optimiser.attempt import PLAIN, Mode, PacePlan, PaceRequest
 from ptinto_opt.planners.optimiser.candidates import LandingChooser
 from ptinto_opt.planners.optimiser.densify import Knot, linear_segment, pace_rows, turn_segment
 from ptinto_opt.planners.optimiser.formulation import PaceProblem, pace_problems
@@ -43,36 +44,6 @@ from ptinto_opt.terrain.ground import Terrain
 from ptinto_opt.verify.checker import CheckReport, check_trajectory
 
 
-@dataclass(frozen=True)
-class Mode:
-    """How one attempt at a pace solves: ``solver`` for every solve, ``exclude``: the
-    landings (as in :attr:`PacePlan.landing`) it may not take; ``rough``: blocks of
-    different heights lie ahead (set from the terrain); ``posture``: the factor of the
-    posture weight (the search's posture variants)."""
-
-    solver: Solver
-    exclude: frozenset = frozenset()
-    rough: bool = False
-    posture: float = 1.0
-
-    @property
-    def warm_across(self) -> bool:
-        """Whether solves may start from the last paces' solutions: on flat ground, with
-        the interior-point method (a primal start alone, what Ipopt takes, converges
-        slower than a fresh interior guess), and not while a landing is excluded."""
-        return not self.rough and self.solver.takes_multipliers and not self.exclude
-
-
-@dataclass(frozen=True)
-class PacePlan:
-    """A certified pace: its dense rows, its end pose and the body's advance [m]."""
-
-    traj: Trajectory
-    end: Knot
-    advance: float
-    landing: tuple = ()  # the landing boxes taken (what a re-plan may exclude)
-
-
 @dataclass
 class _Attempt:
     """One attempt's mode and the latest solution of its pace (the next solve's start)."""
@@ -82,7 +53,7 @@ class _Attempt:
     intent: Intent = STRAIGHT
     latest: Solution | None = None
     failures: list[str] = field(default_factory=list)
-    second_opinions: int = 0  # Ipopt solves of the method's failures (Search's budget)
+    second_opinions: int = 0  # Ipopt solves of the method's failures (SolverParams' budget)
     # Candidates whose plain solution put a leg in a block: (landings, angle margin,
     # look-ahead, that solution), solved again with the tibias kept out if all fail.
     leg_in_block: list = field(default_factory=list)
@@ -97,7 +68,7 @@ class PacePlanner:
         self.problems, self.coarse = self.family(params.problem_formulation)
         loads = params.loads
         self.payload = (loads.payload_kg, *loads.payload_at)
-        self.chooser = LandingChooser(terrain, params.search, params.limits,
+        self.chooser = LandingChooser(terrain, params.pace, params.limits,
                                       params.formulation.obstacle_slots)
         self.warm = WarmStarts()
         self.ipopt = Ipopt(max_iter=params.solver.ipopt_max_iter)
@@ -132,6 +103,61 @@ class PacePlanner:
         """The solver a pace is first planned with."""
         return self.solvers[0]
 
+    @property
+    def has_fallback(self) -> bool:
+        """Whether solvers follow the first (a :class:`PaceRequest` may ask for them)."""
+        return len(self.solvers) > 1
+
+    @property
+    def spent(self) -> int:
+        """The solves so far as a search's budget counts them: an Ipopt solve as
+        ``SolverParams.ipopt_solve_cost``."""
+        return self.solves + (self.params.solver.ipopt_solve_cost - 1) * self.ipopt_solves
+
+    def plan_request(self, pace: int, start: Knot, start_row: Trajectory,
+                     request: PaceRequest = PLAIN) -> PacePlan:
+        """One attempt at a pace: planned with each of the request's solvers in turn until
+        one advances at least ``SolverParams.retry_advance`` (the interior-point method,
+        then Ipopt alone: their optima differ slightly, and the fast path gives up on
+        candidates sooner); the best plan is kept.
+
+        Args:
+            pace: the pace's number, from 1 (its tripod: TRIPODS[(pace - 1) % 2]).
+            start: the pose it starts from.
+            start_row: the last state before it (the checker's continuity).
+            request: which solvers, landings excluded, posture, intent.
+
+        Returns:
+            The certified pace. Raises NoSolutionFound where no solver planned one (with
+            all solvers, the first one's failure ends it).
+        """
+        solvers = self.solvers[1:] if request.fallback else self.solvers
+        best: PacePlan | None = None
+        failure: NoSolutionFound | None = None
+        for k, solver in enumerate(solvers):
+            if k and best is None and not request.fallback:
+                break
+            warm = self.warm.snapshot()  # what the plans so far left, should they be kept
+            try:
+                plan = self.plan_pace(pace, start, start_row, solver, request.exclude,
+                                      request.posture, request.intent)
+            except NoSolutionFound as exc:
+                failure = exc
+                if best is not None:
+                    self.warm.restore(warm)
+                continue
+            if best is None or plan.advance > best.advance:
+                best = plan
+            else:
+                self.warm.restore(warm)
+            if best.advance >= self.params.solver.retry_advance:
+                break
+        if best is None:
+            if failure is None:
+                raise NoSolutionFound("no solver to plan the pace with")
+            raise failure
+        return best
+
     # -- one solve -------------------------------------------------------------------
     def setting(self, pp: PaceProblem, start: Knot, landings: list[Landing],
                 angle_margin: float, att: _Attempt, lookahead: bool = True,
@@ -139,7 +165,7 @@ class PacePlanner:
         it = att.intent
         return PaceSetting(start, pp.swing, tuple(landings), att.look_lift,
                            att.mode.posture * self.chooser.w_mid(att.mode.rough), angle_margin,
-                           self.params.limits, self.params.search.guess_advance, lookahead,
+                           self.params.limits, self.params.pace.guess_advance, lookahead,
                            self.payload, it.direction, self._turn_target(start, it),
                            it.body_box, obstacles)
 
@@ -172,7 +198,7 @@ class PacePlanner:
             prob.x0 = att.latest.x.copy()
         elif att.mode.warm_across and (
                 across := self.warm.across(pp, s.start.body,
-                                           self.params.search.warm_across_tol)) is not None:
+                                           self.params.pace.warm_across_tol)) is not None:
             prob.x0, lam0 = across
         else:
             pp.initial_guess(s)
@@ -200,7 +226,7 @@ class PacePlanner:
         """Ipopt from the failed solve's start, where ``exc`` is an interior-point
         failure that does not show infeasibility and the budget allows; else ``exc``."""
         if not (isinstance(exc, IPMFailure) and not exc.infeasible
-                and att.second_opinions < self.params.search.second_opinions):
+                and att.second_opinions < self.params.solver.second_opinions):
             raise exc
         att.second_opinions += 1
         self.second_opinions += 1
@@ -227,9 +253,9 @@ class PacePlanner:
         rough = self.chooser.rough_ahead(start.body, start.feet, d)
         att = _Attempt(Mode(solver, frozenset(exclude), rough, posture), np.array(
             [self.chooser.look_lift(start.feet[j], rough, d) for j in pp.stance]), intent)
-        search = self.params.search
-        guess_xy = guessed_landing(start, swing, search.guess_advance, d).ravel()
-        if search.predict_landing and not rough:
+        pace_params = self.params.pace
+        guess_xy = guessed_landing(start, swing, pace_params.guess_advance, d).ravel()
+        if pace_params.predict_landing and not rough:
             # One solve instead of two: on flat ground any point ahead lies on the same
             # block top, and the gait repeats the previous pace of this tripod.
             predicted = self.warm.predicted_landing(pp, start.body)
@@ -276,7 +302,7 @@ class PacePlanner:
         # path between the knots holds too); then the sampled problem, with growing angle
         # margins. On rough ground the knots-only plans lead into more dead ends.
         first = [] if att.mode.rough else [coarse]
-        attempts = first + [pp] * self.params.search.retries
+        attempts = first + [pp] * self.params.pace.retries
         kept_out = False
         for k, problem in enumerate(attempts):
             if k > len(first):

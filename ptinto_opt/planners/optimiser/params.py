@@ -1,13 +1,19 @@
-"""The optimiser's parameters, by concern: what shapes the NLP, the per-solve limits, the
-search over landings and paces, and the solvers; :class:`PlannerParams` holds one of each."""
+"""The optimiser's parameters, by concern: what shapes the NLP, the per-solve limits, how
+one pace is planned, the search over paces, the routes and the solvers;
+:class:`PlannerParams` holds one of each."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 
+from ptinto_opt.planners.optimiser.expansions import EXPANSIONS, WIDE_EXPANSIONS, Expansion
 from ptinto_opt.statics.loads import Loads
 
 OBJECTIVES = ("progress", "work")
+# [m] The kinematic stride limit (0.9314 m: docs/optimiser.md, results/kinematic_limit.json)
+# rounded up: no pace of the level body advances further, so the way to go over it never
+# overestimates the paces left.
+PACE_REACH = 0.94
 
 
 @dataclass(frozen=True)
@@ -108,8 +114,9 @@ class Limits:
 
 
 @dataclass(frozen=True)
-class Search:
-    """Landing candidates, warm starts and the pace loop.
+class PaceParams:
+    """How one pace is planned: its landing candidates, lifts, posture weight, retries and
+    warm starts.
 
     landing_edge_margin: distance kept between a landing footprint and its block's
         edges [m].
@@ -133,11 +140,8 @@ class Search:
     w_mid: weight of the squared distance of the end angles from mid-range, normalised by
         the half-range, where the ground ahead is flat.
     w_mid_rough: the same where blocks of different heights lie ahead (within 2 m).
-    max_paces: paces before the run ends as ``paces_exhausted``.
     retries: attempts to certify a pace, each with a larger angle margin.
     max_candidates: landing candidate sets tried per pace.
-    retry_advance: a pace planned by the interior-point method that advances less than
-        this [m], or that fails, is planned again with Ipopt alone (the better is kept).
     warm_across_tol: a pace on flat ground whose start parameters each lie within this
         [m, rad] of those of the last pace of either tripod (the other tripod's mirrored),
         moved with the body, starts its solve from that pace's solution and multipliers,
@@ -145,50 +149,6 @@ class Search:
     predict_landing: on flat ground, take the landing blocks from the previous pace of the
         same tripod (on its first pace, a guess ahead of each foot) instead of a first
         free-landing solve.
-    window_paces: the recent paces a run keeps in memory, which a re-plan may still
-        revisit; older rows are final (streamed out when the run has a sink). At least 2.
-    second_opinions: Ipopt solves, per attempt at a pace with the interior-point method,
-        of problems the method failed on (every failure but empty bounds, which prove
-        infeasibility: :attr:`~.solvers.ipm.IPMResult.infeasible`), from the same start.
-        The budget bounds the Ipopt time of an attempt on rough ground, where most
-        candidates fail (an Ipopt solve costs several interior-point solves). 0: none.
-    alternatives: paces with other landings the search may plan from one pace state,
-        after its first (docs/optimiser.md, "Search").
-    posture_factors: the posture variants the search may plan from one pace state after
-        the alternatives: the pace again with ``w_mid``/``w_mid_rough`` times each factor
-        (more reserve in the angles, or a longer stride).
-    short_limit: consecutive paces advancing less than one Step that make a dead end.
-    solve_budget: solves the search may spend without getting ``budget_progress``
-        further than it ever was; then the run ends ``blocked``.
-    budget_progress: the advance of the furthest body x that renews the budget [m].
-    ipopt_solve_cost: what one Ipopt solve counts in the budget (it takes several times an
-        interior-point solve's time), so that the budget bounds the time too.
-    ipopt_delay: how far behind [m] an attempt with Ipopt alone (after the first solver
-        failed) waits in the search's queue: alternatives starting less than this behind
-        it (about a pace back) are tried first, being cheaper per solve.
-    pace_cost: what each pace of a node's path costs in the search's queue [m]: an
-        attempt is ordered by its node's progress less this per pace, so that a path that
-        creeps (paces shorter than this) waits behind the alternatives of the paces before
-        it instead of starving them.
-    time_limit_s: optional wall-clock cap of the search [s] (None: none; when it ends a
-        run, the reason says so; the plan then depends on the machine's speed).
-    routes: steer by a route over the grid (:mod:`ptinto_opt.navigation.routes`), around steps
-        higher than it climbs; a line goal whose route is the straight way along +x is
-        walked as without routes. False: straight to the goal (the obstacle families
-        measure crossing, not going around).
-    reroutes: how often a blocked run routes again from where it got furthest, without
-        the stretch ahead of it.
-    veer_angles: the other directions of movement [rad] the search may plan a pace in
-        from one pace state, after the posture variants: the course's direction turned
-        by each angle (the body keeps its heading; these paces use the heading variant).
-    veer_delay: how far behind [m] a veering attempt waits in the search's queue, so
-        that the attempts along the course go first.
-    wide_posture_factors, wide_veer_angles: how the search widens, once, where it would
-        end ``blocked`` (its budget spent, or nothing left to try): every pace state
-        within the window may then also plan its next pace with the posture weight times
-        each factor, and along the course's direction turned by each angle, with a fresh
-        budget of ``wide_budget`` solves. Runs that reach without it are unchanged. Both
-        empty: it never widens.
     """
 
     landing_edge_margin: float = 0.03
@@ -204,41 +164,77 @@ class Search:
     guess_advance: float = 0.15
     w_mid: float = 0.002
     w_mid_rough: float = 0.05
-    max_paces: int = 40
     retries: int = 3
     max_candidates: int = 12
-    retry_advance: float = 0.01
     warm_across_tol: float = 0.15
     predict_landing: bool = True
-    window_paces: int = 10
-    second_opinions: int = 2
-    alternatives: int = 2
-    posture_factors: tuple[float, ...] = (4.0, 0.2)
-    short_limit: int = 2
-    solve_budget: int = 600
-    budget_progress: float = 0.1
-    ipopt_solve_cost: int = 3
-    ipopt_delay: float = 1.0
-    pace_cost: float = 0.1
-    time_limit_s: float | None = None
-    routes: bool = True
-    reroutes: int = 2
-    veer_angles: tuple[float, ...] = ()
-    veer_delay: float = 0.0
-    wide_posture_factors: tuple[float, ...] = (10.0, 0.05)
-    wide_veer_angles: tuple[float, ...] = (0.5, -0.5)
+
+
+@dataclass(frozen=True)
+class Search:
+    """The weighted A* over pace states (docs/optimiser.md, "Search"): its priority, its
+    successors, its window and when it ends.
+
+    weight: w of the priority f = paces + w * paces_left + solve_weight * extra_solves,
+        where paces_left is the way to go over :data:`PACE_REACH` (the most one pace
+        advances the body): 1 is A* (fewest paces), larger is greedier. At 9.4 a pace
+        of the path is worth 10 cm of progress, so that a path that creeps (paces of a
+        few cm) waits behind the alternatives of the paces before it.
+    solve_weight: paces of priority per solve of an expansion's ``extra_solves``.
+    expansions: the successors a pace state tries, in order (:mod:`.expansions`).
+    wide_expansions: what every pace state within the window may also try once the
+        search has widened (where it would end ``blocked``: its budget spent, or nothing
+        left to try; once per run); empty: it never widens.
+    budget: solves (an Ipopt solve counting ``SolverParams.ipopt_solve_cost``) the search
+        may spend without getting ``budget_progress`` further than it ever was; then it
+        widens, or ends ``blocked``.
+    wide_budget: the same budget, afresh, once widened.
+    budget_progress: the advance of the furthest progress that renews the budget [m].
+    short_limit: consecutive paces advancing less than one Step that make a dead end.
+    window_paces: the recent paces a run keeps in memory, which a re-plan may still
+        revisit; older rows are final (streamed out when the run has a sink). At least 2.
+    max_paces: paces before the run ends as ``paces_exhausted``.
+    time_limit_s: optional wall-clock cap of the search [s] (None: none; when it ends a
+        run, the reason says so; the plan then depends on the machine's speed).
+    """
+
+    weight: float = 9.4
+    solve_weight: float = 1.0 / 3.0
+    expansions: tuple[Expansion, ...] = EXPANSIONS
+    wide_expansions: tuple[Expansion, ...] = WIDE_EXPANSIONS
+    budget: int = 600
     wide_budget: int = 1800
+    budget_progress: float = 0.1
+    short_limit: int = 2
+    window_paces: int = 10
+    max_paces: int = 40
+    time_limit_s: float | None = None
 
     def __post_init__(self) -> None:
-        if self.second_opinions < 0:
-            raise ValueError(f"second_opinions must be at least 0, got "
-                             f"{self.second_opinions}")
-        if self.alternatives < 0 or self.short_limit < 1 or self.solve_budget < 0 \
-                or self.wide_budget < 0 or self.ipopt_solve_cost < 1:
-            raise ValueError("alternatives, solve_budget and wide_budget must be at least 0, "
-                             "short_limit and ipopt_solve_cost at least 1")
+        if self.weight < 1.0 or self.solve_weight < 0.0:
+            raise ValueError(f"weight must be at least 1 and solve_weight at least 0, got "
+                             f"{self.weight} and {self.solve_weight}")
+        if not self.expansions:
+            raise ValueError("the search needs at least one expansion")
+        if self.short_limit < 1 or self.budget < 0 or self.wide_budget < 0:
+            raise ValueError("budget and wide_budget must be at least 0, short_limit at "
+                             "least 1")
         if self.window_paces < 2:
             raise ValueError(f"window_paces must be at least 2, got {self.window_paces}")
+
+
+@dataclass(frozen=True)
+class Routing:
+    """routes: steer by a route over the grid (:mod:`ptinto_opt.navigation.routes`),
+        around what the robot neither climbs nor fits past; a line goal whose route is the
+        straight way along +x is walked as without routes. False: straight to the goal
+        (the obstacle families measure crossing, not going around).
+    reroutes: how often a blocked run routes again from where it got furthest, without
+        the stretch ahead of it.
+    """
+
+    routes: bool = True
+    reroutes: int = 2
 
 
 SOLVER_NAMES = ("ipm", "ipopt")
@@ -249,14 +245,29 @@ class SolverParams:
     """sequence: the solvers a pace is planned with, in turn (``"ipm"``: the dense
         interior-point method on compiled evaluations; ``"ipopt"``): the next one plans
         the pace again where the one before could not, or advanced less than
-        ``Search.retry_advance``, and the better plan is kept.
+        ``retry_advance``, and the better plan is kept.
     ipopt_max_iter: iteration cap of one Ipopt solve.
+    retry_advance: a pace planned by the first solver that advances less than this [m] is
+        planned again with the next (the better is kept).
+    second_opinions: Ipopt solves, per attempt at a pace with the interior-point method,
+        of problems the method failed on (every failure but empty bounds, which prove
+        infeasibility: :attr:`~.solvers.ipm.IPMResult.infeasible`), from the same start.
+        The budget bounds the Ipopt time of an attempt on rough ground, where most
+        candidates fail (an Ipopt solve costs several interior-point solves). 0: none.
+    ipopt_solve_cost: what one Ipopt solve counts in the search's budget (it takes several
+        times an interior-point solve's time), so that the budget bounds the time too.
     """
 
     sequence: tuple[str, ...] = ("ipm", "ipopt")
     ipopt_max_iter: int = 100
+    retry_advance: float = 0.01
+    second_opinions: int = 2
+    ipopt_solve_cost: int = 3
 
     def __post_init__(self) -> None:
+        if self.second_opinions < 0 or self.ipopt_solve_cost < 1:
+            raise ValueError("second_opinions must be at least 0 and ipopt_solve_cost at "
+                             "least 1")
         bad = [s for s in self.sequence if s not in SOLVER_NAMES]
         if bad or not self.sequence:
             raise ValueError(f"solvers must be a non-empty sequence of {SOLVER_NAMES}, got "
@@ -275,7 +286,9 @@ class PlannerParams:
 
     formulation: Formulation = field(default_factory=Formulation)
     limits: Limits = field(default_factory=Limits)
+    pace: PaceParams = field(default_factory=PaceParams)
     search: Search = field(default_factory=Search)
+    routing: Routing = field(default_factory=Routing)
     solver: SolverParams = field(default_factory=SolverParams)
     loads: Loads = field(default_factory=Loads)
 

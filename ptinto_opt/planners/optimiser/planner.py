@@ -44,7 +44,7 @@ def prepare(params: PlannerParams = DEFAULT_PARAMS,
     something must be compiled. Returns whether the evaluations are compiled.
     ``navigation``: the heading and turning variants too (a run that turns, walks
     sideways or follows a route; a few minutes more the first time)."""
-    if params.search.routes:  # scipy's modules the routes use, loaded before planning
+    if params.routing.routes:  # scipy's modules the routes use, loaded before planning
         import scipy.ndimage  # noqa: F401
         import scipy.sparse.csgraph  # noqa: F401
 
@@ -72,7 +72,7 @@ def make_course(terrain: Terrain, start_xy: tuple[float, float], goal: Goal,
     straight: LineCourse | WayCourse = (
         LineCourse(goal.x) if goal.is_line
         else WayCourse(goal, np.array([start_xy, (goal.x, goal.y)], dtype=float)))
-    if not params.search.routes:
+    if not params.routing.routes:
         return straight, None
     from ptinto_opt.navigation.routes import plan_route  # deferred: scipy
 
@@ -208,8 +208,8 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
     end = search.run()
     avoid: list[tuple[float, float, float, float]] = []
     counters = dict(end.counters)
-    while (end.status == "blocked" and params.search.routes
-           and len(avoid) < params.search.reroutes):
+    while (end.status == "blocked" and params.routing.routes
+           and len(avoid) < params.routing.reroutes):
         # The paper's "go back and search for other alternatives": route again from
         # where the search got furthest, without the stretch ahead of it.
         best = end.node

@@ -1,12 +1,21 @@
-"""Best-first search over pace sequences: every planned pace is a node, and what may still
-follow it (the next pace planned, again with Ipopt alone, or with other landings) waits in
-one queue ordered by how far ahead it starts (its course's progress: the body x for a line
-goal); a dead end sends the search back to the best alternative left, up to
-``Search.window_paces`` paces back; where it would end blocked it widens once, to other
-postures and directions (docs/optimiser.md, "Search").
+"""The search over pace sequences: a weighted A* over pace states (docs/optimiser.md,
+"Search").
+
+- **States**: the end of a planned pace (:class:`Node`); states closer than 1 cm in the
+  body and every foot, with the same tripod to swing next, are one (:func:`state_key`).
+- **Successors**: each state's expansions (:mod:`.expansions`), declared as data and
+  tried in their order, one queue entry per state at a time; once widened, each state
+  also works through the wide expansions.
+- **Priority** (paces, lowest first): ``f = paces + weight * paces_left +
+  solve_weight * extra_solves``, paces_left the course's way to go over
+  :data:`~.params.PACE_REACH`; ties first come, first served.
+- **Termination**: ``reached`` at the first state that reaches the goal;
+  ``paces_exhausted`` at the pace limit; ``blocked`` when the budget of solves without
+  progress is spent (once widened), the queue is empty, or the wall clock runs out. The
+  plan is then the path to the state furthest ahead.
 
 Where every first plan works (flat, paper) the search takes exactly the greedy paces:
-alternatives wait in the queue and are never tried.
+the other expansions wait in the queue and are never tried.
 """
 
 from __future__ import annotations
@@ -20,17 +29,19 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ptinto_opt.errors import NoSolutionFound
+from ptinto_opt.planners.optimiser.attempt import PaceRequest
 from ptinto_opt.planners.optimiser.blockage import blocks_ahead, blocks_along
 from ptinto_opt.planners.optimiser.course import LineCourse
 from ptinto_opt.planners.optimiser.densify import Knot
-from ptinto_opt.planners.optimiser.pace import PacePlan, PacePlanner
-from ptinto_opt.planners.optimiser.setting import STRAIGHT, Intent
+from ptinto_opt.planners.optimiser.expansions import Expansion
+from ptinto_opt.planners.optimiser.pace import PacePlanner
+from ptinto_opt.planners.optimiser.params import PACE_REACH
+from ptinto_opt.planners.optimiser.setting import Intent
 from ptinto_opt.robot.geometry import STEP
 from ptinto_opt.robot.trajectory import Trajectory
 from ptinto_opt.terrain.ground import Terrain
 
-# The kinds of attempt at the pace after a node, in the order a node tries them.
-FIRST, IPOPT, OTHER, POSTURE, VEER = "first", "ipopt", "other", "posture", "veer"
+BASE, WIDE = 0, 1  # a state's two lists of expansions
 
 
 @dataclass(eq=False)
@@ -91,41 +102,6 @@ class SearchEnd:
     counters: dict
 
 
-def plan_pace(planner: PacePlanner, pace: int, knot: Knot, start_row: Trajectory,
-              exclude: frozenset = frozenset(), retry_on_failure: bool = True,
-              solvers: tuple | None = None, posture: float = 1.0,
-              intent: Intent = STRAIGHT) -> PacePlan:
-    """A pace planned with each of ``solvers`` (default: the planner's) in turn until one
-    advances at least ``retry_advance`` (the interior-point method, then Ipopt alone: their
-    optima differ slightly, and the fast path gives up on candidates sooner); the best plan
-    is kept. Without ``retry_on_failure`` a first solver that fails ends it
-    (NoSolutionFound). ``exclude``, ``posture`` and ``intent``: as in
-    PacePlanner.plan_pace."""
-    best: PacePlan | None = None
-    failure: NoSolutionFound | None = None
-    for k, solver in enumerate(planner.solvers if solvers is None else solvers):
-        if k and best is None and not retry_on_failure:
-            break
-        warm = planner.warm.snapshot()  # what the plans so far left, should they be kept
-        try:
-            plan = planner.plan_pace(pace, knot, start_row, solver, exclude, posture, intent)
-        except NoSolutionFound as exc:
-            failure = exc
-            if best is not None:
-                planner.warm.restore(warm)
-            continue
-        if best is None or plan.advance > best.advance:
-            best = plan
-        else:
-            planner.warm.restore(warm)
-        if best.advance >= planner.params.search.retry_advance:
-            break
-    if best is None:
-        assert failure is not None
-        raise failure
-    return best
-
-
 def veered(intent: Intent, angle: float) -> Intent:
     """``intent`` with its direction turned by ``angle`` [rad] (no direction: unchanged)."""
     d = intent.direction
@@ -145,7 +121,11 @@ def state_key(knot: Knot, depth: int, grid: float = 0.01) -> tuple:
 
 class PaceSearch:
     """The search of one run on one terrain (deterministic: the same terrain, start and
-    parameters give the same plan on the same machine and BLAS)."""
+    parameters give the same plan on the same machine and BLAS).
+
+    The planner is anything with :class:`~.pace.PacePlanner`'s ``plan_request``,
+    ``spent``, ``has_fallback``, ``solves`` and ``params`` (the tests drive the search
+    with a fake one)."""
 
     def __init__(self, planner: PacePlanner, terrain: Terrain, root: Node,
                  goal_x: float | None, max_paces: int,
@@ -158,17 +138,9 @@ class PaceSearch:
         self.max_paces = max_paces
         root.score = self.course.progress(root.end)
         self.on_pace, self.on_final = on_pace, on_final
-        self.queue: list[tuple[float, int, Node, tuple[str, int]]] = []
-        p = self.params  # the attempts a node makes, in order (push_next skips some)
-        self.postures = p.posture_factors + p.wide_posture_factors
-        self.veers = p.veer_angles + p.wide_veer_angles
-        self.order = [(FIRST, 0), (IPOPT, 0)] + [(OTHER, k) for k in range(p.alternatives)] \
-            + [(POSTURE, k) for k in range(len(p.posture_factors))] \
-            + [(VEER, k) for k in range(len(p.veer_angles))]
-        # What a node may also try once the search has widened (a sequence of its own).
-        self.wide_order = [(POSTURE, k) for k in range(len(p.posture_factors),
-                                                       len(self.postures))] \
-            + [(VEER, k) for k in range(len(p.veer_angles), len(self.veers))]
+        self.queue: list[tuple[float, int, Node, int, int]] = []
+        self.lists = (self.params.expansions, self.params.wide_expansions)
+        self.per_metre = self.params.weight / PACE_REACH  # priority per metre to go
         self.widened = False
         self.nodes = [root]  # every node kept (the live ones: the window root and its descendants)
         self.seq = 0  # queue tie-break: first come, first served
@@ -182,65 +154,59 @@ class PaceSearch:
         self.counters = {"search_nodes": 1, "search_dead_ends": 0, "search_duplicates": 0,
                          "search_backtracks": 0, "search_most_stuck": 0,
                          "search_widened": False}
-        self.push(root, FIRST)
+        self.push_from(root, BASE, -1, failed=False)
 
     # -- the queue -----------------------------------------------------------------
-    def push(self, node: Node, kind: str, variant: int = 0) -> None:
-        """Queue an attempt at the pace after ``node``: the further ahead it starts, the
-        sooner it is tried; Ipopt alone waits ``ipopt_delay`` behind, so that a cheaper
-        alternative a pace back goes first."""
-        p = self.params
-        delay = {IPOPT: p.ipopt_delay, VEER: p.veer_delay}.get(kind, 0.0)
-        key = node.score - delay - p.pace_cost * node.depth
-        heapq.heappush(self.queue, (-key, self.seq, node, (kind, variant)))
-        self.seq += 1
+    def priority(self, node: Node, expansion: Expansion) -> float:
+        """f = paces + weight * paces_left + solve_weight * extra_solves [paces], the
+        paces left being the way to go over PACE_REACH (the course's progress counts up
+        to the goal, so the way to go is its negation, up to a constant)."""
+        return (node.depth - self.per_metre * node.score
+                + self.params.solve_weight * expansion.extra_solves)
 
-    def push_next(self, node: Node, kind: str, variant: int, failed: bool) -> None:
-        """Queue the attempt that follows ``kind`` (``variant``) from ``node`` in its
-        sequence: Ipopt alone after a first attempt that failed, then the other landings
-        (while some were taken), the posture variants and the veering ones; or the next
-        wide attempt."""
-        order = self.order if (kind, variant) in self.order else self.wide_order
-        for nxt in order[order.index((kind, variant)) + 1:]:
-            if nxt[0] == IPOPT and not (kind == FIRST and failed
-                                        and len(self.planner.solvers) > 1):
-                continue
-            if nxt[0] == OTHER and not node.taken:
-                continue
-            self.push(node, *nxt)
-            return
+    def push_from(self, node: Node, which: int, index: int, failed: bool) -> None:
+        """Queue ``node``'s first expansion after ``index`` in its list ``which`` that
+        applies (``failed``: whether the attempt at ``index`` planned no pace)."""
+        expansions = self.lists[which]
+        for k in range(index + 1, len(expansions)):
+            if expansions[k].applies(failed, bool(node.taken), self.planner.has_fallback):
+                heapq.heappush(self.queue, (self.priority(node, expansions[k]), self.seq,
+                                            node, which, k))
+                self.seq += 1
+                return
 
-    def pop(self) -> tuple[Node, str, int] | None:
+    def pop(self) -> tuple[Node, int, int] | None:
         while self.queue:
-            _, _, node, (kind, variant) = heapq.heappop(self.queue)
+            _, _, node, which, k = heapq.heappop(self.queue)
             if node is self.window_root or node.descends_from(self.window_root):
-                return node, kind, variant
+                return node, which, k
         return None
 
     # -- one attempt -----------------------------------------------------------------
-    def attempt(self, node: Node, kind: str, variant: int) -> Node | None:
-        """Plan the pace after ``node`` as ``kind`` says; the new node, or None (failed,
-        a dead end or a state already planned from). Queues what may follow."""
-        planner, pace = self.planner, node.depth + 1
+    def request(self, node: Node, expansion: Expansion) -> PaceRequest:
+        """The pace request ``expansion`` makes from ``node``."""
+        intent = self.course.intent(node.end)
+        if expansion.veer:  # another direction of movement (the paper's future work)
+            intent = veered(intent, expansion.veer)
+        return PaceRequest(fallback=expansion.solvers == "fallback",
+                           exclude=frozenset(node.taken) if expansion.exclude_taken
+                           else frozenset(), posture=expansion.posture, intent=intent)
+
+    def attempt(self, node: Node, which: int, k: int) -> Node | None:
+        """Plan the pace after ``node`` as its expansion ``k`` of list ``which`` asks; the
+        new node, or None (failed, a dead end or a state already planned from). Queues
+        the node's next expansion."""
+        pace = node.depth + 1
         t = time.perf_counter()
         plan = None
-        how: dict = {"solvers": planner.solvers[1:]} if kind == IPOPT else {
-            "retry_on_failure": False}
-        if kind == OTHER:
-            how["exclude"] = frozenset(node.taken)
-        elif kind == POSTURE:
-            how["posture"] = self.postures[variant]
-        intent = self.course.intent(node.end)
-        if kind == VEER:  # another direction of movement (the paper's future work)
-            intent = veered(intent, self.veers[variant])
-        how["intent"] = intent
         try:
-            plan = plan_pace(planner, pace, node.end, node.last_row(), **how)
+            plan = self.planner.plan_request(pace, node.end, node.last_row(),
+                                             self.request(node, self.lists[which][k]))
         except NoSolutionFound as exc:
             node.failure = str(exc)
         if plan is not None:
             node.taken.add(plan.landing)
-        self.push_next(node, kind, variant, plan is None)
+        self.push_from(node, which, k, plan is None)
         if plan is None:
             return None
         short = node.short + 1 if plan.advance < STEP else 0
@@ -270,10 +236,10 @@ class PaceSearch:
             if got is None:
                 return self.end("blocked", self.best, self.blocked_reason(
                     "every alternative within the window failed"))
-            node, kind, variant = got
+            node, which, k = got
             if node is not tip:  # not the pace just planned: the search went back
                 self.counters["search_backtracks"] += 1
-            child = self.attempt(node, kind, variant)
+            child = self.attempt(node, which, k)
             if child is None:
                 if self.stuck_solves() > self.budget() and not self.widen():
                     return self.end("blocked", self.best, self.blocked_reason(
@@ -299,33 +265,31 @@ class PaceSearch:
                 return self.end("paces_exhausted", child)
             self.commit_window(child)
             self.nodes.append(child)
-            self.push(child, FIRST)
+            self.push_from(child, BASE, -1, failed=False)
             if self.widened:
-                self.push(child, *self.wide_order[0])
+                self.push_from(child, WIDE, -1, failed=False)
 
     def widen(self) -> bool:
-        """Widen the search once (``Search.wide_posture_factors``, ``wide_veer_angles``):
-        every live node queues its wide attempts, and the budget starts afresh. False
-        when it has widened already or has nothing to widen with."""
-        if self.widened or not self.wide_order:
+        """Widen the search once (``Search.wide_expansions``): every live node queues its
+        wide expansions, and the budget starts afresh. False when it has widened already
+        or has nothing to widen with."""
+        if self.widened or not self.lists[WIDE]:
             return False
         self.widened = True
         for n in self.nodes:  # the live ones: commit_window keeps the list so
-            self.push(n, *self.wide_order[0])
+            self.push_from(n, WIDE, -1, failed=False)
         self.solves_at_best = self.spent()
         self.counters["search_widened"] = True
         return True
 
     def budget(self) -> int:
-        """The solves the search may spend without getting further: ``solve_budget``,
+        """The solves the search may spend without getting further: ``Search.budget``,
         ``wide_budget`` once widened."""
-        return self.params.wide_budget if self.widened else self.params.solve_budget
+        return self.params.wide_budget if self.widened else self.params.budget
 
     def spent(self) -> int:
-        """Solves so far as the budget counts them: an Ipopt solve as
-        ``ipopt_solve_cost``."""
-        p = self.planner
-        return p.solves + (self.params.ipopt_solve_cost - 1) * p.ipopt_solves
+        """Solves so far as the budget counts them (the planner's ``spent``)."""
+        return self.planner.spent
 
     def stuck_solves(self) -> int:
         """Solves since the search last got ``budget_progress`` further ahead."""
@@ -374,8 +338,9 @@ class PaceSearch:
         else:
             furthest = f"furthest along the way at {self.course.where(n.end)}"
             there = blocks_along(self.terrain, n.end, self.course.intent(n.end).direction)
+        cost = self.planner.params.solver.ipopt_solve_cost
         return (f"{why}: {furthest} (pace {n.depth}); "
                 f"{there}; {self.stuck_solves()} solves (an "
-                f"Ipopt solve counting {self.params.ipopt_solve_cost}) since the search last "
+                f"Ipopt solve counting {cost}) since the search last "
                 f"got further (budget {self.budget()}), "
                 f"{self.planner.solves} in all{last}")

@@ -1,0 +1,62 @@
+"""The records of one attempt at a pace: what it asks (:class:`PaceRequest`), how its
+solves run (:class:`Mode`) and what it returns (:class:`PacePlan`)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ptinto_opt.planners.optimiser.densify import Knot
+from ptinto_opt.planners.optimiser.setting import STRAIGHT, Intent
+from ptinto_opt.planners.optimiser.solvers import Solver
+from ptinto_opt.robot.trajectory import Trajectory
+
+
+@dataclass(frozen=True)
+class Mode:
+    """How one attempt at a pace solves: ``solver`` for every solve, ``exclude``: the
+    landings (as in :attr:`PacePlan.landing`) it may not take; ``rough``: blocks of
+    different heights lie ahead (set from the terrain); ``posture``: the factor of the
+    posture weight (the search's posture variants)."""
+
+    solver: Solver
+    exclude: frozenset = frozenset()
+    rough: bool = False
+    posture: float = 1.0
+
+    @property
+    def warm_across(self) -> bool:
+        """Whether solves may start from the last paces' solutions: on flat ground, with
+        the interior-point method (a primal start alone, what Ipopt takes, converges
+        slower than a fresh interior guess), and not while a landing is excluded."""
+        return not self.rough and self.solver.takes_multipliers and not self.exclude
+
+
+@dataclass(frozen=True)
+class PaceRequest:
+    """What an attempt at a pace asks of :meth:`.pace.PacePlanner.plan_request`.
+
+    Attributes:
+        fallback: plan with the solvers after the first alone (else with all of them in
+            turn, the first one's failure ending the attempt).
+        exclude: landings (as in :attr:`PacePlan.landing`) it may not take.
+        posture: the factor of the posture weight.
+        intent: where the pace goes.
+    """
+
+    fallback: bool = False
+    exclude: frozenset = frozenset()
+    posture: float = 1.0
+    intent: Intent = STRAIGHT
+
+
+@dataclass(frozen=True)
+class PacePlan:
+    """A certified pace: its dense rows, its end pose and the body's advance [m]."""
+
+    traj: Trajectory
+    end: Knot
+    advance: float
+    landing: tuple = ()  # the landing boxes taken (what a re-plan may exclude)
+
+
+PLAIN = PaceRequest()  # the planner's solvers in turn, nothing excluded, along its intent

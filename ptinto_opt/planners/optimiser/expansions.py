@@ -1,0 +1,98 @@
+"""The search's successors, declared as data: each :class:`Expansion` says when it applies
+to a pace state, the pace request it makes, and what it costs in solves beyond a first
+attempt (docs/optimiser.md, "Search").
+
+A pace state tries its expansions in the order of a list (:data:`EXPANSIONS`; once the
+search has widened, :data:`WIDE_EXPANSIONS` too), one at a time: each queued entry is the
+state's next expansion that applies.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+ALWAYS = "always"
+AFTER_FAILURE = "after_failure"  # the state's previous expansion planned no pace
+AFTER_A_PACE = "after_a_pace"  # some pace was planned from the state already
+WHEN = (ALWAYS, AFTER_FAILURE, AFTER_A_PACE)
+SOLVERS = ("all", "fallback")
+
+
+@dataclass(frozen=True)
+class Expansion:
+    """One kind of successor of a pace state.
+
+    Attributes:
+        name: what the search's counters and docs call it.
+        when: ``always``; ``after_failure``: only when the state's previous expansion in
+            its list planned no pace; ``after_a_pace``: only when a pace was planned from
+            the state already (its landings are then excluded, if ``exclude_taken``).
+        solvers: ``all``: the planner's solvers in turn, the first one's failure ending
+            the attempt; ``fallback``: the solvers after the first alone (Ipopt), where the
+            planner has more than one (else the expansion never applies).
+        exclude_taken: the landings of the paces already planned from the state may not
+            be taken again.
+        posture: the factor of the posture weight (1: the planner's own).
+        veer: the course's direction turned by this angle [rad] (0: along the course).
+        extra_solves: what the expansion costs beyond a first attempt, in solves as the
+            budget counts them; the search's priority adds ``Search.solve_weight`` paces
+            per solve of it.
+    """
+
+    name: str
+    when: str = ALWAYS
+    solvers: str = "all"
+    exclude_taken: bool = False
+    posture: float = 1.0
+    veer: float = 0.0
+    extra_solves: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.when not in WHEN:
+            raise ValueError(f"an expansion's when must be one of {WHEN}, got {self.when!r}")
+        if self.solvers not in SOLVERS:
+            raise ValueError(f"an expansion's solvers must be one of {SOLVERS}, got "
+                             f"{self.solvers!r}")
+        if self.posture <= 0.0 or self.extra_solves < 0.0:
+            raise ValueError("an expansion's posture must be positive and its extra_solves "
+                             "at least 0")
+
+    def applies(self, previous_failed: bool, planned_from: bool, fallback: bool) -> bool:
+        """Whether it applies to a state.
+
+        Args:
+            previous_failed: the state's previous expansion in the list planned no pace.
+            planned_from: a pace was planned from the state already.
+            fallback: the planner has solvers after its first.
+        """
+        if self.solvers == "fallback" and not fallback:
+            return False
+        if self.when == AFTER_FAILURE:
+            return previous_failed
+        if self.when == AFTER_A_PACE:
+            return planned_from
+        return True
+
+
+# An Ipopt-alone attempt: about ten Ipopt solves, each counted as three interior-point
+# solves; at Search.solve_weight = 1/3 pace per solve it waits ten paces' worth behind, so
+# that the cheaper alternatives of the paces before go first.
+IPOPT_EXTRA_SOLVES = 30.0
+
+EXPANSIONS: tuple[Expansion, ...] = (
+    Expansion("first"),
+    Expansion("ipopt", AFTER_FAILURE, "fallback", extra_solves=IPOPT_EXTRA_SOLVES),
+    Expansion("other", AFTER_A_PACE, exclude_taken=True),
+    Expansion("other", AFTER_A_PACE, exclude_taken=True),
+    # More reserve in the angles, or a longer stride: on the 30 cm step-up the planner's
+    # own weight leads only into dead ends.
+    Expansion("posture", posture=4.0),
+    Expansion("posture", posture=0.2),
+)
+
+WIDE_EXPANSIONS: tuple[Expansion, ...] = (
+    Expansion("posture", posture=10.0),
+    Expansion("posture", posture=0.05),
+    Expansion("veer", veer=0.5),
+    Expansion("veer", veer=-0.5),
+)

@@ -1,0 +1,204 @@
+"""The search driven by a fake pace planner (no NLP): its expansion order, duplicate
+merging, window commitment, budget and anytime result, in milliseconds."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from ptinto_opt.errors import NoSolutionFound
+from ptinto_opt.planners.optimiser.attempt import PLAIN, PacePlan, PaceRequest
+from ptinto_opt.planners.optimiser.densify import Knot
+from ptinto_opt.planners.optimiser.expansions import EXPANSIONS, Expansion
+from ptinto_opt.planners.optimiser.params import PACE_REACH, PlannerParams, Search
+from ptinto_opt.planners.optimiser.search import Node, PaceSearch
+from ptinto_opt.robot.trajectory import State, Trajectory
+from ptinto_opt.terrain.ground import load_terrain
+
+FLAT = load_terrain("flat")
+FEET = np.array([[1.4, 0.6, 0.0], [0.5, 1.3, 0.0], [-0.4, 0.6, 0.0],
+                 [-0.4, -0.6, 0.0], [0.5, -1.3, 0.0], [1.4, -0.6, 0.0]]) + [1.0, 2.5, 0.0]
+
+
+def _row(pace: int, body: np.ndarray, feet: np.ndarray) -> Trajectory:
+    return Trajectory.from_states([State(pace, "height", body, np.eye(3),
+                                         np.zeros((6, 3)), feet, np.ones(6, dtype=bool))])
+
+
+def _root() -> Node:
+    body = np.array([1.0, 2.5, 1.14])
+    return Node(0, Knot(body, 0.0, 0.0, FEET.copy()), _row(1, body, FEET))
+
+
+class FakePlanner:
+    """Plans a pace as ``rule(pace, start x, request)`` says: the body's advance along x
+    [m] (or its move (dx, dy) [m]), or None for a failure; each call costs ``cost``
+    solves (an Ipopt-alone request counts ``SolverParams.ipopt_solve_cost``). ``calls``:
+    (pace, start x, request) of each."""
+
+    def __init__(self, rule, search: Search | None = None, cost: int = 1):
+        self.rule, self.cost = rule, cost
+        self.params = PlannerParams(search=search or Search())
+        self.has_fallback = True
+        self.solves = 0
+        self.calls: list[tuple[int, float, PaceRequest]] = []
+
+    @property
+    def spent(self) -> int:
+        return self.solves
+
+    def plan_request(self, pace, start, start_row, request=PLAIN):
+        x = float(start.body[0])
+        self.calls.append((pace, round(x, 6), request))
+        self.solves += self.cost * (self.params.solver.ipopt_solve_cost
+                                    if request.fallback else 1)
+        advance = self.rule(pace, x, request)
+        if advance is None:
+            raise NoSolutionFound("the fake's rule says no")
+        dx, dy = advance if isinstance(advance, tuple) else (advance, 0.0)
+        d = np.array([dx, dy, 0.0])
+        advance = dx
+        end = replace(start, body=start.body + d, feet=start.feet + d)
+        landing = (pace, round(x, 6), request.posture, request.intent.direction)
+        return PacePlan(_row(pace, end.body, end.feet), end, advance, landing)
+
+
+
+def _search(planner: FakePlanner, goal_x: float = 100.0, max_paces: int = 40, **kw):
+    return PaceSearch(planner, FLAT, _root(), goal_x, max_paces, **kw)
+
+
+def _kind(request: PaceRequest) -> str:
+    if request.fallback:
+        return "ipopt"
+    if request.exclude:
+        return "other"
+    if request.posture != 1.0:
+        return f"posture {request.posture:g}"
+    if request.intent.direction != (1.0, 0.0):
+        return "veer"
+    return "first"
+
+
+def test_where_every_first_plan_works_the_search_is_greedy():
+    planner = FakePlanner(lambda pace, x, r: 0.5)
+    end = _search(planner, goal_x=5.0).run()
+    assert end.status == "reached" and end.node.depth == 8  # 1 m + 8 x 0.5 m >= 5 m
+    assert [_kind(c[2]) for c in planner.calls] == ["first"] * 8
+    assert end.counters["search_backtracks"] == 0
+
+
+def test_a_state_tries_its_expansions_in_their_declared_order():
+    """Every pace after the first fails: the root's one pace is the only node, and its
+    expansions come in the list's order, those that do not apply skipped (no Ipopt after
+    a first attempt that planned, no other landings where none was taken)."""
+    planner = FakePlanner(lambda pace, x, r: 0.5 if pace == 1 and _kind(r) == "first"
+                          else None)
+    end = _search(planner).run()
+    assert end.status == "blocked" and end.node.depth == 1
+    from_root = [_kind(r) for p, _, r in planner.calls if p == 1]
+    from_child = [_kind(r) for p, _, r in planner.calls if p == 2]
+    # The root's first worked: no Ipopt; other landings, as one was taken; postures.
+    assert from_root[:5] == ["first", "other", "other", "posture 4", "posture 0.2"]
+    # The child's first failed: Ipopt alone next; nothing taken, so no other landings.
+    assert from_child[:4] == ["first", "ipopt", "posture 4", "posture 0.2"]
+    # Widened: the wide expansions of both live states, in their order.
+    wide = [_kind(r) for _, _, r in planner.calls][9:]
+    assert wide.count("posture 10") == 2 and wide.count("veer") == 4
+
+
+def test_the_priority_is_paces_plus_weighted_paces_left_plus_weighted_extra_solves():
+    planner = FakePlanner(lambda pace, x, r: 0.5)
+    search = _search(planner)
+    node = Node(3, replace(_root().end, body=np.array([2.2, 2.5, 1.14])), _root().rows)
+    node.score = 2.2
+    ipopt = EXPANSIONS[1]
+    p = Search()
+    f = search.priority(node, ipopt)
+    assert f == pytest.approx(3 - p.weight / PACE_REACH * 2.2
+                              + p.solve_weight * ipopt.extra_solves)
+    # A pace of the path is worth weight / PACE_REACH paces per metre: 10 cm at 9.4.
+    further = Node(4, node.end, node.rows, score=2.3)
+    assert search.priority(further, EXPANSIONS[0]) == pytest.approx(
+        search.priority(node, EXPANSIONS[0]))
+
+
+def test_a_dead_end_sends_the_search_back_to_the_best_alternative():
+    """From x = 2 m on, only a pace with the posture factor 4 gets anywhere: the search
+    comes back to the state at 2 m after the cheaper tries fail, and goes on."""
+    def rule(pace, x, r):
+        if x < 2.0 - 1e-9:
+            return 0.5
+        return 0.5 if r.posture == 4.0 else None
+
+    planner = FakePlanner(rule)
+    end = _search(planner, goal_x=4.0).run()
+    assert end.status == "reached"
+    assert any(r.posture == 4.0 for _, _, r in planner.calls)
+
+
+def test_a_state_already_planned_from_is_merged_not_planned_again():
+    """Other landings land where the first did: the same state, counted a duplicate."""
+    planner = FakePlanner(lambda pace, x, r: 0.5 if pace == 1 else None,
+                          Search(wide_expansions=()))
+    end = _search(planner).run()
+    assert end.counters["search_duplicates"] >= 2  # the other landings and the postures
+    assert end.counters["search_nodes"] == 2  # the root and its one pace
+
+
+def test_paces_more_than_the_window_behind_are_final_and_never_revisited():
+    finals: list[int] = []
+    # Every pace works up to x = 4 m; beyond, nothing does: the search goes back only
+    # within the window of 2 paces, and what it committed stays committed.
+    planner = FakePlanner(lambda pace, x, r: 0.5 if x < 4.0 - 1e-9 else None,
+                          Search(window_paces=2, wide_expansions=()))
+    search = _search(planner, on_final=lambda n: finals.append(n.depth))
+    end = search.run()
+    assert end.status == "blocked" and end.node.depth == 6
+    assert finals == [1, 2, 3, 4]  # handed on in order, 2 paces behind the tip
+    revisited = {p for p, _, r in planner.calls if _kind(r) != "first"}
+    assert min(revisited) >= 5  # the alternatives of paces 5 and 6 only
+    assert search.window_root.depth == 4
+
+
+def test_a_search_that_gets_no_further_ends_within_its_budget_with_the_best_state():
+    """Anytime: past x = 3 m paces only step sideways (never 10 cm further): the budget
+    ends it, blocked, and the plan is the path to the state furthest ahead."""
+    planner = FakePlanner(lambda pace, x, r: 0.5 if x < 3.0 - 1e-9 else (0.0, 0.05),
+                          Search(budget=20, wide_budget=30, short_limit=40))
+    end = _search(planner).run()
+    assert end.status == "blocked" and "budget of 30 solves" in end.reason
+    assert end.counters["search_widened"]
+    assert 30 < end.counters["search_solves_since_best"] <= 31  # one attempt's overrun
+    # The first state at the furthest x (3 m, pace 4), not a later one beside it.
+    assert end.node.x == pytest.approx(3.0) and end.node.depth == 4
+    assert end.counters["search_nodes"] > 5  # the sideways states were planned from
+
+
+def test_the_pace_limit_ends_the_search_paces_exhausted():
+    planner = FakePlanner(lambda pace, x, r: 0.5)
+    end = _search(planner, max_paces=3).run()
+    assert end.status == "paces_exhausted" and end.node.depth == 3
+
+
+def test_an_ipopt_alone_request_waits_behind_the_cheaper_alternatives_of_the_pace_before():
+    """The first attempt at pace 3 fails: the other landings of pace 2 (0 extra solves)
+    come before pace 3's Ipopt-alone attempt (30 extra solves: 10 paces' worth)."""
+    planner = FakePlanner(lambda pace, x, r: None if pace == 3 and not r.exclude
+                          and r.posture == 1.0 else 0.5, Search(wide_expansions=()))
+    _search(planner, goal_x=3.0).run()
+    kinds = [(p, _kind(r)) for p, _, r in planner.calls]
+    assert kinds[:3] == [(1, "first"), (2, "first"), (3, "first")]
+    assert (3, "ipopt") not in kinds[:5] and kinds[3][1] in ("other", "posture 4")
+
+
+def test_an_expansion_is_declared_with_when_it_applies():
+    with pytest.raises(ValueError, match="when"):
+        Expansion("x", when="sometimes")
+    fallback = Expansion("ipopt", "after_failure", "fallback")
+    assert fallback.applies(True, False, True) and not fallback.applies(False, False, True)
+    assert not fallback.applies(True, False, False)  # no solver to fall back on
+    other = Expansion("other", "after_a_pace", exclude_taken=True)
+    assert other.applies(False, True, True) and not other.applies(False, False, True)

@@ -2,15 +2,17 @@
 
 Runs the terrain families of docs/terrains.md (``step-up:H``, ``step-down:H``, ``bump:H``,
 ``trench:H``; one terrain per H, the families being deterministic) and random terrains
-``random:SEED:20x10:AMP`` (seeds 1..N per AMP, goal x >= 8 m) with the optimiser and both
-baselines, and records per family x value x method the success rate (status reached and
-the checker passing), the verdicts of the other runs, the mean paces and the planning time
-per metre (total time over total x advance). Writes a markdown table, a CSV and a plot
-(success rate vs value, one panel per family) next to ``--out``.
+``random:SEED:20x10:AMP`` (goal x >= 8 m) for two sets of seeds side by side: 1-50, on
+which the search's numbers are tuned, and 101-150, which nothing is tuned on. Each runs
+with the optimiser and both baselines; per family x value x seed set x method it records
+the success rate (status reached and the checker passing), the verdicts of the other runs,
+the mean paces and the planning time per metre (total time over total x advance), and for
+the optimiser's runs that do not reach, how long each took to say so. Writes a markdown
+table, a CSV and a plot (success rate vs value, one panel per family) next to ``--out``.
 
-    python benchmarks/frontier.py                          # H 10..50, AMP 20..40, 50 seeds
-    python benchmarks/frontier.py --seeds 3 --quick        # a short look
-    python benchmarks/frontier.py --seeds 2 --values 10,20,30 --out results/frontier_quick.md
+    python benchmarks/frontier.py                 # H 10..50, AMP 20..40, seeds 1-50, 101-150
+    python benchmarks/frontier.py --seeds 3 --quick        # a short look: seeds 1-3
+    python benchmarks/frontier.py --seeds 1-10,101-110 --methods optimised --amps 30
 
 (``python -m benchmarks.frontier ...`` from a checkout plans with that checkout's package.)
 
@@ -43,27 +45,38 @@ H_VALUES = tuple(range(10, 55, 5))  # [cm]
 AMP_VALUES = tuple(range(20, 45, 5))  # [cm]
 QUICK_H, QUICK_AMP = (10, 30, 50), (20, 30, 40)
 VERDICTS = STATUSES  # reached, impassable, blocked, paces_exhausted, check_failed, error
-COLUMNS = ("family", "value_cm", "terrain", "method", "status", "checker_ok", "paces",
-           "distance_m", "wall_time_s", "reason")
+COLUMNS = ("family", "value_cm", "seeds", "terrain", "method", "status", "checker_ok",
+           "paces", "distance_m", "wall_time_s", "reason")
+SEED_SETS = ((1, 50), (101, 150))  # tuning, held out
+VERDICT_LIMIT_S = 30.0  # a run that cannot reach should say so within this [s]
 
 
-def tasks(values: tuple[int, ...], amps: tuple[int, ...], seeds: int,
-          methods: tuple[str, ...]) -> list[Task]:
-    """The runs: each family for every H, random terrains for every AMP and seed (the
-    tasks of ``ptinto-opt sweep``, one sweep per family)."""
+def seed_label(seed: int | None, seed_sets: tuple[tuple[int, int], ...]) -> str:
+    """The seed set a random terrain's seed belongs to, e.g. ``1-50`` (``-``: none)."""
+    for a, b in seed_sets:
+        if seed is not None and a <= seed <= b:
+            return f"{a}-{b}"
+    return "-"
+
+
+def tasks(values: tuple[int, ...], amps: tuple[int, ...],
+          seed_sets: tuple[tuple[int, int], ...], methods: tuple[str, ...]) -> list[Task]:
+    """The runs: each family for every H (the tasks of ``ptinto-opt sweep``), random
+    terrains for every AMP and every seed of each set, ordered by AMP, seed, method."""
     out = [t for f in FAMILIES for t in SweepOptions(f, values, None, methods).tasks()]
-    if seeds > 0:
-        out += SweepOptions(RANDOM, amps, seeds, methods).tasks()
+    seeds = [s for a, b in seed_sets for s in range(a, b + 1)]
+    out += [Task(m, RANDOM, v, s) for v in amps for s in seeds for m in methods]
     return out
 
 
-def frontier_row(task: Task, row: dict) -> dict:
+def frontier_row(task: Task, row: dict, seed_sets=SEED_SETS) -> dict:
     """A sweep row (:func:`ptinto_opt.sweep.row.run_task`: planned and certified as
     ``plan`` certifies) as a row of this table."""
     def num(key: str, kind: type):
         return kind(row[key]) if row[key] else 0  # empty: undefined, an error row
 
-    return {"family": task.family, "value_cm": task.value, "terrain": task.terrain_spec,
+    return {"family": task.family, "value_cm": task.value,
+            "seeds": seed_label(task.seed, seed_sets), "terrain": task.terrain_spec,
             "method": task.method, "status": row["status"],
             "checker_ok": row["status"] not in ("check_failed", "error"),
             "paces": num("paces", int), "distance_m": num("distance_m", float),
@@ -71,18 +84,20 @@ def frontier_row(task: Task, row: dict) -> dict:
 
 
 def aggregate(rows: list[dict]) -> list[dict]:
-    """Per family x value x method: runs, success rate, mean paces, time per metre."""
+    """Per family x value x seed set x method: runs, success rate, mean paces, time per
+    metre."""
     groups: dict[tuple, list[dict]] = {}
     for r in rows:
-        groups.setdefault((r["family"], r["value_cm"], r["method"]), []).append(r)
+        groups.setdefault((r["family"], r["value_cm"], r["seeds"], r["method"]), []).append(r)
     order = {f: k for k, f in enumerate(FAMILIES + (RANDOM,))}
     out = []
-    for (family, value, method), rs in sorted(
-            groups.items(), key=lambda kv: (order[kv[0][0]], kv[0][1],
-                                            COMPARED.index(kv[0][2]))):
+    for (family, value, seeds, method), rs in sorted(
+            groups.items(), key=lambda kv: (order[kv[0][0]], kv[0][1], _first(kv[0][2]),
+                                            COMPARED.index(kv[0][3]))):
         wins = sum(r["status"] == "reached" and r["checker_ok"] for r in rs)
         dist = sum(max(r["distance_m"], 0.0) for r in rs)
-        out.append({"family": family, "value_cm": value, "method": method, "runs": len(rs),
+        out.append({"family": family, "value_cm": value, "seeds": seeds, "method": method,
+                    "runs": len(rs),
                     "success": wins / len(rs),
                     "verdicts": {v: sum(r["status"] == v for r in rs) for v in VERDICTS},
                     "checker_failed": sum(not r["checker_ok"] for r in rs),
@@ -92,19 +107,24 @@ def aggregate(rows: list[dict]) -> list[dict]:
     return out
 
 
-def markdown(stats: list[dict], title: str, note: str) -> str:
+def _first(label: str) -> int:
+    return int(label.split("-")[0]) if label != "-" else 0
+
+
+def markdown(stats: list[dict], title: str, note: str, rows: list[dict] = ()) -> str:
     values = {}
     for s in stats:
-        values.setdefault((s["family"], s["value_cm"]), {})[s["method"]] = s
+        values.setdefault((s["family"], s["value_cm"], s["seeds"]), {})[s["method"]] = s
     head = " | ".join(f"{m} success | others | paces | s/m" for m in COMPARED)
     lines = [f"# {title}", "", note, "",
              "Success: status reached and the invariant checker passing; others: the verdicts "
              "of the runs that did not reach (i impassable, b blocked, p paces_exhausted, "
              "c check_failed); paces: mean paces; s/m: planning time over x advance, all "
-             "runs together.", "",
-             f"| family | value cm | runs | {head} |",
-             "|---|---:|---:|" + "---:|---|---:|---:|" * len(COMPARED)]
-    for (family, value), by in values.items():
+             "runs together. Random terrains: seeds 1-50 are the ones the search's numbers "
+             "are tuned on, 101-150 held out (nothing is tuned on them).", "",
+             f"| family | value cm | seeds | runs | {head} |",
+             "|---|---:|---|---:|" + "---:|---|---:|---:|" * len(COMPARED)]
+    for (family, value, seeds), by in values.items():
         cells = []
         for m in COMPARED:
             s = by.get(m)
@@ -112,10 +132,29 @@ def markdown(stats: list[dict], title: str, note: str) -> str:
                       [f"{100 * s['success']:.0f}%", _others(s["verdicts"]),
                        f"{s['mean_paces']:.1f}", f"{s['time_per_m_s']:.3f}"])
         runs = max(s["runs"] for s in by.values())
-        lines.append(f"| {family} | {value} | {runs} | " + " | ".join(cells) + " |")
+        lines.append(f"| {family} | {value} | {seeds} | {runs} | " + " | ".join(cells) + " |")
     failed = sum(s["checker_failed"] for s in stats)
-    lines += ["", f"Runs the checker refused: {failed}."]
+    lines += ["", f"Runs the checker refused: {failed}.", *verdict_times(rows)]
     return "\n".join(lines) + "\n"
+
+
+def verdict_times(rows: list[dict]) -> list[str]:
+    """The optimiser's runs that did not reach, with how long each took to say so."""
+    late = sorted((r for r in rows if r["method"] == "optimised" and r["status"] != "reached"),
+                  key=lambda r: -r["wall_time_s"])
+    if not late:
+        return []
+    times = sorted(r["wall_time_s"] for r in late)
+    mid = len(times) // 2
+    median = times[mid] if len(times) % 2 else 0.5 * (times[mid - 1] + times[mid])
+    over = sum(t > VERDICT_LIMIT_S for t in times)
+    out = ["", "## The optimiser's verdicts that say no", "",
+           f"{len(late)} runs did not reach: median {median:.1f} s, longest {times[-1]:.1f} s, "
+           f"{over} over {VERDICT_LIMIT_S:g} s.", "",
+           "| terrain | seeds | status | time s | paces |", "|---|---|---|---:|---:|"]
+    out += [f"| {r['terrain']} | {r['seeds']} | {r['status']} | {r['wall_time_s']:.1f} | "
+            f"{r['paces']} |" for r in late]
+    return out
 
 
 def _others(verdicts: dict) -> str:
@@ -134,11 +173,17 @@ def plot(stats: list[dict], path: Path) -> None:
     fig, axes = plt.subplots(1, len(families), figsize=(3.2 * len(families), 3.2),
                              sharey=True, squeeze=False)
     for ax, family in zip(axes[0], families, strict=True):
+        labels = sorted({s["seeds"] for s in stats if s["family"] == family}, key=_first)
         for method in COMPARED:
-            pts = [(s["value_cm"], 100 * s["success"]) for s in stats
-                   if s["family"] == family and s["method"] == method]
-            if pts:
-                ax.plot(*zip(*pts, strict=True), marker="o", label=method)
+            for seeds in labels:
+                pts = [(s["value_cm"], 100 * s["success"]) for s in stats
+                       if s["family"] == family and s["method"] == method
+                       and s["seeds"] == seeds]
+                held_out = seeds != "-" and _first(seeds) > SEED_SETS[0][1]
+                if pts:
+                    ax.plot(*zip(*pts, strict=True), marker="o",
+                            linestyle="--" if held_out else "-",
+                            label=method if seeds == "-" else f"{method}, seeds {seeds}")
         ax.set_title(family if family != RANDOM else "random (AMP)")
         ax.set_xlabel("H [cm]" if family != RANDOM else "AMP [cm]")
         ax.set_ylim(-5, 105)
@@ -154,6 +199,20 @@ def plot(stats: list[dict], path: Path) -> None:
     os.replace(tmp, path)  # atomic, as every other result file
 
 
+def _seed_sets(text: str) -> tuple[tuple[int, int], ...]:
+    """``N`` (seeds 1..N) or ranges like ``1-50,101-150``; ``0``: no random terrains."""
+    try:
+        if text.strip().isdigit():
+            n = int(text)
+            return ((1, n),) if n > 0 else ()
+        sets = tuple(tuple(int(v) for v in part.split("-")) for part in text.split(","))
+    except ValueError:
+        sets = ((),)
+    if not all(len(r) == 2 and 1 <= r[0] <= r[1] for r in sets):
+        raise argparse.ArgumentTypeError(f"expected N or ranges like 1-50,101-150: {text!r}")
+    return sets
+
+
 def _ints(text: str) -> tuple[int, ...]:
     try:
         values = tuple(int(v) for v in text.split(","))
@@ -166,7 +225,9 @@ def _ints(text: str) -> tuple[int, ...]:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seeds", type=int, default=50, help="random terrains per AMP")
+    ap.add_argument("--seeds", type=_seed_sets, default=SEED_SETS,
+                    help="random terrains per AMP: N (seeds 1..N) or ranges, default "
+                         "1-50,101-150 (tuned on, held out)")
     ap.add_argument("--values", type=_ints, default=None,
                     help="family heights H [cm], e.g. 10,20,30 (default 10..50 by 5)")
     ap.add_argument("--amps", type=_ints, default=None,
@@ -181,15 +242,15 @@ def main(argv: list[str] | None = None) -> int:
     amps = args.amps or (QUICK_AMP if args.quick else AMP_VALUES)
     given = [m for m in args.methods.split(",") if m]
     methods = tuple(m for m in COMPARED if m in given)  # the table's order
-    if args.seeds < 0 or args.jobs < 1 or not set(given) <= set(COMPARED):
-        ap.error(f"--seeds >= 0, --jobs >= 1, --methods from {','.join(COMPARED)}")
+    if args.jobs < 1 or not set(given) <= set(COMPARED):
+        ap.error(f"--jobs >= 1, --methods from {','.join(COMPARED)}")
     jobs = tasks(values, amps, args.seeds, methods)
 
     t0 = time.perf_counter()
     rows: list[dict] = []
     with LocalPool(args.jobs) as pool:
         for k, (task, row) in enumerate(pool.run(run_task, jobs), start=1):
-            rows.append(frontier_row(task, row))
+            rows.append(frontier_row(task, row, args.seeds))
             print(f"\rfrontier: {k}/{len(jobs)} runs, {time.perf_counter() - t0:.0f} s",
                   end="", file=sys.stderr, flush=True)
     print(file=sys.stderr)
@@ -204,18 +265,21 @@ def main(argv: list[str] | None = None) -> int:
     writer.writeheader()
     writer.writerows(rows)
     atomic_write_text(out.with_suffix(".csv"), text.getvalue())
-    quick = args.quick or args.values is not None or args.amps is not None or args.seeds < 50
-    title = "Frontier" + (" (quick run: a small setting, not the full sweep)" if quick else "")
+    quick = (args.quick or args.values is not None or args.amps is not None
+             or args.seeds != SEED_SETS or methods != COMPARED)
+    title = "Frontier" + (" (a partial run: a smaller setting than the full sweep)"
+                          if quick else "")
     given = " ".join(argv if argv is not None else sys.argv[1:])
+    sets = ", ".join(f"{a}-{b}" for a, b in args.seeds) or "none"
     note = (f"`python -m benchmarks.frontier {given}`: H {list(values)} cm, AMP "
-            f"{list(amps)} cm with {args.seeds} seeds each (random:SEED:{RANDOM_SHAPE}:AMP, "
+            f"{list(amps)} cm with seeds {sets} (random:SEED:{RANDOM_SHAPE}:AMP, "
             f"goal x >= {RANDOM_GOAL_X:g} m), "
             f"{len(jobs)} runs on {args.jobs} processes in {elapsed:.0f} s. Plot: "
             f"`{out.with_suffix('.png').name}`, runs: `{out.with_suffix('.csv').name}`. "
             "Each method has its default pace limit (the baselines' is 400 paces).")
-    atomic_write_text(out, markdown(stats, title, note))
+    atomic_write_text(out, markdown(stats, title, note, rows))
     plot(stats, out.with_suffix(".png"))
-    print(markdown(stats, title, note))
+    print(markdown(stats, title, note, rows))
     return 0
 
 

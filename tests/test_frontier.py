@@ -18,5 +18,6 @@ def test_a_tiny_frontier_run_writes_its_table_runs_and_plot_with_every_verdict(t
     random_row = next(r for r in rows if r["family"] == "random")
     assert random_row["terrain"] == "random:1:20x10:30"
     text = out.read_text()
-    assert "| step-down | 20 | 1 | 100% |" in text  # the 20 cm step-down is crossed
+    assert "| step-down | 20 | - | 1 | 100% |" in text  # the 20 cm step-down is crossed
+    assert "| random | 30 | 1-1 | 1 |" in text
     assert out.with_suffix(".png").stat().st_size > 1000

@@ -65,3 +65,13 @@ def test_a_climbed_step_up_mirrored_is_a_valid_descent():
     # Its supported feet stand on the plateau first and on the floor at the end.
     np.testing.assert_allclose(image.feet_world[0, image.supp[0], 2], 0.2, atol=1e-4)
     np.testing.assert_allclose(image.feet_world[-1, image.supp[-1], 2], 0.0, atol=1e-4)
+
+
+def test_the_mirror_witness_benchmark_writes_a_valid_descent_per_climb(tmp_path):
+    from benchmarks import mirror_witness
+
+    out = tmp_path / "witness.md"
+    assert mirror_witness.main(["--values", "10", "--out", str(out)]) == 0
+    text = out.read_text()
+    assert "| 10 | reached |" in text and "| yes |" in text
+    assert "Descents witnessed: every step of 10-10 cm." in text

@@ -107,11 +107,12 @@ class FailPaceThreeUntilPaceTwoIsReplanned(PacePlanner):
         self.calls, self.redone = [], []
 
     def plan_pace(self, pace, start, start_row, solver, exclude=frozenset(), posture=1.0,
-                  intent=STRAIGHT):
+                  intent=STRAIGHT, look_lift=None):
         self.calls.append((pace, bool(exclude), solver.name == "ipopt"))
         if pace == 3 and not self.redone:
             raise NoSolutionFound("made to fail")
-        out = super().plan_pace(pace, start, start_row, solver, exclude, posture, intent)
+        out = super().plan_pace(pace, start, start_row, solver, exclude, posture, intent,
+                                look_lift)
         if pace == 2 and exclude:
             self.redone.append(out)
         return out
@@ -144,8 +145,9 @@ class StallPaceTwo(PacePlanner):
         self.seen = []
 
     def plan_pace(self, pace, start, start_row, solver, exclude=frozenset(), posture=1.0,
-                  intent=STRAIGHT):
-        out = super().plan_pace(pace, start, start_row, solver, exclude, posture, intent)
+                  intent=STRAIGHT, look_lift=None):
+        out = super().plan_pace(pace, start, start_row, solver, exclude, posture, intent,
+                                look_lift)
         self.seen.append((pace, solver.name == "ipopt"))
         if pace == 2 and solver.name != "ipopt":
             return replace(out, advance=0.0)

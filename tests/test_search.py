@@ -44,12 +44,13 @@ class FailUnlessReplanned(PacePlanner):
         self.calls, self.tainted = [], set()
 
     def plan_pace(self, pace, start, start_row, solver, exclude=frozenset(), posture=1.0,
-                  intent=STRAIGHT):
+                  intent=STRAIGHT, look_lift=None):
         self.calls.append((pace, bool(exclude)))
         after_first = _end(start_row) in self.tainted
         if pace == self.fail_pace and after_first:
             raise NoSolutionFound("made to fail")
-        out = super().plan_pace(pace, start, start_row, solver, exclude, posture, intent)
+        out = super().plan_pace(pace, start, start_row, solver, exclude, posture, intent,
+                                look_lift)
         if (pace == self.replan_pace and not exclude) or \
                 self.replan_pace < pace < self.fail_pace and after_first:
             self.tainted.add(_end(out.traj))
@@ -64,10 +65,11 @@ class FailAlongX(PacePlanner):
     """Fails every pace from pace 3 on that goes along +x."""
 
     def plan_pace(self, pace, start, start_row, solver, exclude=frozenset(), posture=1.0,
-                  intent=STRAIGHT):
+                  intent=STRAIGHT, look_lift=None):
         if pace >= 3 and intent.direction == (1.0, 0.0):
             raise NoSolutionFound("made to fail along +x")
-        return super().plan_pace(pace, start, start_row, solver, exclude, posture, intent)
+        return super().plan_pace(pace, start, start_row, solver, exclude, posture, intent,
+                                 look_lift)
 
 
 def test_a_dead_end_is_left_by_going_back_several_paces():

@@ -41,12 +41,14 @@ class PaceRequest:
         exclude: landings (as in :attr:`PacePlan.landing`) it may not take.
         posture: the factor of the posture weight.
         intent: where the pace goes.
+        look_lift: the cap of the look-ahead's lift [m] (None: ``PaceParams.max_look_lift``).
     """
 
     fallback: bool = False
     exclude: frozenset = frozenset()
     posture: float = 1.0
     intent: Intent = STRAIGHT
+    look_lift: float | None = None
 
 
 @dataclass(frozen=True)

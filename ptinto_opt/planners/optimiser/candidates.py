@@ -131,16 +131,19 @@ class LandingChooser:
         return Landing((-1, -1), box, float(foot[2]),
                        max(foot[2] + self.min_lift(rough), sweep + self.params.clearance))
 
-    def look_lift(self, foot: np.ndarray, rough: bool, d=PLUS_X) -> float:
+    def look_lift(self, foot: np.ndarray, rough: bool, d=PLUS_X,
+                  cap: float | None = None) -> float:
         """Lift the look-ahead demands of a foot that swings next pace [m]: enough to
-        clear the blocks within ``look_reach_x`` ahead of it along ``d``."""
+        clear the blocks within ``look_reach_x`` ahead of it along ``d``, at most ``cap``
+        (default ``max_look_lift``)."""
         p, hw = self.params, PTINTO.foot_half_width
         ex, ey = foot[0] + p.look_reach_x * d[0], foot[1] + p.look_reach_x * d[1]
         ahead = self.terrain.max_height_in(min(foot[0] - hw, ex), max(foot[0] + hw, ex),
                                            min(foot[1] - hw, ey), max(foot[1] + hw, ey))
         # Capped: a block no leg can clear is for the candidates to fail on, not a
         # reason to make every plan before it infeasible.
-        return min(max(self.min_lift(rough), ahead + p.clearance - foot[2]), p.max_look_lift)
+        cap = p.max_look_lift if cap is None else cap
+        return min(max(self.min_lift(rough), ahead + p.clearance - foot[2]), cap)
 
     def flat(self, block: tuple[int, int]) -> tuple[float, ...]:
         if block not in self._tops:

@@ -34,6 +34,7 @@ class Expansion:
             be taken again.
         posture: the factor of the posture weight (1: the planner's own).
         veer: the course's direction turned by this angle [rad] (0: along the course).
+        look_lift: the cap of the look-ahead's lift [m] (None: ``PaceParams.max_look_lift``).
         extra_solves: what the expansion costs beyond a first attempt, in solves as the
             budget counts them; the search's priority adds ``Search.solve_weight`` paces
             per solve of it.
@@ -45,6 +46,7 @@ class Expansion:
     exclude_taken: bool = False
     posture: float = 1.0
     veer: float = 0.0
+    look_lift: float | None = None
     extra_solves: float = 0.0
 
     def __post_init__(self) -> None:

@@ -140,7 +140,7 @@ class PacePlanner:
             warm = self.warm.snapshot()  # what the plans so far left, should they be kept
             try:
                 plan = self.plan_pace(pace, start, start_row, solver, request.exclude,
-                                      request.posture, request.intent)
+                                      request.posture, request.intent, request.look_lift)
             except NoSolutionFound as exc:
                 failure = exc
                 if best is not None:
@@ -242,17 +242,20 @@ class PacePlanner:
     # -- a pace ----------------------------------------------------------------------
     def plan_pace(self, pace: int, start: Knot, start_row: Trajectory, solver: Solver,
                   exclude: frozenset = frozenset(), posture: float = 1.0,
-                  intent: Intent = STRAIGHT) -> PacePlan:
+                  intent: Intent = STRAIGHT, look_lift: float | None = None) -> PacePlan:
         """Plan and certify one pace with ``solver``; ``exclude``: landings (as in
         :attr:`PacePlan.landing`) not to take again; ``posture``: the posture weight's
-        factor; ``intent``: where the pace goes. Raises NoSolutionFound."""
+        factor; ``intent``: where the pace goes; ``look_lift``: the cap of the
+        look-ahead's lift [m] (None: ``PaceParams.max_look_lift``). Raises
+        NoSolutionFound."""
         swing = TRIPODS[(pace - 1) % 2]
         problems, coarse = self.families_for(start, intent)
         pp = problems[swing]
         d = intent.direction
         rough = self.chooser.rough_ahead(start.body, start.feet, d)
         att = _Attempt(Mode(solver, frozenset(exclude), rough, posture), np.array(
-            [self.chooser.look_lift(start.feet[j], rough, d) for j in pp.stance]), intent)
+            [self.chooser.look_lift(start.feet[j], rough, d, look_lift) for j in pp.stance]),
+                       intent)
         pace_params = self.params.pace
         guess_xy = guessed_landing(start, swing, pace_params.guess_advance, d).ravel()
         if pace_params.predict_landing and not rough:

@@ -190,7 +190,8 @@ class PaceSearch:
             intent = veered(intent, expansion.veer)
         return PaceRequest(fallback=expansion.solvers == "fallback",
                            exclude=frozenset(node.taken) if expansion.exclude_taken
-                           else frozenset(), posture=expansion.posture, intent=intent)
+                           else frozenset(), posture=expansion.posture, intent=intent,
+                           look_lift=expansion.look_lift)
 
     def attempt(self, node: Node, which: int, k: int) -> Node | None:
         """Plan the pace after ``node`` as its expansion ``k`` of list ``which`` asks; the

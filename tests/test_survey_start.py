@@ -102,3 +102,45 @@ def test_inadmissible_start_is_one_error_line_naming_the_six_heights(tmp_path, c
     assert "heights 3, 5, 0, 2, 4, 60 cm" in err[0] and "leg 6 leaves Table I" in err[0]
     assert not (tmp_path / "run").exists()
 
+
+
+def _narrow(spread_deg: float):
+    """PTinto with its corner legs' edges ``spread_deg`` [deg] from the middle legs':
+    the rest footprints' hull is 2 x 116.5 sin(spread) cm long, so the stance keeps less
+    than 5 cm of margin ahead and behind the body centre below about 2.5 deg."""
+    from dataclasses import replace
+
+    az = (90.0 - spread_deg, 90.0, 90.0 + spread_deg,
+          -90.0 - spread_deg, -90.0, -90.0 + spread_deg)
+    return replace(PTINTO, edge_azimuths=tuple(math.radians(a) for a in az))
+
+
+def _ground_under(geo, under_feet_cm) -> Terrain:
+    """A 16 x 10 survey of zero blocks with the blocks under ``geo``'s rest footprints
+    about START raised to ``under_feet_cm`` (legs 1-6; the narrow stance's left legs
+    share a block, and so do its right legs)."""
+    from ptinto_opt.terrain.ground import rest_feet_world
+
+    h = np.zeros((16, 10), dtype=int)
+    for (x, y, _), z in zip(rest_feet_world(START, 0.0, geo), under_feet_cm, strict=True):
+        h[int(x // 0.5), int(y // 0.5)] = z
+    return Terrain(h, "uneven", None, math.nan, np.zeros(h.shape, bool), False, FRAME)
+
+
+@pytest.mark.parametrize("under_feet_cm", [(4, 4, 4, 1, 1, 1), (2,) * 6])
+def test_start_without_a_5_cm_margin_is_refused_naming_the_six_heights(under_feet_cm):
+    narrow, wide = _narrow(2.0), _narrow(10.0)  # margins about 4 cm and 20 cm
+    t = _ground_under(narrow, under_feet_cm)
+    with pytest.raises(StartError) as refused:
+        start_pose(t, START, narrow)
+    said = str(refused.value)
+    heights = ", ".join(str(z) for z in under_feet_cm)
+    assert "\n" not in said and said.startswith("uneven: start (3.1 m, 2.5 m): ")
+    assert f"stand on heights {heights} cm" in said
+    margin_cm = float(said.split("its stability margin ")[1].split(" cm")[0])
+    assert 3.0 < margin_cm < 5.0 and said.endswith("is below 5 cm")
+    with pytest.raises(StartError, match="stability margin"):
+        walk_stepwise(t, start_xy=START, goal_x=4.0, max_paces=1, geo=narrow)
+    pose = start_pose(_ground_under(wide, under_feet_cm), START, wide)  # the same heights
+    assert np.allclose(pose.feet[:, 2], np.array(under_feet_cm) / 100.0, atol=1e-12)
+    assert admissible(pose.angles, wide).all()

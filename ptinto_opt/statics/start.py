@@ -92,13 +92,33 @@ def start_pose(terrain: Terrain, start_xy: tuple[float, float],
     check_footholds(terrain, layout, where, StartError)
     floors = terrain.floor(layout)
     if np.ptp(floors) <= 1e-12:
-        return _rest((x, y), float(floors[0]), geo, heading)
-    feet = layout.copy()
-    feet[:, 2] = floors
-    mean = float(floors.mean())
-    body = np.array([x, y, mean + geo.body_height])
-    rot = rot_z(heading)
-    angles = angles_from_feet_local(to_local(body, rot, feet), geo)
+        pose = _rest((x, y), float(floors[0]), geo, heading)
+    else:
+        feet = layout.copy()
+        feet[:, 2] = floors
+        body = np.array([x, y, float(floors.mean()) + geo.body_height])
+        rot = rot_z(heading)
+        pose = StartPose(body, rot, angles_from_feet_local(to_local(body, rot, feet), geo),
+                         feet, float(floors.mean()))
+    _check_posture(pose, floors, f"{terrain.name}: {where}", geo)
+    return pose
+
+
+def _check_posture(pose: StartPose, floors: np.ndarray, where: str,
+                   geo: RobotGeometry) -> None:
+    """Refuse a survey start posture outside Table I or with too small a margin.
+
+    Args:
+        pose: the posture on the six Floors.
+        floors: the Floor heights under legs 1-6 [m], (6,).
+        where: the terrain and start the message names.
+        geo: the robot.
+
+    Raises:
+        StartError: a leg outside Table I, or a stability margin below 5 cm; one line
+            naming ``where`` and the six heights [cm].
+    """
+    body, rot, angles, feet = pose.body_pos, pose.body_rot, pose.angles, pose.feet
     ok = admissible(angles, geo)
     from ptinto_opt.robot.model import com_local  # deferred: pinocchio
     from ptinto_opt.statics.margins import support_margin
@@ -111,9 +131,8 @@ def start_pose(terrain: Terrain, start_xy: tuple[float, float],
         why = ((f"leg {out[0]} leaves" if len(out) == 1 else f"legs {', '.join(out)} leave")
                + " Table I" if not ok.all() else
                f"its stability margin {100 * margin:.1f} cm is below {100 * START_MARGIN:g} cm")
-        raise StartError(f"{terrain.name}: {where}: the feet of legs 1-6 stand on heights "
-                         f"{heights} cm; the start posture on them is not admissible: {why}")
-    return StartPose(body, rot, angles, feet, mean)
+        raise StartError(f"{where}: the feet of legs 1-6 stand on heights {heights} cm; "
+                         f"the start posture on them is not admissible: {why}")
 
 
 def start_fault(body_pos: np.ndarray, body_rot: np.ndarray, angles: np.ndarray,

@@ -251,8 +251,12 @@ class PacePlanner:
         pp = problems[swing]
         d = intent.direction
         rough = self.chooser.rough_ahead(start.body, start.feet, d)
+        # The look-ahead lifts this pace's stance feet as the next pace will: with the
+        # rough least lift where that pace may see rough ground, though this one does not.
+        look_rough = rough or self.chooser.rough_next(start.body, start.feet, d)
         att = _Attempt(Mode(solver, frozenset(exclude), rough, posture), np.array(
-            [self.chooser.look_lift(start.feet[j], rough, d) for j in pp.stance]), intent)
+            [self.chooser.look_lift(start.feet[j], look_rough, d) for j in pp.stance]),
+            intent)
         pace_params = self.params.pace
         guess_xy = guessed_landing(start, swing, pace_params.guess_advance, d).ravel()
         if pace_params.predict_landing and not rough:

@@ -1,9 +1,9 @@
 """Survey import time and peak memory against area (GeoTIFFs at 5 cm written here by
 windows), a 200 m walk planned with a route across a 200 m x 50 m survey, and the
-overview of a plan on the river bank of tests/survey_scenes.py; writes results/survey.md
-and results/survey_overview.png.
+overview of a plan on the river bank of tests/survey_scenes.py; writes results/survey.md,
+results/survey_walk_overview.png and results/survey_overview.png.
 
-    PYTHONPATH=. python benchmarks/survey.py [--no-walk] [SIDE_M ...]
+    PYTHONPATH=. nice python benchmarks/survey.py [--no-walk] [SIDE_M ...]
         (default sides 10 50 100 250 500 1000; a 1 km side is a 1.6 GB file in $TMPDIR)
 """
 
@@ -18,11 +18,16 @@ from pathlib import Path
 
 import numpy as np
 
+from ptinto_opt.fileio import atomic_write_text
+
 ROOT = Path(__file__).resolve().parents[1]
 PIXEL = 0.05  # [m]
 WEST, SOUTH = 400000.0, 5000000.0  # [m] UTM 33N
 WALK_SIZE = (200.0, 50.0)  # [m] east, north
 BOULDERS = ((50.0, 25.0), (100.0, 27.0), (150.0, 23.0))  # [m] on the straight line
+# The walk's --paces: past x = 70 m its paces shrink to a few cm (results/survey.md), so a
+# longer cap spends hours where these end it at about x = 130 m.
+WALK_PACES = 300
 _IMPORT = """
 import resource, sys, time
 from ptinto_opt.terrain.survey import import_survey
@@ -86,31 +91,64 @@ def imports(sides: list[float], tmp: Path) -> list[str]:
 
 
 def walk(tmp: Path) -> list[str]:
+    """The 200 m walk with a route, planned by ``plan`` in a fresh process with at most
+    WALK_PACES paces: its status and reason as the run reports them, the checker's
+    verdict, paces, distance, route corners, wall time and peak memory."""
     path = tmp / "walk.tif"
     write_dem(path, *WALK_SIZE, boulders=BOULDERS)
     start, goal = f"{WEST + 2.0},{SOUTH + 25.0}", f"{WEST + 198.0},{SOUTH + 25.0}"
     out = tmp / "walk"
-    run = subprocess.run([sys.executable, "-c", _PLAN, "plan", "--terrain", str(path),
-                          "--start-map", start, "--goal-map", goal, "--paces", "2000",
-                          "--out", str(out), "--quiet"], capture_output=True, text=True,
-                         cwd=ROOT)
+    command = ["plan", "--terrain", str(path), "--start-map", start, "--goal-map", goal,
+               "--paces", str(WALK_PACES), "--out", str(out), "--quiet"]
+    run = subprocess.run([sys.executable, "-c", _PLAN, *command], capture_output=True,
+                         text=True, cwd=ROOT)
+    shown = " ".join(["plan", "--terrain", "walk.tif", *command[3:9]])
     if not (out / "summary.json").is_file():  # an error line: say what it was
         said = (run.stderr.strip().splitlines() or ["(nothing on stderr)"])[-1]
-        return [f"The 200 m walk (`plan --start-map {start} --goal-map {goal}`) wrote no "
-                f"run: exit {run.returncode}: {said}"]
+        return [f"The 200 m walk (`{shown}`) wrote no run: exit {run.returncode}: {said}"]
     code, secs, mib = run.stdout.split()[-3:]
     rec = json.loads((out / "summary.json").read_text())
     shutil.copy(out / "overview.png", ROOT / "results" / "survey_walk_overview.png")
     return [f"A 200 m walk across a 200 m x 50 m survey (5 cm pixels, {len(BOULDERS)} "
-            "boulders 2 m wide and 1 m tall on the straight line): `plan --start-map "
-            f"{start} --goal-map {goal}`, in a fresh process (times include the import "
-            "and the export).", "",
-            "| status | checker | paces | distance [m] | route corners | wall [s] | "
-            "peak memory [MiB] |", "| --- | --- | --- | --- | --- | --- | --- |",
+            "boulders 2 m wide and 1 m tall on the straight line), planned with a route by "
+            f"`{shown}` in a fresh process (times include the import, the route and the "
+            "export).", "",
+            "| status | checker | paces | distance [m] | route corners | route and set-up "
+            "[s] | median pace planning [s] | wall [s] | peak memory [MiB] |",
+            "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
             f"| {rec['status']} (exit {code}) | {rec['checker_ok']} | {rec['paces']} | "
-            f"{rec['distance_m']:.1f} | {len(rec.get('route') or [])} | {float(secs):.0f} "
+            f"{rec['distance_m']:.1f} | {len(rec.get('route') or [])} | "
+            f"{rec.get('build_time_s', float('nan')):.0f} | "
+            f"{rec.get('median_pace_time_s', float('nan')):.2f} | {float(secs):.0f} "
             f"| {float(mib):.0f} |", "",
+            f"The run's reason: {rec['reason']}", "",
+            *pace_lengths(out / "trajectory.csv"), "",
             "Its overview: `survey_walk_overview.png`."]
+
+
+def pace_lengths(csv_path: Path, bands: int = 5) -> list[str]:
+    """How far the body moved per pace along the walk: the median pace length [m] in
+    ``bands`` equal runs of paces, and where each run ended [m east]."""
+    if not csv_path.is_file():
+        return []
+    import csv
+
+    ends: dict[int, tuple[float, float]] = {}
+    with open(csv_path, newline="") as fh:
+        rows = csv.reader(fh)
+        head = next(rows)
+        k, x, y = head.index("pace"), head.index("body_x_m"), head.index("body_y_m")
+        for row in rows:
+            ends[int(row[k])] = (float(row[x]), float(row[y]))
+    xy = np.array([ends[p] for p in sorted(ends)])
+    if len(xy) < 2 * bands:
+        return []
+    step = np.hypot(*np.diff(xy, axis=0).T)
+    cells = [f"{np.median(c):.2f} m to x = {xy[1:][i[-1]][0]:.0f} m"
+             for c, i in zip(np.array_split(step, bands),
+                             np.array_split(np.arange(len(step)), bands), strict=True)]
+    return [f"Median pace length in {bands} equal runs of its paces: " + "; ".join(cells)
+            + "."]
 
 
 def bank_overview(tmp: Path) -> list[str]:
@@ -137,12 +175,14 @@ def main(argv: list[str]) -> None:
         lines = ["# Survey import and planning: time and peak memory", "",
                  "Square GeoTIFFs at 5 cm pixels (UTM 33N, float32, tiled 512 x 512, "
                  "written by windows), each imported in a fresh process (peak memory: its "
-                 "maximum resident set, Python and the libraries included).", "",
+                 "maximum resident set, Python and the libraries included). Measured with "
+                 "`PYTHONPATH=. nice python benchmarks/survey.py` on a 2-core machine "
+                 "shared with other work.", "",
                  *imports(sides, tmp), ""]
         if not no_walk:
             lines += [*walk(tmp), ""]
         lines += bank_overview(tmp)
-    (ROOT / "results" / "survey.md").write_text("\n".join(lines) + "\n")
+    atomic_write_text(ROOT / "results" / "survey.md", "\n".join(lines) + "\n")
     print("\n".join(lines))
 
 

@@ -61,6 +61,7 @@ def test_a_gentle_slope_after_level_ground_is_planned_without_going_back(sign):
     assert run.extra["solves"] <= 3 * run.paces
 
 
+@pytest.mark.slow
 def test_a_gentle_survey_slope_to_a_point_goal_is_reached_and_certified():
     terrain = _slope(-1, survey=True)
     run = plan(terrain, start_xy=START, goal=Goal(GOAL_X, 3.0), max_paces=30)

@@ -245,17 +245,19 @@ class PacePlanner:
                   intent: Intent = STRAIGHT, look_lift: float | None = None) -> PacePlan:
         """Plan and certify one pace with ``solver``; ``exclude``: landings (as in
         :attr:`PacePlan.landing`) not to take again; ``posture``: the posture weight's
-        factor; ``intent``: where the pace goes; ``look_lift``: the cap of the
-        look-ahead's lift [m] (None: ``PaceParams.max_look_lift``). Raises
-        NoSolutionFound."""
+        factor; ``intent``: where the pace goes; ``look_lift``: the look-ahead lift's
+        cap [m] (None: ``PaceParams.max_look_lift``). Raises NoSolutionFound."""
         swing = TRIPODS[(pace - 1) % 2]
         problems, coarse = self.families_for(start, intent)
         pp = problems[swing]
         d = intent.direction
         rough = self.chooser.rough_ahead(start.body, start.feet, d)
-        att = _Attempt(Mode(solver, frozenset(exclude), rough, posture), np.array(
-            [self.chooser.look_lift(start.feet[j], rough, d, look_lift) for j in pp.stance]),
-                       intent)
+        # The look-ahead lifts this pace's stance feet as the next pace will: with the
+        # rough least lift where that pace may see rough ground, though this one does not.
+        look_rough = rough or self.chooser.rough_next(start.body, start.feet, d)
+        lifts = [self.chooser.look_lift(start.feet[j], look_rough, d, look_lift)
+                 for j in pp.stance]
+        att = _Attempt(Mode(solver, frozenset(exclude), rough, posture), np.array(lifts), intent)
         pace_params = self.params.pace
         guess_xy = guessed_landing(start, swing, pace_params.guess_advance, d).ravel()
         if pace_params.predict_landing and not rough:

@@ -202,3 +202,23 @@ def test_an_expansion_is_declared_with_when_it_applies():
     assert not fallback.applies(True, False, False)  # no solver to fall back on
     other = Expansion("other", "after_a_pace", exclude_taken=True)
     assert other.applies(False, True, True) and not other.applies(False, False, True)
+
+
+def test_an_expansion_asks_for_its_look_ahead_lift_cap_and_its_direction():
+    planner = FakePlanner(lambda pace, x, r: 0.5)
+    search = _search(planner)
+    root = search.window_root
+    ask = search.request(root, Expansion("foresight", look_lift=0.5, veer=0.5))
+    assert ask.look_lift == 0.5 and ask.intent.direction[1] > 0.4  # turned left
+    assert search.request(root, EXPANSIONS[0]).look_lift is None  # the planner's own cap
+
+
+def test_the_look_ahead_lift_clears_a_step_ahead_up_to_its_cap():
+    from ptinto_opt.planners.optimiser.candidates import LandingChooser
+    from ptinto_opt.planners.optimiser.params import PaceParams
+
+    pace = PaceParams()
+    chooser = LandingChooser(load_terrain("step-up:45"), pace)
+    foot = np.array([2.8, 2.5, 0.0])  # 20 cm before the step's face at x = 3 m
+    assert chooser.look_lift(foot, True) == pytest.approx(pace.max_look_lift)
+    assert chooser.look_lift(foot, True, cap=0.6) == pytest.approx(0.45 + pace.clearance)

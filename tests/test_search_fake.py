@@ -222,3 +222,13 @@ def test_the_look_ahead_lift_clears_a_step_ahead_up_to_its_cap():
     foot = np.array([2.8, 2.5, 0.0])  # 20 cm before the step's face at x = 3 m
     assert chooser.look_lift(foot, True) == pytest.approx(pace.max_look_lift)
     assert chooser.look_lift(foot, True, cap=0.6) == pytest.approx(0.45 + pace.clearance)
+
+
+def test_the_foresight_benchmarks_variants_set_the_cap_or_add_the_expansion():
+    from benchmarks import foresight
+
+    assert foresight.params_of("cap=0.5").pace.max_look_lift == 0.5
+    added = foresight.params_of("alt=0.45").search.expansions
+    assert [e.name for e in added[:3]] == ["first", "ipopt", "foresight"]
+    assert added[2].look_lift == 0.45
+    assert foresight.params_of("default").search.expansions == EXPANSIONS

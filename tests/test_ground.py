@@ -14,7 +14,6 @@ from ptinto_opt.terrain.ground import (
     Terrain,
     block_index,
     check_start,
-    flat_top,
     load_terrain,
     read_terrain_csv,
     rest_feet_world,
@@ -201,32 +200,6 @@ def test_check_start_accepts_a_start_moved_onto_flat_ground():
     assert check_start(t, (1.0, 4.0)) == 0.0
 
 
-# --- flat tops -------------------------------------------------------------------------
-
-def test_flat_top_merges_equal_height_neighbours():
-    h = np.zeros((6, 6), dtype=int)
-    h[1:3, 2:5] = 10  # a 2 x 3 plateau
-    h[3, 2] = 15  # a higher block touching it
-    t = Terrain(h, "plateau", (0.0, 0.0), 1.0)
-    expected = (0.5, 1.5, 1.0, 2.5, pytest.approx(0.10))
-    for i in (1, 2):
-        for j in (2, 3, 4):
-            assert flat_top(t, i, j) == expected, (i, j)
-    assert flat_top(t, 3, 2) == (1.5, 2.0, 1.0, 1.5, pytest.approx(0.15))
-
-
-def test_flat_top_does_not_merge_different_heights_diagonally():
-    t = grid({(1, 1): 10, (2, 2): 10})
-    assert flat_top(t, 1, 1) == (0.5, 1.0, 0.5, 1.0, pytest.approx(0.10))
-
-
-def test_flat_top_of_a_grid_block_level_with_the_outside_floor_extends_beyond_the_grid():
-    t = grid({(1, 1): 5}, shape=(3, 3))
-    x0, x1, y0, y1, top = flat_top(t, 0, 0)
-    assert top == 0.0
-    assert x0 < 0.0 and y0 < 0.0  # merges with the floor Z = 0 outside the grid
-
-
 # --- terrain files ---------------------------------------------------------------------
 
 def test_a_well_formed_file_is_read_with_its_default_start(tmp_path):
@@ -330,37 +303,6 @@ def test_floor_equals_a_point_by_point_reading_of_the_spec():
         expected = [max(ground(x + sx * 0.02, y + sy * 0.02) for sx in (-1, 1)
                         for sy in (-1, 1)) for x, y in pts]
         np.testing.assert_allclose(terrain.floor(pts), expected, atol=1e-15)
-
-
-def _flat_top_by_walking(terrain, i, j):
-    """Reference: grow the run block by block (the definition in flat_top's docstring)."""
-    def h(a, b):
-        return terrain.block_bounds(a, b)[4]
-
-    top, (rows, cols) = h(i, j), terrain.heights_cm.shape
-    lo_i = hi_i = i
-    while lo_i - 1 >= -1 and h(lo_i - 1, j) == top:
-        lo_i -= 1
-    while hi_i + 1 <= rows and h(hi_i + 1, j) == top:
-        hi_i += 1
-    lo_j = hi_j = j
-    while lo_j - 1 >= -1 and all(h(a, lo_j - 1) == top for a in range(lo_i, hi_i + 1)):
-        lo_j -= 1
-    while hi_j + 1 <= cols and all(h(a, hi_j + 1) == top for a in range(lo_i, hi_i + 1)):
-        hi_j += 1
-    far = 1e3
-    return (-far if lo_i < 0 else lo_i * 0.5, far if hi_i >= rows else (hi_i + 1) * 0.5,
-            -far if lo_j < 0 else lo_j * 0.5, far if hi_j >= cols else (hi_j + 1) * 0.5, top)
-
-
-def test_flat_top_equals_growing_the_run_block_by_block_inside_and_outside_the_grid():
-    from ptinto_opt.terrain.ground import random_terrain
-
-    for t in [load_terrain("paper")] + [random_terrain(s, 6, 5) for s in range(15)]:
-        rows, cols = t.heights_cm.shape
-        for i in range(-3, rows + 3):
-            for j in range(-3, cols + 3):
-                np.testing.assert_allclose(flat_top(t, i, j), _flat_top_by_walking(t, i, j))
 
 
 def test_block_index_of_one_number_equals_that_of_an_array():

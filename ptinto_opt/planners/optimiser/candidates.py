@@ -55,6 +55,25 @@ _OBSTACLE_WINDOW = 3.0
 _BELOW = 1.0  # [m] how far an obstacle box reaches below the leg's lowest foot
 
 
+def landing_reach(params: PaceParams, geo=PTINTO) -> float:
+    """How far from its block a foot landing on it may stand [m]: the swing reach
+    ``params.max_reach_x`` (how far ahead of its lift-off point a swing foot may land)
+    plus the leg's length (femur and tibia: no foot spreads further than that from its
+    hip), 3.63 m for PTinto's default pace. A landing's flat top is grown in a window
+    that holds this much ground around its block
+    (:func:`~ptinto_opt.terrain.grid.flat_top`), and ground beyond the window never cuts
+    it.
+
+    Args:
+        params: the pace parameters (``max_reach_x`` [m]).
+        geo: the robot (``femur`` and ``tibia`` [m]).
+
+    Returns:
+        The flat tops' reach [m].
+    """
+    return float(params.max_reach_x + geo.femur + geo.tibia)
+
+
 class LandingChooser:
     """Landing candidates on one terrain (it caches the flat tops it looks up)."""
 
@@ -65,6 +84,7 @@ class LandingChooser:
         self.limits = limits or Limits()
         self.obstacle_slots = obstacle_slots
         self._tops: dict[tuple[int, int], tuple[float, ...]] = {}  # flat_top per block
+        self.flat_reach = landing_reach(params)
         self._highest = float(terrain.heights.max(initial=0.0))  # the plane outside is 0
         geo = PTINTO
         # The tibia leans from the vertical by |A3 - A2| <= 30 deg (Table I) in the leg
@@ -168,7 +188,7 @@ class LandingChooser:
 
     def flat(self, block: tuple[int, int]) -> tuple[float, ...]:
         if block not in self._tops:
-            self._tops[block] = flat_top(self.terrain, *block)
+            self._tops[block] = flat_top(self.terrain, *block, self.flat_reach)
         return self._tops[block]
 
     def obstacles(self, feet: np.ndarray, swing: tuple[int, ...],

@@ -1,6 +1,7 @@
 """The overview picture of a run on a survey: the blocks hillshaded (matplotlib's
-LightSource), blocks without a foothold tinted, the route, the body path and the
-footholds; north up, axes in map metres."""
+LightSource; the lowest ground, and all of a level survey, neutral grey), blocks without
+a foothold tinted, the route, the body path and the footholds; north up, axes in map
+metres."""
 
 from __future__ import annotations
 
@@ -11,12 +12,23 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from matplotlib.colors import LightSource, ListedColormap  # noqa: E402
+from matplotlib.colors import (  # noqa: E402
+    LightSource,
+    LinearSegmentedColormap,
+    ListedColormap,
+)
 
 from ptinto_opt.terrain.grid import BLOCK, Terrain  # noqa: E402
 from ptinto_opt.viz.draw import COLORS, NO_FOOTHOLD  # noqa: E402
 
 MAX_SIDE_PX = 2400  # the picture's longer side [px] at most
+GROUND_GREY = 0.62  # the lowest ground's colour (every channel), the whole of a level one
+_EARTH = plt.get_cmap("gist_earth")
+# Relative height: neutral grey at the lowest ground through gist_earth's upper tones to
+# its white. A level survey is the lowest ground everywhere (matplotlib normalises a
+# constant surface to 0), so it shows grey, shaded like any flat part of the surface.
+RELIEF = LinearSegmentedColormap.from_list(
+    "relief", [(GROUND_GREY,) * 3, _EARTH(0.6)[:3], _EARTH(0.8)[:3], _EARTH(0.97)[:3]])
 
 
 def draw_overview(terrain: Terrain, body_xy: np.ndarray, footholds_xy: np.ndarray,
@@ -40,7 +52,7 @@ def draw_overview(terrain: Terrain, body_xy: np.ndarray, footholds_xy: np.ndarra
     extent = (e0, e0 + rows * BLOCK, n0, n0 + cols * BLOCK)
     fig, ax = plt.subplots(figsize=(8, 8 * max(0.3, min(3.0, cols / max(rows, 1)))))
     ls = LightSource(azdeg=315, altdeg=45)
-    shade = ls.shade(z, cmap=plt.get_cmap("gist_earth"), vert_exag=3.0, blend_mode="soft",
+    shade = ls.shade(z, cmap=RELIEF, vert_exag=3.0, blend_mode="soft",
                      dx=BLOCK * stride, dy=BLOCK * stride)
     ax.imshow(shade, origin="lower", extent=extent, interpolation="nearest", zorder=0)
     if terrain.no_foothold is not None and terrain.no_foothold.any():

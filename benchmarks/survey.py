@@ -25,8 +25,8 @@ PIXEL = 0.05  # [m]
 WEST, SOUTH = 400000.0, 5000000.0  # [m] UTM 33N
 WALK_SIZE = (200.0, 50.0)  # [m] east, north
 BOULDERS = ((50.0, 25.0), (100.0, 27.0), (150.0, 23.0))  # [m] on the straight line
-# The walk's --paces: past x = 70 m its paces shrink to a few cm (results/survey.md), so a
-# longer cap spends hours where these end it at about x = 130 m.
+# The walk's --paces: it reaches in about 240 paces of 0.85-0.9 m (results/survey.md); the
+# cap ends a walk whose paces shrink within minutes instead of hours.
 WALK_PACES = 300
 _IMPORT = """
 import resource, sys, time

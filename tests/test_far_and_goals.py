@@ -33,18 +33,18 @@ def _one_error_line(capsys) -> str:
 
 # --- flat tops far from the grid ---------------------------------------------------------
 
-def test_flat_tops_near_the_origin_are_the_windows_of_their_cells():
-    assert flat_top(FLAT, 2, 5, REACH) == (-4.0, 8.0, -4.0, 8.0, 0.0)
-    assert flat_top(FLAT, 999, -1000, REACH) == (492.0, 504.0, -504.0, -492.0, 0.0)
+def test_flat_tops_near_the_origin_keep_their_1_km_sides():
+    assert flat_top(FLAT, 2, 5, REACH) == (-1000.0, 1000.0, -1000.0, 1000.0, 0.0)
+    assert flat_top(FLAT, 999, -1000, REACH) == (-1000.0, 1000.0, -1000.0, 1000.0, 0.0)
 
 
 @pytest.mark.parametrize("k", [2000, 4002, -4002, 198_000, 199_999, -200_000, 1000, 999])
-def test_a_flat_top_far_away_holds_the_reach_around_its_block(k):
+def test_a_flat_top_far_away_lies_around_its_block_at_least_500_m_each_side(k):
     x0, x1, y0, y1, top = flat_top(FLAT, k, k, REACH)
     lo, hi = k * BLOCK, (k + 1) * BLOCK
     assert top == 0.0
-    assert x0 <= lo - REACH and x1 >= hi + REACH and (x0, x1) == (y0, y1)
-    assert x1 - x0 == 12.0  # one size everywhere: the solver's slacks are alike
+    assert x0 <= lo - 499.5 and x1 >= hi + 499.5 and (x0, x1) == (y0, y1)
+    assert x1 - x0 == 2000.0  # one size everywhere: the solver's slacks are alike
 
 
 # --- plans far away ----------------------------------------------------------------------

@@ -187,24 +187,26 @@ class Terrain:
 def flat_top(terrain: Terrain, i: int, j: int, reach: float
              ) -> tuple[float, float, float, float, float]:
     """(x0, x1, y0, y1, top) [m] of the flat rectangle of equal-height blocks holding
-    block (i, j), within a window a leg's reach around it.
+    block (i, j).
 
     Adjacent blocks of the same height form one flat top (their shared side is no edge a
-    foot can slip off), so a landing keeps its margin from real edges only. The window:
-    with ``n = ceil(reach / 0.5 m)`` blocks (at least 1), the grid is cut into cells of
-    n x n blocks, and block (i, j)'s window is its cell with n blocks more on every side
-    (3n x 3n blocks): the block lies at least ``reach`` (to the whole block) inside it,
-    and the blocks of one cell share it, so they share one flat top where they share
-    level ground (the landing candidates count such blocks as one). Only the ground in
-    the window decides the rectangle; ground beyond it, however near the block's row or
-    column, never cuts it. The rectangle is grown both ways, along x in column j and then
-    along y while the whole x-run is level, and along y in row i and then along x while
-    the whole y-run is level; the one of larger area is returned (the x-first one on a
-    tie). Outside the grid the floor is Z = 0 (on a survey there is no foothold, and a
-    top ends at the grid's edge); a no-foothold block of the same height ends a top,
-    unless (i, j) is one itself. On level ground the rectangle is the whole window, of
-    one size everywhere (the optimiser's slacks to its sides alike at the origin and at
-    99 km).
+    foot can slip off), so a landing keeps its margin from real edges only. The run is
+    grown along x in column j, then along y while the x-run keeps that height; outside
+    the grid the floor is Z = 0, so a zero-height run that leaves the grid is unbounded
+    on that side (a no-foothold block of the same height ends a top, unless (i, j) is one
+    itself; on a survey the outside holds none). The rectangle is cut to the 2 km window
+    of :func:`_window` around the block: far beyond a leg's reach, anywhere within the
+    +-100 km.
+
+    Only the x-run's blocks in the reach rows around the block decide how far it grows
+    along y: with ``n = ceil(reach / 0.5 m)`` blocks (at least 1), the rows (indices
+    along x) are cut into cells of n, and block (i, j)'s reach rows are its cell's with
+    2n more on either side (5n rows: the block at least twice ``reach`` inside them, and
+    the blocks of one cell share them). Where a row of the x-run beyond them ends the
+    y-run sooner than these rows do (a boulder far ahead in the strip), the rectangle is
+    the y-run grown on the reach rows, and its x-run is cut to them. Elsewhere, and so on
+    every grid of at most 3n rows (each of its rows lies within every block's reach
+    rows), the rectangle is the one the x-run and its y-run give.
 
     Args:
         terrain: the blocks.
@@ -219,17 +221,43 @@ def flat_top(terrain: Terrain, i: int, j: int, reach: float
         height [m].
     """
     rows, cols = terrain.heights_cm.shape
+    wx, wy = _window(i), _window(j)
     n = max(1, math.ceil(round(reach / BLOCK, EDGE_DECIMALS)))
-    i0, j0 = (i // n - 1) * n, (j // n - 1) * n  # the window's first block
-    # Indices into the padded grids of the window's blocks: beyond the ring around the
-    # grid every block is the ring's (the floor, or no ground on a survey).
-    wi = np.clip(np.arange(i0, i0 + 3 * n) + 1, 0, rows + 1)
-    wj = np.clip(np.arange(j0, j0 + 3 * n) + 1, 0, cols + 1)
-    heights = terrain.heights_padded[np.ix_(wi, wj)]
-    bad = terrain.no_foothold_padded[np.ix_(wi, wj)] if terrain.restricted else None
-    lo_i, hi_i, lo_j, hi_j, top = _flat_run(heights, i - i0, j - j0, bad)
-    return (float((i0 + lo_i) * BLOCK), float((i0 + hi_i + 1) * BLOCK),
-            float((j0 + lo_j) * BLOCK), float((j0 + hi_j + 1) * BLOCK), top)
+    r0, r1 = (i // n - 2) * n, (i // n + 3) * n - 1  # the reach rows (indices along x)
+    # Beyond the ring of zeros around the grid every block is floor alike: a block
+    # further out has the flat top of the ring block in its row or column, and the ring
+    # row stands for every row beyond the grid.
+    i, j = min(max(i, -1), rows), min(max(j, -1), cols)
+    near = (min(max(r0, -1), rows) + 1, min(max(r1, -1), rows) + 1)  # padded indices
+    bad = terrain.no_foothold_padded if terrain.restricted else None
+    lo_i, hi_i, lo_j, hi_j, top = _flat_run(terrain.heights_padded, i + 1, j + 1, bad,
+                                            near)
+    lo_i, hi_i, lo_j, hi_j = lo_i - 1, hi_i - 1, lo_j - 1, hi_j - 1
+    x0 = wx[0] if lo_i < 0 else max(lo_i * BLOCK, wx[0])
+    x1 = wx[1] if hi_i >= rows else min((hi_i + 1) * BLOCK, wx[1])
+    y0 = wy[0] if lo_j < 0 else max(lo_j * BLOCK, wy[0])
+    y1 = wy[1] if hi_j >= cols else min((hi_j + 1) * BLOCK, wy[1])
+    return x0, x1, y0, y1, top
+
+
+FLAT_WINDOW = 1e3  # [m] half the side of a flat top's window
+
+
+def _window(k: int) -> tuple[float, float]:
+    """The window [c - 1 km, c + 1 km] of block k along one axis, c the whole km nearest
+    the block's centre: the block lies at least 500 m inside it, and the optimiser's
+    slacks to the window's sides are of one size everywhere (a fixed bound lies behind a
+    distant start; one 1e5 m off would dominate the interior-point method's barrier
+    parameter). Within 500 m of the origin it is [-1 km, 1 km].
+
+    Args:
+        k: the block's index along the axis.
+
+    Returns:
+        (low, high) the window's sides along the axis [m].
+    """
+    c = FLAT_WINDOW * math.floor((k + 0.5) * BLOCK / FLAT_WINDOW + 0.5)
+    return c - FLAT_WINDOW, c + FLAT_WINDOW
 
 
 def _run(mask: np.ndarray, k: int) -> tuple[int, int]:
@@ -240,21 +268,34 @@ def _run(mask: np.ndarray, k: int) -> tuple[int, int]:
             int(above[0]) - 1 if above.size else mask.size - 1)
 
 
-def _flat_run(heights: np.ndarray, i: int, j: int, bad: np.ndarray | None = None
-              ) -> tuple[int, int, int, int, float]:
-    """Rows and columns (indices of ``heights``, a window of blocks) of the flat top
-    around (i, j): the larger of the rectangle grown along the rows in column j first,
-    then along the columns while the whole row run is level, and the one grown along the
-    columns first (the rows-first one on a tie). With ``bad``, a level block must also
-    hold a foothold, unless (i, j) holds none itself."""
-    top = heights[i, j]
-    level = heights == top if bad is None or bad[i, j] else (heights == top) & ~bad
+def _flat_run(padded: np.ndarray, i: int, j: int, bad: np.ndarray | None,
+              near: tuple[int, int]) -> tuple[int, int, int, int, float]:
+    """Rows and columns (indices of ``padded``) of the flat top around (i, j).
+
+    Args:
+        padded: block heights [m] with the ring around the grid.
+        i: the block's row (index along x).
+        j: the block's column (index along y).
+        bad: where no foot may stand (None: anywhere may): a level block must hold a
+            foothold, unless (i, j) holds none itself.
+        near: the first and last of the reach rows (they hold row i).
+
+    Returns:
+        (lo_i, hi_i, lo_j, hi_j, top): the first and last row and column, and the height
+        [m]. The rows are the run of level blocks in column j; the columns the run over
+        which all those rows are level, or, where the rows of the run beyond ``near``
+        end it sooner than those within ``near`` do, the run over which these are level,
+        and then the rows are those of the run within ``near``.
+    """
+    top = padded[i, j]
+    level = padded == top if bad is None or bad[i, j] else (padded == top) & ~bad
     lo_i, hi_i = _run(level[:, j], i)
     lo_j, hi_j = _run(np.all(level[lo_i:hi_i + 1], axis=0), j)
-    mo_j, ni_j = _run(level[i, :], j)
-    mo_i, ni_i = _run(np.all(level[:, mo_j:ni_j + 1], axis=1), i)
-    if (ni_i - mo_i + 1) * (ni_j - mo_j + 1) > (hi_i - lo_i + 1) * (hi_j - lo_j + 1):
-        return mo_i, ni_i, mo_j, ni_j, float(top)
+    ni, xi = max(lo_i, near[0]), min(hi_i, near[1])
+    if (ni, xi) != (lo_i, hi_i):
+        mo_j, mi_j = _run(np.all(level[ni:xi + 1], axis=0), j)
+        if (mo_j, mi_j) != (lo_j, hi_j):  # a row beyond the reach rows ended the run
+            return ni, xi, mo_j, mi_j, float(top)
     return lo_i, hi_i, lo_j, hi_j, float(top)
 
 

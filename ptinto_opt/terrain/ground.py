@@ -53,6 +53,7 @@ from ptinto_opt.terrain.georef import is_survey_source, read_terrain_json
 from ptinto_opt.terrain.grid import (  # noqa: F401 (the grid's names, as before)
     BLOCK,
     EDGE_DECIMALS,
+    FLAT_WINDOW,
     MapFrame,
     Terrain,
     block_index,

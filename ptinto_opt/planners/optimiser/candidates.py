@@ -59,10 +59,10 @@ def landing_reach(params: PaceParams, geo=PTINTO) -> float:
     """How far from its block a foot landing on it may stand [m]: the swing reach
     ``params.max_reach_x`` (how far ahead of its lift-off point a swing foot may land)
     plus the leg's length (femur and tibia: no foot spreads further than that from its
-    hip), 3.63 m for PTinto's default pace. A landing's flat top is grown in a window
-    that holds this much ground around its block
-    (:func:`~ptinto_opt.terrain.grid.flat_top`), and ground beyond the window never cuts
-    it.
+    hip), 3.63 m for PTinto's default pace. A landing's flat top grows along y as far as
+    the ground in the rows around its block that hold twice this reach allows
+    (:func:`~ptinto_opt.terrain.grid.flat_top`): ground farther ahead or behind in its
+    strip does not cut it.
 
     Args:
         params: the pace parameters (``max_reach_x`` [m]).

@@ -184,23 +184,54 @@ class Terrain:
         return i * BLOCK, (i + 1) * BLOCK, j * BLOCK, (j + 1) * BLOCK, top
 
 
-def flat_top(terrain: Terrain, i: int, j: int) -> tuple[float, float, float, float, float]:
-    """(x0, x1, y0, y1, top) [m] of the flat rectangle of equal-height blocks around (i, j).
+def flat_top(terrain: Terrain, i: int, j: int, reach: float
+             ) -> tuple[float, float, float, float, float]:
+    """(x0, x1, y0, y1, top) [m] of the flat rectangle of equal-height blocks holding
+    block (i, j).
 
     Adjacent blocks of the same height form one flat top (their shared side is no edge a
     foot can slip off), so a landing keeps its margin from real edges only. The run is
-    grown along x in column j, then along y while the whole x-run keeps that height;
-    outside the grid the floor is Z = 0, so a zero-height run that leaves the grid is
-    unbounded on that side. The rectangle is cut to the 2 km window of :func:`_window`
-    around the block: far beyond a leg's reach, anywhere within the +-100 km.
+    grown along x in column j, then along y while the x-run keeps that height; outside
+    the grid the floor is Z = 0, so a zero-height run that leaves the grid is unbounded
+    on that side (a no-foothold block of the same height ends a top, unless (i, j) is one
+    itself; on a survey the outside holds none). The rectangle is cut to the 2 km window
+    of :func:`_window` around the block: far beyond a leg's reach, anywhere within the
+    +-100 km.
+
+    Only the x-run's blocks in the reach rows around the block decide how far it grows
+    along y: with ``n = ceil(reach / 0.5 m)`` blocks (at least 1), the rows (indices
+    along x) are cut into cells of n, and block (i, j)'s reach rows are its cell's with
+    2n more on either side (5n rows: the block at least twice ``reach`` inside them, and
+    the blocks of one cell share them). Where a row of the x-run beyond them ends the
+    y-run sooner than these rows do (a boulder far ahead in the strip), the rectangle is
+    the y-run grown on the reach rows, and its x-run is cut to them. Elsewhere, and so on
+    every grid of at most 3n rows (each of its rows lies within every block's reach
+    rows), the rectangle is the one the x-run and its y-run give.
+
+    Args:
+        terrain: the blocks.
+        i: the block's index along x (any integer; beyond the grid, the floor's block).
+        j: the block's index along y.
+        reach: how far from the block a foot landing on it may stand [m] (the landing
+            chooser's: the swing reach ``PaceParams.max_reach_x`` plus the leg's length,
+            femur and tibia).
+
+    Returns:
+        (x0, x1, y0, y1) the rectangle's sides [m], holding the block, and ``top`` its
+        height [m].
     """
     rows, cols = terrain.heights_cm.shape
     wx, wy = _window(i), _window(j)
+    n = max(1, math.ceil(round(reach / BLOCK, EDGE_DECIMALS)))
+    r0, r1 = (i // n - 2) * n, (i // n + 3) * n - 1  # the reach rows (indices along x)
     # Beyond the ring of zeros around the grid every block is floor alike: a block
-    # further out has the flat top of the ring block in its row or column.
+    # further out has the flat top of the ring block in its row or column, and the ring
+    # row stands for every row beyond the grid.
     i, j = min(max(i, -1), rows), min(max(j, -1), cols)
+    near = (min(max(r0, -1), rows) + 1, min(max(r1, -1), rows) + 1)  # padded indices
     bad = terrain.no_foothold_padded if terrain.restricted else None
-    lo_i, hi_i, lo_j, hi_j, top = _flat_run(terrain.heights_padded, i + 1, j + 1, bad)
+    lo_i, hi_i, lo_j, hi_j, top = _flat_run(terrain.heights_padded, i + 1, j + 1, bad,
+                                            near)
     lo_i, hi_i, lo_j, hi_j = lo_i - 1, hi_i - 1, lo_j - 1, hi_j - 1
     x0 = wx[0] if lo_i < 0 else max(lo_i * BLOCK, wx[0])
     x1 = wx[1] if hi_i >= rows else min((hi_i + 1) * BLOCK, wx[1])
@@ -217,7 +248,14 @@ def _window(k: int) -> tuple[float, float]:
     the block's centre: the block lies at least 500 m inside it, and the optimiser's
     slacks to the window's sides are of one size everywhere (a fixed bound lies behind a
     distant start; one 1e5 m off would dominate the interior-point method's barrier
-    parameter). Within 500 m of the origin it is [-1 km, 1 km], the plans' old bound."""
+    parameter). Within 500 m of the origin it is [-1 km, 1 km].
+
+    Args:
+        k: the block's index along the axis.
+
+    Returns:
+        (low, high) the window's sides along the axis [m].
+    """
     c = FLAT_WINDOW * math.floor((k + 0.5) * BLOCK / FLAT_WINDOW + 0.5)
     return c - FLAT_WINDOW, c + FLAT_WINDOW
 
@@ -230,16 +268,34 @@ def _run(mask: np.ndarray, k: int) -> tuple[int, int]:
             int(above[0]) - 1 if above.size else mask.size - 1)
 
 
-def _flat_run(padded: np.ndarray, i: int, j: int, bad: np.ndarray | None = None
-              ) -> tuple[int, int, int, int, float]:
-    """Rows and columns (indices of ``padded``) of the flat top around (i, j): grown
-    along the rows in column j first, then along the columns while the whole row run is
-    level (and, with ``bad``, holds footholds: a no-foothold block of the same height
-    ends a top)."""
+def _flat_run(padded: np.ndarray, i: int, j: int, bad: np.ndarray | None,
+              near: tuple[int, int]) -> tuple[int, int, int, int, float]:
+    """Rows and columns (indices of ``padded``) of the flat top around (i, j).
+
+    Args:
+        padded: block heights [m] with the ring around the grid.
+        i: the block's row (index along x).
+        j: the block's column (index along y).
+        bad: where no foot may stand (None: anywhere may): a level block must hold a
+            foothold, unless (i, j) holds none itself.
+        near: the first and last of the reach rows (they hold row i).
+
+    Returns:
+        (lo_i, hi_i, lo_j, hi_j, top): the first and last row and column, and the height
+        [m]. The rows are the run of level blocks in column j; the columns the run over
+        which all those rows are level, or, where the rows of the run beyond ``near``
+        end it sooner than those within ``near`` do, the run over which these are level,
+        and then the rows are those of the run within ``near``.
+    """
     top = padded[i, j]
     level = padded == top if bad is None or bad[i, j] else (padded == top) & ~bad
     lo_i, hi_i = _run(level[:, j], i)
     lo_j, hi_j = _run(np.all(level[lo_i:hi_i + 1], axis=0), j)
+    ni, xi = max(lo_i, near[0]), min(hi_i, near[1])
+    if (ni, xi) != (lo_i, hi_i):
+        mo_j, mi_j = _run(np.all(level[ni:xi + 1], axis=0), j)
+        if (mo_j, mi_j) != (lo_j, hi_j):  # a row beyond the reach rows ended the run
+            return ni, xi, mo_j, mi_j, float(top)
     return lo_i, hi_i, lo_j, hi_j, float(top)
 
 

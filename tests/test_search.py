@@ -2,6 +2,7 @@
 window where it does not, duplicates merged, a budget in solves, verdicts that say where."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -200,9 +201,10 @@ def test_the_thirty_cm_step_up_is_climbed_with_every_leg_out_of_the_step():
                         wide_expansions=())
     repaired = plan(terrain, params=PlannerParams(search=no_posture))
     assert repaired.status == "reached" and repaired.extra["solid_successes"] >= 1
+    # Without either it gets nowhere: blocked within a budget a sixth of the default's.
     bare = plan(terrain, params=PlannerParams(formulation=Formulation(obstacle_slots=0),
-                                              search=no_posture))
-    assert bare.status == "blocked"
+                                              search=replace(no_posture, budget=100)))
+    assert bare.status == "blocked" and bare.trajectory.body_pos[:, 0].max() < 3.0
 
 
 def test_veered_turns_the_direction_and_leaves_no_direction_alone():

@@ -11,7 +11,13 @@ from ptinto_opt.errors import NoSolutionFound
 from ptinto_opt.planners.optimiser.densify import Knot
 from ptinto_opt.planners.optimiser.expansions import EXPANSIONS, Expansion
 from ptinto_opt.planners.optimiser.pace import PacePlanner
-from ptinto_opt.planners.optimiser.params import Formulation, PlannerParams, Routing, Search
+from ptinto_opt.planners.optimiser.params import (
+    Formulation,
+    PlannerParams,
+    Routing,
+    Search,
+    SolverParams,
+)
 from ptinto_opt.planners.optimiser.planner import plan
 from ptinto_opt.planners.optimiser.search import state_key
 from ptinto_opt.planners.optimiser.setting import STRAIGHT
@@ -201,9 +207,11 @@ def test_the_thirty_cm_step_up_is_climbed_with_every_leg_out_of_the_step():
                         wide_expansions=())
     repaired = plan(terrain, params=PlannerParams(search=no_posture))
     assert repaired.status == "reached" and repaired.extra["solid_successes"] >= 1
-    # Without either it gets nowhere: blocked within a budget a sixth of the default's.
+    # Without either it gets nowhere: blocked within a budget a sixth of the default's
+    # (without Ipopt's second opinions, which only slow the same verdict down).
     bare = plan(terrain, params=PlannerParams(formulation=Formulation(obstacle_slots=0),
-                                              search=replace(no_posture, budget=100)))
+                                              search=replace(no_posture, budget=100),
+                                              solver=SolverParams(second_opinions=0)))
     assert bare.status == "blocked" and bare.trajectory.body_pos[:, 0].max() < 3.0
 
 

@@ -9,33 +9,43 @@ frontier does) under each variant and prints one line per run:
 - ``cap=C``: ``max_look_lift = C`` [m] for every pace;
 - ``alt=C``: the default cap, with an expansion ``foresight`` asking for the cap C right
   after the first attempt (and its Ipopt-alone retry), so the search tries it where a
-  pace leads into a dead end.
+  pace leads into a dead end;
+- ``cap=C,alt=D``: both, the cap C for every pace and the expansion asking for D.
 
-    python benchmarks/foresight.py cap=0.5 alt=0.5 -- step-up:40 bump:35
+    python benchmarks/foresight.py cap=0.5 alt=0.5 cap=0.5,alt=0.3 -- step-up:40 bump:35
 """
 
 from __future__ import annotations
 
 import sys
 import time
+from dataclasses import replace
 
 
 def params_of(variant: str):
-    """The planner's parameters of ``variant`` (``default``, ``cap=C`` or ``alt=C``)."""
+    """The planner's parameters of ``variant`` (``default``, ``cap=C``, ``alt=C`` or
+    ``cap=C,alt=D``)."""
     from ptinto_opt.planners.optimiser.expansions import EXPANSIONS, Expansion
     from ptinto_opt.planners.optimiser.params import PaceParams, PlannerParams, Routing, Search
 
-    straight = Routing(routes=False)
+    out = PlannerParams(routing=Routing(routes=False))
     if variant == "default":
-        return PlannerParams(routing=straight)
-    kind, _, value = variant.partition("=")
-    cap = float(value)
-    if kind == "cap":
-        return PlannerParams(pace=PaceParams(max_look_lift=cap), routing=straight)
-    if kind == "alt":
-        ahead = EXPANSIONS[:2] + (Expansion("foresight", look_lift=cap),) + EXPANSIONS[2:]
-        return PlannerParams(search=Search(expansions=ahead), routing=straight)
-    raise SystemExit(f"unknown variant {variant!r}: default, cap=C or alt=C")
+        return out
+    for part in variant.split(","):
+        kind, _, value = part.partition("=")
+        try:
+            cap = float(value)
+        except ValueError:
+            kind = ""
+        if kind == "cap":
+            out = replace(out, pace=PaceParams(max_look_lift=cap))
+        elif kind == "alt":
+            ahead = EXPANSIONS[:2] + (Expansion("foresight", look_lift=cap),) + EXPANSIONS[2:]
+            out = replace(out, search=Search(expansions=ahead))
+        else:
+            raise SystemExit(f"unknown variant {variant!r}: default, cap=C, alt=C or "
+                             "cap=C,alt=D")
+    return out
 
 
 def main(argv: list[str]) -> int:

@@ -232,3 +232,7 @@ def test_the_foresight_benchmarks_variants_set_the_cap_or_add_the_expansion():
     assert [e.name for e in added[:3]] == ["first", "ipopt", "foresight"]
     assert added[2].look_lift == 0.45
     assert foresight.params_of("default").search.expansions == EXPANSIONS
+    both = foresight.params_of("cap=0.5,alt=0.3")
+    assert both.pace.max_look_lift == 0.5 and both.search.expansions[2].look_lift == 0.3
+    with pytest.raises(SystemExit, match="unknown variant"):
+        foresight.params_of("cap=high")

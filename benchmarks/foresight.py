@@ -50,6 +50,7 @@ def params_of(variant: str):
 
 def main(argv: list[str]) -> int:
     from ptinto_opt.planners.optimiser import plan, prepare
+    from ptinto_opt.sweep.tasks import RANDOM_GOAL_X
     from ptinto_opt.terrain.ground import load_terrain
 
     if "--" not in argv:
@@ -60,7 +61,7 @@ def main(argv: list[str]) -> int:
         params = params_of(variant)
         prepare(params)
         for spec in terrains:
-            goal = 8.0 if spec.startswith("random:") else None  # the frontier's goal
+            goal = RANDOM_GOAL_X if spec.startswith("random:") else None  # the frontier's
             t0 = time.perf_counter()
             r = plan(load_terrain(spec), params=params, goal_x=goal)
             e = r.extra

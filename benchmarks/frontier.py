@@ -28,6 +28,7 @@ import argparse
 import csv
 import io
 import os
+import statistics
 import sys
 import time
 from pathlib import Path
@@ -145,8 +146,7 @@ def verdict_times(rows: list[dict]) -> list[str]:
     if not late:
         return []
     times = sorted(r["wall_time_s"] for r in late)
-    mid = len(times) // 2
-    median = times[mid] if len(times) % 2 else 0.5 * (times[mid - 1] + times[mid])
+    median = statistics.median(times)
     over = sum(t > VERDICT_LIMIT_S for t in times)
     out = ["", "## The optimiser's verdicts that say no", "",
            f"{len(late)} runs did not reach: median {median:.1f} s, longest {times[-1]:.1f} s, "

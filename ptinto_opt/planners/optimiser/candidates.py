@@ -115,22 +115,19 @@ class LandingChooser:
         return bool(np.ptp(h) > 1e-9)
 
     def rough_next(self, body: np.ndarray, feet: np.ndarray, d=PLUS_X) -> bool:
-        """Whether the pace after this one may find rough ground ahead (its
-        :meth:`rough_ahead`, from anywhere up to ``max_reach_x`` further along ``d``): the
-        look-ahead of this pace then demands the rough least lift, the lift that pace
-        will demand of the feet this one lands.
+        """Whether the pace after this one may find rough ground ahead where this one
+        does not look: :meth:`rough_ahead` from the body moved ``max_reach_x`` further
+        along ``d``. Where either is True, this pace's look-ahead demands the rough least
+        lift, the lift that pace will demand of the feet this one lands.
 
         Args:
             body: this pace's start body centre [m], (3,).
             feet: this pace's start feet (world) [m], (6, 3).
-            d: the pace's direction (a unit vector; none: (0, 0)).
+            d: the pace's direction (a unit vector; none: (0, 0), the pace's own view).
 
         Returns:
-            True where :meth:`rough_ahead` is True from the body, or from the body moved
-            ``max_reach_x`` [m] along ``d``.
+            :meth:`rough_ahead` from the body moved ``max_reach_x`` [m] along ``d``.
         """
-        if self.rough_ahead(body, feet, d):
-            return True
         shift = self.params.max_reach_x
         ahead = np.array([body[0] + shift * d[0], body[1] + shift * d[1], body[2]])
         return self.rough_ahead(ahead, feet, d)

@@ -10,7 +10,13 @@ frontier does) under each variant and prints one line per run:
 - ``alt=C``: the default cap, with an expansion ``foresight`` asking for the cap C right
   after the first attempt (and its Ipopt-alone retry), so the search tries it where a
   pace leads into a dead end;
-- ``cap=C,alt=D``: both, the cap C for every pace and the expansion asking for D.
+- ``cap=C,alt=D``: both, the cap C for every pace and the expansion asking for D;
+- ``budget=B/W`` (alone or after the others): the search's budget B and wide budget W
+  [solves] (a run whose ``most stuck`` count stays below B plans the same under any
+  budget above it).
+
+A terrain ``random:A..B:ROWSxCOLS:AMP`` stands for the seeds A to B. ``--jobs N`` runs N
+terrains at a time (one process each).
 
     python benchmarks/foresight.py cap=0.5 alt=0.5 cap=0.5,alt=0.3 -- step-up:40 bump:35
 """
@@ -33,6 +39,15 @@ def params_of(variant: str):
         return out
     for part in variant.split(","):
         kind, _, value = part.partition("=")
+        if kind == "budget":
+            b, _, w = value.partition("/")
+            try:
+                out = replace(out, search=replace(out.search, budget=int(b),
+                                                  wide_budget=int(w or b)))
+            except ValueError:
+                kind = ""
+            else:
+                continue
         try:
             cap = float(value)
         except ValueError:
@@ -41,33 +56,62 @@ def params_of(variant: str):
             out = replace(out, pace=PaceParams(max_look_lift=cap))
         elif kind == "alt":
             ahead = EXPANSIONS[:2] + (Expansion("foresight", look_lift=cap),) + EXPANSIONS[2:]
-            out = replace(out, search=Search(expansions=ahead))
+            out = replace(out, search=replace(out.search, expansions=ahead))
         else:
-            raise SystemExit(f"unknown variant {variant!r}: default, cap=C, alt=C or "
-                             "cap=C,alt=D")
+            raise SystemExit(f"unknown variant {variant!r}: default, cap=C, alt=C, "
+                             "cap=C,alt=D or budget=B/W after any of them")
     return out
 
 
-def main(argv: list[str]) -> int:
+def expand(spec: str) -> list[str]:
+    """``spec``, or the terrains ``random:A..B:...`` stands for (one per seed)."""
+    parts = spec.split(":")
+    if parts[0] == "random" and len(parts) > 1 and ".." in parts[1]:
+        a, b = (int(v) for v in parts[1].split(".."))
+        return [":".join(["random", str(k), *parts[2:]]) for k in range(a, b + 1)]
+    return [spec]
+
+
+def run_one(job: tuple[str, str]) -> str:
+    """Plan one terrain under one variant; its line."""
     from ptinto_opt.planners.optimiser import plan, prepare
     from ptinto_opt.sweep.tasks import RANDOM_GOAL_X
     from ptinto_opt.terrain.ground import load_terrain
 
+    variant, spec = job
+    params = params_of(variant)
+    prepare(params)
+    goal = RANDOM_GOAL_X if spec.startswith("random:") else None  # the frontier's
+    t0 = time.perf_counter()
+    r = plan(load_terrain(spec), params=params, goal_x=goal)
+    e = r.extra
+    return (f"{variant} {spec}: {r.status}, {r.paces} paces, "
+            f"{time.perf_counter() - t0:.1f} s, {e['solves']} solves, most stuck "
+            f"{e['search_most_stuck']}, widened {e['search_widened']}")
+
+
+def main(argv: list[str]) -> int:
+    jobs = 1
+    if "--jobs" in argv:
+        k = argv.index("--jobs")
+        jobs = int(argv[k + 1])
+        argv = argv[:k] + argv[k + 2:]
     if "--" not in argv:
         raise SystemExit(__doc__)
     cut = argv.index("--")
-    variants, terrains = argv[:cut], argv[cut + 1:]
-    for variant in variants:
-        params = params_of(variant)
-        prepare(params)
-        for spec in terrains:
-            goal = RANDOM_GOAL_X if spec.startswith("random:") else None  # the frontier's
-            t0 = time.perf_counter()
-            r = plan(load_terrain(spec), params=params, goal_x=goal)
-            e = r.extra
-            print(f"{variant} {spec}: {r.status}, {r.paces} paces, "
-                  f"{time.perf_counter() - t0:.1f} s, {e['solves']} solves, widened "
-                  f"{e['search_widened']}", flush=True)
+    variants, terrains = argv[:cut], [t for s in argv[cut + 1:] for t in expand(s)]
+    for v in variants:
+        params_of(v)  # refuse a bad variant before any run
+    work = [(v, t) for v in variants for t in terrains]
+    if jobs <= 1:
+        for job in work:
+            print(run_one(job), flush=True)
+        return 0
+    import multiprocessing
+
+    with multiprocessing.get_context("spawn").Pool(jobs, maxtasksperchild=20) as pool:
+        for line in pool.imap(run_one, work):
+            print(line, flush=True)
     return 0
 
 

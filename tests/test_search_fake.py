@@ -218,10 +218,12 @@ def test_the_look_ahead_lift_clears_a_step_ahead_up_to_its_cap():
     from ptinto_opt.planners.optimiser.params import PaceParams
 
     pace = PaceParams()
-    chooser = LandingChooser(load_terrain("step-up:45"), pace)
     foot = np.array([2.8, 2.5, 0.0])  # 20 cm before the step's face at x = 3 m
-    assert chooser.look_lift(foot, True) == pytest.approx(pace.max_look_lift)
-    assert chooser.look_lift(foot, True, cap=0.6) == pytest.approx(0.45 + pace.clearance)
+    chooser = LandingChooser(load_terrain("step-up:45"), pace)
+    assert chooser.look_lift(foot, True) == pytest.approx(0.45 + pace.clearance)
+    assert chooser.look_lift(foot, True, cap=0.3) == pytest.approx(0.3)
+    higher = LandingChooser(load_terrain("step-up:60"), pace)
+    assert higher.look_lift(foot, True) == pytest.approx(pace.max_look_lift)
 
 
 def test_the_foresight_benchmarks_variants_set_the_cap_or_add_the_expansion():

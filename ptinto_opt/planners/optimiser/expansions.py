@@ -84,6 +84,9 @@ IPOPT_EXTRA_SOLVES = 30.0
 EXPANSIONS: tuple[Expansion, ...] = (
     Expansion("first"),
     Expansion("ipopt", AFTER_FAILURE, "fallback", extra_solves=IPOPT_EXTRA_SOLVES),
+    # Where the look-ahead's full lift (up to PaceParams.max_look_lift) makes the pace
+    # infeasible, a milder one: the next pace may still climb in two lifts.
+    Expansion("mild-look", look_lift=0.3),
     Expansion("other", AFTER_A_PACE, exclude_taken=True),
     Expansion("other", AFTER_A_PACE, exclude_taken=True),
     # More reserve in the angles, or a longer stride: on the 30 cm step-up the planner's

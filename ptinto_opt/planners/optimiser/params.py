@@ -156,7 +156,7 @@ class PaceParams:
     min_lift: float = 0.01
     min_lift_rough: float = 0.02
     look_reach_x: float = 0.8
-    max_look_lift: float = 0.3
+    max_look_lift: float = 0.5
     max_clear_height: float = 1.0
     max_reach_x: float = 1.5
     max_reach_y: float = 0.1
@@ -202,8 +202,8 @@ class Search:
     solve_weight: float = 1.0 / 3.0
     expansions: tuple[Expansion, ...] = EXPANSIONS
     wide_expansions: tuple[Expansion, ...] = WIDE_EXPANSIONS
-    budget: int = 600
-    wide_budget: int = 1800
+    budget: int = 300
+    wide_budget: int = 900
     budget_progress: float = 0.1
     short_limit: int = 2
     window_paces: int = 10

@@ -32,7 +32,7 @@ def params_of(variant: str):
     """The planner's parameters of ``variant`` (``default``, ``cap=C``, ``alt=C`` or
     ``cap=C,alt=D``)."""
     from ptinto_opt.planners.optimiser.expansions import EXPANSIONS, Expansion
-    from ptinto_opt.planners.optimiser.params import PaceParams, PlannerParams, Routing, Search
+    from ptinto_opt.planners.optimiser.params import PaceParams, PlannerParams, Routing
 
     out = PlannerParams(routing=Routing(routes=False))
     if variant == "default":

@@ -13,6 +13,7 @@ from ptinto_opt.planners.optimiser.expansions import EXPANSIONS, Expansion
 from ptinto_opt.planners.optimiser.pace import PacePlanner
 from ptinto_opt.planners.optimiser.params import (
     Formulation,
+    PaceParams,
     PlannerParams,
     Routing,
     Search,
@@ -123,9 +124,11 @@ def test_a_run_that_gets_no_further_ends_blocked_within_its_budget_saying_where(
                            routing=Routing(routes=False))  # straight at it
     result = plan(terrain, params=params)
     assert result.status == "blocked"
-    # It widened once, then spent its second budget (one attempt may overrun).
+    # It widened once, then spent its second budget.
     assert result.extra["search_widened"] and "after widening" in result.reason
-    assert 50 < result.extra["search_solves_since_best"] <= 50 + 60
+    # One attempt (its landing candidates, retries and Ipopt's second opinions) may
+    # overrun it.
+    assert 50 < result.extra["search_solves_since_best"] <= 50 + 250
     x = result.trajectory.body_pos[:, 0].max()
     assert f"furthest body x = {x:.3f} m" in result.reason
     assert "row 6" in result.reason and "60 cm" in result.reason
@@ -194,25 +197,23 @@ def test_a_wall_clock_cap_ends_the_search_and_says_so():
 
 
 @pytest.mark.slow
-def test_the_thirty_cm_step_up_is_climbed_with_every_leg_out_of_the_step():
-    """The posture variants or the NLP keeping tibias out of the step find a way: with
-    the default posture weight and the plain NLP every pace onto the step puts a tibia
-    into its face (invariant 8)."""
+def test_the_look_ahead_lift_climbs_the_thirty_cm_step_greedily():
+    """docs/optimiser.md, "Foresight": the pace before the step ends where the next can
+    lift its feet over it, so the 30 cm step-up is climbed without going back, even with
+    the posture variants and the solid repairs left out; with the look-ahead lift capped
+    below the step, the same search ends blocked before it."""
     terrain = load_terrain("step-up:30")
-    result = plan(terrain)
+    bare = PlannerParams(
+        formulation=Formulation(obstacle_slots=0), solver=SolverParams(second_opinions=0),
+        search=Search(expansions=tuple(e for e in EXPANSIONS if e.name != "posture"),
+                      wide_expansions=(), budget=40))
+    result = plan(terrain, params=bare)
     assert result.status == "reached", result.reason
-    assert result.extra["search_backtracks"] > 0
+    assert result.extra["search_backtracks"] == 0 and result.extra["solid_successes"] == 0
     _certified(result, terrain)
-    no_posture = Search(expansions=tuple(e for e in EXPANSIONS if e.name != "posture"),
-                        wide_expansions=())
-    repaired = plan(terrain, params=PlannerParams(search=no_posture))
-    assert repaired.status == "reached" and repaired.extra["solid_successes"] >= 1
-    # Without either it gets nowhere: blocked within a budget a sixth of the default's
-    # (without Ipopt's second opinions, which only slow the same verdict down).
-    bare = plan(terrain, params=PlannerParams(formulation=Formulation(obstacle_slots=0),
-                                              search=replace(no_posture, budget=100),
-                                              solver=SolverParams(second_opinions=0)))
-    assert bare.status == "blocked" and bare.trajectory.body_pos[:, 0].max() < 3.0
+    short = plan(terrain, params=replace(bare, pace=PaceParams(max_look_lift=0.25),
+                                         search=replace(bare.search, budget=10)))
+    assert short.status == "blocked" and short.trajectory.body_pos[:, 0].max() < 3.0
 
 
 def test_veered_turns_the_direction_and_leaves_no_direction_alone():

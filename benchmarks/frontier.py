@@ -135,8 +135,37 @@ def markdown(stats: list[dict], title: str, note: str, rows: list[dict] = ()) ->
         runs = max(s["runs"] for s in by.values())
         lines.append(f"| {family} | {value} | {seeds} | {runs} | " + " | ".join(cells) + " |")
     failed = sum(s["checker_failed"] for s in stats)
-    lines += ["", f"Runs the checker refused: {failed}.", *verdict_times(rows)]
+    lines += ["", f"Runs the checker refused: {failed}.", *limits(rows), *verdict_times(rows)]
     return "\n".join(lines) + "\n"
+
+
+def limits(rows: list[dict], report_chars: int = 400) -> list[str]:
+    """Per family and method: the largest member crossed, and for the first member not
+    crossed its verdict and the planner's report (an ``impassable`` one holds the bound
+    that proves it)."""
+    out = []
+    for family in FAMILIES:
+        for method in COMPARED:
+            rs = sorted((r for r in rows if r["family"] == family and r["method"] == method),
+                        key=lambda r: r["value_cm"])
+            if not rs:
+                continue
+            crossed = [r["value_cm"] for r in rs if r["status"] == "reached" and r["checker_ok"]]
+            failed = [r for r in rs if r["value_cm"] not in crossed]
+            first = failed[0] if failed else None
+            report = "-" if first is None else first["reason"][:report_chars].replace("|", "/")
+            out.append(f"| {family} | {method} | {max(crossed) if crossed else '-'} | "
+                       f"{first['value_cm'] if first else '-'} | "
+                       f"{first['status'] if first else '-'} | {report} |")
+    if not out:
+        return []
+    return ["", "## The limit of each family", "",
+            "The largest member crossed, and the first one not crossed with the planner's "
+            "report. A step-down is also witnessed by the step-up of the same height "
+            "climbed, reversed in time and mirrored (`python benchmarks/mirror_witness.py`, "
+            "results/mirror_witness.md).", "",
+            "| family | method | largest crossed cm | first not crossed cm | verdict | report |",
+            "|---|---|---:|---:|---|---|", *out]
 
 
 def verdict_times(rows: list[dict]) -> list[str]:

@@ -21,3 +21,18 @@ def test_a_tiny_frontier_run_writes_its_table_runs_and_plot_with_every_verdict(t
     assert "| step-down | 20 | - | 1 | 100% |" in text  # the 20 cm step-down is crossed
     assert "| random | 30 | 1-1 | 1 |" in text
     assert out.with_suffix(".png").stat().st_size > 1000
+
+
+def test_the_limit_of_a_family_is_its_largest_crossing_and_the_first_report_that_says_no():
+    def row(value, status, ok=True, reason="r"):
+        return {"family": "bump", "value_cm": value, "method": "optimised", "status": status,
+                "checker_ok": ok, "reason": reason}
+
+    rows = [row(10, "reached"), row(20, "reached"), row(30, "blocked", reason="a | b"),
+            row(40, "reached", ok=False), row(50, "reached")]
+    table = "\n".join(frontier.limits(rows))
+    # 50 crossed after 30 failed: the largest crossed, and 30 the first not crossed.
+    assert "| bump | optimised | 50 | 30 | blocked | a / b |" in table
+    refused = [row(10, "reached"), row(20, "check_failed", ok=False)]
+    assert "| bump | optimised | 10 | 20 | check_failed |" in "\n".join(frontier.limits(refused))
+    assert frontier.limits([]) == []

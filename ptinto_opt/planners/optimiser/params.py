@@ -202,8 +202,8 @@ class Search:
     solve_weight: float = 1.0 / 3.0
     expansions: tuple[Expansion, ...] = EXPANSIONS
     wide_expansions: tuple[Expansion, ...] = WIDE_EXPANSIONS
-    budget: int = 300
-    wide_budget: int = 900
+    budget: int = 600
+    wide_budget: int = 1800
     budget_progress: float = 0.1
     short_limit: int = 2
     window_paces: int = 10

@@ -114,7 +114,8 @@ class StageContext:
         # The 18 angles at the latest constrained sample: after a stage, its end angles.
         self.last_angles: ca.SX | None = None
         self.sample_function = _sample_function(kin, ik, self.heading)
-        self.statics = (PaceStatics(nlp, kin, ik, triangle_margins, self.heading)
+        self._polygon_functions: dict[int, ca.Function] = {}  # by corners, beyond three
+        self.statics = (PaceStatics(nlp, kin, ik, polygon_margins, self.heading)
                         if statics else None)
         self.obstacle_slots = obstacle_slots
         self.boxes: ca.SX | None = None
@@ -128,14 +129,15 @@ class StageContext:
         """Angle-range and stability constraints of one path sample (and in the statics
         variant its actuator forces); returns its angles.
 
-        ``support`` is the 3x3 world positions (columns) of the supporting tripod, whose
-        triangle the CoM keeps inside; ``supported``: the legs standing (they carry the
-        weight); ``look``: a sample of the look-ahead (its constraints may be dropped per
-        solve).
+        ``support`` is the 3xk world positions (columns) of the k feet (3 to 5) whose
+        polygon, taken in that order, the CoM keeps inside (:func:`polygon_margins`);
+        ``supported``: the legs standing (they carry the weight); ``look``: a sample of
+        the look-ahead (its constraints may be dropped per solve).
         """
         rp = pose.attitude
         if self.statics is None:
-            ang, margins = self.sample_function(pose.body, rp, pose.feet, support[:2, :])
+            ang, margins = self.pose_function(support.shape[1])(pose.body, rp, pose.feet,
+                                                                support[:2, :])
         else:
             ang, margins, forces = self.statics.sample(pose.body, rp, pose.feet,
                                                        support[:2, :], supported, look)
@@ -155,6 +157,16 @@ class StageContext:
         self.nlp.constrain(f"{name}/stability", margins, Group("stability", look),
                            in_hessian=False)
         return ang
+
+    def pose_function(self, corners: int) -> ca.Function:
+        """The function of one sample's angles and stability margins whose support polygon
+        has ``corners`` corners (:attr:`sample_function` for a tripod's triangle)."""
+        if corners == 3:
+            return self.sample_function
+        if corners not in self._polygon_functions:
+            self._polygon_functions[corners] = _sample_function(self.kin, self.ik,
+                                                                self.heading, corners)
+        return self._polygon_functions[corners]
 
     def log_start(self, start: Pose) -> None:
         """The start pose (six feet down) is the first sample of the pace's work."""
@@ -182,16 +194,18 @@ class StageContext:
             heights(swing), lambda s: [ld.top for ld in s.landings]))
 
 
-def _sample_function(kin: SymbolicKinematics, ik: LegInverse, heading: bool) -> ca.Function:
+def _sample_function(kin: SymbolicKinematics, ik: LegInverse, heading: bool,
+                     corners: int = 3) -> ca.Function:
     """(body [m] (3), roll-pitch [rad] (2; and yaw (3) with a ``heading``), feet 3x6 world
-    [m], support 2x3 world [m]) -> (18 angles [rad], 3 stability margins [m]) of one
-    pose."""
+    [m], support 2xk world [m], k = ``corners``) -> (18 angles [rad], k stability margins
+    [m]) of one pose."""
     body, rp = ca.SX.sym("body", 3), ca.SX.sym("rp", 2 + heading)
-    feet, support = ca.SX.sym("feet", 3, 6), ca.SX.sym("support", 2, 3)
+    feet, support = ca.SX.sym("feet", 3, 6), ca.SX.sym("support", 2, corners)
     rot, ang = ik.pose_angles(body, rp, feet)
     com = body + ca.mtimes(rot, kin.com_local(ang))
-    return ca.Function("pose_sample", [body, rp, feet, support],
-                       [ang, triangle_margins(com[:2], support)])
+    name = "pose_sample" if corners == 3 else f"pose_sample_{corners}"
+    return ca.Function(name, [body, rp, feet, support],
+                       [ang, polygon_margins(com[:2], support)])
 
 
 def mid_range_cost(angles: ca.SX, geo=PTINTO) -> ca.SX:
@@ -208,6 +222,39 @@ def triangle_margins(point: ca.SX, tri: ca.SX) -> ca.SX:
     area = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
     out = []
     for p, q in ((a, b), (b, c), (c, a)):
+        e = q - p
+        cross = e[0] * (point[1] - p[1]) - e[1] * (point[0] - p[0])
+        out.append(ca.sign(area) * cross / ca.norm_2(e))
+    return ca.vertcat(*out)
+
+
+def polygon_margins(point: ca.SX, poly: ca.SX) -> ca.SX:
+    """Signed distances [m] of ``point`` (2) to the lines of the k edges of the polygon
+    ``poly`` (2xk, its corners in turn, k >= 3), positive inside, whatever the polygon's
+    orientation; a triangle's are :func:`triangle_margins`.
+
+    For a convex polygon the least of them is the signed distance to its boundary inside
+    (and negative outside). For a simple polygon that is not convex, all of them positive
+    put the point inside it, at least the least of them from its boundary: a conservative
+    margin of any hull containing the polygon.
+
+    Args:
+        point: the point (x, y) [m].
+        poly: the corners (x, y per column) [m], in order around the polygon.
+
+    Returns:
+        One signed distance per edge (corner i to corner i + 1, the last to the first) [m].
+    """
+    k = poly.shape[1]
+    if k == 3:
+        return triangle_margins(point, poly)
+    corners = [poly[:, i] for i in range(k)]
+    edges = list(zip(corners, corners[1:] + corners[:1], strict=True))
+    # Twice the signed area (shoelace): its sign is the orientation.
+    area = sum((p[0] * q[1] - q[0] * p[1] for p, q in edges[1:]),
+               edges[0][0][0] * edges[0][1][1] - edges[0][1][0] * edges[0][0][1])
+    out = []
+    for p, q in edges:
         e = q - p
         cross = e[0] * (point[1] - p[1]) - e[1] * (point[0] - p[0])
         out.append(ca.sign(area) * cross / ca.norm_2(e))
@@ -263,11 +310,11 @@ def raise_stage(ctx: StageContext, name: str, start: Pose, swing: tuple[int, ...
                 support: ca.SX) -> tuple[Pose, ca.SX, ca.SX]:
     """Raise: the swing feet go straight up to heights ``lift_z`` while the body moves.
 
-    Variables: ``{name}/body`` (3) [m], ``{name}/lift_z`` (3) world heights [m], bounded
-    from each landing's least swing height up by ``max_swing_rise``.
+    Variables: ``{name}/body`` (3) [m], ``{name}/lift_z`` (one per swing foot) world
+    heights [m], bounded from each landing's least swing height up by ``max_swing_rise``.
     """
     body = ctx.nlp.variable(f"{name}/body", 3, Var(POINT, lambda s: s.start.body))
-    lift = ctx.nlp.variable(f"{name}/lift_z", 3, Var(
+    lift = ctx.nlp.variable(f"{name}/lift_z", len(swing), Var(
         heights(swing), lambda s: [ld.min_lift_z + 0.02 for ld in s.landings],  # inside
         lambda s: ([ld.min_lift_z for ld in s.landings],
                    [ld.min_lift_z + s.limits.max_swing_rise for ld in s.landings])))

@@ -19,7 +19,7 @@ from ptinto_opt.robot.geometry import PTINTO, RobotGeometry
 from ptinto_opt.statics.actuators import hip_length, joint_loads, knee_length
 from ptinto_opt.statics.loads import GRAVITY
 
-Margins = Callable[[ca.SX, ca.SX], ca.SX]  # (point 2, triangle 2x3) -> signed distances
+Margins = Callable[[ca.SX, ca.SX], ca.SX]  # (point 2, polygon 2xk) -> signed distances
 PAYLOAD_SIZE = 4  # the payload parameter: mass [kg], then its local point [m]
 WORK_EPS = 1e-3  # the work's absolute values (of N, N m, m, rad) are smoothed within this
 
@@ -48,14 +48,14 @@ def _inverse3(m: ca.SX) -> ca.SX:
 
 
 def pose_loads_function(kin: SymbolicKinematics, ik: LegInverse, supported: tuple[int, ...],
-                        margins: Margins, geo: RobotGeometry = PTINTO, heading: bool = False
-                        ) -> ca.Function:
-    """(body 3, roll-pitch 2 (and yaw: 3, with a ``heading``), feet 3x6 world, support 2x3
-    world, payload 4) -> (18 angles
-    [rad], 3 stability margins of the CoM with the payload [m], A1 torques 6 [N m], hip
+                        margins: Margins, geo: RobotGeometry = PTINTO, heading: bool = False,
+                        corners: int = 3) -> ca.Function:
+    """(body 3, roll-pitch 2 (and yaw: 3, with a ``heading``), feet 3x6 world, support 2xk
+    world (k = ``corners``: the polygon the CoM keeps inside), payload 4) -> (18 angles
+    [rad], k stability margins of the CoM with the payload [m], A1 torques 6 [N m], hip
     forces 6 [N], knee forces 6 [N]) of one pose standing on the legs ``supported``."""
     body, rp = ca.SX.sym("body", 3), ca.SX.sym("rp", 2 + heading)
-    feet, support = ca.SX.sym("feet", 3, 6), ca.SX.sym("support", 2, 3)
+    feet, support = ca.SX.sym("feet", 3, 6), ca.SX.sym("support", 2, corners)
     payload = ca.SX.sym("payload", PAYLOAD_SIZE)
     rot, ang = ik.pose_angles(body, rp, feet)
     mass = kin.total_mass + payload[0]
@@ -72,7 +72,8 @@ def pose_loads_function(kin: SymbolicKinematics, ik: LegInverse, supported: tupl
                                tuple(geo.femur_mass * down[i] for i in range(3)),
                                tuple(geo.tibia_mass * down[i] for i in range(3)), geo, ca))
     tau, hip, knee = (ca.vertcat(*[o[i] for o in out]) for i in range(3))
-    return ca.Function(f"pose_loads_{''.join(str(j) for j in supported)}",
+    name = f"pose_loads_{''.join(str(j) for j in supported)}"
+    return ca.Function(name if corners == 3 else f"{name}_{corners}",
                        [body, rp, feet, support, payload],
                        [ang, margins(com[:2], support), tau, hip, knee])
 
@@ -112,17 +113,20 @@ class PaceStatics:
         self.payload = nlp.parameter("load/payload", PAYLOAD_SIZE,
                                      Param(PAYLOAD, lambda s: s.payload, exact=True))
         self.log: list[tuple[ca.SX, ...]] = []
-        self._functions: dict[tuple[int, ...], ca.Function] = {}
+        self._functions: dict[tuple[tuple[int, ...], int], ca.Function] = {}
 
     def sample(self, body: ca.SX, rp: ca.SX, feet: ca.SX, support: ca.SX,
                supported: tuple[int, ...], look: bool) -> tuple[ca.SX, ca.SX, ca.SX]:
         """(angles, stability margins, hip and knee forces (12)) of one sample standing
-        on the legs ``supported``; logged for the work unless ``look``."""
-        if supported not in self._functions:
-            self._functions[supported] = pose_loads_function(
-                self.kin, self.ik, supported, self.margins, heading=self.heading)
-        ang, margins, tau, hip, knee = self._functions[supported](body, rp, feet, support,
-                                                                  self.payload)
+        on the legs ``supported``, the CoM kept inside the polygon ``support`` (2xk
+        world); logged for the work unless ``look``."""
+        key = (supported, support.shape[1])
+        if key not in self._functions:
+            self._functions[key] = pose_loads_function(
+                self.kin, self.ik, supported, self.margins, heading=self.heading,
+                corners=key[1])
+        ang, margins, tau, hip, knee = self._functions[key](body, rp, feet, support,
+                                                            self.payload)
         if not look:
             self.log.append((ang, tau, hip, knee))
         return ang, margins, ca.vertcat(hip, knee)

@@ -2,6 +2,11 @@
 next pace's raise and progress, so a pace never ends where the next cannot go on), in a
 solid variant keeping tibias out of obstacle boxes; its translation and mirror
 maps, configuration and decoding come from the declared rules.
+
+A pace swings a tripod, one leg or two (:mod:`.swing_sets`). The tripods' problems are
+built together, compiled, with their mirror maps (:func:`pace_problems`); any other swing
+set's on first request, interpreted (:func:`pace_problem`): 21 sets would take an hour to
+compile, and a planner asks for few of them.
 """
 
 from __future__ import annotations
@@ -31,6 +36,7 @@ from ptinto_opt.planners.optimiser.sections import (
 )
 from ptinto_opt.planners.optimiser.setting import Landing, Obstacle, PaceSetting
 from ptinto_opt.planners.optimiser.solvers import NLPBuilder, Problem, Solution
+from ptinto_opt.planners.optimiser.swing_sets import check_swing, next_swing, standing
 from ptinto_opt.planners.optimiser.symbolic import SymbolicKinematics
 from ptinto_opt.planners.optimiser.variables import (
     DIRECTION,
@@ -66,8 +72,10 @@ class MirrorMap:
 
 @dataclass
 class PaceProblem:
-    """The built (unsolved) problem of a pace whose swing tripod is ``swing``.
+    """The built (unsolved) problem of a pace whose swing set is ``swing``.
 
+    ``stance``: the legs that stand while it swings; ``look_swing``: the legs the
+    look-ahead's next pace swings (:func:`.swing_sets.next_swing`: a tripod's stance).
     ``translation`` (nx, 3) and ``p_translation`` (np, 3): how the variables and the
     parameters move when the whole pace is moved by a vector d [m] (from their layouts):
     x -> x + translation d, p -> p + p_translation d. ``mirror``: set by
@@ -82,6 +90,12 @@ class PaceProblem:
     p_translation: np.ndarray
     mirror: MirrorMap | None = None  # the other tripod's solutions read as this one's
     form: Formulation = Formulation()  # the record it was built from
+    look_swing: tuple[int, ...] = ()
+
+    @property
+    def tripod(self) -> bool:
+        """Whether it swings a tripod (a compiled problem with a mirror twin)."""
+        return self.swing in TRIPODS
 
     @property
     def family(self) -> str:
@@ -145,15 +159,17 @@ def _rest_pace(pp: PaceProblem, geo=PTINTO) -> tuple[np.ndarray, np.ndarray]:
     boxes for legs 1-3 (a slot left unused)."""
     body = np.array([0.0, 0.0, geo.body_height])
     feet = feet_local(rest_angles(geo), geo) + body
+    tops = (0.0, 0.05, 0.1)[:len(pp.swing)]
     landings = tuple(Landing((0, 0), (f[0] + 0.2, f[0] + 0.4, f[1] - 0.1, f[1] + 0.1), top,
-                             0.1 + top) for f, top in zip(feet[list(pp.swing)],
-                                                           (0.0, 0.05, 0.1), strict=True))
+                             0.1 + top) for f, top in zip(feet[list(pp.swing)], tops,
+                                                           strict=True))
     # 30 cm blocks ahead of legs 1 and 2 and beside leg 3, while other slots stay unused.
     obstacles = tuple(Obstacle(j, (f[0] + dx, f[0] + dx + 0.5, f[1] + dy, f[1] + dy + 0.5),
                                0.3, -1.0) for j, f, dx, dy in
                       ((0, feet[0], 0.1, -0.25), (1, feet[1], 0.1, -0.25),
                        (2, feet[2], -0.25, 0.1)))[:max(0, min(3, pp.obstacle_slots - 1))]
-    s = PaceSetting(Knot(body, 0.01, -0.02, feet, 0.03), pp.swing, landings, np.full(3, 0.1),
+    s = PaceSetting(Knot(body, 0.01, -0.02, feet, 0.03), pp.swing, landings,
+                    np.full(len(pp.look_swing), 0.1),
                     0.01, 0.0, Limits(), 0.2, direction=(0.8, 0.6), turn_target=0.2,
                     obstacles=obstacles)
     pp.configure(s)
@@ -207,9 +223,31 @@ def mirror_map(src: PaceProblem, dst: PaceProblem, mirror_leg: tuple[int, ...]
 
 def build_pace_problem(swing: tuple[int, ...], form: Formulation, kin: SymbolicKinematics,
                        ik: LegInverse, dense_evals: bool = True) -> PaceProblem:
-    """The pace problem of swing tripod ``swing``, with compiled evaluations for Ipopt;
-    ``dense_evals``: and with those the interior-point method needs."""
+    """The pace problem of one swing set, with evaluations for Ipopt (compiled for a
+    tripod's plain problem); ``dense_evals``: and with those the interior-point method
+    needs.
+
+    Stability, at every path sample: raise, progress and lower keep the CoM inside the
+    polygon of the standing feet; angles, height and the look-ahead inside that of the
+    feet the next pace stands on, the legs not in :func:`.swing_sets.next_swing` (for a
+    tripod, the landed tripod). Polygons take their corners in the legs' order around
+    the body (:func:`.swing_sets.standing`).
+
+    Args:
+        swing: the legs that swing (0-based): one, two, or a tripod.
+        form: the formulation (samples, variant, weights).
+        kin: the symbolic kinematics.
+        ik: the legs' inverse geometry.
+        dense_evals: give it the interior-point method's evaluations too.
+
+    Returns:
+        The built, unsolved pace problem.
+    """
+    swing = check_swing(swing)
     stance = tuple(j for j in range(6) if j not in swing)
+    look_swing = next_swing(swing)
+    # The next pace's support; for a tripod the landed tripod, ``swing`` itself.
+    look_stand = standing(look_swing)
     nlp = NLPBuilder()
     slots = form.obstacle_slots if form.solid else 0
     ctx = StageContext(nlp, kin, ik, form.samples, statics=form.statics,
@@ -225,27 +263,31 @@ def build_pace_problem(swing: tuple[int, ...], form: Formulation, kin: SymbolicK
     # without a heading (the expressions are then those of a walk along +x, exactly).
     d = (nlp.parameter("dir/world", 2, Param(DIRECTION, lambda s: s.direction))
          if ctx.heading else None)
-    stance_tri = ca.horzcat(*[feet0[:, j] for j in stance])
+    stance_poly = ca.horzcat(*[feet0[:, j] for j in standing(swing)])
 
-    p1, _, lift = raise_stage(ctx, "raise", start, swing, stance_tri)
-    p2, _, _ = progress_stage(ctx, "progress", p1, swing, stance_tri)
-    p3, _ = lower_stage(ctx, "lower", p2, swing, stance_tri, top)
-    landed_tri = ca.horzcat(*[p3.feet[:, j] for j in swing])
-    # With six feet down the support hull contains the next stance tripod: keeping the CoM
-    # inside that triangle is sufficient, and it is where the next pace starts from.
-    p4, _ = angles_stage(ctx, "angles", p3, landed_tri)
-    p5, _ = height_stage(ctx, "height", p4, landed_tri)
+    p1, _, lift = raise_stage(ctx, "raise", start, swing, stance_poly)
+    p2, _, _ = progress_stage(ctx, "progress", p1, swing, stance_poly)
+    p3, _ = lower_stage(ctx, "lower", p2, swing, stance_poly, top)
+    next_poly = ca.horzcat(*[p3.feet[:, j] for j in look_stand])
+    # With six feet down the support hull contains the next pace's support polygon:
+    # keeping the CoM inside that is sufficient, and it is where the next pace starts from.
+    p4, _ = angles_stage(ctx, "angles", p3, next_poly)
+    p5, _ = height_stage(ctx, "height", p4, next_poly)
     end_angles = ctx.last_angles
 
-    # Look-ahead: the next pace lifts our stance feet and advances on the landed ones.
+    # Look-ahead: the next pace lifts its swing feet and advances on the others (after a
+    # tripod: lifts our stance feet and advances on the landed ones).
     look_body = nlp.variable("look/body", 3, Var(POINT, ahead))
-    look_lift = nlp.parameter("look/lift", 3, Param(per_leg(stance), lambda s: s.look_lift))
+    look_lift = nlp.parameter("look/lift", len(look_swing),
+                              Param(per_leg(look_swing), lambda s: s.look_lift))
     cols = []
     for j in range(6):
         f = p5.feet[:, j]
-        cols.append(f + ca.vertcat(0, 0, look_lift[stance.index(j)]) if j in stance else f)
+        cols.append(f + ca.vertcat(0, 0, look_lift[look_swing.index(j)])
+                    if j in look_swing else f)
     lifted = ca.horzcat(*cols)
-    q1 = linear_stage(ctx, "look_raise", p5, look_body, lifted, landed_tri, swing, look=True)
+    q1 = linear_stage(ctx, "look_raise", p5, look_body, lifted, next_poly, look_stand,
+                      look=True)
     advance = nlp.variable("look/advance", 1, Var(
         SCALAR, lambda s: s.guess_advance, lambda s: (0.0, s.limits.max_look_advance)))
     if d is None:
@@ -254,9 +296,9 @@ def build_pace_problem(swing: tuple[int, ...], form: Formulation, kin: SymbolicK
         cy, sy = ca.cos(p5.yaw), ca.sin(p5.yaw)
         d_local = ca.vertcat(cy * d[0] + sy * d[1], -sy * d[0] + cy * d[1], 0)
         body_end = look_body + advance * ca.mtimes(p5.rot, d_local)
-    moved = ca.horzcat(*[lifted[:, j] + (body_end - look_body) if j in stance
+    moved = ca.horzcat(*[lifted[:, j] + (body_end - look_body) if j in look_swing
                          else lifted[:, j] for j in range(6)])
-    linear_stage(ctx, "look_progress", q1, body_end, moved, landed_tri, swing, look=True)
+    linear_stage(ctx, "look_progress", q1, body_end, moved, next_poly, look_stand, look=True)
 
     travel = (ca.sumsqr(p1.body - body0) + ca.sumsqr(p2.body - p1.body)
               + ca.sumsqr(p3.body - p2.body) + ca.sumsqr(lift - feet0[2, list(swing)].T))
@@ -289,14 +331,16 @@ def build_pace_problem(swing: tuple[int, ...], form: Formulation, kin: SymbolicK
         raise ValueError(f"pace problem groups without a guess or value: {missing}")
     # Ipopt's evaluations whatever the solver sequence: Ipopt plans or gives second
     # opinions in each. A solid problem only repairs a candidate that put a leg in a
-    # block (a few solves per run), so it is never compiled: its four libraries took
-    # ~10 min to compile.
+    # block (a few solves per run), so it is never compiled: its four libraries take
+    # ~10 min to compile. Nor is a problem of a swing set other than a tripod: there are
+    # 21, each minutes to compile.
     problem = nlp.build(fast_name=name if dense_evals else None, ipopt_name=f"{name}_ipopt",
-                        variant=bool(variant), interpreted=bool(slots))
-    return PaceProblem(tuple(swing), stance, problem, ctx,
+                        variant=bool(variant),
+                        interpreted=bool(slots) or swing not in TRIPODS)
+    return PaceProblem(swing, stance, problem, ctx,
                        translation_matrix(problem.x_groups, problem.x_rules, len(problem.x0)),
                        translation_matrix(problem.p_groups, problem.p_rules, len(problem.p)),
-                       form=form)
+                       form=form, look_swing=look_swing)
 
 
 def variant_name(form: Formulation) -> str:
@@ -309,6 +353,8 @@ def variant_name(form: Formulation) -> str:
 
 
 _BUILT: dict[tuple[Formulation, bool], dict[tuple[int, ...], PaceProblem]] = {}
+# The problems of the other swing sets, by formulation, dense evaluations and set.
+_BUILT_SETS: dict[tuple[Formulation, bool, tuple[int, ...]], PaceProblem] = {}
 
 
 def pace_problems(form: Formulation, dense_evals: bool = True
@@ -321,11 +367,37 @@ def pace_problems(form: Formulation, dense_evals: bool = True
     return _BUILT[key]
 
 
+def pace_problem(form: Formulation, swing: tuple[int, ...], dense_evals: bool = True
+                 ) -> PaceProblem:
+    """The pace problem of one swing set, built once per process, formulation and whether
+    it has the interior-point method's evaluations: a tripod's from :func:`pace_problems`,
+    any other set's built on this first request, with interpreted evaluations.
+
+    Args:
+        form: the formulation.
+        swing: the legs that swing (0-based, any order): one, two, or a tripod.
+        dense_evals: with the interior-point method's evaluations.
+
+    Returns:
+        The built problem (shared: its parameters and bounds are set per solve).
+    """
+    swing = check_swing(swing)
+    if swing in TRIPODS:
+        return pace_problems(form, dense_evals)[swing]
+    key = (form, dense_evals, swing)
+    if key not in _BUILT_SETS:
+        kin = SymbolicKinematics()
+        _BUILT_SETS[key] = build_pace_problem(swing, form, kin, LegInverse(kin.robot),
+                                              dense_evals)
+    return _BUILT_SETS[key]
+
+
 def built_problems(dense_evals: bool = True) -> list[PaceProblem]:
-    """Every pace problem built so far in this process (any formulation) with or without
-    the interior-point method's evaluations."""
+    """Every pace problem built so far in this process (any formulation and swing set)
+    with or without the interior-point method's evaluations."""
     return [pp for (_, d), probs in _BUILT.items() if d == dense_evals
-            for pp in probs.values()]
+            for pp in probs.values()] + [pp for (_, d, _), pp in _BUILT_SETS.items()
+                                         if d == dense_evals]
 
 
 def build_pace_problems(form: Formulation, kin: SymbolicKinematics | None = None,

@@ -42,6 +42,8 @@ class PaceRequest:
         posture: the factor of the posture weight.
         intent: where the pace goes.
         look_lift: the cap of the look-ahead's lift [m] (None: ``PaceParams.max_look_lift``).
+        swing: the legs that swing (0-based; one, two or a tripod), None: the pace
+            number's tripod.
     """
 
     fallback: bool = False
@@ -49,6 +51,7 @@ class PaceRequest:
     posture: float = 1.0
     intent: Intent = STRAIGHT
     look_lift: float | None = None
+    swing: tuple[int, ...] | None = None
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,4 @@
-"""Landing candidates: which block tops a swing tripod may land on, and what each demands;
+"""Landing candidates: which block tops the swing feet may land on, and what each demands;
 and the obstacle boxes the legs' tibias stay out of.
 
 A candidate set names one flat block top per swing foot (never a block without a
@@ -258,7 +258,7 @@ class LandingChooser:
         # back, right, left, ahead, two back ((-1, 0), (0, -1), (0, 1), (1, 0), (-2, 0)
         # along +x)
         for di, dj in ((-ax, -ay), (ay, -ax), (-ay, ax), (ax, ay), (-2 * ax, -2 * ay)):
-            for i in range(3):
+            for i in range(len(swing)):
                 alt = list(base)
                 alt[i] = (base[i][0] + di, base[i][1] + dj)
                 sets.append(alt)

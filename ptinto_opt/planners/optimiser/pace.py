@@ -20,7 +20,7 @@ from ptinto_opt.errors import NoSolutionFound
 from ptinto_opt.planners.optimiser.attempt import PLAIN, Mode, PacePlan, PaceRequest
 from ptinto_opt.planners.optimiser.candidates import LandingChooser
 from ptinto_opt.planners.optimiser.densify import Knot, linear_segment, pace_rows, turn_segment
-from ptinto_opt.planners.optimiser.formulation import PaceProblem, pace_problems
+from ptinto_opt.planners.optimiser.formulation import PaceProblem, pace_problem, pace_problems
 from ptinto_opt.planners.optimiser.params import PlannerParams
 from ptinto_opt.planners.optimiser.setting import (
     STRAIGHT,
@@ -37,6 +37,7 @@ from ptinto_opt.planners.optimiser.solvers import (
     Solution,
     Solver,
 )
+from ptinto_opt.planners.optimiser.swing_sets import check_swing
 from ptinto_opt.planners.optimiser.warmstart import WarmStarts
 from ptinto_opt.robot.geometry import TRIPODS
 from ptinto_opt.robot.trajectory import Trajectory
@@ -49,7 +50,7 @@ class _Attempt:
     """One attempt's mode and the latest solution of its pace (the next solve's start)."""
 
     mode: Mode
-    look_lift: np.ndarray  # the look-ahead lift of each stance foot [m]: one per pace
+    look_lift: np.ndarray  # the look-ahead lift of each foot it lifts [m]: one per pace
     intent: Intent = STRAIGHT
     latest: Solution | None = None
     failures: list[str] = field(default_factory=list)
@@ -94,9 +95,28 @@ class PacePlanner:
         variant for any other direction or heading; the turning one for a turn."""
         if intent.straight and start.yaw == 0.0:
             return self.problems, self.coarse
+        return self.family(self.formulation_for(start, intent))
+
+    def formulation_for(self, start: Knot, intent: Intent):
+        """The formulation of a pace from ``start`` with ``intent``: the plain one for a
+        straight pace from a body facing +x, else its heading (or turning) variant."""
         form = self.params.problem_formulation
+        if intent.straight and start.yaw == 0.0:
+            return form
         turn = intent.turn_to is not None and abs(intent.turn_to - start.yaw) > 1e-3
-        return self.family(replace(form, heading=True, turning=turn))
+        return replace(form, heading=True, turning=turn)
+
+    def problems_for(self, start: Knot, intent: Intent, swing: tuple[int, ...]
+                     ) -> tuple[PaceProblem, PaceProblem]:
+        """The pace problem of swing set ``swing`` for a pace from ``start`` with
+        ``intent`` (as :meth:`families_for` chooses its formulation), and its knots-only
+        twin; a set other than a tripod's built on its first request."""
+        if swing in TRIPODS:
+            problems, coarse = self.families_for(start, intent)
+            return problems[swing], coarse[swing]
+        form, dense = self.formulation_for(start, intent), self.params.solver.dense_evals
+        return (pace_problem(form, swing, dense),
+                pace_problem(replace(form, samples=1), swing, dense))
 
     @property
     def first_solver(self) -> Solver:
@@ -122,10 +142,11 @@ class PacePlanner:
         candidates sooner); the best plan is kept.
 
         Args:
-            pace: the pace's number, from 1 (its tripod: TRIPODS[(pace - 1) % 2]).
+            pace: the pace's number, from 1 (its tripod: TRIPODS[(pace - 1) % 2], unless
+                the request names a swing set).
             start: the pose it starts from.
             start_row: the last state before it (the checker's continuity).
-            request: which solvers, landings excluded, posture, intent.
+            request: which solvers, landings excluded, posture, intent, swing set.
 
         Returns:
             The certified pace. Raises NoSolutionFound where no solver planned one (with
@@ -138,9 +159,12 @@ class PacePlanner:
             if k and best is None and not request.fallback:
                 break
             warm = self.warm.snapshot()  # what the plans so far left, should they be kept
+            # The swing set passed only when named: subclasses may plan tripods only.
+            extra = {} if request.swing is None else {"swing": request.swing}
             try:
                 plan = self.plan_pace(pace, start, start_row, solver, request.exclude,
-                                      request.posture, request.intent, request.look_lift)
+                                      request.posture, request.intent, request.look_lift,
+                                      **extra)
             except NoSolutionFound as exc:
                 failure = exc
                 if best is not None:
@@ -175,8 +199,8 @@ class PacePlanner:
         form = pp.form
         if form.solid or not form.obstacle_slots:
             return None
-        return pace_problems(replace(form, solid=True),
-                             self.params.solver.dense_evals)[pp.swing]
+        return pace_problem(replace(form, solid=True), pp.swing,
+                            self.params.solver.dense_evals)
 
     def _turn_target(self, start: Knot, it: Intent) -> float | None:
         """The pace's turn target: toward ``turn_to``, at most ``Limits.max_turn``."""
@@ -242,36 +266,50 @@ class PacePlanner:
     # -- a pace ----------------------------------------------------------------------
     def plan_pace(self, pace: int, start: Knot, start_row: Trajectory, solver: Solver,
                   exclude: frozenset = frozenset(), posture: float = 1.0,
-                  intent: Intent = STRAIGHT, look_lift: float | None = None) -> PacePlan:
-        """Plan and certify one pace with ``solver``; ``exclude``: landings (as in
-        :attr:`PacePlan.landing`) not to take again; ``posture``: the posture weight's
-        factor; ``intent``: where the pace goes; ``look_lift``: the look-ahead lift's
-        cap [m] (None: ``PaceParams.max_look_lift``). Raises NoSolutionFound."""
-        swing = TRIPODS[(pace - 1) % 2]
-        problems, coarse = self.families_for(start, intent)
-        pp = problems[swing]
+                  intent: Intent = STRAIGHT, look_lift: float | None = None,
+                  swing: tuple[int, ...] | None = None) -> PacePlan:
+        """Plan and certify one pace with ``solver``.
+
+        Args:
+            pace: the pace's number, from 1 (its rows are labelled with it).
+            start: the pose it starts from (six feet down).
+            start_row: the last state before it (the checker's continuity).
+            solver: the solver of every solve.
+            exclude: landings (as in :attr:`PacePlan.landing`) not to take again.
+            posture: the posture weight's factor.
+            intent: where the pace goes.
+            look_lift: the look-ahead lift's cap [m] (None: ``PaceParams.max_look_lift``).
+            swing: the legs that swing (0-based): one, two or a tripod (PTINTO.md section
+                10); None: the tripod TRIPODS[(pace - 1) % 2].
+
+        Returns:
+            The certified pace. Raises NoSolutionFound where no candidate certifies.
+        """
+        swing = TRIPODS[(pace - 1) % 2] if swing is None else check_swing(swing)
+        pp, coarse = self.problems_for(start, intent, swing)
         d = intent.direction
         rough = self.chooser.rough_ahead(start.body, start.feet, d)
-        # The look-ahead lifts this pace's stance feet as the next pace will: with the
-        # rough least lift where that pace may see rough ground, though this one does not.
+        # The look-ahead lifts the feet the next pace swings (after a tripod, this pace's
+        # stance feet): with the rough least lift where that pace may see rough ground,
+        # though this one does not.
         look_rough = rough or self.chooser.rough_next(start.body, start.feet, d)
         lifts = [self.chooser.look_lift(start.feet[j], look_rough, d, look_lift)
-                 for j in pp.stance]
+                 for j in pp.look_swing]
         att = _Attempt(Mode(solver, frozenset(exclude), rough, posture), np.array(lifts), intent)
         pace_params = self.params.pace
         guess_xy = guessed_landing(start, swing, pace_params.guess_advance, d).ravel()
         if pace_params.predict_landing and not rough:
             # One solve instead of two: on flat ground any point ahead lies on the same
-            # block top, and the gait repeats the previous pace of this tripod.
+            # block top, and the gait repeats the previous pace of this swing set.
             predicted = self.warm.predicted_landing(pp, start.body)
             free_xy = guess_xy if predicted is None else predicted
         else:
             free = [self.chooser.free_landing(start.feet[j], rough, d) for j in swing]
             try:
-                sol = self.solve(coarse[swing], self.setting(
+                sol = self.solve(coarse, self.setting(
                     pp, start, free, self.params.limits.angle_margin, att), att)
                 free_xy = pp.landing_xy(sol.x)
-                self.warm.remember(coarse[swing], sol)
+                self.warm.remember(coarse, sol)
             except NoSolutionFound as exc:
                 att.failures.append(f"free landing: {exc}")
                 free_xy = guess_xy
@@ -284,7 +322,7 @@ class PacePlanner:
                 continue
             if lookahead:
                 tried.append(landings)
-            out = self.try_landings(pace, pp, coarse[swing], start, start_row, landings,
+            out = self.try_landings(pace, pp, coarse, start, start_row, landings,
                                     lookahead, att)
             if out is not None:
                 return out

@@ -80,9 +80,10 @@ _UNUSED_BOX = np.array([0.0, 0.0, -3.0, 0.1, 0.1, 0.5])
 class PaceSetting:
     """Everything a pace problem's rules read to set up one solve.
 
-    ``landings`` (one per swing foot), ``look_lift`` (the look-ahead lift of each stance
-    foot [m]), ``w_mid`` (the posture weight), ``angle_margin`` [rad] (this try's margin
-    from Table I), ``lookahead`` (False: the look-ahead's constraints are dropped),
+    ``landings`` (one per swing foot), ``look_lift`` (the look-ahead lift of each foot it
+    lifts [m], in the order of ``PaceProblem.look_swing``), ``w_mid`` (the posture
+    weight), ``angle_margin`` [rad] (this try's margin from Table I), ``lookahead``
+    (False: the look-ahead's constraints are dropped),
     ``guess_advance`` [m] (the initial guess's body advance), ``payload`` (its mass [kg]
     and local point [m], for the statics variant), ``direction`` (the world direction the
     pace progresses in: a unit vector, or 0 to stay in place), ``turn_target`` (the
@@ -151,7 +152,8 @@ class PaceSetting:
         return np.arange(slots) < len(self.obstacles)
 
     def boxes(self) -> tuple[np.ndarray, np.ndarray]:
-        """The landing boxes as (lower, upper) bounds of the landing points, (6,) each."""
+        """The landing boxes as (lower, upper) bounds of the landing points [m], (x, y per
+        swing foot,) each."""
         lo = np.array([[ld.box[0], ld.box[2]] for ld in self.landings]).ravel()
         hi = np.array([[ld.box[1], ld.box[3]] for ld in self.landings]).ravel()
         return lo, hi

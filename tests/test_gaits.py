@@ -113,7 +113,7 @@ def test_a_pace_problem_bounds_the_com_by_the_polygon_of_the_feet_that_stand():
         assert pp.problem.x_slice("raise/lift_z").stop - pp.problem.x_slice(
             "raise/lift_z").start == len(swing)
         assert pp.problem.p_rules["look/lift"].layout.legs == pp.look_swing
-    # Only what was asked for was built: no tripod of this formulation, no other set.
+    # Only the sets asked for are built: no tripod of this formulation, no other set.
     assert sorted(pp.swing for pp in built_problems() if pp.form == form) == [
         (0, 1), (0, 3), (2,)]
 

@@ -93,11 +93,6 @@ class PaceProblem:
     look_swing: tuple[int, ...] = ()
 
     @property
-    def tripod(self) -> bool:
-        """Whether it swings a tripod (a compiled problem with a mirror twin)."""
-        return self.swing in TRIPODS
-
-    @property
     def family(self) -> str:
         """Problems of one family have the same variables and parameters."""
         return variant_name(self.form)

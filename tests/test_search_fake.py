@@ -73,6 +73,8 @@ def _search(planner: FakePlanner, goal_x: float = 100.0, max_paces: int = 40, **
 def _kind(request: PaceRequest) -> str:
     if request.fallback:
         return "ipopt"
+    if request.look_lift is not None:
+        return "mild-look"
     if request.exclude:
         return "other"
     if request.posture != 1.0:
@@ -100,12 +102,14 @@ def test_a_state_tries_its_expansions_in_their_declared_order():
     assert end.status == "blocked" and end.node.depth == 1
     from_root = [_kind(r) for p, _, r in planner.calls if p == 1]
     from_child = [_kind(r) for p, _, r in planner.calls if p == 2]
-    # The root's first worked: no Ipopt; other landings, as one was taken; postures.
-    assert from_root[:5] == ["first", "other", "other", "posture 4", "posture 0.2"]
+    # The root's first worked: no Ipopt; a milder look-ahead; other landings, as one was
+    # taken; postures.
+    assert from_root[:6] == ["first", "mild-look", "other", "other", "posture 4",
+                             "posture 0.2"]
     # The child's first failed: Ipopt alone next; nothing taken, so no other landings.
-    assert from_child[:4] == ["first", "ipopt", "posture 4", "posture 0.2"]
+    assert from_child[:5] == ["first", "ipopt", "mild-look", "posture 4", "posture 0.2"]
     # Widened: the wide expansions of both live states, in their order.
-    wide = [_kind(r) for _, _, r in planner.calls][9:]
+    wide = [_kind(r) for _, _, r in planner.calls][11:]
     assert wide.count("posture 10") == 2 and wide.count("veer") == 4
 
 
@@ -191,7 +195,8 @@ def test_an_ipopt_alone_request_waits_behind_the_cheaper_alternatives_of_the_pac
     _search(planner, goal_x=3.0).run()
     kinds = [(p, _kind(r)) for p, _, r in planner.calls]
     assert kinds[:3] == [(1, "first"), (2, "first"), (3, "first")]
-    assert (3, "ipopt") not in kinds[:5] and kinds[3][1] in ("other", "posture 4")
+    assert (3, "ipopt") not in kinds[:5] and kinds[3][1] in ("mild-look", "other",
+                                                             "posture 4")
 
 
 def test_an_expansion_is_declared_with_when_it_applies():

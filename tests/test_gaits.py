@@ -16,6 +16,7 @@ from ptinto_opt.planners.optimiser.setting import Landing, PaceSetting
 from ptinto_opt.planners.optimiser.swing_sets import (
     around_body,
     check_swing,
+    gait_sets,
     next_swing,
     standing,
     swing_sets,
@@ -88,6 +89,32 @@ def test_every_swing_set_leaves_a_support_and_its_look_ahead_too():
     for bad in ((0, 1, 2), (0, 2, 3), (), (1, 1), (0, 6)):
         with pytest.raises(ValueError):
             check_swing(bad)
+
+
+def test_the_gait_rules_give_the_sets_that_stand_front_legs_first():
+    feet, body = rest_feet_world((0.0, 0.0), 0.0), np.zeros(2)
+    after_135 = dict(last=TRIPODS[0], upcoming=TRIPODS[1], feet=feet, body_xy=body)
+    # The wave swings a leg that stood, the ripple an opposite pair; front legs first.
+    assert gait_sets("wave", direction=0.0, **after_135) == ((5,), (1,), (3,))
+    assert gait_sets("ripple", direction=0.0, **after_135) == ((0, 3), (2, 5), (1, 4))
+    assert gait_sets("tripod", direction=0.0, **after_135) == ()  # a tripod is next
+    # Going backwards, the rear legs lead; going left, legs 1, 2, 3.
+    assert gait_sets("wave", None, TRIPODS[0], feet, body, np.pi) == (
+        (2,), (3,), (1,), (4,), (0,), (5,))
+    assert gait_sets("ripple", None, (0,), feet, body, np.pi / 2) == (
+        (1, 4), (0, 3), (2, 5))
+    # After one leg: the tripods, the one whose triangle holds the body centre further
+    # first; the state's own next leg is never given again.
+    ahead = body + [0.3, 0.0]
+    ranked = gait_sets("tripod", (0,), (1,), feet, ahead, 0.0)
+    margins = [support_margin(ahead, feet[list(standing(s)), :2]) for s in ranked]
+    assert sorted(ranked) == sorted(TRIPODS) and margins[0] > margins[1]
+    assert (1,) not in gait_sets("wave", (0,), (1,), feet, body, 0.0)
+    # A set whose standing feet do not surround the body centre is left out.
+    off = body + [0.0, 0.9]  # beyond the edge between feet 1 and 3, on the left
+    assert (1,) not in gait_sets("wave", None, TRIPODS[0], feet, off, 0.0)
+    with pytest.raises(ValueError, match="gait"):
+        gait_sets("gallop", None, TRIPODS[0], feet, body, 0.0)
 
 
 def _groups(pp, kind: str) -> dict[str, int]:
@@ -246,3 +273,4 @@ def test_the_solid_twin_of_a_swing_set_is_its_own():
     assert twin is not None and twin.swing == (1, 4) and twin.form.solid
     assert twin.obstacle_slots == params.formulation.obstacle_slots > 0
     assert twin.problem.x_groups.keys() == pp.problem.x_groups.keys()
+

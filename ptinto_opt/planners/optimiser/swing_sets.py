@@ -6,6 +6,9 @@ has chosen it: :func:`next_swing` fixes it as this set turned one leg around the
 counter-clockwise. That is the other tripod after a tripod, the next leg of the wave
 1, 2, 3, 4, 5, 6 after one leg, and for the opposite pairs {1,4}, {2,5}, {3,6} the next
 pair of that ripple, so each rule repeats a gait that swings every leg once per cycle.
+
+The search may choose another set than that (:func:`gait_sets`: the gait rules its
+expansions ask for).
 """
 
 from __future__ import annotations
@@ -15,6 +18,7 @@ from itertools import combinations
 import numpy as np
 
 from ptinto_opt.robot.geometry import PTINTO, TRIPODS, RobotGeometry
+from ptinto_opt.statics.margins import support_margin
 
 ALL_LEGS = tuple(range(6))
 
@@ -86,3 +90,54 @@ def next_swing(swing: tuple[int, ...], geo: RobotGeometry = PTINTO) -> tuple[int
     """
     ring = around_body(ALL_LEGS, geo)
     return check_swing(ring[(ring.index(j) + 1) % len(ring)] for j in swing)
+
+
+# The gait rules an expansion may ask for (expansions.Expansion.gait).
+TRIPOD, RIPPLE, WAVE = "tripod", "ripple", "wave"
+GAITS = (TRIPOD, RIPPLE, WAVE)
+# The ripple's pairs: legs three apart around the body ({1,4}, {2,5}, {3,6}), which leave
+# four feet standing on both sides. Neighbouring pairs leave a diagonal through the body
+# centre: no margin at rest.
+OPPOSITE_PAIRS = ((0, 3), (1, 4), (2, 5))
+
+
+def gait_sets(gait: str, last: tuple[int, ...] | None, upcoming: tuple[int, ...],
+              feet: np.ndarray, body_xy: np.ndarray, direction: float,
+              geo: RobotGeometry = PTINTO) -> tuple[tuple[int, ...], ...]:
+    """The swing sets a gait rule gives a pace state, in the order to try them.
+
+    Args:
+        gait: ``tripod``: the two tripods, where the state's own next set is not one,
+            the one whose standing triangle holds the body centre further inside first;
+            ``ripple``: the opposite pairs other than ``last``; ``wave``: each single leg
+            not in ``last``. Ripple and wave sets come front legs first, along the
+            direction of movement (the feet that meet what lies ahead first), ties in
+            the order of the legs.
+        last: the set the state's pace swung (None at a root: no pace yet).
+        upcoming: the state's own next set, never given (the expansions without a gait
+            rule try it).
+        feet: the six feet in the world [m], (6, 3).
+        body_xy: the body centre in the world [m], (2,).
+        direction: the direction of movement in the body frame [rad] (0: the body's +x).
+        geo: the robot (its legs' edge azimuths).
+
+    Returns:
+        The sets, each sorted; those whose standing feet do not surround the body centre
+        left out (their pace could not lift its feet).
+    """
+    if gait not in GAITS:
+        raise ValueError(f"a gait rule must be one of {GAITS}, got {gait!r}")
+    last = () if last is None else last
+    if gait == TRIPOD:
+        sets = () if upcoming in TRIPODS else tuple(TRIPODS)
+    elif gait == RIPPLE:
+        sets = tuple(p for p in OPPOSITE_PAIRS if p != last)
+    else:
+        sets = tuple((j,) for j in ALL_LEGS if j not in last)
+    xy = np.asarray(feet, dtype=float)[:, :2]
+    held = {s: round(support_margin(body_xy, xy[list(standing(s, geo))]), 9) for s in sets}
+    out = [s for s in sets if s != upcoming and held[s] > 0.0]
+    if gait == TRIPOD:
+        return tuple(sorted(out, key=lambda s: -held[s]))
+    ahead = np.round(np.cos(np.asarray(geo.edge_azimuths) - direction), 9)
+    return tuple(sorted(out, key=lambda s: -max(ahead[j] for j in s)))

@@ -274,3 +274,35 @@ def test_the_solid_twin_of_a_swing_set_is_its_own():
     assert twin.obstacle_slots == params.formulation.obstacle_slots > 0
     assert twin.problem.x_groups.keys() == pp.problem.x_groups.keys()
 
+
+@pytest.mark.parametrize("method", ["optimised", "baseline"])
+def test_a_tripod_run_s_summary_counts_every_pace_a_tripod_pace(method):
+    from ptinto_opt.planners.methods import run_method
+    from ptinto_opt.runs.export import certified_summary
+
+    terrain = load_terrain("flat")
+    record = certified_summary(run_method(method, terrain, max_paces=3), terrain)
+    assert record["checker_ok"] and record["paces"] == 3
+    assert record["gait_paces"] == {"1": 0, "2": 0, "3": 3}
+
+
+def test_the_summary_counts_the_paces_by_their_swing_sets_whole_or_streamed():
+    from ptinto_opt.runs.certify import StreamCertifier
+    from ptinto_opt.runs.export import certified_summary
+    from ptinto_opt.runs.metrics import gait_paces, swing_legs
+    from ptinto_opt.runs.result import RunResult
+
+    terrain = load_terrain("flat")
+    parts = _walk(PacePlanner(terrain), terrain, [(2,), (3,), TRIPODS[0]])
+    traj = Trajectory.concatenate(parts)
+    swings = swing_legs(traj)
+    assert [tuple(np.flatnonzero(swings[p])) for p in (1, 2, 3)] == [(2,), (3,), (0, 2, 4)]
+    record = certified_summary(RunResult("optimised", "flat", "paces_exhausted", "three "
+                                         "paces", 3, traj, 0.1), terrain)
+    assert record["checker_ok"], record["checker_problems"]
+    assert record["gait_paces"] == {"1": 2, "2": 0, "3": 1}
+    cert = StreamCertifier(terrain, lambda text: None)
+    for a in range(0, len(traj), 37):  # parts that cut paces
+        cert.add(traj.slice(a, a + 37))
+    assert cert.gait_paces() == record["gait_paces"]
+    assert gait_paces([np.zeros(6, dtype=bool)]) == {"1": 0, "2": 0, "3": 0}

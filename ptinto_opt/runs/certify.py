@@ -12,7 +12,7 @@ import numpy as np
 from ptinto_opt.errors import StaticsError
 from ptinto_opt.robot.geometry import PTINTO, RobotGeometry
 from ptinto_opt.robot.trajectory import Trajectory, parse_csv_text, trajectory_csv_text
-from ptinto_opt.runs.metrics import heading_deg
+from ptinto_opt.runs.metrics import gait_paces, heading_deg, swing_legs
 from ptinto_opt.statics.checks import CHECKS
 from ptinto_opt.statics.loads import Loads
 from ptinto_opt.statics.stream import StaticsStream
@@ -36,11 +36,11 @@ class StreamCertifier:
     :attr:`report` is the checker's report of the whole trajectory, as
     :func:`~ptinto_opt.verify.checker.check_trajectory` would give it for the rows at once
     (the same broken invariants with their first rows, counts and the minimum margin),
-    and :meth:`pace_advances`, :attr:`rows`, :attr:`distance_m`, :attr:`path_length_m` and
-    :attr:`heading_deg` what a summary needs. Each part gets its statics (PTINTO.md
-    section 8, with ``loads``) before it is written; :attr:`statics` holds the run's work,
-    peaks, time and first state without equilibrium (for :func:`refuse_statics` once the
-    whole run is known).
+    and :meth:`pace_advances`, :meth:`gait_paces`, :attr:`rows`, :attr:`distance_m`,
+    :attr:`path_length_m` and :attr:`heading_deg` what a summary needs. Each part gets its
+    statics (PTINTO.md section 8, with ``loads``) before it is written; :attr:`statics`
+    holds the run's work, peaks, time and first state without equilibrium (for
+    :func:`refuse_statics` once the whole run is known).
     """
 
     def __init__(self, terrain: Terrain, write: Callable[[str], None],
@@ -55,6 +55,7 @@ class StreamCertifier:
         self._x0 = self._x1 = 0.0
         self.heading_deg = 0.0  # of the last row [deg]
         self._pace_x: dict[int, float] = {}  # x at the last row of each pace
+        self._swings: dict[int, np.ndarray] = {}  # the legs each pace swings, (6,) bool
 
     def add(self, part: Trajectory) -> None:
         if len(part) == 0:
@@ -83,6 +84,8 @@ class StreamCertifier:
         self.heading_deg = heading_deg(rows)
         for p in np.unique(rows.pace):
             self._pace_x[int(p)] = float(x[np.flatnonzero(rows.pace == p)[-1]])
+        for p, legs in swing_legs(rows).items():  # a pace may span parts
+            self._swings[p] = self._swings.get(p, np.zeros(6, dtype=bool)) | legs
         self.write(text)
         self._last = rows.slice(len(rows) - 1)
         self.rows += len(rows)
@@ -104,6 +107,11 @@ class StreamCertifier:
     def distance_m(self) -> float:
         """Body centre x at the end minus at the start [m]."""
         return self._x1 - self._x0
+
+    def gait_paces(self) -> dict[str, int]:
+        """The count of paces by the size of their swing set, as
+        :func:`ptinto_opt.runs.metrics.gait_paces` of the whole trajectory."""
+        return gait_paces(self._swings.values())
 
     def pace_advances(self) -> np.ndarray:
         """Body x advance of each pace [m], as :func:`ptinto_opt.runs.metrics.pace_advances`."""

@@ -10,7 +10,7 @@ import numpy as np
 
 from ptinto_opt.fileio import atomic_write_text, output_set
 from ptinto_opt.robot.trajectory import Trajectory, parse_csv_text, trajectory_csv_text, write_json
-from ptinto_opt.runs.metrics import rounded_heading
+from ptinto_opt.runs.metrics import gait_paces, rounded_heading, swing_legs
 from ptinto_opt.runs.result import RunResult, point_goal_distance
 from ptinto_opt.statics.loads import Loads
 
@@ -21,13 +21,14 @@ RUN_FILES = ("trajectory.csv", "trajectory_rejected.csv", "summary.json", "traje
 
 
 def summary(result: RunResult, report, advances: np.ndarray, distance_m: float, rows: int,
-            out: Path | None, path_m: float, heading: float, statics: dict | None = None
-            ) -> tuple[dict, str]:
+            out: Path | None, path_m: float, heading: float, statics: dict | None = None,
+            gaits: dict[str, int] | None = None) -> tuple[dict, str]:
     """The summary.json record of a run whose rows (``rows`` of them, the body advancing
     ``advances`` per pace and ``distance_m`` in all, along a path of ``path_m``, ending at
-    ``heading`` [deg]) got the checker's ``report``, with the ``statics`` fields of
-    PTINTO.md section 8, and the name of its trajectory file in ``out``: a run that fails
-    the checker is ``check_failed`` and its rows go to ``trajectory_rejected.csv``. With
+    ``heading`` [deg], with ``gaits`` paces by the size of their swing sets: its
+    ``gait_paces``) got the checker's ``report``, with the ``statics`` fields of PTINTO.md
+    section 8, and the name of its trajectory file in ``out``: a run that fails the
+    checker is ``check_failed`` and its rows go to ``trajectory_rejected.csv``. With
     ``out`` None the record lists no files (a run kept as numbers only, as a sweep's
     row)."""
     record = {
@@ -41,6 +42,7 @@ def summary(result: RunResult, report, advances: np.ndarray, distance_m: float, 
         "heading_deg": rounded_heading(heading, 6),
         "mean_stride_m": round(float(advances.mean()), 6) if len(advances) else 0.0,
         "best_stride_m": round(float(advances.max()), 6) if len(advances) else 0.0,
+        "gait_paces": gaits if gaits is not None else gait_paces(()),
         "min_stability_margin_m": round(float(report.min_margin_m), 6),
         "wall_time_s": round(result.wall_time_s, 4),
         **(statics or {}),
@@ -118,7 +120,8 @@ def _certified(result: RunResult, terrain, out: Path | None, loads: Loads | None
     refuse_statics(stream.failure, report)
     record, name = summary(result, report, result.pace_advances(), result.distance_m,
                            len(result.trajectory), out, result.path_length_m,
-                           result.heading_deg, stream.summary())
+                           result.heading_deg, stream.summary(),
+                           gait_paces(swing_legs(result.trajectory).values()))
     return record, name, text
 
 
@@ -145,7 +148,7 @@ def stream_and_export(run: Callable[[Callable[[Trajectory], None]], RunResult], 
         refuse_statics(cert.statics.failure, report)
         record, name = summary(result, report, cert.pace_advances(), cert.distance_m,
                                cert.rows, out, cert.path_length_m, cert.heading_deg,
-                               cert.statics.summary())
+                               cert.statics.summary(), cert.gait_paces())
         if name != part.name:
             os.replace(part, stage / name)
         write_json(stage / "summary.json", record)

@@ -26,6 +26,36 @@ def pace_advances(traj: Trajectory) -> np.ndarray:
     return np.array(out)
 
 
+def swing_legs(traj: Trajectory) -> dict[int, np.ndarray]:
+    """The legs each pace swings: those unsupported at some row of the pace.
+
+    Args:
+        traj: the trajectory (its ``pace`` and ``supp`` columns).
+
+    Returns:
+        {pace: (6,) bool}, for each pace with rows.
+    """
+    return {int(p): ~traj.supp[traj.pace == p].all(axis=0) for p in np.unique(traj.pace)}
+
+
+def gait_paces(swings) -> dict[str, int]:
+    """The count of paces by the size of their swing set (PTINTO.md section 10).
+
+    Args:
+        swings: each pace's swing legs, (6,) bool (as :func:`swing_legs` gives them).
+
+    Returns:
+        {"1": paces swinging one leg, "2": two, "3": a tripod}; a pace that swings no
+        leg is in none.
+    """
+    out = {"1": 0, "2": 0, "3": 0}
+    for legs in swings:
+        n = str(int(np.count_nonzero(legs)))
+        if n in out:
+            out[n] += 1
+    return out
+
+
 def path_length_m(traj: Trajectory) -> float:
     """Horizontal length of the body centre's path [m] (PTINTO.md section 7)."""
     return float(path_steps(traj.body_pos).sum())

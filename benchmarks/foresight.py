@@ -32,7 +32,7 @@ def params_of(variant: str):
     """The planner's parameters of ``variant`` (``default``, ``cap=C``, ``alt=C`` or
     ``cap=C,alt=D``)."""
     from ptinto_opt.planners.optimiser.expansions import EXPANSIONS, Expansion
-    from ptinto_opt.planners.optimiser.params import PaceParams, PlannerParams, Routing, Search
+    from ptinto_opt.planners.optimiser.params import PaceParams, PlannerParams, Routing
 
     out = PlannerParams(routing=Routing(routes=False))
     if variant == "default":
@@ -55,7 +55,8 @@ def params_of(variant: str):
         if kind == "cap":
             out = replace(out, pace=PaceParams(max_look_lift=cap))
         elif kind == "alt":
-            ahead = EXPANSIONS[:2] + (Expansion("foresight", look_lift=cap),) + EXPANSIONS[2:]
+            k = [e.name for e in EXPANSIONS].index("ipopt") + 1
+            ahead = EXPANSIONS[:k] + (Expansion("foresight", look_lift=cap),) + EXPANSIONS[k:]
             out = replace(out, search=replace(out.search, expansions=ahead))
         else:
             raise SystemExit(f"unknown variant {variant!r}: default, cap=C, alt=C, "

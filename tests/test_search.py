@@ -21,6 +21,7 @@ from ptinto_opt.planners.optimiser.params import (
 from ptinto_opt.planners.optimiser.planner import plan
 from ptinto_opt.planners.optimiser.search import state_key
 from ptinto_opt.planners.optimiser.setting import STRAIGHT
+from ptinto_opt.robot.geometry import TRIPODS
 from ptinto_opt.terrain.ground import load_terrain
 from ptinto_opt.verify.checker import check_trajectory
 
@@ -133,14 +134,16 @@ def test_a_run_that_gets_no_further_ends_blocked_within_its_budget_saying_where(
     _certified(result, terrain)
 
 
-def test_pace_states_within_a_centimetre_and_the_same_next_tripod_are_one_state():
+def test_pace_states_within_a_centimetre_and_the_same_next_swing_set_are_one_state():
     feet = np.arange(18, dtype=float).reshape(6, 3) / 10
     a = Knot(np.array([1.0, 2.0, 1.14]), 0.0, 0.0, feet)
     b = Knot(np.array([1.001, 2.0, 1.14]), 0.0, 0.0, feet + 0.001)
     c = Knot(np.array([1.03, 2.0, 1.14]), 0.0, 0.0, feet)
-    assert state_key(a, 2) == state_key(b, 4)
-    assert state_key(a, 2) != state_key(a, 3)  # the other tripod swings next
-    assert state_key(a, 2) != state_key(c, 2)
+    first, other = TRIPODS
+    assert state_key(a, first) == state_key(b, first)
+    assert state_key(a, first) != state_key(a, other)  # the other tripod swings next
+    assert state_key(a, first) != state_key(a, (2,))  # one leg swings next
+    assert state_key(a, first) != state_key(c, first)
 
 
 def test_a_twenty_centimetre_step_down_is_descended_without_a_posture_dead_end(plans):

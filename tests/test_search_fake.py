@@ -1,5 +1,6 @@
-"""The search driven by a fake pace planner (no NLP): its expansion order, duplicate
-merging, window commitment, budget and anytime result, in milliseconds."""
+"""The search driven by a fake pace planner (no NLP): its expansion order, the swing sets
+it chooses, duplicate merging, window commitment, budget and anytime result, in
+milliseconds."""
 
 from __future__ import annotations
 
@@ -13,7 +14,8 @@ from ptinto_opt.planners.optimiser.attempt import PLAIN, PacePlan, PaceRequest
 from ptinto_opt.planners.optimiser.densify import Knot
 from ptinto_opt.planners.optimiser.expansions import EXPANSIONS, Expansion
 from ptinto_opt.planners.optimiser.params import PACE_REACH, PlannerParams, Search
-from ptinto_opt.planners.optimiser.search import Node, PaceSearch
+from ptinto_opt.planners.optimiser.search import Node, PaceSearch, state_key
+from ptinto_opt.robot.geometry import TRIPODS
 from ptinto_opt.robot.trajectory import State, Trajectory
 from ptinto_opt.terrain.ground import load_terrain
 
@@ -42,6 +44,7 @@ class FakePlanner:
         self.rule, self.cost = rule, cost
         self.params = PlannerParams(search=search or Search())
         self.has_fallback = True
+        self.any_swing = True
         self.solves = 0
         self.calls: list[tuple[int, float, PaceRequest]] = []
 
@@ -66,11 +69,17 @@ class FakePlanner:
 
 
 
+def _named(name: str) -> Expansion:
+    return next(e for e in EXPANSIONS if e.name == name)
+
+
 def _search(planner: FakePlanner, goal_x: float = 100.0, max_paces: int = 40, **kw):
     return PaceSearch(planner, FLAT, _root(), goal_x, max_paces, **kw)
 
 
 def _kind(request: PaceRequest) -> str:
+    if request.swing is not None:
+        return "legs " + "".join(str(j + 1) for j in request.swing)
     if request.fallback:
         return "ipopt"
     if request.look_lift is not None:
@@ -100,17 +109,23 @@ def test_a_state_tries_its_expansions_in_their_declared_order():
                           else None)
     end = _search(planner).run()
     assert end.status == "blocked" and end.node.depth == 1
-    from_root = [_kind(r) for p, _, r in planner.calls if p == 1]
-    from_child = [_kind(r) for p, _, r in planner.calls if p == 2]
+    kinds = [(p, _kind(r)) for p, _, r in planner.calls]
+    widened = next(k for k, (_, kind) in enumerate(kinds) if kind == "posture 10")
+    from_root = [kind for p, kind in kinds[:widened] if p == 1]
+    from_child = [kind for p, kind in kinds[:widened] if p == 2]
     # The root's first worked: no Ipopt; a milder look-ahead; other landings, as one was
-    # taken; postures.
-    assert from_root[:6] == ["first", "mild-look", "other", "other", "posture 4",
-                             "posture 0.2"]
-    # The child's first failed: Ipopt alone next; nothing taken, so no other landings.
-    assert from_child[:5] == ["first", "ipopt", "mild-look", "posture 4", "posture 0.2"]
+    # taken; postures; the ripple's pairs and the wave's legs, front legs first.
+    assert from_root == ["first", "mild-look", "other", "other", "posture 4", "posture 0.2",
+                         "legs 14", "legs 36", "legs 25",
+                         "legs 1", "legs 6", "legs 2", "legs 5", "legs 3", "legs 4"]
+    # The child's first failed: Ipopt alone next; nothing taken, so no other landings;
+    # the wave swings only the legs that stood in the pace before ({2, 4, 6}).
+    assert from_child == ["first", "ipopt", "mild-look", "posture 4", "posture 0.2",
+                          "legs 14", "legs 36", "legs 25", "legs 6", "legs 2", "legs 4"]
     # Widened: the wide expansions of both live states, in their order.
-    wide = [_kind(r) for _, _, r in planner.calls][11:]
+    wide = [kind for _, kind in kinds[widened:]]
     assert wide.count("posture 10") == 2 and wide.count("veer") == 4
+    assert len(wide) == 8
 
 
 def test_the_priority_is_paces_plus_weighted_paces_left_plus_weighted_extra_solves():
@@ -118,15 +133,15 @@ def test_the_priority_is_paces_plus_weighted_paces_left_plus_weighted_extra_solv
     search = _search(planner)
     node = Node(3, replace(_root().end, body=np.array([2.2, 2.5, 1.14])), _root().rows)
     node.score = 2.2
-    ipopt = EXPANSIONS[1]
+    ipopt = _named("ipopt")
     p = Search()
     f = search.priority(node, ipopt)
     assert f == pytest.approx(3 - p.weight / PACE_REACH * 2.2
                               + p.solve_weight * ipopt.extra_solves)
     # A pace of the path is worth weight / PACE_REACH paces per metre: 10 cm at 9.4.
     further = Node(4, node.end, node.rows, score=2.3)
-    assert search.priority(further, EXPANSIONS[0]) == pytest.approx(
-        search.priority(node, EXPANSIONS[0]))
+    assert search.priority(further, _named("first")) == pytest.approx(
+        search.priority(node, _named("first")))
 
 
 def test_a_dead_end_sends_the_search_back_to_the_best_alternative():
@@ -145,8 +160,8 @@ def test_a_dead_end_sends_the_search_back_to_the_best_alternative():
 
 def test_a_state_already_planned_from_is_merged_not_planned_again():
     """Other landings land where the first did: the same state, counted a duplicate."""
-    planner = FakePlanner(lambda pace, x, r: 0.5 if pace == 1 else None,
-                          Search(wide_expansions=()))
+    planner = FakePlanner(lambda pace, x, r: 0.5 if pace == 1 and r.swing is None
+                          else None, Search(wide_expansions=()))
     end = _search(planner).run()
     assert end.counters["search_duplicates"] >= 2  # the other landings and the postures
     assert end.counters["search_nodes"] == 2  # the root and its one pace
@@ -199,14 +214,84 @@ def test_an_ipopt_alone_request_waits_behind_the_cheaper_alternatives_of_the_pac
                                                              "posture 4")
 
 
+def _legs(request: PaceRequest, pace: int) -> tuple[int, ...]:
+    """The swing set a request asks for (none named: the pace number's tripod)."""
+    return TRIPODS[(pace - 1) % 2] if request.swing is None else request.swing
+
+
+def _band(legs: dict[int, float], x1: float = 2.6, beyond: bool = True):
+    """A rule: in 2 m <= x < x1 [m] only the single legs of ``legs`` plan (their advance
+    [m]), before and (if ``beyond``) after only the tripods (0.5 m)."""
+    def rule(pace, x, r):
+        swing = _legs(r, pace)
+        if 2.0 - 1e-9 <= x < x1 - 1e-9:
+            return legs.get(swing[0]) if len(swing) == 1 else None
+        return 0.5 if len(swing) == 3 and (beyond or x < 2.0) else None
+    return rule
+
+
+def test_where_no_tripod_gets_on_the_search_swings_one_leg_at_a_time_then_tripods_again():
+    """From x = 2 m to 2.6 m no tripod or pair plans, a single leg does: after the tripod
+    alternatives, the pairs and the wave in their declared order, the wave pace of the
+    front leg 1; then each state swings its next leg (2, 3, 4) after its tripods failed,
+    and past 2.6 m the tripods again."""
+    planner = FakePlanner(_band({j: 0.15 for j in range(6)}))
+    search = _search(planner, goal_x=4.0)
+    end = search.run()
+    assert end.status == "reached"
+    path = end.node.path()
+    assert [n.swing for n in path] == [None, (0, 2, 4), (1, 3, 5), (0,), (1,), (2,), (3,),
+                                       (0, 2, 4), (1, 3, 5), (0, 2, 4)]
+    assert [n.next_swing for n in path[3:7]] == [(1,), (2,), (3,), (4,)]
+    from_two = [_kind(r) for p, x, r in planner.calls if p == 3 and x == 2.0]
+    assert from_two == ["first", "ipopt", "mild-look", "posture 4", "posture 0.2",
+                        "legs 14", "legs 36", "legs 25", "legs 1"]
+    # A wave state tries the tripods (equally supported: in their order) before its next
+    # leg; the pace number's tripod is not named.
+    after_one = [(_legs(r, p), r.swing is None) for p, _, r in planner.calls if p == 4]
+    assert after_one == [((0, 2, 4), False), ((1, 3, 5), True), ((1,), False)]
+
+
+def test_the_same_pose_with_another_set_to_swing_next_is_another_state():
+    """From x = 2 m legs 1 and 5 plan but nothing after them: the fake moves every foot
+    alike, so both wave paces end in the same pose, yet they swing 2 or 6 next: two
+    states, each planned from, not one and a duplicate."""
+    planner = FakePlanner(_band({0: 0.15, 4: 0.15}, 2.1, beyond=False),
+                          Search(wide_expansions=()))
+    search = _search(planner, goal_x=4.0)
+    end = search.run()
+    assert end.status == "blocked" and end.node.x == pytest.approx(2.15)
+    waved = [n for n in search.nodes if n.swing is not None and len(n.swing) == 1]
+    assert sorted(n.next_swing for n in waved) == [(1,), (5,)]
+    np.testing.assert_array_equal(waved[0].end.feet, waved[1].end.feet)
+    assert len({state_key(n.end, n.next_swing) for n in waved}) == 2
+    assert state_key(waved[0].end, waved[0].next_swing) in search.seen
+    assert {_kind(r) for p, x, r in planner.calls if p == 4} >= {"legs 2", "legs 6"}
+
+
+def test_a_planner_of_tripods_alone_gets_no_other_swing_set():
+    planner = FakePlanner(_band({j: 0.15 for j in range(6)}), Search(wide_expansions=()))
+    planner.any_swing = False
+    end = _search(planner, goal_x=4.0).run()
+    assert end.status == "blocked" and end.node.x == pytest.approx(2.0)
+    assert all(r.swing is None for _, _, r in planner.calls)
+
+
 def test_an_expansion_is_declared_with_when_it_applies():
     with pytest.raises(ValueError, match="when"):
         Expansion("x", when="sometimes")
     fallback = Expansion("ipopt", "after_failure", "fallback")
-    assert fallback.applies(True, False, True) and not fallback.applies(False, False, True)
-    assert not fallback.applies(True, False, False)  # no solver to fall back on
+    assert fallback.applies(True, False, True, True)
+    assert not fallback.applies(False, False, True, True)
+    assert not fallback.applies(True, False, False, True)  # no solver to fall back on
     other = Expansion("other", "after_a_pace", exclude_taken=True)
-    assert other.applies(False, True, True) and not other.applies(False, False, True)
+    assert other.applies(False, True, True, True) and not other.applies(False, False, True,
+                                                                        True)
+    with pytest.raises(ValueError, match="gait"):
+        Expansion("x", gait="gallop")
+    wave = Expansion("wave", gait="wave")
+    assert wave.applies(False, False, True, True)
+    assert not wave.applies(False, False, True, False)  # the planner swings tripods only
 
 
 def test_an_expansion_asks_for_its_look_ahead_lift_cap_and_its_direction():
@@ -215,7 +300,7 @@ def test_an_expansion_asks_for_its_look_ahead_lift_cap_and_its_direction():
     root = search.window_root
     ask = search.request(root, Expansion("foresight", look_lift=0.5, veer=0.5))
     assert ask.look_lift == 0.5 and ask.intent.direction[1] > 0.4  # turned left
-    assert search.request(root, EXPANSIONS[0]).look_lift is None  # the planner's own cap
+    assert search.request(root, _named("first")).look_lift is None  # the planner's own cap
 
 
 def test_the_look_ahead_lift_clears_a_step_ahead_up_to_its_cap():
@@ -236,10 +321,12 @@ def test_the_foresight_benchmarks_variants_set_the_cap_or_add_the_expansion():
 
     assert foresight.params_of("cap=0.5").pace.max_look_lift == 0.5
     added = foresight.params_of("alt=0.45").search.expansions
-    assert [e.name for e in added[:3]] == ["first", "ipopt", "foresight"]
-    assert added[2].look_lift == 0.45
+    names = [e.name for e in added]
+    k = names.index("ipopt")
+    assert names[k - 1:k + 2] == ["first", "ipopt", "foresight"]
+    assert added[k + 1].look_lift == 0.45
     assert foresight.params_of("default").search.expansions == EXPANSIONS
     both = foresight.params_of("cap=0.5,alt=0.3")
-    assert both.pace.max_look_lift == 0.5 and both.search.expansions[2].look_lift == 0.3
+    assert both.pace.max_look_lift == 0.5 and both.search.expansions[k + 1].look_lift == 0.3
     with pytest.raises(SystemExit, match="unknown variant"):
         foresight.params_of("cap=high")

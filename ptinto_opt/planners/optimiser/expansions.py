@@ -11,6 +11,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from ptinto_opt.planners.optimiser.swing_sets import GAITS, RIPPLE, TRIPOD, WAVE
+
 ALWAYS = "always"
 AFTER_FAILURE = "after_failure"  # the state's previous expansion planned no pace
 AFTER_A_PACE = "after_a_pace"  # some pace was planned from the state already
@@ -35,6 +37,11 @@ class Expansion:
         posture: the factor of the posture weight (1: the planner's own).
         veer: the course's direction turned by this angle [rad] (0: along the course).
         look_lift: the cap of the look-ahead's lift [m] (None: ``PaceParams.max_look_lift``).
+        gait: the swing sets it tries, one attempt each in turn: None, the state's own
+            next set (after a pace swinging S, the set ``swing_sets.next_swing`` gives);
+            else a rule of ``swing_sets.gait_sets`` (``tripod``, ``ripple``, ``wave``),
+            which applies only where the planner plans any swing set and the rule gives
+            the state a set.
         extra_solves: what the expansion costs beyond a first attempt, in solves as the
             budget counts them; the search's priority adds ``Search.solve_weight`` paces
             per solve of it.
@@ -47,6 +54,7 @@ class Expansion:
     posture: float = 1.0
     veer: float = 0.0
     look_lift: float | None = None
+    gait: str | None = None
     extra_solves: float = 0.0
 
     def __post_init__(self) -> None:
@@ -55,19 +63,27 @@ class Expansion:
         if self.solvers not in SOLVERS:
             raise ValueError(f"an expansion's solvers must be one of {SOLVERS}, got "
                              f"{self.solvers!r}")
+        if self.gait is not None and self.gait not in GAITS:
+            raise ValueError(f"an expansion's gait must be None or one of {GAITS}, got "
+                             f"{self.gait!r}")
         if self.posture <= 0.0 or self.extra_solves < 0.0:
             raise ValueError("an expansion's posture must be positive and its extra_solves "
                              "at least 0")
 
-    def applies(self, previous_failed: bool, planned_from: bool, fallback: bool) -> bool:
-        """Whether it applies to a state.
+    def applies(self, previous_failed: bool, planned_from: bool, fallback: bool,
+                any_swing: bool) -> bool:
+        """Whether it applies to a state (a gait rule's also needs a set for it).
 
         Args:
             previous_failed: the state's previous expansion in the list planned no pace.
             planned_from: a pace was planned from the state already.
             fallback: the planner has solvers after its first.
+            any_swing: the planner plans any swing set (else only the pace number's
+                tripod).
         """
         if self.solvers == "fallback" and not fallback:
+            return False
+        if self.gait is not None and not any_swing:
             return False
         if self.when == AFTER_FAILURE:
             return previous_failed
@@ -81,7 +97,18 @@ class Expansion:
 # that the cheaper alternatives of the paces before go first.
 IPOPT_EXTRA_SOLVES = 30.0
 
+# A ripple or wave pace gets a third to two thirds as far as a tripod pace: it waits one
+# solve (a third of a pace at Search.solve_weight = 1/3) behind, so that the tripod
+# alternatives of the states about as far on the path go first (the pace before's where
+# that pace crept less than 13 cm, the paces after's where they advance more than 7 cm).
+# A whole pace or more, and on hard ground the search spends its budget on creeping
+# tripod paces before it tries another set.
+GAIT_EXTRA_SOLVES = 1.0
+
 EXPANSIONS: tuple[Expansion, ...] = (
+    # After a wave or ripple pace, back to the tripods where they stand: the fastest gait
+    # (it never applies where a tripod swings next).
+    Expansion("tripod", gait=TRIPOD),
     Expansion("first"),
     Expansion("ipopt", AFTER_FAILURE, "fallback", extra_solves=IPOPT_EXTRA_SOLVES),
     # Where the look-ahead's full lift (up to PaceParams.max_look_lift) makes the pace
@@ -93,6 +120,10 @@ EXPANSIONS: tuple[Expansion, ...] = (
     # own weight leads only into dead ends.
     Expansion("posture", posture=4.0),
     Expansion("posture", posture=0.2),
+    # Where no tripod pace gets on: two legs, then one (the more legs swing, the further
+    # a pace gets).
+    Expansion("ripple", gait=RIPPLE, extra_solves=GAIT_EXTRA_SOLVES),
+    Expansion("wave", gait=WAVE, extra_solves=GAIT_EXTRA_SOLVES),
 )
 
 WIDE_EXPANSIONS: tuple[Expansion, ...] = (

@@ -11,6 +11,7 @@ solver, which landings it may not take) is its :class:`Mode`.
 
 from __future__ import annotations
 
+import inspect
 from dataclasses import dataclass, field, replace
 from itertools import chain
 
@@ -127,6 +128,13 @@ class PacePlanner:
     def has_fallback(self) -> bool:
         """Whether solvers follow the first (a :class:`PaceRequest` may ask for them)."""
         return len(self.solvers) > 1
+
+    @property
+    def any_swing(self) -> bool:
+        """Whether :meth:`plan_pace` takes a swing set (a subclass may plan the pace
+        number's tripods only): a :class:`PaceRequest` may then name one."""
+        params = inspect.signature(self.plan_pace).parameters
+        return "swing" in params or any(p.kind is p.VAR_KEYWORD for p in params.values())
 
     @property
     def spent(self) -> int:

@@ -221,7 +221,8 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
         for node in best.path()[1:]:
             on_final(node)
         course = rerouted
-        restart = Node(best.depth, best.end, best.last_row())
+        restart = Node(best.depth, best.end, best.last_row(), swing=best.swing,
+                       next_swing=best.next_swing)
         search = PaceSearch(planner, terrain, restart, goal_x, max_paces, progress,
                             on_final, course)
         end = search.run()

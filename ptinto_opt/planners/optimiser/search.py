@@ -2,10 +2,11 @@
 "Search").
 
 - **States**: the end of a planned pace (:class:`Node`); states closer than 1 cm in the
-  body and every foot, with the same tripod to swing next, are one (:func:`state_key`).
+  body and every foot, with the same swing set next, are one (:func:`state_key`).
 - **Successors**: each state's expansions (:mod:`.expansions`), declared as data and
-  tried in their order, one queue entry per state at a time; once widened, each state
-  also works through the wide expansions.
+  tried in their order (an expansion with a gait rule: each of its swing sets in turn),
+  one queue entry per state at a time; once widened, each state also works through the
+  wide expansions.
 - **Priority** (paces, lowest first): ``f = paces + weight * paces_left +
   solve_weight * extra_solves``, paces_left the course's way to go over
   :data:`~.params.PACE_REACH`; ties first come, first served.
@@ -37,7 +38,8 @@ from ptinto_opt.planners.optimiser.expansions import Expansion
 from ptinto_opt.planners.optimiser.pace import PacePlanner
 from ptinto_opt.planners.optimiser.params import PACE_REACH
 from ptinto_opt.planners.optimiser.setting import Intent
-from ptinto_opt.robot.geometry import STEP
+from ptinto_opt.planners.optimiser.swing_sets import gait_sets, next_swing
+from ptinto_opt.robot.geometry import STEP, TRIPODS
 from ptinto_opt.robot.trajectory import Trajectory
 from ptinto_opt.terrain.ground import Terrain
 
@@ -52,7 +54,9 @@ class Node:
     to this one that advanced less than one Step; ``taken``: the landings of the paces
     planned from here so far (an alternative may not take them again); ``time``: what
     planning this pace took [s] (its failed tries included); ``score``: the course's
-    progress at the end [m] (the body x for a line goal).
+    progress at the end [m] (the body x for a line goal); ``swing``: the legs the pace
+    swung (0-based; None at a root); ``next_swing``: the set the state swings next unless
+    an expansion asks for another (default: the pace number's tripod, TRIPODS[depth % 2]).
     """
 
     depth: int
@@ -64,10 +68,14 @@ class Node:
     taken: set = field(default_factory=set)
     failure: str | None = None  # why the latest attempt from here failed
     score: float | None = None
+    swing: tuple[int, ...] | None = None
+    next_swing: tuple[int, ...] | None = None
 
     def __post_init__(self) -> None:
         if self.score is None:
             self.score = float(self.end.body[0])
+        if self.next_swing is None:
+            self.next_swing = TRIPODS[self.depth % 2]
 
     @property
     def x(self) -> float:
@@ -112,11 +120,12 @@ def veered(intent: Intent, angle: float) -> Intent:
                   intent.body_box)
 
 
-def state_key(knot: Knot, depth: int, grid: float = 0.01) -> tuple:
+def state_key(knot: Knot, swing: tuple[int, ...], grid: float = 0.01) -> tuple:
     """Pace states closer than ``grid`` [m] in body position and every foot, with the same
-    tripod to swing next, are one state (the search plans from the first only)."""
+    set ``swing`` (0-based legs) to swing next, are one state (the search plans from the
+    first only)."""
     q = np.round(np.concatenate([knot.body, knot.feet.ravel()]) / grid).astype(int)
-    return (depth % 2, *q.tolist())
+    return (tuple(swing), *q.tolist())
 
 
 class PaceSearch:
@@ -124,8 +133,8 @@ class PaceSearch:
     parameters give the same plan on the same machine and BLAS).
 
     The planner is anything with :class:`~.pace.PacePlanner`'s ``plan_request``,
-    ``spent``, ``has_fallback``, ``solves`` and ``params`` (the tests drive the search
-    with a fake one)."""
+    ``spent``, ``has_fallback``, ``any_swing``, ``solves`` and ``params`` (the tests drive
+    the search with a fake one)."""
 
     def __init__(self, planner: PacePlanner, terrain: Terrain, root: Node,
                  goal_x: float | None, max_paces: int,
@@ -138,7 +147,7 @@ class PaceSearch:
         self.max_paces = max_paces
         root.score = self.course.progress(root.end)
         self.on_pace, self.on_final = on_pace, on_final
-        self.queue: list[tuple[float, int, Node, int, int]] = []
+        self.queue: list[tuple[float, int, Node, int, int, int]] = []
         self.lists = (self.params.expansions, self.params.wide_expansions)
         self.per_metre = self.params.weight / PACE_REACH  # priority per metre to go
         self.widened = False
@@ -146,7 +155,7 @@ class PaceSearch:
         self.seq = 0  # queue tie-break: first come, first served
         self.window_root = root  # the newest node no re-plan may leave (its rows are final)
         self.best = root  # the node furthest ahead
-        self.seen = {state_key(root.end, 0)}
+        self.seen = {state_key(root.end, root.next_swing)}
         self.solves_at_best = self.spent()  # when the search last got further
         self.x_at_best = root.score
         self.t0 = time.perf_counter()
@@ -164,60 +173,98 @@ class PaceSearch:
         return (node.depth - self.per_metre * node.score
                 + self.params.solve_weight * expansion.extra_solves)
 
-    def push_from(self, node: Node, which: int, index: int, failed: bool) -> None:
-        """Queue ``node``'s first expansion after ``index`` in its list ``which`` that
-        applies (``failed``: whether the attempt at ``index`` planned no pace)."""
+    def push_from(self, node: Node, which: int, index: int, failed: bool,
+                  member: int = 0) -> None:
+        """Queue ``node``'s next attempt after set ``member`` of its expansion ``index`` in
+        its list ``which``: the expansion's next swing set, else the first set of the
+        first expansion after it that applies (``failed``: whether that attempt planned no
+        pace)."""
         expansions = self.lists[which]
+        if index >= 0 and member + 1 < len(self.swing_sets(node, expansions[index])):
+            self.push(node, which, index, member + 1)
+            return
         for k in range(index + 1, len(expansions)):
-            if expansions[k].applies(failed, bool(node.taken), self.planner.has_fallback):
-                heapq.heappush(self.queue, (self.priority(node, expansions[k]), self.seq,
-                                            node, which, k))
-                self.seq += 1
+            if expansions[k].applies(failed, bool(node.taken), self.planner.has_fallback,
+                                     self.planner.any_swing) \
+                    and self.swing_sets(node, expansions[k]):
+                self.push(node, which, k, 0)
                 return
 
-    def pop(self) -> tuple[Node, int, int] | None:
+    def push(self, node: Node, which: int, k: int, member: int) -> None:
+        """Queue ``node``'s attempt with swing set ``member`` of its expansion ``k``."""
+        heapq.heappush(self.queue, (self.priority(node, self.lists[which][k]), self.seq,
+                                    node, which, k, member))
+        self.seq += 1
+
+    def pop(self) -> tuple[Node, int, int, int] | None:
         while self.queue:
-            _, _, node, which, k = heapq.heappop(self.queue)
+            _, _, node, which, k, member = heapq.heappop(self.queue)
             if node is self.window_root or node.descends_from(self.window_root):
-                return node, which, k
+                return node, which, k, member
         return None
 
+    def swing_sets(self, node: Node, expansion: Expansion) -> tuple[tuple[int, ...], ...]:
+        """The swing sets an expansion tries from a node.
+
+        Args:
+            node: the pace state.
+            expansion: its expansion.
+
+        Returns:
+            The sets (0-based legs), one attempt each, in turn: the node's next set, or
+            those of the expansion's gait rule (:func:`~.swing_sets.gait_sets`, front
+            legs first along the course's direction); empty where the rule gives none.
+        """
+        if expansion.gait is None:
+            return (node.next_swing,)
+        d = self.course.intent(node.end).direction
+        ahead = 0.0 if d == (0.0, 0.0) else math.atan2(d[1], d[0]) - node.end.yaw
+        return gait_sets(expansion.gait, node.swing, node.next_swing, node.end.feet,
+                         node.end.body[:2], ahead)
+
     # -- one attempt -----------------------------------------------------------------
-    def request(self, node: Node, expansion: Expansion) -> PaceRequest:
-        """The pace request ``expansion`` makes from ``node``."""
+    def request(self, node: Node, expansion: Expansion,
+                swing: tuple[int, ...] | None = None) -> PaceRequest:
+        """The pace request ``expansion`` makes from ``node`` swinging ``swing`` (None: the
+        node's next set); the pace number's tripod is not named (the planner's own)."""
+        swing = node.next_swing if swing is None else swing
+        named = None if swing == TRIPODS[node.depth % 2] else swing
         intent = self.course.intent(node.end)
         if expansion.veer:  # another direction of movement (the paper's future work)
             intent = veered(intent, expansion.veer)
         return PaceRequest(fallback=expansion.solvers == "fallback",
                            exclude=frozenset(node.taken) if expansion.exclude_taken
                            else frozenset(), posture=expansion.posture, intent=intent,
-                           look_lift=expansion.look_lift)
+                           look_lift=expansion.look_lift, swing=named)
 
-    def attempt(self, node: Node, which: int, k: int) -> Node | None:
-        """Plan the pace after ``node`` as its expansion ``k`` of list ``which`` asks; the
-        new node, or None (failed, a dead end or a state already planned from). Queues
-        the node's next expansion."""
+    def attempt(self, node: Node, which: int, k: int, member: int = 0) -> Node | None:
+        """Plan the pace after ``node`` as its expansion ``k`` of list ``which`` asks, with
+        that expansion's swing set ``member``; the new node, or None (failed, a dead end
+        or a state already planned from). Queues the node's next attempt."""
         pace = node.depth + 1
         t = time.perf_counter()
         plan = None
+        expansion = self.lists[which][k]
+        swing = self.swing_sets(node, expansion)[member]
         try:
             plan = self.planner.plan_request(pace, node.end, node.last_row(),
-                                             self.request(node, self.lists[which][k]))
+                                             self.request(node, expansion, swing))
         except NoSolutionFound as exc:
             node.failure = str(exc)
         if plan is not None:
             node.taken.add(plan.landing)
-        self.push_from(node, which, k, plan is None)
+        self.push_from(node, which, k, plan is None, member)
         if plan is None:
             return None
         short = node.short + 1 if plan.advance < STEP else 0
         child = Node(pace, plan.end, plan.traj, node, short, time.perf_counter() - t,
-                     score=self.course.progress(plan.end))
+                     score=self.course.progress(plan.end), swing=swing,
+                     next_swing=next_swing(swing))
         if short >= self.params.short_limit:
             self.counters["search_dead_ends"] += 1
             node.failure = (f"{short} paces in a row advanced less than one Step")
             return None
-        key = state_key(child.end, pace)
+        key = state_key(child.end, child.next_swing)
         if key in self.seen:
             self.counters["search_duplicates"] += 1
             return None
@@ -237,10 +284,10 @@ class PaceSearch:
             if got is None:
                 return self.end("blocked", self.best, self.blocked_reason(
                     "every alternative within the window failed"))
-            node, which, k = got
+            node, which, k, member = got
             if node is not tip:  # not the pace just planned: the search went back
                 self.counters["search_backtracks"] += 1
-            child = self.attempt(node, which, k)
+            child = self.attempt(node, which, k, member)
             if child is None:
                 if self.stuck_solves() > self.budget() and not self.widen():
                     return self.end("blocked", self.best, self.blocked_reason(

@@ -203,15 +203,15 @@ def test_the_pace_limit_ends_the_search_paces_exhausted():
 
 
 def test_an_ipopt_alone_request_waits_behind_the_cheaper_alternatives_of_the_pace_before():
-    """The first attempt at pace 3 fails: the other landings of pace 2 (0 extra solves)
-    come before pace 3's Ipopt-alone attempt (30 extra solves: 10 paces' worth)."""
+    """The first attempt at pace 3 fails: the alternatives of pace 2 (a milder look-ahead,
+    other landings: 0 extra solves) come before pace 3's Ipopt-alone attempt (30 extra
+    solves: 10 paces' worth)."""
     planner = FakePlanner(lambda pace, x, r: None if pace == 3 and not r.exclude
                           and r.posture == 1.0 else 0.5, Search(wide_expansions=()))
     _search(planner, goal_x=3.0).run()
     kinds = [(p, _kind(r)) for p, _, r in planner.calls]
     assert kinds[:3] == [(1, "first"), (2, "first"), (3, "first")]
-    assert (3, "ipopt") not in kinds[:5] and kinds[3][1] in ("mild-look", "other",
-                                                             "posture 4")
+    assert (3, "ipopt") not in kinds[:5] and kinds[3] == (2, "mild-look")
 
 
 def _legs(request: PaceRequest, pace: int) -> tuple[int, ...]:

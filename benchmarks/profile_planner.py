@@ -30,15 +30,14 @@ from pathlib import Path
 import numpy as np
 
 from ptinto_opt import load_terrain
-from ptinto_opt.planners.optimiser import candidates, pace, planner, search, warmstart
-from ptinto_opt.planners.optimiser import formulation as form
+from ptinto_opt.planners.optimiser import candidates, pace, planner, problem, search, warmstart
 from ptinto_opt.planners.optimiser.solvers import solvers
 
 CATEGORIES = {  # category: the (owner, attribute) pairs it is charged for
     "interior-point solves": [(solvers.InteriorPoint, "solve")],
     "Ipopt": [(solvers.Ipopt, "solve")],
     "problem setup (bounds, parameters, guesses, warm starts)": [
-        (form.PaceProblem, "configure"), (form.PaceProblem, "initial_guess"),
+        (problem.PaceProblem, "configure"), (problem.PaceProblem, "initial_guess"),
         (warmstart.WarmStarts, "across"), (pace.PacePlanner, "setting")],
     "candidate generation": [
         (candidates.LandingChooser, n) for n in ("candidates", "free_landing", "look_lift",

@@ -14,8 +14,8 @@ from ptinto_opt.cli import main
 from ptinto_opt.planners.optimiser import PlannerParams, plan
 from ptinto_opt.planners.optimiser.legik import LegInverse
 from ptinto_opt.planners.optimiser.params import Formulation, Limits
-from ptinto_opt.planners.optimiser.sections import triangle_margins
 from ptinto_opt.planners.optimiser.statics_terms import pose_loads_function
+from ptinto_opt.planners.optimiser.support import triangle_margins
 from ptinto_opt.planners.optimiser.symbolic import SymbolicKinematics
 from ptinto_opt.robot.frames import rpy_from_rot
 from ptinto_opt.statics.loads import Loads

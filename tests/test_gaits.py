@@ -11,8 +11,8 @@ from ptinto_opt.planners.optimiser.densify import Knot
 from ptinto_opt.planners.optimiser.formulation import built_problems, pace_problem
 from ptinto_opt.planners.optimiser.pace import PacePlanner
 from ptinto_opt.planners.optimiser.params import Formulation, Limits
-from ptinto_opt.planners.optimiser.sections import polygon_margins, triangle_margins
 from ptinto_opt.planners.optimiser.setting import Landing, PaceSetting
+from ptinto_opt.planners.optimiser.support import polygon_margins, triangle_margins
 from ptinto_opt.planners.optimiser.swing_sets import (
     around_body,
     check_swing,
@@ -269,7 +269,7 @@ def test_the_solid_twin_of_a_swing_set_is_its_own():
     planner = PacePlanner(load_terrain("flat"))
     params = planner.params
     pp = pace_problem(params.problem_formulation, (1, 4), params.solver.dense_evals)
-    twin = planner.solid_twin(pp)
+    twin = planner.families.solid_twin(pp)
     assert twin is not None and twin.swing == (1, 4) and twin.form.solid
     assert twin.obstacle_slots == params.formulation.obstacle_slots > 0
     assert twin.problem.x_groups.keys() == pp.problem.x_groups.keys()

@@ -1,13 +1,16 @@
 """The records of one attempt at a pace: what it asks (:class:`PaceRequest`), how its
-solves run (:class:`Mode`) and what it returns (:class:`PacePlan`)."""
+solves run (:class:`Mode`), what its solves leave for the next (:class:`Attempt`) and what
+it returns (:class:`PacePlan`)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+
+import numpy as np
 
 from ptinto_opt.planners.optimiser.densify import Knot
 from ptinto_opt.planners.optimiser.setting import STRAIGHT, Intent
-from ptinto_opt.planners.optimiser.solvers import Solver
+from ptinto_opt.planners.optimiser.solvers import Solution, Solver
 from ptinto_opt.robot.trajectory import Trajectory
 
 
@@ -65,3 +68,18 @@ class PacePlan:
 
 
 PLAIN = PaceRequest()  # the planner's solvers in turn, nothing excluded, along its intent
+
+
+@dataclass
+class Attempt:
+    """One attempt's mode and the latest solution of its pace (the next solve's start)."""
+
+    mode: Mode
+    look_lift: np.ndarray  # the look-ahead lift of each foot it lifts [m]: one per pace
+    intent: Intent = STRAIGHT
+    latest: Solution | None = None
+    failures: list[str] = field(default_factory=list)
+    second_opinions: int = 0  # Ipopt solves of the method's failures (SolverParams' budget)
+    # Candidates whose plain solution put a leg in a block: (landings, angle margin,
+    # look-ahead, that solution), solved again with the tibias kept out if all fail.
+    leg_in_block: list = field(default_factory=list)

@@ -12,17 +12,17 @@ solver, which landings it may not take) is its :class:`Mode`.
 from __future__ import annotations
 
 import inspect
-from dataclasses import dataclass, field, replace
 from itertools import chain
 
 import numpy as np
 
 from ptinto_opt.errors import NoSolutionFound
-from ptinto_opt.planners.optimiser.attempt import PLAIN, Mode, PacePlan, PaceRequest
+from ptinto_opt.planners.optimiser.attempt import PLAIN, Attempt, Mode, PacePlan, PaceRequest
 from ptinto_opt.planners.optimiser.candidates import LandingChooser
 from ptinto_opt.planners.optimiser.densify import Knot, linear_segment, pace_rows, turn_segment
-from ptinto_opt.planners.optimiser.formulation import PaceProblem, pace_problem, pace_problems
+from ptinto_opt.planners.optimiser.families import ProblemFamilies
 from ptinto_opt.planners.optimiser.params import PlannerParams
+from ptinto_opt.planners.optimiser.problem import PaceProblem
 from ptinto_opt.planners.optimiser.setting import (
     STRAIGHT,
     Intent,
@@ -46,28 +46,14 @@ from ptinto_opt.terrain.ground import Terrain
 from ptinto_opt.verify.checker import CheckReport, check_trajectory
 
 
-@dataclass
-class _Attempt:
-    """One attempt's mode and the latest solution of its pace (the next solve's start)."""
-
-    mode: Mode
-    look_lift: np.ndarray  # the look-ahead lift of each foot it lifts [m]: one per pace
-    intent: Intent = STRAIGHT
-    latest: Solution | None = None
-    failures: list[str] = field(default_factory=list)
-    second_opinions: int = 0  # Ipopt solves of the method's failures (SolverParams' budget)
-    # Candidates whose plain solution put a leg in a block: (landings, angle margin,
-    # look-ahead, that solution), solved again with the tibias kept out if all fail.
-    leg_in_block: list = field(default_factory=list)
-
-
 class PacePlanner:
     """Plans one pace at a time on a terrain; keeps the warm starts between paces."""
 
     def __init__(self, terrain: Terrain, params: PlannerParams | None = None):
         self.terrain = terrain
         self.params = params = params or PlannerParams()
-        self.problems, self.coarse = self.family(params.problem_formulation)
+        self.families = ProblemFamilies(params.problem_formulation,
+                                        params.solver.dense_evals)
         loads = params.loads
         self.payload = (loads.payload_kg, *loads.payload_at)
         self.chooser = LandingChooser(terrain, params.pace, params.limits,
@@ -83,41 +69,6 @@ class PacePlanner:
         self.warm_across = 0  # solves that started from the previous pace's solution
         self.solid_solves = 0  # solves keeping tibias out of obstacle boxes
         self.solid_successes = 0  # of those, certified paces
-
-    def family(self, form) -> tuple[dict, dict]:
-        """The pace problems of a formulation and their knots-only twins, for the
-        free-landing solve that only chooses the landing blocks (same variables, so its
-        solution warm-starts the next)."""
-        dense = self.params.solver.dense_evals
-        return pace_problems(form, dense), pace_problems(replace(form, samples=1), dense)
-
-    def families_for(self, start: Knot, intent: Intent) -> tuple[dict, dict]:
-        """The plain problems for a straight pace from a body facing +x; the heading
-        variant for any other direction or heading; the turning one for a turn."""
-        if intent.straight and start.yaw == 0.0:
-            return self.problems, self.coarse
-        return self.family(self.formulation_for(start, intent))
-
-    def formulation_for(self, start: Knot, intent: Intent):
-        """The formulation of a pace from ``start`` with ``intent``: the plain one for a
-        straight pace from a body facing +x, else its heading (or turning) variant."""
-        form = self.params.problem_formulation
-        if intent.straight and start.yaw == 0.0:
-            return form
-        turn = intent.turn_to is not None and abs(intent.turn_to - start.yaw) > 1e-3
-        return replace(form, heading=True, turning=turn)
-
-    def problems_for(self, start: Knot, intent: Intent, swing: tuple[int, ...]
-                     ) -> tuple[PaceProblem, PaceProblem]:
-        """The pace problem of swing set ``swing`` for a pace from ``start`` with
-        ``intent`` (as :meth:`families_for` chooses its formulation), and its knots-only
-        twin; a set other than a tripod's built on its first request."""
-        if swing in TRIPODS:
-            problems, coarse = self.families_for(start, intent)
-            return problems[swing], coarse[swing]
-        form, dense = self.formulation_for(start, intent), self.params.solver.dense_evals
-        return (pace_problem(form, swing, dense),
-                pace_problem(replace(form, samples=1), swing, dense))
 
     @property
     def first_solver(self) -> Solver:
@@ -192,7 +143,7 @@ class PacePlanner:
 
     # -- one solve -------------------------------------------------------------------
     def setting(self, pp: PaceProblem, start: Knot, landings: list[Landing],
-                angle_margin: float, att: _Attempt, lookahead: bool = True,
+                angle_margin: float, att: Attempt, lookahead: bool = True,
                 obstacles: tuple = ()) -> PaceSetting:
         it = att.intent
         return PaceSetting(start, pp.swing, tuple(landings), att.look_lift,
@@ -201,15 +152,6 @@ class PacePlanner:
                            self.payload, it.direction, self._turn_target(start, it),
                            it.body_box, obstacles)
 
-    def solid_twin(self, pp: PaceProblem) -> PaceProblem | None:
-        """``pp``'s solid variant (the same variables, so solutions start each other), or
-        None where the formulation has no obstacle slots."""
-        form = pp.form
-        if form.solid or not form.obstacle_slots:
-            return None
-        return pace_problem(replace(form, solid=True), pp.swing,
-                            self.params.solver.dense_evals)
-
     def _turn_target(self, start: Knot, it: Intent) -> float | None:
         """The pace's turn target: toward ``turn_to``, at most ``Limits.max_turn``."""
         if it.turn_to is None:
@@ -217,7 +159,7 @@ class PacePlanner:
         m = self.params.limits.max_turn
         return start.yaw + min(m, max(-m, it.turn_to - start.yaw))
 
-    def solve(self, pp: PaceProblem, s: PaceSetting, att: _Attempt) -> Solution:
+    def solve(self, pp: PaceProblem, s: PaceSetting, att: Attempt) -> Solution:
         """One solve with the attempt's solver, from the attempt's latest solution (its
         free-landing solve, or the try before a retry), else from the last paces' moved
         (flat ground), else from the rules' initial guess; a warm start that fails is
@@ -253,7 +195,7 @@ class PacePlanner:
         att.latest = sol
         return sol
 
-    def second_opinion(self, prob: Problem, exc: NoSolutionFound, att: _Attempt
+    def second_opinion(self, prob: Problem, exc: NoSolutionFound, att: Attempt
                        ) -> Solution:
         """Ipopt from the failed solve's start, where ``exc`` is an interior-point
         failure that does not show infeasibility and the budget allows; else ``exc``."""
@@ -294,7 +236,7 @@ class PacePlanner:
             The certified pace. Raises NoSolutionFound where no candidate certifies.
         """
         swing = TRIPODS[(pace - 1) % 2] if swing is None else check_swing(swing)
-        pp, coarse = self.problems_for(start, intent, swing)
+        pp, coarse = self.families.problems_for(start, intent, swing)
         d = intent.direction
         rough = self.chooser.rough_ahead(start.body, start.feet, d)
         # The look-ahead lifts the feet the next pace swings (after a tripod, this pace's
@@ -303,7 +245,7 @@ class PacePlanner:
         look_rough = rough or self.chooser.rough_next(start.body, start.feet, d)
         lifts = [self.chooser.look_lift(start.feet[j], look_rough, d, look_lift)
                  for j in pp.look_swing]
-        att = _Attempt(Mode(solver, frozenset(exclude), rough, posture), np.array(lifts), intent)
+        att = Attempt(Mode(solver, frozenset(exclude), rough, posture), np.array(lifts), intent)
         pace_params = self.params.pace
         guess_xy = guessed_landing(start, swing, pace_params.guess_advance, d).ravel()
         if pace_params.predict_landing and not rough:
@@ -346,7 +288,7 @@ class PacePlanner:
 
     def try_landings(self, pace: int, pp: PaceProblem, coarse: PaceProblem, start: Knot,
                      start_row: Trajectory, landings: list[Landing], lookahead: bool,
-                     att: _Attempt) -> PacePlan | None:
+                     att: Attempt) -> PacePlan | None:
         """The pace certified with one landing candidate, or None."""
         margin = self.params.limits.angle_margin
         # On flat ground a knots-only solve first (its dense check tells whether the
@@ -375,11 +317,11 @@ class PacePlanner:
         return None
 
     def keep_out(self, pace: int, pp: PaceProblem, start: Knot, start_row: Trajectory,
-                 landings: list[Landing], margin: float, att: _Attempt, lookahead: bool
+                 landings: list[Landing], margin: float, att: Attempt, lookahead: bool
                  ) -> PacePlan | None:
         """The pace solved with ``pp``'s solid variant, the obstacle boxes near its legs
         kept out of their tibias at every path sample, and certified; or None."""
-        twin = self.solid_twin(pp)
+        twin = self.families.solid_twin(pp)
         obstacles = self.chooser.obstacles(start.feet, pp.swing, landings)
         if twin is None or not obstacles:
             return None
@@ -396,7 +338,7 @@ class PacePlanner:
         return plan
 
     def certify(self, pace: int, pp: PaceProblem, sol: Solution, s: PaceSetting,
-                start_row: Trajectory, landings: list[Landing], att: _Attempt
+                start_row: Trajectory, landings: list[Landing], att: Attempt
                 ) -> tuple[PacePlan | None, CheckReport]:
         """The solved pace's dense rows checked: the pace if they pass every invariant,
         the force bound and the stability margin (else None, the failure noted), and the

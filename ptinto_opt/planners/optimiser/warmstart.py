@@ -12,7 +12,7 @@ from collections.abc import Iterator
 
 import numpy as np
 
-from ptinto_opt.planners.optimiser.formulation import PaceProblem
+from ptinto_opt.planners.optimiser.problem import PaceProblem
 from ptinto_opt.planners.optimiser.solvers import Solution
 from ptinto_opt.robot.geometry import TRIPODS
 

@@ -18,7 +18,6 @@ from itertools import combinations
 import numpy as np
 
 from ptinto_opt.robot.geometry import PTINTO, TRIPODS, RobotGeometry
-from ptinto_opt.statics.margins import support_margin
 
 ALL_LEGS = tuple(range(6))
 
@@ -127,6 +126,10 @@ def gait_sets(gait: str, last: tuple[int, ...] | None, upcoming: tuple[int, ...]
     """
     if gait not in GAITS:
         raise ValueError(f"a gait rule must be one of {GAITS}, got {gait!r}")
+    # Here, not at the top: the search's parameters import this module, and the CLI's
+    # commands that plan nothing stay without the robot model (Pinocchio) it loads.
+    from ptinto_opt.statics.margins import support_margin
+
     last = () if last is None else last
     if gait == TRIPOD:
         sets = () if upcoming in TRIPODS else tuple(TRIPODS)

@@ -55,7 +55,8 @@ def params_of(variant: str):
         if kind == "cap":
             out = replace(out, pace=PaceParams(max_look_lift=cap))
         elif kind == "alt":
-            ahead = EXPANSIONS[:2] + (Expansion("foresight", look_lift=cap),) + EXPANSIONS[2:]
+            k = [e.name for e in EXPANSIONS].index("ipopt") + 1
+            ahead = EXPANSIONS[:k] + (Expansion("foresight", look_lift=cap),) + EXPANSIONS[k:]
             out = replace(out, search=replace(out.search, expansions=ahead))
         else:
             raise SystemExit(f"unknown variant {variant!r}: default, cap=C, alt=C, "

@@ -11,17 +11,18 @@ solver, which landings it may not take) is its :class:`Mode`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+import inspect
 from itertools import chain
 
 import numpy as np
 
 from ptinto_opt.errors import NoSolutionFound
-from ptinto_opt.planners.optimiser.attempt import PLAIN, Mode, PacePlan, PaceRequest
+from ptinto_opt.planners.optimiser.attempt import PLAIN, Attempt, Mode, PacePlan, PaceRequest
 from ptinto_opt.planners.optimiser.candidates import LandingChooser
 from ptinto_opt.planners.optimiser.densify import Knot, linear_segment, pace_rows, turn_segment
-from ptinto_opt.planners.optimiser.formulation import PaceProblem, pace_problems
+from ptinto_opt.planners.optimiser.families import ProblemFamilies
 from ptinto_opt.planners.optimiser.params import PlannerParams
+from ptinto_opt.planners.optimiser.problem import PaceProblem
 from ptinto_opt.planners.optimiser.setting import (
     STRAIGHT,
     Intent,
@@ -37,26 +38,12 @@ from ptinto_opt.planners.optimiser.solvers import (
     Solution,
     Solver,
 )
+from ptinto_opt.planners.optimiser.swing_sets import check_swing
 from ptinto_opt.planners.optimiser.warmstart import WarmStarts
 from ptinto_opt.robot.geometry import TRIPODS
 from ptinto_opt.robot.trajectory import Trajectory
 from ptinto_opt.terrain.ground import Terrain
 from ptinto_opt.verify.checker import CheckReport, check_trajectory
-
-
-@dataclass
-class _Attempt:
-    """One attempt's mode and the latest solution of its pace (the next solve's start)."""
-
-    mode: Mode
-    look_lift: np.ndarray  # the look-ahead lift of each stance foot [m]: one per pace
-    intent: Intent = STRAIGHT
-    latest: Solution | None = None
-    failures: list[str] = field(default_factory=list)
-    second_opinions: int = 0  # Ipopt solves of the method's failures (SolverParams' budget)
-    # Candidates whose plain solution put a leg in a block: (landings, angle margin,
-    # look-ahead, that solution), solved again with the tibias kept out if all fail.
-    leg_in_block: list = field(default_factory=list)
 
 
 class PacePlanner:
@@ -65,7 +52,8 @@ class PacePlanner:
     def __init__(self, terrain: Terrain, params: PlannerParams | None = None):
         self.terrain = terrain
         self.params = params = params or PlannerParams()
-        self.problems, self.coarse = self.family(params.problem_formulation)
+        self.families = ProblemFamilies(params.problem_formulation,
+                                        params.solver.dense_evals)
         loads = params.loads
         self.payload = (loads.payload_kg, *loads.payload_at)
         self.chooser = LandingChooser(terrain, params.pace, params.limits,
@@ -82,22 +70,6 @@ class PacePlanner:
         self.solid_solves = 0  # solves keeping tibias out of obstacle boxes
         self.solid_successes = 0  # of those, certified paces
 
-    def family(self, form) -> tuple[dict, dict]:
-        """The pace problems of a formulation and their knots-only twins, for the
-        free-landing solve that only chooses the landing blocks (same variables, so its
-        solution warm-starts the next)."""
-        dense = self.params.solver.dense_evals
-        return pace_problems(form, dense), pace_problems(replace(form, samples=1), dense)
-
-    def families_for(self, start: Knot, intent: Intent) -> tuple[dict, dict]:
-        """The plain problems for a straight pace from a body facing +x; the heading
-        variant for any other direction or heading; the turning one for a turn."""
-        if intent.straight and start.yaw == 0.0:
-            return self.problems, self.coarse
-        form = self.params.problem_formulation
-        turn = intent.turn_to is not None and abs(intent.turn_to - start.yaw) > 1e-3
-        return self.family(replace(form, heading=True, turning=turn))
-
     @property
     def first_solver(self) -> Solver:
         """The solver a pace is first planned with."""
@@ -107,6 +79,13 @@ class PacePlanner:
     def has_fallback(self) -> bool:
         """Whether solvers follow the first (a :class:`PaceRequest` may ask for them)."""
         return len(self.solvers) > 1
+
+    @property
+    def any_swing(self) -> bool:
+        """Whether :meth:`plan_pace` takes a swing set (a subclass may plan the pace
+        number's tripods only): a :class:`PaceRequest` may then name one."""
+        params = inspect.signature(self.plan_pace).parameters
+        return "swing" in params or any(p.kind is p.VAR_KEYWORD for p in params.values())
 
     @property
     def spent(self) -> int:
@@ -122,10 +101,11 @@ class PacePlanner:
         candidates sooner); the best plan is kept.
 
         Args:
-            pace: the pace's number, from 1 (its tripod: TRIPODS[(pace - 1) % 2]).
+            pace: the pace's number, from 1 (its tripod: TRIPODS[(pace - 1) % 2], unless
+                the request names a swing set).
             start: the pose it starts from.
             start_row: the last state before it (the checker's continuity).
-            request: which solvers, landings excluded, posture, intent.
+            request: which solvers, landings excluded, posture, intent, swing set.
 
         Returns:
             The certified pace. Raises NoSolutionFound where no solver planned one (with
@@ -138,9 +118,12 @@ class PacePlanner:
             if k and best is None and not request.fallback:
                 break
             warm = self.warm.snapshot()  # what the plans so far left, should they be kept
+            # The swing set passed only when named: subclasses may plan tripods only.
+            extra = {} if request.swing is None else {"swing": request.swing}
             try:
                 plan = self.plan_pace(pace, start, start_row, solver, request.exclude,
-                                      request.posture, request.intent, request.look_lift)
+                                      request.posture, request.intent, request.look_lift,
+                                      **extra)
             except NoSolutionFound as exc:
                 failure = exc
                 if best is not None:
@@ -160,7 +143,7 @@ class PacePlanner:
 
     # -- one solve -------------------------------------------------------------------
     def setting(self, pp: PaceProblem, start: Knot, landings: list[Landing],
-                angle_margin: float, att: _Attempt, lookahead: bool = True,
+                angle_margin: float, att: Attempt, lookahead: bool = True,
                 obstacles: tuple = ()) -> PaceSetting:
         it = att.intent
         return PaceSetting(start, pp.swing, tuple(landings), att.look_lift,
@@ -169,15 +152,6 @@ class PacePlanner:
                            self.payload, it.direction, self._turn_target(start, it),
                            it.body_box, obstacles)
 
-    def solid_twin(self, pp: PaceProblem) -> PaceProblem | None:
-        """``pp``'s solid variant (the same variables, so solutions start each other), or
-        None where the formulation has no obstacle slots."""
-        form = pp.form
-        if form.solid or not form.obstacle_slots:
-            return None
-        return pace_problems(replace(form, solid=True),
-                             self.params.solver.dense_evals)[pp.swing]
-
     def _turn_target(self, start: Knot, it: Intent) -> float | None:
         """The pace's turn target: toward ``turn_to``, at most ``Limits.max_turn``."""
         if it.turn_to is None:
@@ -185,7 +159,7 @@ class PacePlanner:
         m = self.params.limits.max_turn
         return start.yaw + min(m, max(-m, it.turn_to - start.yaw))
 
-    def solve(self, pp: PaceProblem, s: PaceSetting, att: _Attempt) -> Solution:
+    def solve(self, pp: PaceProblem, s: PaceSetting, att: Attempt) -> Solution:
         """One solve with the attempt's solver, from the attempt's latest solution (its
         free-landing solve, or the try before a retry), else from the last paces' moved
         (flat ground), else from the rules' initial guess; a warm start that fails is
@@ -221,7 +195,7 @@ class PacePlanner:
         att.latest = sol
         return sol
 
-    def second_opinion(self, prob: Problem, exc: NoSolutionFound, att: _Attempt
+    def second_opinion(self, prob: Problem, exc: NoSolutionFound, att: Attempt
                        ) -> Solution:
         """Ipopt from the failed solve's start, where ``exc`` is an interior-point
         failure that does not show infeasibility and the budget allows; else ``exc``."""
@@ -242,36 +216,50 @@ class PacePlanner:
     # -- a pace ----------------------------------------------------------------------
     def plan_pace(self, pace: int, start: Knot, start_row: Trajectory, solver: Solver,
                   exclude: frozenset = frozenset(), posture: float = 1.0,
-                  intent: Intent = STRAIGHT, look_lift: float | None = None) -> PacePlan:
-        """Plan and certify one pace with ``solver``; ``exclude``: landings (as in
-        :attr:`PacePlan.landing`) not to take again; ``posture``: the posture weight's
-        factor; ``intent``: where the pace goes; ``look_lift``: the look-ahead lift's
-        cap [m] (None: ``PaceParams.max_look_lift``). Raises NoSolutionFound."""
-        swing = TRIPODS[(pace - 1) % 2]
-        problems, coarse = self.families_for(start, intent)
-        pp = problems[swing]
+                  intent: Intent = STRAIGHT, look_lift: float | None = None,
+                  swing: tuple[int, ...] | None = None) -> PacePlan:
+        """Plan and certify one pace with ``solver``.
+
+        Args:
+            pace: the pace's number, from 1 (its rows are labelled with it).
+            start: the pose it starts from (six feet down).
+            start_row: the last state before it (the checker's continuity).
+            solver: the solver of every solve.
+            exclude: landings (as in :attr:`PacePlan.landing`) not to take again.
+            posture: the posture weight's factor.
+            intent: where the pace goes.
+            look_lift: the look-ahead lift's cap [m] (None: ``PaceParams.max_look_lift``).
+            swing: the legs that swing (0-based): one, two or a tripod (PTINTO.md section
+                10); None: the tripod TRIPODS[(pace - 1) % 2].
+
+        Returns:
+            The certified pace. Raises NoSolutionFound where no candidate certifies.
+        """
+        swing = TRIPODS[(pace - 1) % 2] if swing is None else check_swing(swing)
+        pp, coarse = self.families.problems_for(start, intent, swing)
         d = intent.direction
         rough = self.chooser.rough_ahead(start.body, start.feet, d)
-        # The look-ahead lifts this pace's stance feet as the next pace will: with the
-        # rough least lift where that pace may see rough ground, though this one does not.
+        # The look-ahead lifts the feet the next pace swings (after a tripod, this pace's
+        # stance feet): with the rough least lift where that pace may see rough ground,
+        # though this one does not.
         look_rough = rough or self.chooser.rough_next(start.body, start.feet, d)
         lifts = [self.chooser.look_lift(start.feet[j], look_rough, d, look_lift)
-                 for j in pp.stance]
-        att = _Attempt(Mode(solver, frozenset(exclude), rough, posture), np.array(lifts), intent)
+                 for j in pp.look_swing]
+        att = Attempt(Mode(solver, frozenset(exclude), rough, posture), np.array(lifts), intent)
         pace_params = self.params.pace
         guess_xy = guessed_landing(start, swing, pace_params.guess_advance, d).ravel()
         if pace_params.predict_landing and not rough:
             # One solve instead of two: on flat ground any point ahead lies on the same
-            # block top, and the gait repeats the previous pace of this tripod.
+            # block top, and the gait repeats the previous pace of this swing set.
             predicted = self.warm.predicted_landing(pp, start.body)
             free_xy = guess_xy if predicted is None else predicted
         else:
             free = [self.chooser.free_landing(start.feet[j], rough, d) for j in swing]
             try:
-                sol = self.solve(coarse[swing], self.setting(
+                sol = self.solve(coarse, self.setting(
                     pp, start, free, self.params.limits.angle_margin, att), att)
                 free_xy = pp.landing_xy(sol.x)
-                self.warm.remember(coarse[swing], sol)
+                self.warm.remember(coarse, sol)
             except NoSolutionFound as exc:
                 att.failures.append(f"free landing: {exc}")
                 free_xy = guess_xy
@@ -284,7 +272,7 @@ class PacePlanner:
                 continue
             if lookahead:
                 tried.append(landings)
-            out = self.try_landings(pace, pp, coarse[swing], start, start_row, landings,
+            out = self.try_landings(pace, pp, coarse, start, start_row, landings,
                                     lookahead, att)
             if out is not None:
                 return out
@@ -300,7 +288,7 @@ class PacePlanner:
 
     def try_landings(self, pace: int, pp: PaceProblem, coarse: PaceProblem, start: Knot,
                      start_row: Trajectory, landings: list[Landing], lookahead: bool,
-                     att: _Attempt) -> PacePlan | None:
+                     att: Attempt) -> PacePlan | None:
         """The pace certified with one landing candidate, or None."""
         margin = self.params.limits.angle_margin
         # On flat ground a knots-only solve first (its dense check tells whether the
@@ -329,11 +317,11 @@ class PacePlanner:
         return None
 
     def keep_out(self, pace: int, pp: PaceProblem, start: Knot, start_row: Trajectory,
-                 landings: list[Landing], margin: float, att: _Attempt, lookahead: bool
+                 landings: list[Landing], margin: float, att: Attempt, lookahead: bool
                  ) -> PacePlan | None:
         """The pace solved with ``pp``'s solid variant, the obstacle boxes near its legs
         kept out of their tibias at every path sample, and certified; or None."""
-        twin = self.solid_twin(pp)
+        twin = self.families.solid_twin(pp)
         obstacles = self.chooser.obstacles(start.feet, pp.swing, landings)
         if twin is None or not obstacles:
             return None
@@ -350,7 +338,7 @@ class PacePlanner:
         return plan
 
     def certify(self, pace: int, pp: PaceProblem, sol: Solution, s: PaceSetting,
-                start_row: Trajectory, landings: list[Landing], att: _Attempt
+                start_row: Trajectory, landings: list[Landing], att: Attempt
                 ) -> tuple[PacePlan | None, CheckReport]:
         """The solved pace's dense rows checked: the pace if they pass every invariant,
         the force bound and the stability margin (else None, the failure noted), and the

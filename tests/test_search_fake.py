@@ -12,7 +12,7 @@ import pytest
 from ptinto_opt.errors import NoSolutionFound
 from ptinto_opt.planners.optimiser.attempt import PLAIN, PacePlan, PaceRequest
 from ptinto_opt.planners.optimiser.densify import Knot
-from ptinto_opt.planners.optimiser.expansions import EXPANSIONS, Expansion
+from ptinto_opt.planners.optimiser.expansions import EXPANSIONS, GAITED_EXPANSIONS, Expansion
 from ptinto_opt.planners.optimiser.params import PACE_REACH, PlannerParams, Search
 from ptinto_opt.planners.optimiser.search import Node, PaceSearch, state_key
 from ptinto_opt.robot.geometry import TRIPODS
@@ -42,7 +42,8 @@ class FakePlanner:
 
     def __init__(self, rule, search: Search | None = None, cost: int = 1):
         self.rule, self.cost = rule, cost
-        self.params = PlannerParams(search=search or Search())
+        # The gaited list: the fake swings any set.
+        self.params = PlannerParams(search=search or Search(expansions=GAITED_EXPANSIONS))
         self.has_fallback = True
         self.any_swing = True
         self.solves = 0
@@ -161,7 +162,7 @@ def test_a_dead_end_sends_the_search_back_to_the_best_alternative():
 def test_a_state_already_planned_from_is_merged_not_planned_again():
     """Other landings land where the first did: the same state, counted a duplicate."""
     planner = FakePlanner(lambda pace, x, r: 0.5 if pace == 1 and r.swing is None
-                          else None, Search(wide_expansions=()))
+                          else None, Search(expansions=GAITED_EXPANSIONS, wide_expansions=()))
     end = _search(planner).run()
     assert end.counters["search_duplicates"] >= 2  # the other landings and the postures
     assert end.counters["search_nodes"] == 2  # the root and its one pace
@@ -172,7 +173,7 @@ def test_paces_more_than_the_window_behind_are_final_and_never_revisited():
     # Every pace works up to x = 4 m; beyond, nothing does: the search goes back only
     # within the window of 2 paces, and what it committed stays committed.
     planner = FakePlanner(lambda pace, x, r: 0.5 if x < 4.0 - 1e-9 else None,
-                          Search(window_paces=2, wide_expansions=()))
+                          Search(expansions=GAITED_EXPANSIONS, window_paces=2, wide_expansions=()))
     search = _search(planner, on_final=lambda n: finals.append(n.depth))
     end = search.run()
     assert end.status == "blocked" and end.node.depth == 6
@@ -186,7 +187,8 @@ def test_a_search_that_gets_no_further_ends_within_its_budget_with_the_best_stat
     """Anytime: past x = 3 m paces only step sideways (never 10 cm further): the budget
     ends it, blocked, and the plan is the path to the state furthest ahead."""
     planner = FakePlanner(lambda pace, x, r: 0.5 if x < 3.0 - 1e-9 else (0.0, 0.05),
-                          Search(budget=20, wide_budget=30, short_limit=40))
+                          Search(expansions=GAITED_EXPANSIONS, budget=20, wide_budget=30,
+                                 short_limit=40))
     end = _search(planner).run()
     assert end.status == "blocked" and "budget of 30 solves" in end.reason
     assert end.counters["search_widened"]
@@ -207,7 +209,8 @@ def test_an_ipopt_alone_request_waits_behind_the_cheaper_alternatives_of_the_pac
     other landings: 0 extra solves) come before pace 3's Ipopt-alone attempt (30 extra
     solves: 10 paces' worth)."""
     planner = FakePlanner(lambda pace, x, r: None if pace == 3 and not r.exclude
-                          and r.posture == 1.0 else 0.5, Search(wide_expansions=()))
+                          and r.posture == 1.0 else 0.5,
+                          Search(expansions=GAITED_EXPANSIONS, wide_expansions=()))
     _search(planner, goal_x=3.0).run()
     kinds = [(p, _kind(r)) for p, _, r in planner.calls]
     assert kinds[:3] == [(1, "first"), (2, "first"), (3, "first")]
@@ -257,7 +260,7 @@ def test_the_same_pose_with_another_set_to_swing_next_is_another_state():
     alike, so both wave paces end in the same pose, yet they swing 2 or 6 next: two
     states, each planned from, not one and a duplicate."""
     planner = FakePlanner(_band({0: 0.15, 4: 0.15}, 2.1, beyond=False),
-                          Search(wide_expansions=()))
+                          Search(expansions=GAITED_EXPANSIONS, wide_expansions=()))
     search = _search(planner, goal_x=4.0)
     end = search.run()
     assert end.status == "blocked" and end.node.x == pytest.approx(2.15)
@@ -270,7 +273,8 @@ def test_the_same_pose_with_another_set_to_swing_next_is_another_state():
 
 
 def test_a_planner_of_tripods_alone_gets_no_other_swing_set():
-    planner = FakePlanner(_band({j: 0.15 for j in range(6)}), Search(wide_expansions=()))
+    planner = FakePlanner(_band({j: 0.15 for j in range(6)}),
+                          Search(expansions=GAITED_EXPANSIONS, wide_expansions=()))
     planner.any_swing = False
     end = _search(planner, goal_x=4.0).run()
     assert end.status == "blocked" and end.node.x == pytest.approx(2.0)

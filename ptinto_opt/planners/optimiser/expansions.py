@@ -106,9 +106,6 @@ IPOPT_EXTRA_SOLVES = 30.0
 GAIT_EXTRA_SOLVES = 1.0
 
 EXPANSIONS: tuple[Expansion, ...] = (
-    # After a wave or ripple pace, back to the tripods where they stand: the fastest gait
-    # (it never applies where a tripod swings next).
-    Expansion("tripod", gait=TRIPOD),
     Expansion("first"),
     Expansion("ipopt", AFTER_FAILURE, "fallback", extra_solves=IPOPT_EXTRA_SOLVES),
     # Where the look-ahead's full lift (up to PaceParams.max_look_lift) makes the pace
@@ -120,11 +117,29 @@ EXPANSIONS: tuple[Expansion, ...] = (
     # own weight leads only into dead ends.
     Expansion("posture", posture=4.0),
     Expansion("posture", posture=0.2),
-    # Where no tripod pace gets on: two legs, then one (the more legs swing, the further
-    # a pace gets).
-    Expansion("ripple", gait=RIPPLE, extra_solves=GAIT_EXTRA_SOLVES),
-    Expansion("wave", gait=WAVE, extra_solves=GAIT_EXTRA_SOLVES),
 )
+
+
+def with_gaits(expansions: tuple[Expansion, ...]) -> tuple[Expansion, ...]:
+    """``expansions`` with the gaits beyond the tripod (docs/optimiser.md, "Gaits"): the
+    tripods first after a wave or ripple pace (the fastest gait; it never applies where
+    a tripod swings next), and where no tripod pace gets on, two legs, then one (the more
+    legs swing, the further a pace gets).
+
+    Args:
+        expansions: a base list of tripod expansions.
+
+    Returns:
+        The list with the tripod rule first and the ripple and wave rules last.
+    """
+    return ((Expansion("tripod", gait=TRIPOD),) + tuple(expansions)
+            + (Expansion("ripple", gait=RIPPLE, extra_solves=GAIT_EXTRA_SOLVES),
+               Expansion("wave", gait=WAVE, extra_solves=GAIT_EXTRA_SOLVES)))
+
+
+# Opt-in (Search(expansions=GAITED_EXPANSIONS)) until the frontier shows they lose no run
+# that the tripods reach: on three such runs they spent the budget first.
+GAITED_EXPANSIONS = with_gaits(EXPANSIONS)
 
 WIDE_EXPANSIONS: tuple[Expansion, ...] = (
     Expansion("posture", posture=10.0),

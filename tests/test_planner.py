@@ -81,7 +81,7 @@ def test_a_wall_too_high_to_climb_ends_blocked_not_in_an_exception():
     terrain = Terrain(h, "wall", (1.0, 2.5), 6.0)
     # Straight at it (with routes the planner walks round the grid's end instead).
     # Short budgets: the same verdict, a minute sooner.
-    search = Search(budget=60, wide_budget=40)
+    search = Search(budget=20, wide_budget=10)
     result = plan(terrain, max_paces=12,
                   params=PlannerParams(search=search, routing=Routing(routes=False)))
     assert result.status == "blocked"

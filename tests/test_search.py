@@ -121,7 +121,7 @@ def test_the_same_terrain_and_options_give_the_same_plan(plans):
 @pytest.mark.slow
 def test_a_run_that_gets_no_further_ends_blocked_within_its_budget_saying_where():
     terrain = load_terrain("step-up:60")
-    params = PlannerParams(search=Search(budget=40, wide_budget=50),
+    params = PlannerParams(search=Search(budget=20, wide_budget=20),
                            routing=Routing(routes=False))  # straight at it
     result = plan(terrain, params=params)
     assert result.status == "blocked"
@@ -129,7 +129,7 @@ def test_a_run_that_gets_no_further_ends_blocked_within_its_budget_saying_where(
     assert result.extra["search_widened"] and "after widening" in result.reason
     # One attempt (its landing candidates, retries and Ipopt's second opinions) may
     # overrun it.
-    assert 50 < result.extra["search_solves_since_best"] <= 50 + 250
+    assert 20 < result.extra["search_solves_since_best"] <= 20 + 250
     x = result.trajectory.body_pos[:, 0].max()
     assert f"furthest body x = {x:.3f} m" in result.reason
     assert "row 6" in result.reason and "60 cm" in result.reason

@@ -21,8 +21,8 @@ RUN_FILES = ("trajectory.csv", "trajectory_rejected.csv", "summary.json", "traje
 
 
 def summary(result: RunResult, report, advances: np.ndarray, distance_m: float, rows: int,
-            out: Path | None, path_m: float, heading: float, statics: dict | None = None,
-            gaits: dict[str, int] | None = None) -> tuple[dict, str]:
+            out: Path | None, path_m: float, heading: float, statics: dict | None,
+            gaits: dict[str, int]) -> tuple[dict, str]:
     """The summary.json record of a run whose rows (``rows`` of them, the body advancing
     ``advances`` per pace and ``distance_m`` in all, along a path of ``path_m``, ending at
     ``heading`` [deg], with ``gaits`` paces by the size of their swing sets: its
@@ -42,7 +42,7 @@ def summary(result: RunResult, report, advances: np.ndarray, distance_m: float, 
         "heading_deg": rounded_heading(heading, 6),
         "mean_stride_m": round(float(advances.mean()), 6) if len(advances) else 0.0,
         "best_stride_m": round(float(advances.max()), 6) if len(advances) else 0.0,
-        "gait_paces": gaits if gaits is not None else gait_paces(()),
+        "gait_paces": gaits,
         "min_stability_margin_m": round(float(report.min_margin_m), 6),
         "wall_time_s": round(result.wall_time_s, 4),
         **(statics or {}),

@@ -12,6 +12,7 @@ solver, which landings it may not take) is its :class:`Mode`.
 from __future__ import annotations
 
 import inspect
+from functools import cached_property
 from itertools import chain
 
 import numpy as np
@@ -80,7 +81,7 @@ class PacePlanner:
         """Whether solvers follow the first (a :class:`PaceRequest` may ask for them)."""
         return len(self.solvers) > 1
 
-    @property
+    @cached_property
     def any_swing(self) -> bool:
         """Whether :meth:`plan_pace` takes a swing set (a subclass may plan the pace
         number's tripods only): a :class:`PaceRequest` may then name one."""

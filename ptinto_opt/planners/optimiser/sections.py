@@ -20,6 +20,7 @@ from ptinto_opt.planners.optimiser.setting import PaceSetting
 from ptinto_opt.planners.optimiser.solvers import NLPBuilder, Problem, Solution
 from ptinto_opt.planners.optimiser.statics_terms import PaceStatics
 from ptinto_opt.planners.optimiser.support import polygon_margins
+from ptinto_opt.planners.optimiser.swing_sets import ALL_LEGS
 from ptinto_opt.planners.optimiser.symbolic import SymbolicKinematics, rot_rpy
 from ptinto_opt.planners.optimiser.variables import (
     ATTITUDE,
@@ -43,7 +44,6 @@ def landing_group(stage: str) -> str:
     return f"{stage}/landing_xy"
 
 GROUP_KINDS = ("angles", "stability", "force", "solid")
-ALL_LEGS = tuple(range(6))
 
 
 @dataclass(frozen=True)

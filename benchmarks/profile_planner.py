@@ -44,7 +44,7 @@ CATEGORIES = {  # category: the (owner, attribute) pairs it is charged for
                                                  "rough_ahead", "obstacles")],
     "certification: re-sampling": [(pace.PacePlanner, "densify")],
     "certification: checker": [(pace, "check_trajectory")],
-    "certification: statics (force bound)": [(pace.PacePlanner, "over_force_bound")],
+    "certification: statics (force bound)": [(pace, "force_bound_breach")],
     "certification: other (joining rows, acceptance)": [(pace.PacePlanner, "certify")],
     "pace bookkeeping (attempts, candidate loop)": [
         (pace.PacePlanner, n) for n in ("plan_pace", "try_landings", "keep_out", "solve",

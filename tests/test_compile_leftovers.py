@@ -131,7 +131,7 @@ def test_waiting_for_a_compile_is_a_notice(tmp_path, monkeypatch):
 @pytest.mark.slow
 def test_a_commands_wait_for_its_compiles_is_on_stderr_unless_quiet(tmp_path):
     # a compiler that fails after a while: the command waits for it, then plans as it can
-    failing = compiler(tmp_path, "failing-cc", "sleep 5; exit 1")
+    failing = compiler(tmp_path, "failing-cc", "sleep 2; exit 1")
     env = {**os.environ, "PTINTO_OPT_CACHE": str(tmp_path / "cache"), "CC": str(failing),
            "PYTHONPATH": str(ROOT)}
     procs = {quiet: subprocess.Popen(

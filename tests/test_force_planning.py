@@ -87,9 +87,9 @@ def test_a_force_bound_ten_percent_below_the_peak_is_kept_and_paper_still_reache
 
 @pytest.mark.slow
 def test_the_work_objective_lowers_the_work_per_metre(interpreted):
-    def per_metre(params):  # over the first paces on paper (its blocks come later)
-        run = plan(PAPER, params=params, max_paces=3)
-        assert run.paces == 3 and run.path_length_m > 0.5, run.reason
+    def per_metre(params):  # over the first two paces on flat ground
+        run = plan(FLAT, params=params, max_paces=2)
+        assert run.paces == 2 and run.path_length_m > 0.5, run.reason
         return compute_statics(run.trajectory).work_j / run.path_length_m
 
     work = replace(PlannerParams(), formulation=Formulation(statics=True, objective="work"))

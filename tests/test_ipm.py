@@ -12,7 +12,7 @@ from ptinto_opt.planners.optimiser.planner import plan
 from ptinto_opt.planners.optimiser.solvers import Fallback, InteriorPoint, Ipopt, NLPBuilder, solve
 from ptinto_opt.planners.optimiser.solvers import ipm as ipm_module
 from ptinto_opt.planners.optimiser.solvers.evals import DenseEvals
-from ptinto_opt.planners.optimiser.solvers.ipm import DenseIPM, IPMResult
+from ptinto_opt.planners.optimiser.solvers.ipm import DenseIPM, IPMOptions, IPMResult
 from ptinto_opt.planners.optimiser.variables import SCALAR, Var
 from ptinto_opt.terrain.ground import load_terrain
 
@@ -115,6 +115,53 @@ def test_a_stall_far_from_feasible_proves_nothing():
     empty = solver.solve(np.zeros(2), np.zeros(2), np.full(2, -INF), np.full(2, INF),
                          np.array([-INF, 2.0]), np.array([1.0, 1.5]))
     assert not empty.success and empty.infeasible
+
+
+class Refuses:
+    """A solver that never solves (the Solver interface, for Fallback)."""
+
+    name = "refuses"
+    takes_multipliers = False
+
+    def solve(self, problem, lam0=None):
+        raise NoSolutionFound("refused")
+
+
+def disc_nlp(name: str, target: tuple[float, float]):
+    nlp = NLPBuilder()
+    x = nlp.variable("x", 2, Var(SCALAR))
+    nlp.constrain("disc", ca.sumsqr(x), "bounded per test")
+    nlp.minimize(ca.sumsqr(x - ca.DM(list(target))))
+    prob = nlp.build(fast_name=name)
+    prob.bound_constraint("disc", -INF, 1.0)
+    return prob
+
+
+def test_a_feasible_stall_is_kept_where_the_other_solver_gives_nothing(monkeypatch):
+    monkeypatch.setenv("PTINTO_OPT_COMPILE", "0")
+    prob = disc_nlp("stall_case", (2.0, 1.0))
+    short = InteriorPoint(IPMOptions(max_iter=3))  # its third iterate is feasible
+    with pytest.raises(NoSolutionFound, match="iteration limit") as stalled:
+        short.solve(prob)
+    kept = stalled.value.feasible
+    assert kept is not None and prob.violation(np.array([kept["x"] @ kept["x"]])) == 0.0
+    sol = Fallback(short, Refuses()).solve(prob)
+    np.testing.assert_array_equal(sol.x, kept.x)
+    # Not optimal: the projection of (2, 1) onto the disc is further on.
+    assert np.linalg.norm(sol["x"] - np.array([2.0, 1.0]) / np.sqrt(5.0)) > 1e-3
+    # The other solver's answer wins where it has one.
+    assert Fallback(short, Ipopt()).solve(prob).solver == "ipopt"
+
+
+def test_an_infeasible_stall_keeps_nothing(monkeypatch):
+    monkeypatch.setenv("PTINTO_OPT_COMPILE", "0")
+    prob = disc_nlp("stall_far_case", (0.0, 0.0))
+    prob.lbx[:] = 2.0  # x'x >= 8 against x'x <= 1: no feasible point, bounds not empty
+    with pytest.raises(NoSolutionFound) as failed:
+        InteriorPoint(IPMOptions(max_iter=2)).solve(prob)
+    assert getattr(failed.value, "feasible", None) is None
+    with pytest.raises(NoSolutionFound, match="refused"):
+        Fallback(InteriorPoint(IPMOptions(max_iter=2)), Refuses()).solve(prob)
 
 
 def test_a_problem_without_inequalities_is_left_to_ipopt():

@@ -42,8 +42,13 @@ def _fits(terrain: Terrain, route, margin: float = 0.07, cm: int = 150) -> bool:
     blocks = np.concatenate([np.stack(np.meshgrid(0.5 * i + g, 0.5 * j + g), -1).reshape(-1, 2)
                              for i, j in zip(ti, tj, strict=True)])
     poly = route_footprint(margin)
+    reach = float(np.max(np.hypot(*poly.T)))  # no block nearer: nothing to test
+    lo, hi = blocks.min(axis=0) - reach, blocks.max(axis=0) + reach
     for s in np.arange(0.0, route.length + 0.1, 0.1):
-        p, psi = route.point_at(s), route.heading_at(s) or 0.0
+        p = route.point_at(s)
+        if np.any(p < lo) or np.any(p > hi):
+            continue
+        psi = route.heading_at(s) or 0.0
         c, si = np.cos(psi), np.sin(psi)
         loc = (blocks - p) @ np.array([[c, -si], [si, c]])
         inside = np.ones(len(loc), dtype=bool)

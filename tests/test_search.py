@@ -263,3 +263,19 @@ def test_a_widened_run_may_turn_away_from_its_course_where_the_course_is_blocked
     result = plan(flat, max_paces=4, params=params, pace_planner=FailAlongX(flat, params))
     assert result.paces == 4 and result.extra["search_widened"], result.reason
     assert check_trajectory(result.trajectory, flat).ok
+
+
+def test_solves_stopped_short_of_optimal_on_feasible_iterates_still_plan_certified_paces():
+    """No feasible candidate dropped: with the interior-point method cut at 3 iterations
+    and no Ipopt, every candidate stalls; its feasible iterates, certified, are the paces
+    (the reserve expansion); without that expansion the same search plans none."""
+    terrain = load_terrain("flat")
+    cut = SolverParams(sequence=("ipm",), ipm_max_iter=3, second_opinions=0)
+    result = plan(terrain, params=PlannerParams(solver=cut), max_paces=2)
+    assert result.status == "paces_exhausted" and result.paces == 2, result.reason
+    assert result.extra["stalled_kept"] >= 2
+    _certified(result, terrain)
+    without = Search(expansions=tuple(e for e in EXPANSIONS if e.name != "reserve"),
+                     wide_expansions=())
+    bare = plan(terrain, params=PlannerParams(solver=cut, search=without), max_paces=2)
+    assert bare.status == "blocked" and bare.paces == 0

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from ptinto_opt.errors import NoSolutionFound
-from ptinto_opt.planners.optimiser.attempt import PLAIN, PacePlan, PaceRequest
+from ptinto_opt.planners.optimiser.attempt import PLAIN, PaceFailure, PacePlan, PaceRequest
 from ptinto_opt.planners.optimiser.densify import Knot
 from ptinto_opt.planners.optimiser.expansions import EXPANSIONS, GAITED_EXPANSIONS, Expansion
 from ptinto_opt.planners.optimiser.params import PACE_REACH, PlannerParams, Search
@@ -334,3 +334,52 @@ def test_the_foresight_benchmarks_variants_set_the_cap_or_add_the_expansion():
     assert both.pace.max_look_lift == 0.5 and both.search.expansions[k + 1].look_lift == 0.3
     with pytest.raises(SystemExit, match="unknown variant"):
         foresight.params_of("cap=high")
+
+
+class ReservingPlanner(FakePlanner):
+    """A fake whose attempts at pace 2 fail, the first one holding a reserved pace of
+    ``RESERVE_ADVANCE`` (a pace certified from a solve stopped short of optimality);
+    ``ipopt_advance``: what the Ipopt-alone attempt at pace 2 gets (None: fails too)."""
+
+    RESERVE_ADVANCE = 0.2
+
+    def __init__(self, ipopt_advance):
+        super().__init__(lambda pace, x, r: 0.5 if pace != 2 else None,
+                         Search(expansions=EXPANSIONS, wide_expansions=()))
+        self.ipopt_advance = ipopt_advance
+
+    def plan_request(self, pace, start, start_row, request=PLAIN):
+        if pace == 2 and request.fallback and self.ipopt_advance is not None:
+            self.rule = lambda p, x, r: self.ipopt_advance
+            try:
+                return super().plan_request(pace, start, start_row, request)
+            finally:
+                self.rule = lambda p, x, r: 0.5 if p != 2 else None
+        try:
+            return super().plan_request(pace, start, start_row, request)
+        except NoSolutionFound as exc:
+            if _kind(request) != "first":
+                raise
+            d = np.array([self.RESERVE_ADVANCE, 0.0, 0.0])
+            end = replace(start, body=start.body + d, feet=start.feet + d)
+            raise PaceFailure(str(exc), PacePlan(_row(pace, end.body, end.feet), end,
+                                                 self.RESERVE_ADVANCE, ("reserve",))) from None
+
+
+def test_a_reserved_pace_is_taken_only_once_every_other_expansion_failed():
+    planner = ReservingPlanner(ipopt_advance=None)
+    end = _search(planner, goal_x=2.0).run()
+    assert end.status == "reached", end.reason
+    kinds = [_kind(r) for p, _, r in planner.calls if p == 2]
+    # Every expansion of the state was tried before its reserve (which calls no planner).
+    assert kinds == ["first", "ipopt", "mild-look", "posture 4", "posture 0.2"]
+    assert [round(n.end.body[0] - n.parent.end.body[0], 6)
+            for n in end.node.path()[2:3]] == [ReservingPlanner.RESERVE_ADVANCE]
+
+
+def test_a_reserved_pace_waits_behind_an_expansion_that_plans():
+    planner = ReservingPlanner(ipopt_advance=0.4)
+    end = _search(planner, goal_x=2.0).run()
+    assert end.status == "reached", end.reason
+    second = end.node.path()[2]
+    assert round(second.end.body[0] - second.parent.end.body[0], 6) == 0.4

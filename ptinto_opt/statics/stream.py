@@ -144,3 +144,25 @@ def compute_statics(traj: Trajectory, loads: Loads | None = None,
                    stream.work_j, stream.path_length_m, stream.cost_of_transport,
                    *(float(p) for p in stream.peaks), stream.time_s,
                    stream.solver.qp_states, stream.loads)
+
+
+def force_bound_breach(rows: Trajectory, loads: Loads | None, bound: float | None
+                       ) -> str | None:
+    """Why ``rows`` break the actuator force ``bound`` by section 8's statics (the QP's
+    forces, as the export computes them), or None.
+
+    Args:
+        rows: the states.
+        loads: payload and friction (None: none and the default).
+        bound: the largest hip or knee actuator force allowed [N] (None: no bound).
+
+    Returns:
+        The reason, naming the peak force [N], or None within the bound or without one.
+    """
+    if bound is None or len(rows) == 0:
+        return None
+    st = compute_statics(rows, loads)
+    peak = max(st.peak_hip_force_n, st.peak_knee_force_n)
+    if peak <= bound:
+        return None
+    return f"an actuator force of {peak:.1f} N beyond the bound {bound:g} N"

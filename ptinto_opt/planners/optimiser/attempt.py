@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ptinto_opt.errors import NoSolutionFound
 from ptinto_opt.planners.optimiser.densify import Knot
 from ptinto_opt.planners.optimiser.setting import STRAIGHT, Intent
 from ptinto_opt.planners.optimiser.solvers import Solution, Solver
@@ -70,6 +71,17 @@ class PacePlan:
 PLAIN = PaceRequest()  # the planner's solvers in turn, nothing excluded, along its intent
 
 
+class PaceFailure(NoSolutionFound):
+    """No optimal candidate certified; ``reserve``: a pace certified from a solve that
+    stopped on a feasible iterate short of optimality (None: none), which the search keeps
+    for when the state's other expansions fail, so that no feasible candidate is
+    dropped."""
+
+    def __init__(self, message: str, reserve: PacePlan | None = None):
+        super().__init__(message)
+        self.reserve = reserve
+
+
 @dataclass
 class Attempt:
     """One attempt's mode and the latest solution of its pace (the next solve's start)."""
@@ -83,3 +95,6 @@ class Attempt:
     # Candidates whose plain solution put a leg in a block: (landings, angle margin,
     # look-ahead, that solution), solved again with the tibias kept out if all fail.
     leg_in_block: list = field(default_factory=list)
+    # Solves that stalled on a feasible iterate (not optimal): (problem, setting, landings,
+    # that iterate), certified after every other candidate failed, so none is dropped.
+    stalled: list = field(default_factory=list)

@@ -16,7 +16,10 @@ from ptinto_opt.planners.optimiser.swing_sets import GAITS, RIPPLE, TRIPOD, WAVE
 ALWAYS = "always"
 AFTER_FAILURE = "after_failure"  # the state's previous expansion planned no pace
 AFTER_A_PACE = "after_a_pace"  # some pace was planned from the state already
-WHEN = (ALWAYS, AFTER_FAILURE, AFTER_A_PACE)
+# The state holds a reserved pace (certified from a solve that stopped on a feasible
+# iterate short of optimality: attempt.PaceFailure): the expansion takes it, unsolved.
+RESERVED = "reserved"
+WHEN = (ALWAYS, AFTER_FAILURE, AFTER_A_PACE, RESERVED)
 SOLVERS = ("all", "fallback")
 
 
@@ -28,7 +31,8 @@ class Expansion:
         name: what the search's counters and docs call it.
         when: ``always``; ``after_failure``: only when the state's previous expansion in
             its list planned no pace; ``after_a_pace``: only when a pace was planned from
-            the state already (its landings are then excluded, if ``exclude_taken``).
+            the state already (its landings are then excluded, if ``exclude_taken``);
+            ``reserved``: only when the state holds a reserved pace, which it takes.
         solvers: ``all``: the planner's solvers in turn, the first one's failure ending
             the attempt; ``fallback``: the solvers after the first alone (Ipopt), where the
             planner has more than one (else the expansion never applies).
@@ -71,7 +75,7 @@ class Expansion:
                              "at least 0")
 
     def applies(self, previous_failed: bool, planned_from: bool, fallback: bool,
-                any_swing: bool) -> bool:
+                any_swing: bool, reserved: bool = False) -> bool:
         """Whether it applies to a state (a gait rule's also needs a set for it).
 
         Args:
@@ -80,7 +84,10 @@ class Expansion:
             fallback: the planner has solvers after its first.
             any_swing: the planner plans any swing set (else only the pace number's
                 tripod).
+            reserved: the state holds a reserved pace.
         """
+        if self.when == RESERVED:
+            return reserved
         if self.solvers == "fallback" and not fallback:
             return False
         if self.gait is not None and not any_swing:
@@ -117,6 +124,8 @@ EXPANSIONS: tuple[Expansion, ...] = (
     # own weight leads only into dead ends.
     Expansion("posture", posture=4.0),
     Expansion("posture", posture=0.2),
+    # Last: a pace from a solve stopped short of optimality, where every optimum failed.
+    Expansion("reserve", RESERVED),
 )
 
 

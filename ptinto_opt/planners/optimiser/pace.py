@@ -18,7 +18,14 @@ from itertools import chain
 import numpy as np
 
 from ptinto_opt.errors import NoSolutionFound
-from ptinto_opt.planners.optimiser.attempt import PLAIN, Attempt, Mode, PacePlan, PaceRequest
+from ptinto_opt.planners.optimiser.attempt import (
+    PLAIN,
+    Attempt,
+    Mode,
+    PaceFailure,
+    PacePlan,
+    PaceRequest,
+)
 from ptinto_opt.planners.optimiser.candidates import LandingChooser
 from ptinto_opt.planners.optimiser.densify import Knot, linear_segment, pace_rows, turn_segment
 from ptinto_opt.planners.optimiser.families import ProblemFamilies
@@ -34,6 +41,7 @@ from ptinto_opt.planners.optimiser.setting import (
 from ptinto_opt.planners.optimiser.solvers import (
     InteriorPoint,
     IPMFailure,
+    IPMOptions,
     Ipopt,
     Problem,
     Solution,
@@ -43,6 +51,7 @@ from ptinto_opt.planners.optimiser.swing_sets import check_swing
 from ptinto_opt.planners.optimiser.warmstart import WarmStarts
 from ptinto_opt.robot.geometry import TRIPODS
 from ptinto_opt.robot.trajectory import Trajectory
+from ptinto_opt.statics.stream import force_bound_breach
 from ptinto_opt.terrain.ground import Terrain
 from ptinto_opt.verify.checker import CheckReport, check_trajectory
 
@@ -61,12 +70,14 @@ class PacePlanner:
                                       params.formulation.obstacle_slots)
         self.warm = WarmStarts()
         self.ipopt = Ipopt(max_iter=params.solver.ipopt_max_iter)
-        made = {"ipm": InteriorPoint(), "ipopt": self.ipopt}
+        made = {"ipm": InteriorPoint(IPMOptions(max_iter=params.solver.ipm_max_iter)),
+                "ipopt": self.ipopt}
         self.solvers: tuple[Solver, ...] = tuple(made[s] for s in params.solver.sequence)
         self.solves = 0
         self.ipopt_solves = 0  # solves Ipopt did (second opinions included)
         self.second_opinions = 0  # of those, on the interior-point method's failures
         self.second_successes = 0
+        self.stalled_kept = 0  # reserved paces (certified from stalled feasible iterates)
         self.warm_across = 0  # solves that started from the previous pace's solution
         self.solid_solves = 0  # solves keeping tibias out of obstacle boxes
         self.solid_successes = 0  # of those, certified paces
@@ -96,10 +107,9 @@ class PacePlanner:
 
     def plan_request(self, pace: int, start: Knot, start_row: Trajectory,
                      request: PaceRequest = PLAIN) -> PacePlan:
-        """One attempt at a pace: planned with each of the request's solvers in turn until
-        one advances at least ``SolverParams.retry_advance`` (the interior-point method,
-        then Ipopt alone: their optima differ slightly, and the fast path gives up on
-        candidates sooner); the best plan is kept.
+        """One attempt at a pace: planned with each of the request's solvers in turn (the
+        interior-point method, then Ipopt alone: their optima differ slightly) until one
+        advances at least ``SolverParams.retry_advance``; the best plan is kept.
 
         Args:
             pace: the pace's number, from 1 (its tripod: TRIPODS[(pace - 1) % 2], unless
@@ -109,8 +119,8 @@ class PacePlanner:
             request: which solvers, landings excluded, posture, intent, swing set.
 
         Returns:
-            The certified pace. Raises NoSolutionFound where no solver planned one (with
-            all solvers, the first one's failure ends it).
+            The certified pace. Raises NoSolutionFound (a PaceFailure, with any reserve)
+            where no solver planned one (with all, the first one's failure ends it).
         """
         solvers = self.solvers[1:] if request.fallback else self.solvers
         best: PacePlan | None = None
@@ -137,9 +147,7 @@ class PacePlanner:
             if best.advance >= self.params.solver.retry_advance:
                 break
         if best is None:
-            if failure is None:
-                raise NoSolutionFound("no solver to plan the pace with")
-            raise failure
+            raise failure or NoSolutionFound("no solver to plan the pace with")
         return best
 
     # -- one solve -------------------------------------------------------------------
@@ -198,8 +206,8 @@ class PacePlanner:
 
     def second_opinion(self, prob: Problem, exc: NoSolutionFound, att: Attempt
                        ) -> Solution:
-        """Ipopt from the failed solve's start, where ``exc`` is an interior-point
-        failure that does not show infeasibility and the budget allows; else ``exc``."""
+        """Ipopt from the failed solve's start, where ``exc`` is an interior-point failure
+        not showing infeasibility and the budget allows; else ``exc`` (its feasible stall kept)."""
         if not (isinstance(exc, IPMFailure) and not exc.infeasible
                 and att.second_opinions < self.params.solver.second_opinions):
             raise exc
@@ -210,7 +218,8 @@ class PacePlanner:
         try:
             sol = self.ipopt.solve(prob)
         except NoSolutionFound as other:
-            raise NoSolutionFound(f"{exc}; Ipopt's second opinion: {other}") from None
+            raise IPMFailure(f"{exc}; Ipopt's second opinion: {other}", False,
+                             exc.feasible) from None
         self.second_successes += 1
         return sol
 
@@ -284,8 +293,20 @@ class PacePlanner:
                 return out
         legs = ", ".join(str(j + 1) for j in swing)
         last = att.failures[-1] if att.failures else "none"
-        raise NoSolutionFound(f"no landing for swing legs {legs} could be planned and "
-                              f"certified ({len(att.failures)} attempts; last: {last})")
+        raise PaceFailure(f"no landing for swing legs {legs} could be planned and certified "
+                          f"({len(att.failures)} attempts; last: {last})",
+                          self.reserve(pace, start_row, att))
+
+    def reserve(self, pace: int, start_row: Trajectory, att: Attempt) -> PacePlan | None:
+        """The first feasible stall of ``att`` that certifies (the warm starts untouched)."""
+        warm = self.warm.snapshot()
+        for problem, s, landings, sol in att.stalled:
+            plan, _ = self.certify(pace, problem, sol, s, start_row, landings, att)
+            if plan is not None:
+                self.stalled_kept += 1
+                self.warm.restore(warm)
+                return plan
+        return None
 
     def try_landings(self, pace: int, pp: PaceProblem, coarse: PaceProblem, start: Knot,
                      start_row: Trajectory, landings: list[Landing], lookahead: bool,
@@ -306,6 +327,8 @@ class PacePlanner:
                 sol = self.solve(problem, s, att)
             except NoSolutionFound as exc:
                 att.failures.append(f"blocks {[ld.block for ld in landings]}: {exc}")
+                if (feasible := getattr(exc, "feasible", None)) is not None:
+                    att.stalled.append((problem, s, landings, feasible))
                 return None
             plan, report = self.certify(pace, pp, sol, s, start_row, landings, att)
             if plan is not None:
@@ -347,7 +370,8 @@ class PacePlanner:
         rows, end = self.densify(pace, pp, sol, s)
         report = check_trajectory(Trajectory.concatenate([start_row, rows]),
                                   self.terrain, check_start=False, loads=self.params.loads)
-        over = self.over_force_bound(rows)
+        over = force_bound_breach(rows, self.params.loads,
+                                  self.params.limits.max_actuator_force)
         if report.ok and over is None and report.min_margin_m >= (
                 self.params.limits.stability_margin - 1e-9):
             self.warm.remember(pp, sol)
@@ -357,20 +381,6 @@ class PacePlanner:
         att.failures.append(f"blocks {[ld.block for ld in landings]} failed the dense "
                             f"check: {why}")
         return None, report
-
-    def over_force_bound(self, rows: Trajectory) -> str | None:
-        """Why the dense rows break ``Limits.max_actuator_force`` by the statics of
-        PTINTO.md section 8 (the QP's forces, as the export computes them), or None."""
-        bound = self.params.limits.max_actuator_force
-        if bound is None or len(rows) == 0:
-            return None
-        from ptinto_opt.statics.stream import compute_statics
-
-        st = compute_statics(rows, self.params.loads)
-        peak = max(st.peak_hip_force_n, st.peak_knee_force_n)
-        if peak <= bound:
-            return None
-        return f"an actuator force of {peak:.1f} N beyond the bound {bound:g} N"
 
     def densify(self, pace: int, pp: PaceProblem, sol: Solution, s: PaceSetting
                 ) -> tuple[Trajectory, Knot]:

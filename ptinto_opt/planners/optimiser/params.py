@@ -247,6 +247,8 @@ class SolverParams:
         the pace again where the one before could not, or advanced less than
         ``retry_advance``, and the better plan is kept.
     ipopt_max_iter: iteration cap of one Ipopt solve.
+    ipm_max_iter: iteration cap of one interior-point solve (a solve that reaches it on a
+        feasible iterate keeps that iterate where Ipopt gives nothing better).
     retry_advance: a pace planned by the first solver that advances less than this [m] is
         planned again with the next (the better is kept).
     second_opinions: Ipopt solves, per attempt at a pace with the interior-point method,
@@ -260,14 +262,15 @@ class SolverParams:
 
     sequence: tuple[str, ...] = ("ipm", "ipopt")
     ipopt_max_iter: int = 100
+    ipm_max_iter: int = 60
     retry_advance: float = 0.01
     second_opinions: int = 2
     ipopt_solve_cost: int = 3
 
     def __post_init__(self) -> None:
-        if self.second_opinions < 0 or self.ipopt_solve_cost < 1:
-            raise ValueError("second_opinions must be at least 0 and ipopt_solve_cost at "
-                             "least 1")
+        if self.second_opinions < 0 or self.ipopt_solve_cost < 1 or self.ipm_max_iter < 1:
+            raise ValueError("second_opinions must be at least 0, ipopt_solve_cost and "
+                             "ipm_max_iter at least 1")
         bad = [s for s in self.sequence if s not in SOLVER_NAMES]
         if bad or not self.sequence:
             raise ValueError(f"solvers must be a non-empty sequence of {SOLVER_NAMES}, got "

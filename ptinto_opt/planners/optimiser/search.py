@@ -30,11 +30,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ptinto_opt.errors import NoSolutionFound
-from ptinto_opt.planners.optimiser.attempt import PaceRequest
+from ptinto_opt.planners.optimiser.attempt import PacePlan, PaceRequest
 from ptinto_opt.planners.optimiser.blockage import blocks_ahead, blocks_along
 from ptinto_opt.planners.optimiser.course import LineCourse
 from ptinto_opt.planners.optimiser.densify import Knot
-from ptinto_opt.planners.optimiser.expansions import Expansion
+from ptinto_opt.planners.optimiser.expansions import RESERVED, Expansion
 from ptinto_opt.planners.optimiser.pace import PacePlanner
 from ptinto_opt.planners.optimiser.params import PACE_REACH
 from ptinto_opt.planners.optimiser.setting import Intent
@@ -55,8 +55,8 @@ class Node:
     planned from here so far (an alternative may not take them again); ``time``: what
     planning this pace took [s] (its failed tries included); ``score``: the course's
     progress at the end [m] (the body x for a line goal); ``swing``: the legs the pace
-    swung (0-based; None at a root); ``next_swing``: the set the state swings next unless
-    an expansion asks for another (default: the pace number's tripod, TRIPODS[depth % 2]).
+    swung (0-based; None at a root); ``next_swing``: the set it swings next unless an
+    expansion asks for another (default TRIPODS[depth % 2]); ``reserve``: see RESERVED.
     """
 
     depth: int
@@ -70,6 +70,7 @@ class Node:
     score: float | None = None
     swing: tuple[int, ...] | None = None
     next_swing: tuple[int, ...] | None = None
+    reserve: tuple[PacePlan, tuple[int, ...]] | None = None  # a pace and its swing set
 
     def __post_init__(self) -> None:
         if self.score is None:
@@ -185,7 +186,7 @@ class PaceSearch:
             return
         for k in range(index + 1, len(expansions)):
             if expansions[k].applies(failed, bool(node.taken), self.planner.has_fallback,
-                                     self.planner.any_swing) \
+                                     self.planner.any_swing, node.reserve is not None) \
                     and self.swing_sets(node, expansions[k]):
                 self.push(node, which, k, 0)
                 return
@@ -247,10 +248,15 @@ class PaceSearch:
         expansion = self.lists[which][k]
         swing = self.swing_sets(node, expansion)[member]
         try:
-            plan = self.planner.plan_request(pace, node.end, node.last_row(),
-                                             self.request(node, expansion, swing))
+            if expansion.when != RESERVED:
+                plan = self.planner.plan_request(pace, node.end, node.last_row(),
+                                                 self.request(node, expansion, swing))
+            else:  # taken as it is, unsolved
+                (plan, swing), node.reserve = node.reserve, None
         except NoSolutionFound as exc:
             node.failure = str(exc)
+            if node.reserve is None and (kept := getattr(exc, "reserve", None)) is not None:
+                node.reserve = (kept, swing)
         if plan is not None:
             node.taken.add(plan.landing)
         self.push_from(node, which, k, plan is None, member)

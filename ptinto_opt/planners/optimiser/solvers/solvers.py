@@ -30,11 +30,14 @@ class Solver(Protocol):
 class IPMFailure(NoSolutionFound):
     """The interior-point method's failure; ``infeasible``: whether it is evidence that
     the problem has no feasible point (:attr:`.ipm.IPMResult.infeasible`), else another
-    solver may still solve it."""
+    solver may still solve it. ``feasible``: the last iterate as a solution where it
+    meets every constraint (a stall short of optimality, not of feasibility): a caller
+    keeps it where no other solver does better, so that no feasible point is dropped."""
 
-    def __init__(self, message: str, infeasible: bool):
+    def __init__(self, message: str, infeasible: bool, feasible: Solution | None = None):
         super().__init__(message)
         self.infeasible = infeasible
+        self.feasible = feasible
 
 
 def _start(problem: Problem) -> np.ndarray:
@@ -65,9 +68,12 @@ class InteriorPoint:
                           lam0)
         except ArithmeticError as exc:  # a float overflowing in the method's own scalars
             raise IPMFailure(f"interior point: {type(exc).__name__}: {exc}", False) from None
-        if not (r.success and problem.violation(r.g) <= self.feas_tol
-                and bool(np.all(np.isfinite(r.x)))):
-            raise IPMFailure(f"interior point: {r.status}", r.infeasible)
+        meets = (problem.violation(r.g) <= self.feas_tol and bool(np.all(np.isfinite(r.x)))
+                 and np.isfinite(r.f))
+        if not (r.success and meets):
+            feasible = (problem.solution(r.x, r.f, r.iterations, self.name, None)
+                        if meets and not r.infeasible else None)
+            raise IPMFailure(f"interior point: {r.status}", r.infeasible, feasible)
         return problem.solution(r.x, r.f, r.iterations, self.name, r.lam)
 
 
@@ -147,9 +153,15 @@ class Fallback:
     def solve(self, problem: Problem, lam0: np.ndarray | None = None) -> Solution:
         try:
             return self.first.solve(problem, lam0)
-        except NoSolutionFound:
+        except NoSolutionFound as exc:
             problem.cache["fallbacks"] = problem.cache.get("fallbacks", 0) + 1
-        return self.then.solve(problem, lam0)
+            feasible = getattr(exc, "feasible", None)
+        try:
+            return self.then.solve(problem, lam0)
+        except NoSolutionFound:
+            if feasible is None:
+                raise
+            return feasible
 
 
 def default_solver(problem: Problem, ipopt: Ipopt | None = None) -> Solver:

@@ -36,3 +36,22 @@ def test_the_limit_of_a_family_is_its_largest_crossing_and_the_first_report_that
     refused = [row(10, "reached"), row(20, "check_failed", ok=False)]
     assert "| bump | optimised | 10 | 20 | check_failed |" in "\n".join(frontier.limits(refused))
     assert frontier.limits([]) == []
+
+
+def test_the_verdict_table_times_every_run_that_does_not_reach(tmp_path):
+    from benchmarks import verdicts
+
+    path = tmp_path / "frontier.csv"
+    path.write_text("family,value_cm,seeds,terrain,method,status\n"
+                    "step-up,40,-,step-up:40,optimised,reached\n"
+                    "step-up,50,-,step-up:50,optimised,blocked\n"
+                    "step-up,50,-,step-up:50,baseline,blocked\n", encoding="utf-8")
+    assert verdicts.not_reached(path) == ["step-up:50"]
+    rows = [{"terrain": t, "status": st, "paces": 3, "wall_s": w, "solves": 9,
+             "widened": True} for t, st, w in (("a", "blocked", 40.0), ("b", "blocked", 4.0),
+                                               ("c", "impassable", 2.0), ("d", "reached", 99.0))]
+    md = verdicts.table(rows, "python benchmarks/verdicts.py")
+    assert "Runs that did not reach: 3 of 4" in md
+    assert "longest 40.0 s (target <= 30 s: NOT met), median 4.0 s (target <= 10 s: met)" in md
+    assert "| a | blocked | 3 | 40.0 | 9 | yes | no |" in md
+    assert "| d | reached | 3 | 99.0 | 9 | yes |  |" in md

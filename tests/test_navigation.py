@@ -14,6 +14,7 @@ from ptinto_opt.cli import main
 from ptinto_opt.errors import NoSolutionFound
 from ptinto_opt.navigation.goals import Goal
 from ptinto_opt.planners.optimiser import plan
+from ptinto_opt.planners.optimiser.attempt import PaceFailure
 from ptinto_opt.planners.optimiser.pace import PacePlanner
 from ptinto_opt.planners.optimiser.params import PlannerParams, Search
 from ptinto_opt.robot.frames import rpy_from_rot
@@ -115,11 +116,20 @@ class HiddenBlock(PacePlanner):
     """Every pace ending in ``HIDDEN`` fails: an obstacle the route cannot see."""
 
     def plan_pace(self, *args, **kwargs):
-        out = super().plan_pace(*args, **kwargs)
-        x, y = out.end.body[:2]
-        if HIDDEN[0] <= x <= HIDDEN[1] and HIDDEN[2] <= y <= HIDDEN[3]:
+        try:
+            out = super().plan_pace(*args, **kwargs)
+        except PaceFailure as exc:  # a reserved pace ending there fails too
+            if exc.reserve is not None and self.hidden(exc.reserve):
+                raise PaceFailure(str(exc)) from None
+            raise
+        if self.hidden(out):
             raise NoSolutionFound("an obstacle the route cannot see")
         return out
+
+    @staticmethod
+    def hidden(plan) -> bool:
+        x, y = plan.end.body[:2]
+        return bool(HIDDEN[0] <= x <= HIDDEN[1] and HIDDEN[2] <= y <= HIDDEN[3])
 
 
 @pytest.mark.slow
@@ -263,3 +273,32 @@ def test_a_point_to_the_side_with_a_quarter_turn_is_reached():
     r = plan(FLAT, goal=Goal(x, y - 1.5, heading=math.radians(90.0)))
     assert r.status == "reached", r.reason
     assert check_trajectory(r.trajectory, FLAT).ok
+
+
+def test_a_route_turning_in_place_is_walked_up_to_then_turned_on_the_spot():
+    """A pose route's heading changes only where it turns in place (there the turned
+    footprint fits): the course holds the heading up to that pivot, never ends a pace
+    past it, turns on the spot there, and counts the turn as progress."""
+    from ptinto_opt.planners.optimiser.course import PIVOT_NEAR, WayCourse
+    from ptinto_opt.planners.optimiser.densify import Knot
+
+    quarter = math.pi / 2
+    course = WayCourse(Goal(8.0, 2.0), np.array([[1.0, 2.0], [3.0, 2.0], [3.0, 2.0],
+                                                 [8.0, 2.0]]),
+                       headings=np.array([0.0, -quarter / 2, quarter, quarter]))
+
+    def knot(x, yaw):
+        return Knot(np.array([x, 2.0, 1.14]), 0.0, 0.0, np.zeros((6, 3)), yaw)
+
+    assert course.pivots == ((2.0, 0.0, quarter),)
+    before = course.intent(knot(2.5, 0.0))
+    assert before.direction == (1.0, 0.0) and before.turn_to is None
+    assert before.body_box[1] <= 3.0 + PIVOT_NEAR / 2  # no pace ends past the pivot
+    there = course.intent(knot(3.0 - PIVOT_NEAR / 2, 0.0))
+    assert there.direction == (0.0, 0.0) and there.turn_to == pytest.approx(-quarter)
+    turned = [course.progress(knot(3.0 - PIVOT_NEAR / 2, -a)) for a in (0.0, 0.5, 1.0)]
+    assert turned[0] < turned[1] < turned[2]
+    # Arriving at the pivot is no loss: the turn ahead was counted before it.
+    assert course.progress(knot(3.0, 0.0)) >= course.progress(knot(2.85, 0.0))
+    after = course.intent(knot(3.0, -quarter))
+    assert after.direction == (1.0, 0.0) and after.turn_to is None

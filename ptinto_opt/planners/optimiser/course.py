@@ -26,6 +26,8 @@ TURN_NEAR = 0.8  # [m] within this of a goal point with a heading, paces turn to
 BOX_SLACK = 0.1  # [m] how far past the goal point a pace may end, per axis
 TURN_AHEAD = 0.75  # [m] paces turn toward the route's heading this far ahead of them
 HEADING_TOL = math.radians(4.0)  # [rad] a route heading this close is held already
+# [m] within this of a point where the route turns in place (a pivot), paces turn there
+PIVOT_NEAR = 0.1
 
 
 def half_turn_error(target: float, yaw: float) -> float:
@@ -80,6 +82,36 @@ class WayCourse:
     def route(self) -> Route:
         return Route(self.way, headings=self.headings)
 
+    @cached_property
+    def pivots(self) -> tuple[tuple[float, float, float], ...]:
+        """(arc length [m], heading before, heading after [rad]) of each point where the
+        route turns in place by more than HEADING_TOL (a run of points less than 1 mm
+        apart: a pose route changes heading only so), in order along it."""
+        if self.headings is None or len(self.way) < 2:
+            return ()
+        seg = np.hypot(*np.diff(self.way, axis=0).T)
+        cum = np.concatenate([[0.0], np.cumsum(seg)])
+        out, k = [], 0
+        while k < len(seg):
+            j = k
+            while j < len(seg) and seg[j] <= 1e-3:
+                j += 1
+            if j > k:
+                before = float(self.headings[max(k - 1, 0)])
+                after = float(self.headings[j])
+                if abs(half_turn_error(after, before)) > HEADING_TOL:
+                    out.append((float(cum[k]), before, after))
+            k = j + 1
+        return tuple(out)
+
+    def _pivot_ahead(self, arc: float, yaw: float) -> tuple[float, float, float] | None:
+        """The first pivot not yet behind ``arc`` [m] (nor within PIVOT_NEAR beyond it)
+        whose turn the heading ``yaw`` [rad] has not made yet, or None."""
+        for piv in self.pivots:
+            if piv[0] + PIVOT_NEAR >= arc and abs(half_turn_error(piv[2], yaw)) > HEADING_TOL:
+                return piv
+        return None
+
     def heading_error(self, knot: Knot, ahead: float = 0.0) -> float:
         """The route's heading ``ahead`` [m] beyond the body's projection less the body's
         heading, modulo a half turn [rad] (0 within HEADING_TOL, or without headings)."""
@@ -105,8 +137,14 @@ class WayCourse:
         return self.length - arc + off
 
     def progress(self, knot: Knot) -> float:
+        """Minus the way to go [m]: the route ahead, the distance from it, and TURN_RADIUS
+        times the turns still to make (toward the route's heading PIVOT_NEAR ahead, and
+        at each pivot beyond that), so that turning at a pivot is progress."""
         err = 0.0 if self.goal.heading is None else self.goal.heading_error(heading_of(knot))
-        err += max(0.0, abs(self.heading_error(knot)) - HEADING_TOL)
+        err += max(0.0, abs(self.heading_error(knot, PIVOT_NEAR)) - HEADING_TOL)
+        arc = self.route.progress(np.asarray(knot.body[:2], dtype=float))
+        err += sum(abs(half_turn_error(after, before)) for at, before, after in self.pivots
+                   if at > arc + PIVOT_NEAR)
         return -self.remaining(knot) - TURN_RADIUS * err
 
     def reached(self, knot: Knot) -> bool:
@@ -130,7 +168,22 @@ class WayCourse:
         if inside or (to_end < 1e-6):
             box = None if g.is_line else _box(xy, xy, g.radius / 2)
             return Intent((0.0, 0.0), turn, box)
+        arc = self.route.progress(xy)
         aim = self._aim(xy)
+        if (piv := self._pivot_ahead(arc, yaw)) is not None:
+            # The route turns in place there (where the turned footprint fits): walk up
+            # to it holding the heading, then turn on the spot.
+            if arc >= piv[0] - PIVOT_NEAR:
+                return Intent((0.0, 0.0), yaw + half_turn_error(piv[2], yaw),
+                              _box(xy, xy, BOX_SLACK))
+            held = half_turn_error(piv[1], yaw)
+            turn = None if abs(held) <= HEADING_TOL else yaw + held
+            aim = self.route.point_at(min(arc + self.lookahead, piv[0]))
+            if piv[0] - arc < NEAR:  # not past it
+                step = aim - xy
+                n = float(np.linalg.norm(step))
+                return Intent((float(step[0] / n), float(step[1] / n)), turn,
+                              _box(xy, aim, PIVOT_NEAR / 2))
         step = aim - xy
         n = float(np.linalg.norm(step))
         if n < 1e-9:

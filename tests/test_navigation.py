@@ -302,3 +302,17 @@ def test_a_route_turning_in_place_is_walked_up_to_then_turned_on_the_spot():
     assert course.progress(knot(3.0, 0.0)) >= course.progress(knot(2.85, 0.0))
     after = course.intent(knot(3.0, -quarter))
     assert after.direction == (1.0, 0.0) and after.turn_to is None
+
+
+def test_a_place_blocked_at_one_heading_is_kept_out_of_at_that_heading_then_at_every_one():
+    from ptinto_opt.planners.optimiser.planner import learned_keepouts
+
+    first = (2.0, 3.5, 1.0, 2.5)
+    avoid, poses = learned_keepouts(first, 0.3, (), ())
+    assert avoid == () and poses == ((*first, 0.3),)
+    elsewhere = (6.0, 7.5, 1.0, 2.5)
+    avoid, poses = learned_keepouts(elsewhere, 1.2, avoid, poses)
+    assert avoid == () and poses == ((*first, 0.3), (*elsewhere, 1.2))
+    again = (3.0, 4.5, 1.5, 3.0)  # blocked again where the first was: every heading
+    avoid, poses = learned_keepouts(again, 1.0, avoid, poses)
+    assert avoid == ((2.0, 4.5, 1.0, 3.0),) and poses == ((*elsewhere, 1.2),)

@@ -250,3 +250,27 @@ def test_a_far_start_and_goal_are_reached_from_the_window_round_the_grid():
     assert _fits(t, r)
     ref = shortest_clear_length(t, far, Goal(6.0, 2.0))
     assert ref - 0.5 <= r.length <= ref + 1.0  # entered from the window's nearest node
+
+
+def _poses_along(route, step: float = 0.05):
+    """(x, y, heading) every ``step`` [m] of the route and at each of its points."""
+    out = [(*route.point_at(s), route.heading_at(s))
+           for s in np.arange(0.0, route.length + step, step)]
+    return out + [(*q, h) for q, h in zip(route.points, route.headings, strict=True)]
+
+
+def test_a_pose_kept_out_at_one_heading_is_passed_at_no_heading_near_it():
+    """Where a run got blocked at a heading, the re-route keeps the body centre out of
+    the stretch at that heading and its lattice neighbours only."""
+    t = load_terrain("wall-gap")
+    start, goal = t.start_xy, Goal(9.0, 2.0)
+    free = plan_route(t, start, goal)
+    keep = (4.0, 5.0, 5.0, 7.0, 0.0)  # in the gap, where the free route passes
+    assert any(keep[0] <= x <= keep[1] and keep[2] <= y <= keep[3]
+               for x, y, _ in _poses_along(free))
+    r = plan_route(t, start, goal, avoid_poses=(keep,))
+    step = math.pi / RouteParams().headings
+    for x, y, h in _poses_along(r):
+        if keep[0] + 0.01 <= x <= keep[1] - 0.01 and keep[2] + 0.01 <= y <= keep[3] - 0.01:
+            off = (h - keep[4] + math.pi / 2) % math.pi - math.pi / 2
+            assert abs(off) > step + 1e-6, (x, y, h)

@@ -181,7 +181,8 @@ def _clamp(xy: np.ndarray, box) -> np.ndarray:
 
 
 def plan_route(terrain: Terrain, start_xy, goal: Goal, *, avoid: tuple[Rect, ...] = (),
-               params: RouteParams = RouteParams(), start_heading: float = 0.0) -> Route:
+               params: RouteParams = RouteParams(), start_heading: float = 0.0,
+               avoid_poses: tuple[tuple[float, ...], ...] = ()) -> Route:
     """The route of the body from ``start_xy`` [m] turned to ``start_heading`` [rad] to
     ``goal`` over ``terrain``.
 
@@ -189,8 +190,11 @@ def plan_route(terrain: Terrain, start_xy, goal: Goal, *, avoid: tuple[Rect, ...
     it is the straight segment (climbable ground is the walker's business). Else it is
     the cheapest path over the poses (x, y, psi) where the footprint holds no step
     higher than ``params.max_step`` and no point of a rectangle (x0, x1, y0, y1) [m] of
-    ``avoid``; the route's ``headings`` say where it turns. Where no pose path exists,
-    the body centre's route keeping ``params.clearance`` is tried.
+    ``avoid``, nor, at a heading within one lattice step of its psi, of a rectangle of
+    ``avoid_poses`` (x0, x1, y0, y1, psi) [m, rad] (where a run was blocked at that
+    heading: it may pass there turned); the route's ``headings`` say where it turns.
+    Where no pose path exists, the body centre's route keeping ``params.clearance`` and
+    out of every rectangle is tried.
     NoRoute when no way exists, naming the region that closes it off.
     """
     from scipy.sparse.csgraph import dijkstra
@@ -198,16 +202,18 @@ def plan_route(terrain: Terrain, start_xy, goal: Goal, *, avoid: tuple[Rect, ...
     start = np.array(check_coordinates(start_xy, "start", StartError))
     p = params
     avoid = tuple(tuple(float(v) for v in r) for r in avoid)
+    avoid_poses = tuple(tuple(float(v) for v in r) for r in avoid_poses)
+    rects = avoid + tuple(r[:4] for r in avoid_poses)  # without headings: at every one
     line = goal.is_line
     if line and start[0] >= goal.x:
         return Route(np.array([start, start]), p.lookahead)
     end = np.array([goal.x, start[1]]) if line else goal.point
-    box, res = _frame(terrain, [start, end], avoid, goal.x if line else None, p)
-    lat = build_lattice(terrain, box, res, p.max_step, p.clearance, avoid)
+    box, res = _frame(terrain, [start, end], rects, goal.x if line else None, p)
+    lat = build_lattice(terrain, box, res, p.max_step, p.clearance, rects)
     relax = (start, float(lat.dist_at(start)))
     if not lat.marked.any():  # nothing untraversable: the straight way
         return Route(np.array([start, end]), p.lookahead)
-    poses = PoseLattice(terrain, box, p, avoid, start)
+    poses = PoseLattice(terrain, box, p, avoid, start, avoid_poses)
     k0 = poses.heading_index(start_heading)
     if poses.segment_free(start, end, k0):
         return Route(np.array([start, end]), p.lookahead)
@@ -231,7 +237,7 @@ def plan_route(terrain: Terrain, start_xy, goal: Goal, *, avoid: tuple[Rect, ...
     chain = _escape(lat, first)
     if chain is None:
         raise NoRoute(f"{where}: the start is closed in by "
-                      + blocking_region(terrain, lat, _near(lat, s_in), avoid, p))
+                      + blocking_region(terrain, lat, _near(lat, s_in), rects, p))
     nx, ny = lat.shape
     graph = _graph(lat, p.w_climb)
     source = chain[-1][0] * ny + chain[-1][1]
@@ -249,13 +255,13 @@ def plan_route(terrain: Terrain, start_xy, goal: Goal, *, avoid: tuple[Rect, ...
         if not targets.size:
             raise NoRoute(f"{where}: the goal point is within {p.clearance:g} m of an "
                           "untraversable step: " + blocking_region(
-                              terrain, lat, _near(lat, e_in), avoid, p))
+                              terrain, lat, _near(lat, e_in), rects, p))
         finish = e_in if clear else None
     reached = targets[np.isfinite(cost[targets])]
     if not reached.size:
         side, cells = _closed_side(graph, source, targets, line)
         raise NoRoute(f"{where}: the {side} is closed in by "
-                      + blocking_region(terrain, lat, cells, avoid, p))
+                      + blocking_region(terrain, lat, cells, rects, p))
     if line:
         target = int(reached[np.argmin(cost[reached])])
     else:

@@ -39,7 +39,12 @@ class PoseLattice:
     """Admissible poses over a window (x0, x1, y0, y1) [m]: ``free[k]`` on the fine grid
     (points (x0 + FINE a, y0 + FINE b)) for heading k pi / K."""
 
-    def __init__(self, terrain: Terrain, box, params, avoid_rects=(), start=None):
+    def __init__(self, terrain: Terrain, box, params, avoid_rects=(), start=None,
+                 avoid_poses=()):
+        """``avoid_rects``: rectangles (x0, x1, y0, y1) [m] no part of the footprint may
+        touch; ``avoid_poses``: (x0, x1, y0, y1, psi) [m, rad], rectangles the footprint
+        may not touch at a heading within one lattice step of psi (modulo a half turn),
+        only; ``start``: poses within START_FREE of it are admissible."""
         from scipy.signal import fftconvolve
 
         self.K = int(params.headings)
@@ -74,8 +79,13 @@ class PoseLattice:
             c, s = math.cos(k * math.pi / self.K), math.sin(k * math.pi / self.K)
             turned = poly @ np.array([[c, s], [-s, c]])
             kern = _inside(np.stack([oa, ob], -1), turned).astype(float)
-            hit = (fftconvolve(steps.astype(float), kern, mode="same") > 0.5
-                   if steps.any() else np.zeros((na, nb), dtype=bool))
+            here = steps.copy()
+            for rx0, rx1, ry0, ry1, psi in avoid_poses:
+                off = (k * math.pi / self.K - psi + math.pi / 2) % math.pi - math.pi / 2
+                if abs(off) <= math.pi / self.K + 1e-9:
+                    here |= (px >= rx0) & (px <= rx1) & (py >= ry0) & (py <= ry1)
+            hit = (fftconvolve(here.astype(float), kern, mode="same") > 0.5
+                   if here.any() else np.zeros((na, nb), dtype=bool))
             self.free[k] = ~hit | near
 
     def index(self, xy) -> tuple[int, int]:

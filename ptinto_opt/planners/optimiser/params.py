@@ -230,7 +230,8 @@ class Routing:
         straight way along +x is walked as without routes. False: straight to the goal
         (the obstacle families measure crossing, not going around).
     reroutes: how often a blocked run routes again from where it got furthest, without
-        the stretch ahead of it.
+        the stretch ahead of it at the heading that failed (at every heading where it
+        failed again).
     """
 
     routes: bool = True

@@ -63,12 +63,15 @@ def prepare(params: PlannerParams = DEFAULT_PARAMS,
 
 def make_course(terrain: Terrain, start_xy: tuple[float, float], goal: Goal,
                 params: PlannerParams = DEFAULT_PARAMS, avoid: tuple = (),
-                start_heading: float = 0.0) -> tuple[LineCourse | WayCourse, str | None]:
+                start_heading: float = 0.0, avoid_poses: tuple = ()
+                ) -> tuple[LineCourse | WayCourse, str | None]:
     """How the run is steered, and why it has no route where it found none: along the
-    route over the grid (:mod:`ptinto_opt.navigation.routes`, keeping out of ``avoid``); a line
-    goal whose route is the straight way along +x (or without routes) straight ahead as
-    ever; a point goal without a route along the straight segment to it. ``avoid``:
-    stretches (x0, x1, y0, y1) [m] where a run got blocked (:func:`blocked_stretch`)."""
+    route over the grid (:mod:`ptinto_opt.navigation.routes`, keeping out of ``avoid``
+    and ``avoid_poses``); a line goal whose route is the straight way along +x (or
+    without routes) straight ahead as ever; a point goal without a route along the
+    straight segment to it. ``avoid``: stretches (x0, x1, y0, y1) [m] a run got blocked
+    in at every heading tried; ``avoid_poses``: (x0, x1, y0, y1, heading) [m, rad], where
+    it got blocked at that heading (:func:`learned_keepouts`)."""
     straight: LineCourse | WayCourse = (
         LineCourse(goal.x) if goal.is_line
         else WayCourse(goal, np.array([start_xy, (goal.x, goal.y)], dtype=float)))
@@ -78,13 +81,32 @@ def make_course(terrain: Terrain, start_xy: tuple[float, float], goal: Goal,
 
     try:
         route = plan_route(terrain, start_xy, goal, avoid=avoid,
-                           start_heading=start_heading)
+                           start_heading=start_heading, avoid_poses=avoid_poses)
     except NoRoute as exc:
         return straight, str(exc)
     way = np.asarray(route.points, dtype=float)
     if goal.is_line and len(way) == 2 and abs(way[1, 1] - way[0, 1]) <= 1e-9:
         return straight, None
     return WayCourse(goal, way, headings=route.headings), None
+
+
+def learned_keepouts(stretch: tuple[float, float, float, float], heading: float,
+                     avoid: tuple, avoid_poses: tuple) -> tuple[tuple, tuple]:
+    """``(avoid, avoid_poses)`` after a run got blocked before ``stretch`` (x0, x1, y0,
+    y1) [m] at ``heading`` [rad]: the pose (the stretch at that heading) is kept out of,
+    so a re-route may pass there turned or go round; where the stretch meets one kept
+    out at a heading already, the place failed again and both are kept out of at every
+    heading (their bounding rectangle)."""
+    def meets(a, b) -> bool:
+        return a[0] <= b[1] and b[0] <= a[1] and a[2] <= b[3] and b[2] <= a[3]
+
+    again = [k for k in avoid_poses if meets(k, stretch)]
+    if not again:
+        return avoid, (*avoid_poses, (*stretch, float(heading)))
+    boxes = [stretch, *(k[:4] for k in again)]
+    union = (min(b[0] for b in boxes), max(b[1] for b in boxes),
+             min(b[2] for b in boxes), max(b[3] for b in boxes))
+    return (*avoid, union), tuple(k for k in avoid_poses if k not in again)
 
 
 def blocked_stretch(node: Node, course) -> tuple[float, float, float, float]:
@@ -206,16 +228,21 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
     search = PaceSearch(planner, terrain, root, goal_x, max_paces, progress, on_final,
                         course)
     end = search.run()
-    avoid: list[tuple[float, float, float, float]] = []
+    avoid: tuple = ()  # what the run learned from getting blocked: learned_keepouts
+    avoid_poses: tuple = ()
+    reroutes = 0
     counters = dict(end.counters)
     while (end.status == "blocked" and params.routing.routes
-           and len(avoid) < params.routing.reroutes):
+           and reroutes < params.routing.reroutes):
         # The paper's "go back and search for other alternatives": route again from
-        # where the search got furthest, without the stretch ahead of it.
+        # where the search got furthest, without the stretch ahead of it at the heading
+        # that failed there (at every heading where it failed again).
         best = end.node
-        avoid.append(blocked_stretch(best, course))
+        reroutes += 1
+        avoid, avoid_poses = learned_keepouts(blocked_stretch(best, course),
+                                              float(best.end.yaw), avoid, avoid_poses)
         rerouted, why = make_course(terrain, tuple(best.end.body[:2]), goal, params,
-                                    tuple(avoid), float(best.end.yaw))
+                                    avoid, float(best.end.yaw), avoid_poses)
         if why is not None or not isinstance(rerouted, WayCourse):
             break
         for node in best.path()[1:]:
@@ -245,7 +272,7 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
                       "solid_solves": planner.solid_solves,
                       "solid_successes": planner.solid_successes,
                       **course_fields(course, start_xy),
-                      "route_note": no_route, "reroutes": len(avoid),
+                      "route_note": no_route, "reroutes": reroutes,
                       **counters,
                       "build_time_s": round(build_time, 3),
                       "median_pace_time_s": float(np.median(times)) if times else 0.0,

@@ -116,3 +116,17 @@ def test_a_corridor_narrower_than_any_posture_is_proven_and_a_wide_one_is_not():
     assert abs(proof.width - 0.5) < 0.05 and "passage" in proof.reason
     wide = load_terrain("corridor:3.0")
     assert narrow_passage(wide, wide.start_xy, Goal(wide.goal_x, wide.goal_y), 0.35) is None
+
+
+def test_a_corridor_between_the_level_and_the_tilted_widths_is_reported_not_proven():
+    """corridor:1.0 is narrower than the level robot (1.035 m) but not than the robot
+    tilted as the planner may tilt it (0.930 m): the blocked run's reason says so."""
+    from ptinto_opt.planners.optimiser.params import PlannerParams
+    from ptinto_opt.planners.optimiser.planner import passage_note
+
+    params = PlannerParams()
+    notes = {w: passage_note(t, t.start_xy, Goal(t.goal_x, t.goal_y), params)
+             for w in ("0.5", "1", "2") for t in [load_terrain(f"corridor:{w}")]}
+    assert "a passage 1.002 m wide" in notes["1"] and "(1.035 m)" in notes["1"]
+    assert "28.1 deg (0.930 m), so not proven impassable" in notes["1"]
+    assert notes["2"] == "" and notes["0.5"] == ""  # wide; and proven, elsewhere

@@ -23,6 +23,7 @@ from ptinto_opt.planners.optimiser.formulation import built_problems, pace_probl
 from ptinto_opt.planners.optimiser.pace import PacePlanner
 from ptinto_opt.planners.optimiser.params import PlannerParams
 from ptinto_opt.planners.optimiser.search import Node, PaceSearch
+from ptinto_opt.robot.footprint import smallest_width
 from ptinto_opt.robot.trajectory import State, Trajectory
 from ptinto_opt.runs.result import RunResult
 from ptinto_opt.statics.start import start_pose
@@ -124,6 +125,21 @@ def planner_tilt(params: PlannerParams) -> float:
     """The most the body tilts in this planner's paces [rad]: roll and pitch each within
     ``limits.max_tilt``, so Lz within arccos(cos^2) of Z."""
     return float(np.arccos(np.cos(params.limits.max_tilt) ** 2))
+
+
+def passage_note(terrain: Terrain, start_xy, goal: Goal, params: PlannerParams) -> str:
+    """What the narrow-passage bound says of a way it does not prove closed: where it is
+    narrower than the level robot, though not than the robot tilted as the planner may
+    tilt it (docs/passability.md); else nothing."""
+    level = narrow_passage(terrain, start_xy, goal, 0.0)
+    tilt = planner_tilt(params)
+    if level is None or level.width < smallest_width(tilt):  # proven, or not narrow
+        return ""
+    return (f"; the way passes a passage {level.width:.3f} m wide at its narrowest: "
+            f"narrower than the level robot's smallest horizontal extent "
+            f"({level.least:.3f} m), not than its smallest extent at tilts up to "
+            f"{np.degrees(tilt):.1f} deg ({smallest_width(tilt):.3f} m), so not proven "
+            "impassable")
 
 
 def course_fields(course: LineCourse | WayCourse, start_xy: tuple[float, float]) -> dict:
@@ -261,7 +277,8 @@ def plan(terrain: Terrain, start_xy: tuple[float, float] | None = None,
     traj = Trajectory.concatenate(final) if sink is None else end.node.last_row()
     reason = end.reason
     if end.status != "reached" and no_route is not None:
-        reason += f"; and no route leads around: {no_route}"
+        reason += f"; and no route leads around: {no_route}" + passage_note(
+            terrain, start_xy, goal, params)
     return RunResult("optimised", terrain.name, end.status, reason, end.node.depth,
                      traj, time.perf_counter() - t0 - sink_time, times,
                      {"solves": planner.solves, "ipopt_solves": planner.ipopt_solves,

@@ -95,6 +95,7 @@ class Attempt:
     # Candidates whose plain solution put a leg in a block: (landings, angle margin,
     # look-ahead, that solution), solved again with the tibias kept out if all fail.
     leg_in_block: list = field(default_factory=list)
-    # Solves that stalled on a feasible iterate (not optimal): (problem, setting, landings,
-    # that iterate), certified after every other candidate failed, so none is dropped.
+    # Solves that stalled on a feasible iterate (not optimal): (pace problem, setting,
+    # landings, that iterate), certified after every other candidate failed, so none is
+    # dropped.
     stalled: list = field(default_factory=list)

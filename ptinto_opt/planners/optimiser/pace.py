@@ -300,8 +300,8 @@ class PacePlanner:
     def reserve(self, pace: int, start_row: Trajectory, att: Attempt) -> PacePlan | None:
         """The first feasible stall of ``att`` that certifies (the warm starts untouched)."""
         warm = self.warm.snapshot()
-        for problem, s, landings, sol in att.stalled:
-            plan, _ = self.certify(pace, problem, sol, s, start_row, landings, att)
+        for pp, s, landings, sol in att.stalled:
+            plan, _ = self.certify(pace, pp, sol, s, start_row, landings, att)
             if plan is not None:
                 self.stalled_kept += 1
                 self.warm.restore(warm)
@@ -328,7 +328,7 @@ class PacePlanner:
             except NoSolutionFound as exc:
                 att.failures.append(f"blocks {[ld.block for ld in landings]}: {exc}")
                 if (feasible := getattr(exc, "feasible", None)) is not None:
-                    att.stalled.append((problem, s, landings, feasible))
+                    att.stalled.append((pp, s, landings, feasible))  # certified as below
                 return None
             plan, report = self.certify(pace, pp, sol, s, start_row, landings, att)
             if plan is not None:

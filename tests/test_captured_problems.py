@@ -123,3 +123,25 @@ def test_no_stall_is_taken_as_infeasible(outcomes):
 def test_the_budget_is_not_negative():
     with pytest.raises(ValueError, match="second_opinions"):
         SolverParams(second_opinions=-1)
+
+
+def test_the_compiled_kernel_iterates_as_numpy_does():
+    """The interior-point method with its iterations' array work in the compiled kernel
+    (solvers/ipm_kernel.c) and on numpy alone: the same outcome, iterations and optimum
+    on every captured problem (the two sum in different orders: equal to rounding)."""
+    from ptinto_opt.planners.optimiser.solvers import ipm, ipm_kernel
+
+    if ipm_kernel.kernel() is None:
+        pytest.skip("no compiled kernel here")
+    for r in _records():
+        prob = _problem(r)
+        lam0 = r["lam0"] if len(r["lam0"]) else None
+        args = (prob.x0, prob.p, prob.lbx, prob.ubx, prob.lbg, prob.ubg, lam0)
+        fast = ipm.DenseIPM(prob.evals).solve(*args)
+        slow = ipm.DenseIPM(prob.evals, use_kernel=False).solve(*args)
+        assert (fast.success, fast.infeasible) == (slow.success, slow.infeasible)
+        if slow.success:
+            assert fast.iterations == slow.iterations
+            np.testing.assert_allclose(fast.x, slow.x, rtol=0, atol=1e-8)
+            np.testing.assert_allclose(fast.lam, slow.lam, rtol=1e-6, atol=1e-8)
+            assert fast.f == pytest.approx(slow.f, rel=1e-12, abs=1e-12)

@@ -33,6 +33,7 @@ import sys
 import warnings
 from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
+from functools import cached_property
 from pathlib import Path
 
 import casadi as ca
@@ -92,8 +93,13 @@ class _Call:
         for i, r in enumerate(self.res):
             self._buf.set_res(i, memoryview(r.reshape(-1)))
         self.fn = fn
+        # The outputs flat, in CasADi's column-major order, and their addresses (C code
+        # reads them in place).
+        self.flat = [r.reshape(-1) for r in self.res]
+        self.addresses = [r.ctypes.data for r in self.res]
 
-    def __call__(self, *args: np.ndarray) -> list[np.ndarray]:
+    def run(self, *args: np.ndarray) -> None:
+        """Evaluate into the result buffers."""
         for buf, a in zip(self.args, args, strict=True):
             buf[:] = a
         try:
@@ -103,6 +109,9 @@ class _Call:
                                   f"{str(exc).strip().splitlines()[-1]}") from None
         if self._buf.ret():
             raise EvaluationError(f"{self.fn.name()} returned status {self._buf.ret()}")
+
+    def __call__(self, *args: np.ndarray) -> list[np.ndarray]:
+        self.run(*args)
         return [r.T.copy() for r in self.res]
 
 
@@ -255,10 +264,12 @@ class DenseEvals:
     def _misfit(self, funcs: list[ca.Function]) -> str | None:
         return _misfit(funcs, self._symbols[5], self._symbols[4].numel())
 
-    def _eval(self, which: int, *args: np.ndarray) -> list[np.ndarray]:
+    def _eval(self, which: int, *args: np.ndarray, raw: bool = False):
+        """Function ``which``'s outputs as copies, or with ``raw`` its :class:`_Call`
+        holding them."""
         calls = self._calls or self._ready()
         try:
-            return calls[which](*args)
+            return _evaluate(calls[which], args, raw)
         except EvaluationError as exc:
             if not self.compiled:
                 raise
@@ -268,7 +279,7 @@ class DenseEvals:
             self._failed += 1
             self.compiled = False
             self._calls = [_Call(fn) for fn in self._interpreted()]
-            return self._calls[which](*args)
+            return _evaluate(self._calls[which], args, raw)
 
     @property
     def compiling(self) -> bool:
@@ -287,6 +298,34 @@ class DenseEvals:
     def fg(self, x: np.ndarray, p: np.ndarray):
         f, g = self._eval(1, x, p)
         return float(f[0, 0]), g.ravel()
+
+    @cached_property
+    def jacobian_pattern(self) -> tuple[np.ndarray, np.ndarray]:
+        """The structural nonzeros of dg/dx by rows (CasADi's sparsity propagation, no
+        differentiation): row i's columns, ascending, at ``cols[ptr[i]:ptr[i + 1]]``;
+        (ptr, cols) as int64 arrays. Entries outside are exactly zero."""
+        ptr, cols = self._symbols[5].jac_sparsity(1, 0).get_crs()
+        return np.array(ptr, dtype=np.int64), np.array(cols, dtype=np.int64)
+
+    def derivatives_raw(self, x: np.ndarray, p: np.ndarray, lam: np.ndarray
+                        ) -> tuple[list[np.ndarray], list[int]]:
+        """What :meth:`derivatives` computes, in place: the outputs f, g, grad f, dg/dx
+        and H flat in CasADi's column-major order (dg/dx: ng x nx) and their addresses,
+        valid until the next evaluation of this kind (no copies)."""
+        call = self._eval(0, x, p, lam, raw=True)
+        return call.flat, call.addresses
+
+    def fg_raw(self, x: np.ndarray, p: np.ndarray) -> tuple[list[np.ndarray], list[int]]:
+        """What :meth:`fg` computes, in place, as :meth:`derivatives_raw`."""
+        call = self._eval(1, x, p, raw=True)
+        return call.flat, call.addresses
+
+
+def _evaluate(call: _Call, args: tuple, raw: bool):
+    if raw:
+        call.run(*args)
+        return call
+    return call(*args)
 
 
 def _derived(name: str, x, p, f, g, fg: ca.Function, no_curvature: tuple[int, ...] = ()

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg.lapack import dpotrf, dpotrs
 
+from ptinto_opt.planners.optimiser.solvers import ipm_kernel
 from ptinto_opt.planners.optimiser.solvers.evals import DenseEvals
 
 
@@ -79,9 +80,11 @@ def _max_step(v: np.ndarray, dv: np.ndarray, tau: float) -> float:
 class DenseIPM:
     """Interior-point solver of one problem's :class:`DenseEvals`."""
 
-    def __init__(self, evals: DenseEvals, options: IPMOptions = IPMOptions()):
+    def __init__(self, evals: DenseEvals, options: IPMOptions = IPMOptions(),
+                 use_kernel: bool = True):
         self.evals = evals
         self.opt = options
+        self.use_kernel = use_kernel  # the compiled kernel where there is one
 
     def solve(self, x0, p, lbx, ubx, lbg, ubg, lam0=None) -> IPMResult:
         """Solve from ``x0`` with parameters ``p`` and the bounds (numpy vectors);
@@ -130,6 +133,9 @@ class DenseIPM:
             z = np.maximum(z, o.mu_warm / s)
         else:
             z, s = np.ones(m), None
+        k = ipm_kernel.kernel() if self.use_kernel else None
+        if k is not None:
+            return self._solve_kernel(k, x, p, ng, idx, sign, off, z, s, cons, net)
         f, g, gf, jg, h = ev.derivatives(x, p, net(z)[:ng])
         if not _finite(f, g, gf, jg, h):
             return IPMResult(x, f, g, 0, False, "non-finite start")
@@ -215,6 +221,71 @@ class DenseIPM:
                 return IPMResult(x, f, g, it, False, "non-finite derivatives")
             c = cons(g, x)
         return self._stalled(x, f, g, o.max_iter, c, "iteration limit")
+
+    def _solve_kernel(self, k: ipm_kernel.Kernel, x0: np.ndarray, p: np.ndarray, ng: int,
+                      idx: np.ndarray, sign: np.ndarray, off: np.ndarray, z0: np.ndarray,
+                      s0: np.ndarray | None, cons, net) -> IPMResult:
+        """The iterations of :meth:`_solve` with their array work in the compiled kernel
+        (the same steps, to rounding), from ``x0`` and the multipliers ``z0`` and slacks
+        ``s0`` of the inequalities ``sign * y[idx] + off >= 0`` (None: from the start's
+        constraints)."""
+        o, ev, D = self.opt, self.evals, ipm_kernel.D
+        nx, m = x0.size, idx.size
+        gptr, gcol = ev.jacobian_pattern
+        # the inequalities' Jacobian by rows: a constraint's structural nonzeros, a bound's one
+        nnz = int(np.where(idx < ng, np.diff(gptr)[np.minimum(idx, ng - 1)], 1).sum())
+        sizes = {"x": nx, "s": m, "z": m, "xt": nx, "st": m, "c": m, "a": nnz,
+                 "L": nx * nx, "rd": nx, "rp": m, "sz": m, "sig": m, "sigrp": m, "dx": nx,
+                 "ds": m, "dz": m, "rc": m, "tm": m, "tn": nx, "lam": ng + nx,
+                 "K": nx * nx, "w": ng + nx}
+        work = np.empty(sum(sizes.values()))
+        at, views, start = work.ctypes.data, {}, 0
+        addresses = [m, nx, ng, idx.ctypes.data, sign.ctypes.data, off.ctypes.data]
+        for name in ipm_kernel.POINTERS[3:]:
+            if name in sizes:
+                views[name] = work[start:start + sizes[name]]
+                addresses.append(at + 8 * start)
+                start += sizes[name]
+            elif name == "cols":
+                sparsity = np.empty(nnz + m + 1, dtype=np.int64)  # columns, row starts
+                addresses += [sparsity.ctypes.data, sparsity.ctypes.data + 8 * nnz]
+            elif name == "gptr":
+                addresses += [gptr.ctypes.data, gcol.ctypes.data]
+        table = np.array(addresses, dtype=np.int64)
+        nums = np.zeros(len(ipm_kernel.NUMBERS))
+        nums[:4] = o.tol, o.feas_tol, o.slack_tol, o.tau_min
+        pt, dt = table.ctypes.data, nums.ctypes.data
+        x, z, c = views["x"], views["z"], views["c"]
+        x[:], z[:] = x0, z0
+        out, adr = ev.derivatives_raw(x, p, net(z)[:ng])
+        views["s"][:] = np.maximum(cons(out[1], x), o.mu_init) if s0 is None else s0
+        lam = views["lam"]
+        for it in range(o.max_iter + 1):
+            f = float(out[0][0])
+            code = k.step(pt, dt, f, adr[1], adr[2], adr[3], adr[4], it == o.max_iter)
+            if code == ipm_kernel.NON_FINITE:
+                why = "non-finite start" if it == 0 else "non-finite derivatives"
+                return IPMResult(x.copy(), f, out[1].copy(), max(it - 1, 0), False, why)
+            if code == ipm_kernel.CONVERGED:
+                return IPMResult(x.copy(), f, out[1].copy(), it, True, "converged", net(z))
+            if code == ipm_kernel.LAST:
+                break
+            if code == ipm_kernel.SINGULAR:
+                return IPMResult(x.copy(), f, out[1].copy(), it, False,
+                                 "singular Newton system")
+            for _ in range(o.max_backtracks):  # the kernel halves the step each time
+                tout, tadr = ev.fg_raw(views["xt"], p)
+                if k.measure(pt, dt, float(tout[0][0]), tadr[1]):
+                    break  # and moved to the trial point
+            else:
+                sd = float(nums[D["sd"]])
+                return self._stalled(
+                    x.copy(), f, out[1].copy(), it, c.copy(),
+                    f"line search failed (dual {nums[D['rdmax']] / sd:.1e}, primal "
+                    f"{nums[D['rpmax']]:.1e}, complementarity {nums[D['mu']]:.1e})")
+            out, adr = ev.derivatives_raw(x, p, lam[:ng])
+        return self._stalled(x.copy(), float(out[0][0]), out[1].copy(), o.max_iter,
+                             c.copy(), "iteration limit")
 
     def _stalled(self, x, f, g, it: int, c: np.ndarray, why: str) -> IPMResult:
         """A failure where the method stopped making progress at ``x`` (constraints c)."""

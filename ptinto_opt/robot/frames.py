@@ -23,6 +23,14 @@ def _transform(origin, rot, points, inverse: bool) -> np.ndarray:
     if rot.ndim == 2:
         origin = origin.reshape(origin.shape[:-1] + (1,) * (points.ndim - origin.ndim) + (3,))
         return (points - origin) @ rot if inverse else origin + points @ rot.T
+    if (points.ndim == 3 and rot.ndim == 3 and origin.ndim == 2
+            and len(points) == len(rot) == len(origin)):
+        # N poses with k points each (the checker's case): the general path's products,
+        # without its shape bookkeeping.
+        origin = origin[:, None, :]
+        if inverse:
+            return (points - origin) @ rot
+        return origin + points @ np.swapaxes(rot, -1, -2)
     lead = np.broadcast_shapes(origin.shape[:-1], rot.shape[:-2])
     if points.ndim - 1 <= len(lead):
         if inverse:

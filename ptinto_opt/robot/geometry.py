@@ -11,6 +11,7 @@ Units are SI: metres, radians, kilograms. Arrays of angles have shape ``(..., 6,
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 from math import cos, radians
 
 import numpy as np
@@ -69,28 +70,32 @@ class RobotGeometry:
         default=(0.0, radians(75.0), radians(75.0))
     )
 
-    @property
+    # Computed once per geometry (read-only): the checker and the re-sampling read them
+    # for every pace.
+    @cached_property
     def a1_sign(self) -> np.ndarray:
         """Sign of the A1 rotation about the body's +z per leg: -1 left, +1 right.
 
         A1 is positive when the foot moves ahead (+x): clockwise seen from above for the
         left legs (1-3), counter-clockwise for the right legs (4-6).
         """
-        return np.array([-1.0 if np.sin(a) > 0 else 1.0 for a in self.edge_azimuths])
+        return _frozen(np.array([-1.0 if np.sin(a) > 0 else 1.0
+                                 for a in self.edge_azimuths]))
 
-    @property
+    @cached_property
     def v1_local(self) -> np.ndarray:
         """V1 of each leg in the local (body) frame, shape (6, 3) [m]."""
         az = np.asarray(self.edge_azimuths)
         r = self.edge_radius
-        return np.stack([r * np.cos(az), r * np.sin(az), np.full(6, self.v1_z)], axis=1)
+        return _frozen(np.stack([r * np.cos(az), r * np.sin(az), np.full(6, self.v1_z)],
+                                axis=1))
 
-    @property
+    @cached_property
     def v2_local(self) -> np.ndarray:
         """V2 of each leg in the local (body) frame, shape (6, 3) [m]."""
         v = self.v1_local.copy()
         v[:, 2] = self.v2_z
-        return v
+        return _frozen(v)
 
     @property
     def mid_angles(self) -> np.ndarray:
@@ -105,6 +110,11 @@ class RobotGeometry:
     @property
     def total_mass(self) -> float:
         return self.body_mass + 6 * (self.femur_mass + self.tibia_mass)
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    a.flags.writeable = False
+    return a
 
 
 PTINTO = RobotGeometry()

@@ -14,6 +14,7 @@ where a vertical corner line of the square enters the prism (clipped against its
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -134,10 +135,11 @@ def segment_depths(a: np.ndarray, b: np.ndarray, terrain: Terrain, tol: float = 
     return depth, block
 
 
+@lru_cache(maxsize=8)
 def prism_local(geo: RobotGeometry = PTINTO) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The body prism in the local frame: its 12 vertices (bottom hexagon, then top, each
     counter-clockwise), its 18 edges as vertex index pairs, and its 8 faces as half-spaces
-    n . r <= c, (8, 4) rows (n, c)."""
+    n . r <= c, (8, 4) rows (n, c); computed once per geometry (read-only arrays)."""
     az = np.sort(np.asarray(geo.edge_azimuths))
     ring = geo.edge_radius * np.stack([np.cos(az), np.sin(az)], axis=1)
     h = geo.body_half_height
@@ -149,6 +151,8 @@ def prism_local(geo: RobotGeometry = PTINTO) -> tuple[np.ndarray, np.ndarray, np
     normal = np.c_[side[:, 1], -side[:, 0]] / np.hypot(side[:, 0], side[:, 1])[:, None]
     faces = np.concatenate([np.c_[normal, np.zeros(6), (normal * ring).sum(axis=1)],
                             [[0.0, 0.0, -1.0, h], [0.0, 0.0, 1.0, h]]])
+    for a in (verts, edges, faces):
+        a.flags.writeable = False
     return verts, edges, faces
 
 

@@ -33,6 +33,7 @@ import sys
 import warnings
 from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
+from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
 
@@ -230,6 +231,7 @@ class DenseEvals:
         self._failed = 0  # compiled evaluations that failed
         self._names = [f"{name}_{k}" for k in ("all", "fg")]
         self._calls: list[_Call] | None = None
+        self._native: Native | bool | None = None  # None: not looked up; False: none
         # The values function determines the derived ones: its serialisation (with what
         # else shapes the library) keys the cache, so a cached library loads without
         # differentiating anything.
@@ -299,6 +301,17 @@ class DenseEvals:
         f, g = self._eval(1, x, p)
         return float(f[0, 0]), g.ravel()
 
+    def native(self) -> Native | None:
+        """The compiled functions' C entry points for C code that evaluates them itself
+        (:mod:`.ipm_kernel`), their results in the buffers :meth:`derivatives_raw` and
+        :meth:`fg_raw` return; None without compiled evaluations."""
+        calls = self._calls or self._ready()
+        if not self.compiled:
+            return None
+        if self._native is None:
+            self._native = _native(self._library.lib, self._names, calls) or False
+        return self._native or None
+
     @cached_property
     def jacobian_pattern(self) -> tuple[np.ndarray, np.ndarray]:
         """The structural nonzeros of dg/dx by rows (CasADi's sparsity propagation, no
@@ -319,6 +332,53 @@ class DenseEvals:
         """What :meth:`fg` computes, in place, as :meth:`derivatives_raw`."""
         call = self._eval(1, x, p, raw=True)
         return call.flat, call.addresses
+
+
+@dataclass(frozen=True)
+class Native:
+    """C entry points of a library's derivatives and values functions (CasADi codegen's
+    signature ``int f(const double **arg, double **res, casadi_int *iw, double *w, int
+    mem)``) and, for each, its tables of argument and result pointers (int64; the
+    results point into the :class:`_Call` buffers, the arguments are the caller's to set)
+    and its work arrays."""
+
+    functions: tuple[int, int]
+    args: tuple[np.ndarray, np.ndarray]
+    results: tuple[np.ndarray, np.ndarray]
+    iw: tuple[np.ndarray, np.ndarray]
+    w: tuple[np.ndarray, np.ndarray]
+
+
+def _native(lib: Path | None, names: list[str], calls: list[_Call]) -> Native | None:
+    """The entry points of ``names`` in ``lib`` with results in ``calls``' buffers; None
+    where the library's number types are not int64 and double."""
+    if lib is None:
+        return None
+    try:
+        cdll = ctypes.CDLL(str(lib))
+        sizes = (cdll.evals_casadi_int_size, cdll.evals_casadi_real_size)
+        for size in sizes:
+            size.restype = ctypes.c_int
+        if [size() for size in sizes] != [8, 8]:
+            return None
+        fns, args, results, iws, ws = [], [], [], [], []
+        for name, call in zip(names, calls, strict=True):
+            work = getattr(cdll, name + "_work")
+            work.argtypes = [ctypes.POINTER(ctypes.c_int64)] * 4
+            n = [ctypes.c_int64() for _ in range(4)]
+            if work(*n):
+                return None
+            n_arg, n_res, n_iw, n_w = (max(int(v.value), 1) for v in n)
+            fns.append(ctypes.cast(getattr(cdll, name), ctypes.c_void_p).value)
+            args.append(np.zeros(max(n_arg, len(call.args)), dtype=np.int64))
+            res = np.zeros(max(n_res, len(call.addresses)), dtype=np.int64)
+            res[:len(call.addresses)] = call.addresses
+            results.append(res)
+            iws.append(np.zeros(n_iw, dtype=np.int64))
+            ws.append(np.zeros(n_w))
+    except (OSError, AttributeError):
+        return None
+    return Native(tuple(fns), tuple(args), tuple(results), tuple(iws), tuple(ws))
 
 
 def _evaluate(call: _Call, args: tuple, raw: bool):

@@ -224,11 +224,13 @@ class DenseIPM:
 
     def _solve_kernel(self, k: ipm_kernel.Kernel, x0: np.ndarray, p: np.ndarray, ng: int,
                       idx: np.ndarray, sign: np.ndarray, off: np.ndarray, z0: np.ndarray,
-                      s0: np.ndarray | None, cons, net) -> IPMResult:
+                      s0: np.ndarray | None, cons, net, on_native: bool = True
+                      ) -> IPMResult:
         """The iterations of :meth:`_solve` with their array work in the compiled kernel
         (the same steps, to rounding), from ``x0`` and the multipliers ``z0`` and slacks
         ``s0`` of the inequalities ``sign * y[idx] + off >= 0`` (None: from the start's
-        constraints)."""
+        constraints); ``on_native``: the whole loop in the kernel where the evaluations
+        are compiled."""
         o, ev, D = self.opt, self.evals, ipm_kernel.D
         nx, m = x0.size, idx.size
         gptr, gcol = ev.jacobian_pattern
@@ -260,6 +262,15 @@ class DenseIPM:
         out, adr = ev.derivatives_raw(x, p, net(z)[:ng])
         views["s"][:] = np.maximum(cons(out[1], x), o.mu_init) if s0 is None else s0
         lam = views["lam"]
+        native = ev.native() if on_native else None
+        if native is not None:
+            r = self._native_loop(k, native, pt, dt, nums, views, p, ng, net, out)
+            if r is not None:
+                return r
+            # A compiled evaluation failed: the solve again from the start, evaluated
+            # from Python, which reports the failure and falls back.
+            return self._solve_kernel(k, x0, p, ng, idx, sign, off, z0, s0, cons, net,
+                                      on_native=False)
         for it in range(o.max_iter + 1):
             f = float(out[0][0])
             code = k.step(pt, dt, f, adr[1], adr[2], adr[3], adr[4], it == o.max_iter)
@@ -286,6 +297,40 @@ class DenseIPM:
             out, adr = ev.derivatives_raw(x, p, lam[:ng])
         return self._stalled(x.copy(), float(out[0][0]), out[1].copy(), o.max_iter,
                              c.copy(), "iteration limit")
+
+    def _native_loop(self, k: ipm_kernel.Kernel, native, pt: int, dt: int,
+                     nums: np.ndarray, views: dict, p: np.ndarray, ng: int, net,
+                     out: list[np.ndarray]) -> IPMResult | None:
+        """:meth:`_solve_kernel`'s loop in the kernel, on the compiled evaluations'
+        entry points (``native``, :meth:`.evals.DenseEvals.native`), from the derivatives
+        at x in ``out``; None where a compiled evaluation failed."""
+        o, D = self.opt, ipm_kernel.D
+        x, z, c, lam = views["x"], views["z"], views["c"], views["lam"]
+        p = np.ascontiguousarray(p, dtype=float)
+        native.args[0][:3] = x.ctypes.data, p.ctypes.data, lam.ctypes.data
+        native.args[1][:2] = views["xt"].ctypes.data, p.ctypes.data
+        table = np.array([native.functions[0], *(a[0].ctypes.data for a in (
+            native.args, native.results, native.iw, native.w)), native.functions[1],
+            *(a[1].ctypes.data for a in (native.args, native.results, native.iw,
+                                         native.w)), 0], dtype=np.int64)
+        code = k.solve(pt, dt, table.ctypes.data, o.max_iter, o.max_backtracks)
+        it, f, g = int(table[-1]), float(out[0][0]), out[1].copy()
+        if code == ipm_kernel.EVALUATION:  # reported and handled on the Python path
+            return None
+        if code == ipm_kernel.NON_FINITE:
+            why = "non-finite start" if it == 0 else "non-finite derivatives"
+            return IPMResult(x.copy(), f, g, max(it - 1, 0), False, why)
+        if code == ipm_kernel.CONVERGED:
+            return IPMResult(x.copy(), f, g, it, True, "converged", net(z))
+        if code == ipm_kernel.SINGULAR:
+            return IPMResult(x.copy(), f, g, it, False, "singular Newton system")
+        if code == ipm_kernel.LINE_SEARCH:
+            sd = float(nums[D["sd"]])
+            return self._stalled(
+                x.copy(), f, g, it, c.copy(),
+                f"line search failed (dual {nums[D['rdmax']] / sd:.1e}, primal "
+                f"{nums[D['rpmax']]:.1e}, complementarity {nums[D['mu']]:.1e})")
+        return self._stalled(x.copy(), f, g, o.max_iter, c.copy(), "iteration limit")
 
     def _stalled(self, x, f, g, it: int, c: np.ndarray, why: str) -> IPMResult:
         """A failure where the method stopped making progress at ``x`` (constraints c)."""

@@ -378,3 +378,41 @@ int ipm_measure(int64_t *P, double *D, double ft, const double *gt)
     trial(P, D[D_AP]);
     return 0;
 }
+
+/* A CasADi-generated function (codegen's signature, casadi_int = int64_t). */
+typedef int (*casadi_fn)(const double **arg, double **res, int64_t *iw, double *w, int mem);
+
+enum { E_ALL, E_ALL_ARG, E_ALL_RES, E_ALL_IW, E_ALL_W, E_FG, E_FG_ARG, E_FG_RES, E_FG_IW,
+       E_FG_W, E_ITER };
+
+/* The whole iteration loop on the compiled evaluations E (the values and derivatives
+   function "all" and the values function "fg", their argument and result pointer tables
+   and work arrays: all's arguments x, p, lam and results f, g, grad f, dg/dx, H; fg's
+   arguments xt, p and results f, g), from the derivatives already evaluated at x.
+   Returns ipm_step's outcomes 1 (converged), 2 (iteration limit), 3 (singular) or 4
+   (non-finite values), 5: the line search failed, 6: an evaluation failed; the
+   iteration it ended in goes to E[E_ITER]. */
+int ipm_solve(int64_t *P, double *D, int64_t *E, int64_t max_iter, int64_t max_backtracks)
+{
+    casadi_fn all = (casadi_fn)(intptr_t)E[E_ALL], fg = (casadi_fn)(intptr_t)E[E_FG];
+    const double **all_arg = (const double **)(intptr_t)E[E_ALL_ARG];
+    double **all_res = (double **)(intptr_t)E[E_ALL_RES];
+    const double **fg_arg = (const double **)(intptr_t)E[E_FG_ARG];
+    double **fg_res = (double **)(intptr_t)E[E_FG_RES];
+    int64_t *all_iw = (int64_t *)(intptr_t)E[E_ALL_IW], *fg_iw = (int64_t *)(intptr_t)E[E_FG_IW];
+    double *all_w = (double *)(intptr_t)E[E_ALL_W], *fg_w = (double *)(intptr_t)E[E_FG_W];
+    for (int64_t it = 0; it <= max_iter; it++) {
+        E[E_ITER] = it;
+        int code = ipm_step(P, D, all_res[0][0], all_res[1], all_res[2], all_res[3],
+                            all_res[4], it == max_iter);
+        if (code) return code;
+        int accepted = 0;
+        for (int64_t b = 0; b < max_backtracks && !accepted; b++) {
+            if (fg(fg_arg, fg_res, fg_iw, fg_w, 0)) return 6;
+            accepted = ipm_measure(P, D, fg_res[0][0], fg_res[1]);
+        }
+        if (!accepted) return 5;
+        if (all(all_arg, all_res, all_iw, all_w, 0)) return 6;
+    }
+    return 2;
+}

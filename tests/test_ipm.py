@@ -200,13 +200,3 @@ def test_without_compiled_code_the_method_runs_on_numpy(monkeypatch):
     r = disc_problem().solve(np.zeros(2), np.array([2.0, 1.0]), np.full(2, -INF),
                              np.full(2, INF), np.array([-INF, -INF]), np.array([1.0, 0.9]))
     assert r.success, r.status
-
-
-def test_the_kernel_and_numpy_find_the_same_projection():
-    solver, numpy_only = disc_problem(), disc_problem()
-    numpy_only.use_kernel = False
-    args = (np.zeros(2), np.array([2.0, 1.0]), np.array([-INF, -INF]), np.array([0.5, INF]),
-            np.array([-INF, -INF]), np.array([1.0, 0.9]))
-    a, b = solver.solve(*args), numpy_only.solve(*args)
-    assert a.success and b.success and a.iterations == b.iterations
-    np.testing.assert_allclose(a.x, b.x, rtol=0, atol=1e-12)

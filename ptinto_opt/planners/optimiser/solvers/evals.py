@@ -303,8 +303,8 @@ class DenseEvals:
 
     def native(self) -> Native | None:
         """The compiled functions' C entry points for C code that evaluates them itself
-        (:mod:`.ipm_kernel`), their results in the buffers :meth:`derivatives_raw` and
-        :meth:`fg_raw` return; None without compiled evaluations."""
+        (:mod:`.ipm_kernel`), their results in the buffers :meth:`derivatives_raw` (and
+        the values function's own); None without compiled evaluations."""
         calls = self._calls or self._ready()
         if not self.compiled:
             return None
@@ -328,11 +328,6 @@ class DenseEvals:
         call = self._eval(0, x, p, lam, raw=True)
         return call.flat, call.addresses
 
-    def fg_raw(self, x: np.ndarray, p: np.ndarray) -> tuple[list[np.ndarray], list[int]]:
-        """What :meth:`fg` computes, in place, as :meth:`derivatives_raw`."""
-        call = self._eval(1, x, p, raw=True)
-        return call.flat, call.addresses
-
 
 @dataclass(frozen=True)
 class Native:
@@ -347,6 +342,18 @@ class Native:
     results: tuple[np.ndarray, np.ndarray]
     iw: tuple[np.ndarray, np.ndarray]
     w: tuple[np.ndarray, np.ndarray]
+
+    @cached_property
+    def table(self) -> np.ndarray:
+        """Both functions' entry point, argument and result tables and work arrays in
+        turn, and a last entry for the caller (ipm_kernel.c's E table)."""
+        return np.array([v for k in (0, 1) for v in (
+            self.functions[k], self.args[k].ctypes.data, self.results[k].ctypes.data,
+            self.iw[k].ctypes.data, self.w[k].ctypes.data)] + [0], dtype=np.int64)
+
+    @cached_property
+    def table_at(self) -> int:
+        return self.table.ctypes.data
 
 
 def _native(lib: Path | None, names: list[str], calls: list[_Call]) -> Native | None:

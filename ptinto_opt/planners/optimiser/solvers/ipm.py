@@ -77,6 +77,51 @@ def _max_step(v: np.ndarray, dv: np.ndarray, tau: float) -> float:
     return 1.0 if worst >= -tau else -tau / worst
 
 
+@dataclass
+class _Layout:
+    """The kernel's arrays for one set of inequalities (ipm_kernel.c's P and D tables):
+    ``views`` by name, with the addresses of x, xt and lam as ``x_at``, ``xt_at``,
+    ``lam_at``; ``off`` the bounds' offsets, set per solve."""
+
+    views: dict
+    nums: np.ndarray
+    off: np.ndarray
+    pointers: int  # the address of P
+    numbers: int  # the address of D
+    keep: tuple  # arrays P points into
+
+    @staticmethod
+    def make(ng: int, nx: int, idx: np.ndarray, sign: np.ndarray,
+             pattern: tuple[np.ndarray, np.ndarray]) -> _Layout:
+        m = idx.size
+        idx, sign, off = idx.astype(np.int64), sign.copy(), np.zeros(m)
+        gptr, gcol = pattern
+        # the inequalities' Jacobian by rows: a constraint's structural nonzeros, a bound's
+        nnz = int(np.where(idx < ng, np.diff(gptr)[np.minimum(idx, ng - 1)], 1).sum())
+        sizes = {"x": nx, "s": m, "z": m, "xt": nx, "st": m, "c": m, "a": nnz,
+                 "L": nx * nx, "rd": nx, "rp": m, "sz": m, "sig": m, "sigrp": m, "dx": nx,
+                 "ds": m, "dz": m, "rc": m, "tm": m, "tn": nx, "lam": ng + nx,
+                 "K": nx * nx, "w": ng + nx}
+        work = np.zeros(sum(sizes.values()))
+        sparsity = np.zeros(nnz + m + 1, dtype=np.int64)  # columns, row starts
+        at, views, start = work.ctypes.data, {}, 0
+        addresses = [m, nx, ng, idx.ctypes.data, sign.ctypes.data, off.ctypes.data]
+        for name in ipm_kernel.POINTERS[3:]:
+            if name in sizes:
+                views[name] = work[start:start + sizes[name]]
+                views[name + "_at"] = at + 8 * start
+                addresses.append(at + 8 * start)
+                start += sizes[name]
+            elif name == "cols":
+                addresses += [sparsity.ctypes.data, sparsity.ctypes.data + 8 * nnz]
+            elif name == "gptr":
+                addresses += [gptr.ctypes.data, gcol.ctypes.data]
+        table = np.array(addresses, dtype=np.int64)
+        nums = np.zeros(len(ipm_kernel.NUMBERS))
+        return _Layout(views, nums, off, table.ctypes.data, nums.ctypes.data,
+                       (idx, sign, work, sparsity, table, gptr, gcol))
+
+
 class DenseIPM:
     """Interior-point solver of one problem's :class:`DenseEvals`."""
 
@@ -85,6 +130,7 @@ class DenseIPM:
         self.evals = evals
         self.opt = options
         self.use_kernel = use_kernel  # the compiled kernel where there is one
+        self._layouts: dict[tuple, _Layout] = {}
 
     def solve(self, x0, p, lbx, ubx, lbg, ubg, lam0=None) -> IPMResult:
         """Solve from ``x0`` with parameters ``p`` and the bounds (numpy vectors);
@@ -115,8 +161,6 @@ class DenseIPM:
         m, ny = len(idx), ng + nx
         if m == 0:
             return IPMResult(x, np.nan, np.full(ng, np.nan), 0, False, "no inequalities")
-        jy = np.zeros((ny, nx))  # dy/dx: the Jacobian of g above the identity
-        jy[ng:] = np.eye(nx)
         yt = np.empty(ny)
 
         def cons(g, xv):
@@ -134,8 +178,15 @@ class DenseIPM:
         else:
             z, s = np.ones(m), None
         k = ipm_kernel.kernel() if self.use_kernel else None
-        if k is not None:
-            return self._solve_kernel(k, x, p, ng, idx, sign, off, z, s, cons, net)
+        native = ev.native() if k is not None else None
+        if native is not None:
+            r = self._solve_kernel(k, native, x, p, ng, idx, sign, off, z, s, cons, net)
+            if r is not None:
+                return r
+            # A compiled evaluation failed: the solve again from the start on numpy,
+            # whose evaluations report the failure and fall back to interpreted ones.
+        jy = np.zeros((ny, nx))  # dy/dx: the Jacobian of g above the identity
+        jy[ng:] = np.eye(nx)
         f, g, gf, jg, h = ev.derivatives(x, p, net(z)[:ng])
         if not _finite(f, g, gf, jg, h):
             return IPMResult(x, f, g, 0, False, "non-finite start")
@@ -222,100 +273,31 @@ class DenseIPM:
             c = cons(g, x)
         return self._stalled(x, f, g, o.max_iter, c, "iteration limit")
 
-    def _solve_kernel(self, k: ipm_kernel.Kernel, x0: np.ndarray, p: np.ndarray, ng: int,
-                      idx: np.ndarray, sign: np.ndarray, off: np.ndarray, z0: np.ndarray,
-                      s0: np.ndarray | None, cons, net, on_native: bool = True
-                      ) -> IPMResult:
-        """The iterations of :meth:`_solve` with their array work in the compiled kernel
-        (the same steps, to rounding), from ``x0`` and the multipliers ``z0`` and slacks
-        ``s0`` of the inequalities ``sign * y[idx] + off >= 0`` (None: from the start's
-        constraints); ``on_native``: the whole loop in the kernel where the evaluations
-        are compiled."""
+    def _solve_kernel(self, k: ipm_kernel.Kernel, native, x0: np.ndarray, p: np.ndarray,
+                      ng: int, idx: np.ndarray, sign: np.ndarray, off: np.ndarray,
+                      z0: np.ndarray, s0: np.ndarray | None, cons, net) -> IPMResult | None:
+        """The iterations of :meth:`_solve` in the compiled kernel, on the compiled
+        evaluations' entry points (``native``, :meth:`.evals.DenseEvals.native`): the
+        same steps, to rounding, from ``x0`` and the multipliers ``z0`` and slacks ``s0``
+        of the inequalities ``sign * y[idx] + off >= 0`` (None: from the start's
+        constraints). None where a compiled evaluation failed."""
         o, ev, D = self.opt, self.evals, ipm_kernel.D
-        nx, m = x0.size, idx.size
-        gptr, gcol = ev.jacobian_pattern
-        # the inequalities' Jacobian by rows: a constraint's structural nonzeros, a bound's one
-        nnz = int(np.where(idx < ng, np.diff(gptr)[np.minimum(idx, ng - 1)], 1).sum())
-        sizes = {"x": nx, "s": m, "z": m, "xt": nx, "st": m, "c": m, "a": nnz,
-                 "L": nx * nx, "rd": nx, "rp": m, "sz": m, "sig": m, "sigrp": m, "dx": nx,
-                 "ds": m, "dz": m, "rc": m, "tm": m, "tn": nx, "lam": ng + nx,
-                 "K": nx * nx, "w": ng + nx}
-        work = np.empty(sum(sizes.values()))
-        at, views, start = work.ctypes.data, {}, 0
-        addresses = [m, nx, ng, idx.ctypes.data, sign.ctypes.data, off.ctypes.data]
-        for name in ipm_kernel.POINTERS[3:]:
-            if name in sizes:
-                views[name] = work[start:start + sizes[name]]
-                addresses.append(at + 8 * start)
-                start += sizes[name]
-            elif name == "cols":
-                sparsity = np.empty(nnz + m + 1, dtype=np.int64)  # columns, row starts
-                addresses += [sparsity.ctypes.data, sparsity.ctypes.data + 8 * nnz]
-            elif name == "gptr":
-                addresses += [gptr.ctypes.data, gcol.ctypes.data]
-        table = np.array(addresses, dtype=np.int64)
-        nums = np.zeros(len(ipm_kernel.NUMBERS))
+        lay = self._layout(ng, idx, sign, x0.size)
+        views, nums = lay.views, lay.nums
+        lay.off[:] = off
+        nums[:] = 0.0
         nums[:4] = o.tol, o.feas_tol, o.slack_tol, o.tau_min
-        pt, dt = table.ctypes.data, nums.ctypes.data
         x, z, c = views["x"], views["z"], views["c"]
         x[:], z[:] = x0, z0
-        out, adr = ev.derivatives_raw(x, p, net(z)[:ng])
+        out, _ = ev.derivatives_raw(x, p, net(z)[:ng])  # where native's results point
         views["s"][:] = np.maximum(cons(out[1], x), o.mu_init) if s0 is None else s0
-        lam = views["lam"]
-        native = ev.native() if on_native else None
-        if native is not None:
-            r = self._native_loop(k, native, pt, dt, nums, views, p, ng, net, out)
-            if r is not None:
-                return r
-            # A compiled evaluation failed: the solve again from the start, evaluated
-            # from Python, which reports the failure and falls back.
-            return self._solve_kernel(k, x0, p, ng, idx, sign, off, z0, s0, cons, net,
-                                      on_native=False)
-        for it in range(o.max_iter + 1):
-            f = float(out[0][0])
-            code = k.step(pt, dt, f, adr[1], adr[2], adr[3], adr[4], it == o.max_iter)
-            if code == ipm_kernel.NON_FINITE:
-                why = "non-finite start" if it == 0 else "non-finite derivatives"
-                return IPMResult(x.copy(), f, out[1].copy(), max(it - 1, 0), False, why)
-            if code == ipm_kernel.CONVERGED:
-                return IPMResult(x.copy(), f, out[1].copy(), it, True, "converged", net(z))
-            if code == ipm_kernel.LAST:
-                break
-            if code == ipm_kernel.SINGULAR:
-                return IPMResult(x.copy(), f, out[1].copy(), it, False,
-                                 "singular Newton system")
-            for _ in range(o.max_backtracks):  # the kernel halves the step each time
-                tout, tadr = ev.fg_raw(views["xt"], p)
-                if k.measure(pt, dt, float(tout[0][0]), tadr[1]):
-                    break  # and moved to the trial point
-            else:
-                sd = float(nums[D["sd"]])
-                return self._stalled(
-                    x.copy(), f, out[1].copy(), it, c.copy(),
-                    f"line search failed (dual {nums[D['rdmax']] / sd:.1e}, primal "
-                    f"{nums[D['rpmax']]:.1e}, complementarity {nums[D['mu']]:.1e})")
-            out, adr = ev.derivatives_raw(x, p, lam[:ng])
-        return self._stalled(x.copy(), float(out[0][0]), out[1].copy(), o.max_iter,
-                             c.copy(), "iteration limit")
-
-    def _native_loop(self, k: ipm_kernel.Kernel, native, pt: int, dt: int,
-                     nums: np.ndarray, views: dict, p: np.ndarray, ng: int, net,
-                     out: list[np.ndarray]) -> IPMResult | None:
-        """:meth:`_solve_kernel`'s loop in the kernel, on the compiled evaluations'
-        entry points (``native``, :meth:`.evals.DenseEvals.native`), from the derivatives
-        at x in ``out``; None where a compiled evaluation failed."""
-        o, D = self.opt, ipm_kernel.D
-        x, z, c, lam = views["x"], views["z"], views["c"], views["lam"]
         p = np.ascontiguousarray(p, dtype=float)
-        native.args[0][:3] = x.ctypes.data, p.ctypes.data, lam.ctypes.data
-        native.args[1][:2] = views["xt"].ctypes.data, p.ctypes.data
-        table = np.array([native.functions[0], *(a[0].ctypes.data for a in (
-            native.args, native.results, native.iw, native.w)), native.functions[1],
-            *(a[1].ctypes.data for a in (native.args, native.results, native.iw,
-                                         native.w)), 0], dtype=np.int64)
-        code = k.solve(pt, dt, table.ctypes.data, o.max_iter, o.max_backtracks)
-        it, f, g = int(table[-1]), float(out[0][0]), out[1].copy()
-        if code == ipm_kernel.EVALUATION:  # reported and handled on the Python path
+        native.args[0][:3] = views["x_at"], p.ctypes.data, views["lam_at"]
+        native.args[1][:2] = views["xt_at"], p.ctypes.data
+        code = k.solve(lay.pointers, lay.numbers, native.table_at, o.max_iter,
+                       o.max_backtracks)
+        it, f, g = int(native.table[-1]), float(out[0][0]), out[1].copy()
+        if code == ipm_kernel.EVALUATION:
             return None
         if code == ipm_kernel.NON_FINITE:
             why = "non-finite start" if it == 0 else "non-finite derivatives"
@@ -331,6 +313,18 @@ class DenseIPM:
                 f"line search failed (dual {nums[D['rdmax']] / sd:.1e}, primal "
                 f"{nums[D['rpmax']]:.1e}, complementarity {nums[D['mu']]:.1e})")
         return self._stalled(x.copy(), f, g, o.max_iter, c.copy(), "iteration limit")
+
+    def _layout(self, ng: int, idx: np.ndarray, sign: np.ndarray, nx: int) -> _Layout:
+        """The kernel's workspace for inequalities ``idx`` (made once per set of finite
+        bounds: a problem's solves mostly share one)."""
+        key = (ng, nx, idx.tobytes(), sign.tobytes())
+        lay = self._layouts.get(key)
+        if lay is None:
+            if len(self._layouts) >= 8:
+                self._layouts.clear()
+            lay = self._layouts[key] = _Layout.make(ng, nx, idx, sign,
+                                                    self.evals.jacobian_pattern)
+        return lay
 
     def _stalled(self, x, f, g, it: int, c: np.ndarray, why: str) -> IPMResult:
         """A failure where the method stopped making progress at ``x`` (constraints c)."""

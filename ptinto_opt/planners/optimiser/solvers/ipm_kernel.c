@@ -1,11 +1,12 @@
 /* The arithmetic of one iteration of the dense interior-point method (ipm.py), in C.
 
-   The iteration's control (statuses, the line search's acceptance, warm starts) stays in
-   Python; these functions do its array work in three calls per iteration instead of some
-   sixty numpy calls, each of which costs more than its arithmetic at these sizes. They
-   follow ipm.py's expressions operation by operation; sums run in numpy's pairwise order,
-   dot and matrix products in plain order (not BLAS's), so results agree with the numpy
-   path to rounding.
+   ipm_solve runs a solve's iterations on the compiled evaluations, calling their C entry
+   points, in one call instead of some sixty numpy calls per iteration, each of which
+   costs more than its arithmetic at these sizes; the start (warm or cold) and the
+   statuses stay in Python. The functions follow ipm.py's expressions operation by
+   operation; sums run in numpy's pairwise order, dot and matrix products in plain order
+   (not BLAS's), and the Newton matrix adds both bounds of a constraint in one weight, so
+   results agree with the numpy path to rounding.
 
    A solve's state is a table of pointers and sizes P and a table of numbers D:
      P: m, nx, ng, idx, sign, off, x, s, z, xt, st, c, a, L, rd, rp, sz, sig, sigrp, dx,
@@ -15,8 +16,8 @@
         ascending); L and K nx x nx row-major; lam ng + nx; tm, tn and w workspaces of m,
         nx and ng + nx)
      D: tol, feas_tol, slack_tol, tau_min, then the outputs (see the D_ names).
-   A solve calls ipm_step, then ipm_measure on each trial point's values until it accepts
-   one (or the Python side gives up), then ipm_step at the new point. */
+   An iteration is ipm_step, then ipm_measure on each trial point's values until it
+   accepts one. */
 
 #include <math.h>
 #include <stdint.h>
@@ -188,7 +189,7 @@ static int finite_total(double f, const double *const *arr, const int64_t *len, 
    converged; 3: the Newton system stays singular; 0: a direction (dx, ds, dz) with its
    step lengths and line-search numbers in D, and the first trial point (xt, st). The
    constraints c are computed in every case but 4. */
-int ipm_step(int64_t *P, double *D, double f, const double *g, const double *gf,
+static int ipm_step(int64_t *P, double *D, double f, const double *g, const double *gf,
              const double *jg, const double *h, int last)
 {
     int64_t m = P[P_M], nx = P[P_NX], ng = P[P_NG];
@@ -351,7 +352,7 @@ static void accept(int64_t *P, const double *D)
    must reduce the infeasibility theta or the barrier objective phi; close to
    feasibility a descent direction must give Armijo decrease. Returns 1 and moves to it
    (x, s, z, lam) if it passes, else 0 and the next trial point (half the step). */
-int ipm_measure(int64_t *P, double *D, double ft, const double *gt)
+static int ipm_measure(int64_t *P, double *D, double ft, const double *gt)
 {
     int64_t m = P[P_M], ng = P[P_NG];
     double ap = D[D_AP];

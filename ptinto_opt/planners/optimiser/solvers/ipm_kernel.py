@@ -1,14 +1,14 @@
 """The interior-point iteration's array work compiled from C (``ipm_kernel.c``).
 
 An iteration of :mod:`.ipm` is some sixty numpy calls on arrays of a few hundred
-entries, whose per-call overhead, not their arithmetic, is its cost; the kernel does the
-same work in one call, and one per trial point of the line search; on compiled
-evaluations it runs the whole loop, calling them itself. It is compiled once
+entries, whose per-call overhead, not their arithmetic, is its cost; on compiled
+evaluations the kernel runs the whole loop, calling their C entry points itself, in one
+call per solve. It is compiled once
 per machine (under a second) into the cache of the compiled evaluations
 (:mod:`.libcache`: the same trust rules), keyed by a hash of its source, the compiler
 and the platform. Without a compiler, with ``PTINTO_OPT_COMPILE=0`` or where building or
 loading fails (with a warning), :func:`kernel` is None and the method runs on numpy
-alone.
+alone, as it does on interpreted evaluations.
 """
 
 from __future__ import annotations
@@ -39,18 +39,16 @@ POINTERS = ("idx", "sign", "off", "x", "s", "z", "xt", "st", "c", "a", "L", "rd"
 NUMBERS = ("tol", "feas_tol", "slack_tol", "tau_min", "mu", "sd", "rdmax", "rpmax", "mu_t",
            "ap", "ad", "theta0", "phi0", "dphi", "delta", "cmin", "theta_max", "f_type")
 D = {name: i for i, name in enumerate(NUMBERS)}
-# ipm_step's outcomes, and ipm_solve's two more
-STEP, CONVERGED, LAST, SINGULAR, NON_FINITE, LINE_SEARCH, EVALUATION = 0, 1, 2, 3, 4, 5, 6
+# ipm_solve's outcomes
+CONVERGED, LAST, SINGULAR, NON_FINITE, LINE_SEARCH, EVALUATION = 1, 2, 3, 4, 5, 6
 
 _LOADED: list[Kernel | None] = []  # per process: the kernel, or None once refused
 
 
 @dataclass(frozen=True)
 class Kernel:
-    """The kernel's functions (ctypes, arguments as ipm_kernel.c declares them)."""
+    """The kernel's entry point (ctypes, arguments as ipm_kernel.c declares them)."""
 
-    step: ctypes._CFuncPtr
-    measure: ctypes._CFuncPtr
     solve: ctypes._CFuncPtr
 
 
@@ -113,9 +111,7 @@ def _build(cc: str, stem: Path) -> Path | None:
 
 
 def _bind(lib: ctypes.CDLL) -> Kernel:
-    vp, d, i = ctypes.c_void_p, ctypes.c_double, ctypes.c_int
-    step, measure, solve = lib.ipm_step, lib.ipm_measure, lib.ipm_solve
-    step.argtypes, step.restype = [vp, vp, d, vp, vp, vp, vp, i], i
-    measure.argtypes, measure.restype = [vp, vp, d, vp], i
-    solve.argtypes, solve.restype = [vp, vp, vp, ctypes.c_int64, ctypes.c_int64], i
-    return Kernel(step, measure, solve)
+    vp, i64 = ctypes.c_void_p, ctypes.c_int64
+    solve = lib.ipm_solve
+    solve.argtypes, solve.restype = [vp, vp, vp, i64, i64], ctypes.c_int
+    return Kernel(solve)

@@ -102,7 +102,7 @@ def test_ipopt_outcomes_as_recorded(outcomes):
 
 @pytest.mark.slow
 def test_compiled_ipopt_solves_as_interpreted_ipopt(outcomes):
-    compiling = evals.compile_enabled() and evals._compiler() is not None
+    compiling = evals.compile_enabled() and evals.compiler() is not None
     assert all(o["compiled"] is compiling for o in outcomes)
     assert ([o["ipopt"] is not None for o in outcomes]
             == [o["ipopt_interpreted"] is not None for o in outcomes])

@@ -20,7 +20,7 @@ from ptinto_opt.notices import show_notices
 from ptinto_opt.planners.optimiser.solvers import evals
 
 ROOT = Path(__file__).resolve().parent.parent
-pytestmark = pytest.mark.skipif(evals._compiler() is None, reason="needs a C compiler")
+pytestmark = pytest.mark.skipif(evals.compiler() is None, reason="needs a C compiler")
 COMPILE = """
 import sys
 sys.path.insert(0, "tests")
@@ -103,7 +103,7 @@ def test_the_next_run_removes_what_killed_compiles_left_and_keeps_a_live_ones(tm
         # a process id in use by another process than the one that made the directory
         reused = cache / f"small-z.{os.getpid()}-1.q9w8e7r6.build"
         reused.mkdir()
-        nxt = compile_in_child(cache, Path(evals._compiler()), stdout=subprocess.PIPE,
+        nxt = compile_in_child(cache, Path(evals.compiler()), stdout=subprocess.PIPE,
                                text=True)
         out, _ = nxt.communicate(timeout=300)
         assert nxt.returncode == 0 and out == "True\n"
@@ -114,7 +114,7 @@ def test_the_next_run_removes_what_killed_compiles_left_and_keeps_a_live_ones(tm
 
 
 def test_waiting_for_a_compile_is_a_notice(tmp_path, monkeypatch):
-    gcc = evals._compiler()
+    gcc = evals.compiler()
     monkeypatch.setenv("CC", str(compiler(tmp_path, "slow-cc", f'sleep 1; exec {gcc} "$@"')))
     monkeypatch.setenv("PTINTO_OPT_CACHE", str(tmp_path / "cache"))
     seen: list[str] = []

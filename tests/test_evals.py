@@ -18,7 +18,7 @@ def small_nlp():
     return x, p, f, g
 
 
-HAVE_CC = evals._compiler() is not None  # the CI machine has gcc (the test below needs it)
+HAVE_CC = evals.compiler() is not None  # the CI machine has gcc (the test below needs it)
 
 
 @pytest.mark.parametrize("compiled", [False, True])

@@ -19,7 +19,7 @@ from test_libcache import ROOT, cache, caught, later_run, recorded, same_values,
 
 from ptinto_opt.planners.optimiser.solvers import evals
 
-pytestmark = pytest.mark.skipif(evals._compiler() is None, reason="needs a C compiler")
+pytestmark = pytest.mark.skipif(evals.compiler() is None, reason="needs a C compiler")
 __all__ = ["cache", "later_run"]  # fixtures, used by name
 
 

@@ -18,7 +18,7 @@ from test_libcache import caught, forge, fresh_name, later_run
 from ptinto_opt.planners.optimiser.solvers import Ipopt, NLPBuilder, evals, ipopt_evals
 from ptinto_opt.planners.optimiser.solvers.ipopt_evals import IpoptEvals
 
-pytestmark = pytest.mark.skipif(evals._compiler() is None, reason="needs a C compiler")
+pytestmark = pytest.mark.skipif(evals.compiler() is None, reason="needs a C compiler")
 __all__ = ["later_run"]  # a fixture, used by name
 INTERPRETED = Ipopt(compiled=False)
 
@@ -94,7 +94,7 @@ def test_while_the_library_compiles_ipopt_solves_interpreted_without_waiting(cac
     release = tmp_path / "release"
     held = tmp_path / "held-cc"  # a compiler that waits for `release` (at most 60 s)
     held.write_text(f"#!/bin/sh\nfor _ in $(seq 600); do [ -e {release} ] && break; "
-                    f"sleep 0.1; done\nexec {evals._compiler()} \"$@\"\n")
+                    f"sleep 0.1; done\nexec {evals.compiler()} \"$@\"\n")
     held.chmod(0o700)
     monkeypatch.setenv("CC", str(held))
     prob = small()
@@ -163,7 +163,7 @@ def test_a_foreign_library_is_refused_counted_and_rebuilt(cache, tmp_path, later
     record, lib = recorded(cache)
     foreign = fresh_name(record)
     source = foreign_nlp_c(tmp_path)
-    subprocess.run([evals._compiler(), "-shared", "-fPIC", str(source), "-o", str(foreign)],
+    subprocess.run([evals.compiler(), "-shared", "-fPIC", str(source), "-o", str(foreign)],
                    check=True)
     forge(record, foreign)  # its digest is right: only its shapes tell
     prob, messages = caught(loaded)
@@ -186,7 +186,7 @@ def test_a_library_without_ipopts_functions_is_refused(cache, tmp_path, later_ru
     cg = ca.CodeGenerator("other.c", {"with_header": False})
     cg.add(ca.Function("nlp_f", [x], [ca.sumsqr(x)]))
     cg.generate(str(tmp_path) + os.sep)
-    subprocess.run([evals._compiler(), "-shared", "-fPIC", str(tmp_path / "other.c"), "-o",
+    subprocess.run([evals.compiler(), "-shared", "-fPIC", str(tmp_path / "other.c"), "-o",
                     str(other)], check=True)
     forge(record, other)
     prob, messages = caught(loaded)

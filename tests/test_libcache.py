@@ -25,7 +25,7 @@ from ptinto_opt.planners.optimiser.solvers import evals, libcache
 from ptinto_opt.planners.optimiser.solvers.evals import DenseEvals
 
 ROOT = Path(__file__).resolve().parent.parent
-pytestmark = pytest.mark.skipif(evals._compiler() is None, reason="needs a C compiler")
+pytestmark = pytest.mark.skipif(evals.compiler() is None, reason="needs a C compiler")
 PLANTED_C = r"""
 #include <stdio.h>
 #include <stdlib.h>
@@ -95,7 +95,7 @@ def plant(where: Path, tmp_path: Path, monkeypatch) -> Path:
     """A library whose constructor leaves a mark, compiled to ``where``; the mark."""
     source = tmp_path / "planted.c"
     source.write_text(PLANTED_C)
-    subprocess.run([evals._compiler(), "-shared", "-fPIC", str(source), "-o", str(where)],
+    subprocess.run([evals.compiler(), "-shared", "-fPIC", str(source), "-o", str(where)],
                    check=True)
     mark = tmp_path / "planted-ran"
     monkeypatch.setenv("PTINTO_TEST_PLANTED", str(mark))
@@ -287,7 +287,7 @@ def test_a_foreign_library_with_the_right_names_but_other_shapes_is_refused(cach
     record, lib = recorded(cache)
     foreign = fresh_name(record)
     source = foreign_c(tmp_path, "small")
-    subprocess.run([evals._compiler(), "-shared", "-fPIC", str(source), "-o", str(foreign)],
+    subprocess.run([evals.compiler(), "-shared", "-fPIC", str(source), "-o", str(foreign)],
                    check=True)
     forge(record, foreign)  # its digest is right: only its shapes tell
     ev, messages = caught(loaded)

@@ -168,7 +168,7 @@ def test_prepare_loads_compiled_evaluations_for_every_pace_problem(monkeypatch):
     from ptinto_opt.planners.optimiser.solvers import evals as evals_module
     from ptinto_opt.planners.optimiser.solvers.ipopt_evals import IpoptEvals
 
-    assert prepare() is (evals_module._compiler() is not None)
+    assert prepare() is (evals_module.compiler() is not None)
     problems = pace_problems(DEFAULT_PARAMS.formulation)
     assert problems  # the loop below checks something
     for pp in problems.values():

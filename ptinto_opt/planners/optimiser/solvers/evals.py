@@ -33,8 +33,6 @@ import sys
 import warnings
 from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
-from dataclasses import dataclass
-from functools import cached_property
 from pathlib import Path
 
 import casadi as ca
@@ -43,6 +41,7 @@ import numpy as np
 from ptinto_opt.errors import EvaluationError
 from ptinto_opt.notices import notice
 from ptinto_opt.planners.optimiser.solvers import libcache
+from ptinto_opt.planners.optimiser.solvers.buffers import BufferedCall
 from ptinto_opt.planners.optimiser.solvers.libcache import cache_dir
 
 # Bumped whenever the derived functions below change, so old libraries are not loaded.
@@ -80,42 +79,6 @@ def compile_enabled(variant: bool = False) -> bool:
     return not variant or os.environ.get("PTINTO_OPT_COMPILE_VARIANTS", "1") != "0"
 
 
-class _Call:
-    """A CasADi function evaluated in place on preallocated numpy buffers (no copies
-    into DM matrices: those conversions cost more than the compiled evaluation)."""
-
-    def __init__(self, fn: ca.Function):
-        self.args = [np.zeros(fn.nnz_in(i)) for i in range(fn.n_in())]
-        # CasADi stores dense matrices column-major: a (cols, rows) array, transposed.
-        self.res = [np.zeros((fn.size2_out(i), fn.size1_out(i))) for i in range(fn.n_out())]
-        self._buf, self._run = fn.buffer()
-        for i, a in enumerate(self.args):
-            self._buf.set_arg(i, memoryview(a))
-        for i, r in enumerate(self.res):
-            self._buf.set_res(i, memoryview(r.reshape(-1)))
-        self.fn = fn
-        # The outputs flat, in CasADi's column-major order, and their addresses (C code
-        # reads them in place).
-        self.flat = [r.reshape(-1) for r in self.res]
-        self.addresses = [r.ctypes.data for r in self.res]
-
-    def run(self, *args: np.ndarray) -> None:
-        """Evaluate into the result buffers."""
-        for buf, a in zip(self.args, args, strict=True):
-            buf[:] = a
-        try:
-            self._run()
-        except RuntimeError as exc:
-            raise EvaluationError(f"{self.fn.name()}: "
-                                  f"{str(exc).strip().splitlines()[-1]}") from None
-        if self._buf.ret():
-            raise EvaluationError(f"{self.fn.name()} returned status {self._buf.ret()}")
-
-    def __call__(self, *args: np.ndarray) -> list[np.ndarray]:
-        self.run(*args)
-        return [r.T.copy() for r in self.res]
-
-
 class CompiledLibrary:
     """One problem's library of compiled functions: a verified one from the cache, else one
     generated here from ``derive()`` and compiled in the background, waited for only when
@@ -134,7 +97,7 @@ class CompiledLibrary:
         self.derived: list[ca.Function] | None = None
         if not (compile_enabled() if compile is None else compile):
             return
-        cc = _compiler()
+        cc = compiler()
         if cc is None:
             warnings.warn(f"no C compiler found: {_SLOW}", stacklevel=3)
             return
@@ -226,12 +189,12 @@ class DenseEvals:
     def __init__(self, name: str, x: ca.SX, p: ca.SX, f: ca.SX, g: ca.SX,
                  compile: bool | None = None, no_curvature: tuple[int, ...] = ()):
         fg = ca.Function(f"{name}_fg", [x, p], [f, g], {"cse": True})
+        self.values_function = fg  # f and g of (x, p), as CasADi builds them
         self._symbols = (name, x, p, f, g, fg, tuple(no_curvature))
         self.compiled = False
         self._failed = 0  # compiled evaluations that failed
         self._names = [f"{name}_{k}" for k in ("all", "fg")]
-        self._calls: list[_Call] | None = None
-        self._native: Native | bool | None = None  # None: not looked up; False: none
+        self._calls: list[BufferedCall] | None = None
         # The values function determines the derived ones: its serialisation (with what
         # else shapes the library) keys the cache, so a cached library loads without
         # differentiating anything.
@@ -253,11 +216,11 @@ class DenseEvals:
     def _interpreted(self) -> list[ca.Function]:
         return self._library.derived or _derived(*self._symbols)
 
-    def _ready(self) -> list[_Call]:
+    def _ready(self) -> list[BufferedCall]:
         if self._calls is None:
             funcs = self._library.load(self._open, self._misfit)
             self.compiled = funcs is not None
-            self._calls = [_Call(fn) for fn in funcs or self._interpreted()]
+            self._calls = [BufferedCall(fn) for fn in funcs or self._interpreted()]
         return self._calls
 
     def _open(self, lib: Path) -> list[ca.Function]:
@@ -266,12 +229,10 @@ class DenseEvals:
     def _misfit(self, funcs: list[ca.Function]) -> str | None:
         return _misfit(funcs, self._symbols[5], self._symbols[4].numel())
 
-    def _eval(self, which: int, *args: np.ndarray, raw: bool = False):
-        """Function ``which``'s outputs as copies, or with ``raw`` its :class:`_Call`
-        holding them."""
+    def _eval(self, which: int, *args: np.ndarray, copy: bool = True) -> list[np.ndarray]:
         calls = self._calls or self._ready()
         try:
-            return _evaluate(calls[which], args, raw)
+            return calls[which](*args, copy=copy)
         except EvaluationError as exc:
             if not self.compiled:
                 raise
@@ -280,8 +241,8 @@ class DenseEvals:
                           stacklevel=3)
             self._failed += 1
             self.compiled = False
-            self._calls = [_Call(fn) for fn in self._interpreted()]
-            return _evaluate(self._calls[which], args, raw)
+            self._calls = [BufferedCall(fn) for fn in self._interpreted()]
+            return self._calls[which](*args, copy=copy)
 
     @property
     def compiling(self) -> bool:
@@ -301,98 +262,21 @@ class DenseEvals:
         f, g = self._eval(1, x, p)
         return float(f[0, 0]), g.ravel()
 
-    def native(self) -> Native | None:
-        """The compiled functions' C entry points for C code that evaluates them itself
-        (:mod:`.ipm_kernel`), their results in the buffers :meth:`derivatives_raw` (and
-        the values function's own); None without compiled evaluations."""
+    def compiled_calls(self) -> tuple[Path, list[str], list[BufferedCall]] | None:
+        """The compiled library, its functions' names and their :class:`BufferedCall` buffers
+        (derivatives, values), for C code that calls them itself; None without compiled
+        evaluations (not built, refused, or fallen back)."""
         calls = self._calls or self._ready()
-        if not self.compiled:
+        if not self.compiled or self._library.lib is None:
             return None
-        if self._native is None:
-            self._native = _native(self._library.lib, self._names, calls) or False
-        return self._native or None
-
-    @cached_property
-    def jacobian_pattern(self) -> tuple[np.ndarray, np.ndarray]:
-        """The structural nonzeros of dg/dx by rows (CasADi's sparsity propagation, no
-        differentiation): row i's columns, ascending, at ``cols[ptr[i]:ptr[i + 1]]``;
-        (ptr, cols) as int64 arrays. Entries outside are exactly zero."""
-        ptr, cols = self._symbols[5].jac_sparsity(1, 0).get_crs()
-        return np.array(ptr, dtype=np.int64), np.array(cols, dtype=np.int64)
+        return self._library.lib, self._names, calls
 
     def derivatives_raw(self, x: np.ndarray, p: np.ndarray, lam: np.ndarray
-                        ) -> tuple[list[np.ndarray], list[int]]:
+                        ) -> list[np.ndarray]:
         """What :meth:`derivatives` computes, in place: the outputs f, g, grad f, dg/dx
-        and H flat in CasADi's column-major order (dg/dx: ng x nx) and their addresses,
-        valid until the next evaluation of this kind (no copies)."""
-        call = self._eval(0, x, p, lam, raw=True)
-        return call.flat, call.addresses
-
-
-@dataclass(frozen=True)
-class Native:
-    """C entry points of a library's derivatives and values functions (CasADi codegen's
-    signature ``int f(const double **arg, double **res, casadi_int *iw, double *w, int
-    mem)``) and, for each, its tables of argument and result pointers (int64; the
-    results point into the :class:`_Call` buffers, the arguments are the caller's to set)
-    and its work arrays."""
-
-    functions: tuple[int, int]
-    args: tuple[np.ndarray, np.ndarray]
-    results: tuple[np.ndarray, np.ndarray]
-    iw: tuple[np.ndarray, np.ndarray]
-    w: tuple[np.ndarray, np.ndarray]
-
-    @cached_property
-    def table(self) -> np.ndarray:
-        """Both functions' entry point, argument and result tables and work arrays in
-        turn, and a last entry for the caller (ipm_kernel.c's E table)."""
-        return np.array([v for k in (0, 1) for v in (
-            self.functions[k], self.args[k].ctypes.data, self.results[k].ctypes.data,
-            self.iw[k].ctypes.data, self.w[k].ctypes.data)] + [0], dtype=np.int64)
-
-    @cached_property
-    def table_at(self) -> int:
-        return self.table.ctypes.data
-
-
-def _native(lib: Path | None, names: list[str], calls: list[_Call]) -> Native | None:
-    """The entry points of ``names`` in ``lib`` with results in ``calls``' buffers; None
-    where the library's number types are not int64 and double."""
-    if lib is None:
-        return None
-    try:
-        cdll = ctypes.CDLL(str(lib))
-        sizes = (cdll.evals_casadi_int_size, cdll.evals_casadi_real_size)
-        for size in sizes:
-            size.restype = ctypes.c_int
-        if [size() for size in sizes] != [8, 8]:
-            return None
-        fns, args, results, iws, ws = [], [], [], [], []
-        for name, call in zip(names, calls, strict=True):
-            work = getattr(cdll, name + "_work")
-            work.argtypes = [ctypes.POINTER(ctypes.c_int64)] * 4
-            n = [ctypes.c_int64() for _ in range(4)]
-            if work(*n):
-                return None
-            n_arg, n_res, n_iw, n_w = (max(int(v.value), 1) for v in n)
-            fns.append(ctypes.cast(getattr(cdll, name), ctypes.c_void_p).value)
-            args.append(np.zeros(max(n_arg, len(call.args)), dtype=np.int64))
-            res = np.zeros(max(n_res, len(call.addresses)), dtype=np.int64)
-            res[:len(call.addresses)] = call.addresses
-            results.append(res)
-            iws.append(np.zeros(n_iw, dtype=np.int64))
-            ws.append(np.zeros(n_w))
-    except (OSError, AttributeError):
-        return None
-    return Native(tuple(fns), tuple(args), tuple(results), tuple(iws), tuple(ws))
-
-
-def _evaluate(call: _Call, args: tuple, raw: bool):
-    if raw:
-        call.run(*args)
-        return call
-    return call(*args)
+        and H flat in CasADi's column-major order (dg/dx: ng x nx), valid until the next
+        evaluation of this kind (no copies)."""
+        return self._eval(0, x, p, lam, copy=False)
 
 
 def _derived(name: str, x, p, f, g, fg: ca.Function, no_curvature: tuple[int, ...] = ()
@@ -437,7 +321,8 @@ def _misfit(funcs: list[ca.Function], fg: ca.Function, ng: int) -> str | None:
     return None
 
 
-def _compiler() -> str | None:
+def compiler() -> str | None:
+    """The C compiler: ``$CC`` where it exists, else gcc or cc on the path, else None."""
     cc = os.environ.get("CC")
     return cc if cc and shutil.which(cc) else shutil.which("gcc") or shutil.which("cc")
 

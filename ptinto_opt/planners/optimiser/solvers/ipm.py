@@ -178,7 +178,7 @@ class DenseIPM:
         else:
             z, s = np.ones(m), None
         k = ipm_kernel.kernel() if self.use_kernel else None
-        native = ev.native() if k is not None else None
+        native = ipm_kernel.native(ev) if k is not None else None
         if native is not None:
             r = self._solve_kernel(k, native, x, p, ng, idx, sign, off, z, s, cons, net)
             if r is not None:
@@ -277,7 +277,7 @@ class DenseIPM:
                       ng: int, idx: np.ndarray, sign: np.ndarray, off: np.ndarray,
                       z0: np.ndarray, s0: np.ndarray | None, cons, net) -> IPMResult | None:
         """The iterations of :meth:`_solve` in the compiled kernel, on the compiled
-        evaluations' entry points (``native``, :meth:`.evals.DenseEvals.native`): the
+        evaluations' entry points (``native``, :func:`.ipm_kernel.native`): the
         same steps, to rounding, from ``x0`` and the multipliers ``z0`` and slacks ``s0``
         of the inequalities ``sign * y[idx] + off >= 0`` (None: from the start's
         constraints). None where a compiled evaluation failed."""
@@ -289,7 +289,7 @@ class DenseIPM:
         nums[:4] = o.tol, o.feas_tol, o.slack_tol, o.tau_min
         x, z, c = views["x"], views["z"], views["c"]
         x[:], z[:] = x0, z0
-        out, _ = ev.derivatives_raw(x, p, net(z)[:ng])  # where native's results point
+        out = ev.derivatives_raw(x, p, net(z)[:ng])  # where native's results point
         views["s"][:] = np.maximum(cons(out[1], x), o.mu_init) if s0 is None else s0
         p = np.ascontiguousarray(p, dtype=float)
         native.args[0][:3] = views["x_at"], p.ctypes.data, views["lam_at"]
@@ -322,8 +322,8 @@ class DenseIPM:
         if lay is None:
             if len(self._layouts) >= 8:
                 self._layouts.clear()
-            lay = self._layouts[key] = _Layout.make(ng, nx, idx, sign,
-                                                    self.evals.jacobian_pattern)
+            lay = self._layouts[key] = _Layout.make(
+                ng, nx, idx, sign, ipm_kernel.jacobian_pattern(self.evals.values_function))
         return lay
 
     def _stalled(self, x, f, g, it: int, c: np.ndarray, why: str) -> IPMResult:

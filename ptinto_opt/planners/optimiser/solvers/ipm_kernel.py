@@ -20,11 +20,15 @@ import shutil
 import subprocess
 import sys
 import warnings
+import weakref
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
+import numpy as np
+
 from ptinto_opt.planners.optimiser.solvers import libcache
-from ptinto_opt.planners.optimiser.solvers.evals import _compiler, compile_enabled
+from ptinto_opt.planners.optimiser.solvers.evals import compile_enabled, compiler
 from ptinto_opt.planners.optimiser.solvers.libcache import cache_dir
 
 SOURCE = Path(__file__).with_name("ipm_kernel.c")
@@ -43,6 +47,8 @@ D = {name: i for i, name in enumerate(NUMBERS)}
 CONVERGED, LAST, SINGULAR, NON_FINITE, LINE_SEARCH, EVALUATION = 1, 2, 3, 4, 5, 6
 
 _LOADED: list[Kernel | None] = []  # per process: the kernel, or None once refused
+# per evaluations: (the calls looked up, their entry points or None)
+_NATIVE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 @dataclass(frozen=True)
@@ -69,7 +75,7 @@ def reset() -> None:
 
 
 def _load() -> Kernel | None:
-    cc = _compiler()
+    cc = compiler()
     if cc is None:
         warnings.warn(f"no C compiler found: {_SLOW}", stacklevel=4)
         return None
@@ -115,3 +121,84 @@ def _bind(lib: ctypes.CDLL) -> Kernel:
     solve = lib.ipm_solve
     solve.argtypes, solve.restype = [vp, vp, vp, i64, i64], ctypes.c_int
     return Kernel(solve)
+
+
+def jacobian_pattern(fg) -> tuple[np.ndarray, np.ndarray]:
+    """The structural nonzeros of dg/dx of the values function ``fg(x, p) -> (f, g)``
+    by rows (CasADi's sparsity propagation, no differentiation): row i's columns,
+    ascending, at ``cols[ptr[i]:ptr[i + 1]]``; (ptr, cols) as int64 arrays. Entries
+    outside are exactly zero."""
+    ptr, cols = fg.jac_sparsity(1, 0).get_crs()
+    return np.array(ptr, dtype=np.int64), np.array(cols, dtype=np.int64)
+
+
+def native(evals) -> Native | None:
+    """The C entry points of a :class:`.evals.DenseEvals`'s compiled functions, looked up
+    once per set of loaded functions; None without compiled evaluations."""
+    entry = evals.compiled_calls()
+    if entry is None:
+        return None
+    lib, names, calls = entry
+    known = _NATIVE.get(evals)
+    if known is None or known[0] is not calls:
+        known = _NATIVE[evals] = (calls, _entry_points(lib, names, calls))
+    return known[1]
+
+
+@dataclass(frozen=True)
+class Native:
+    """C entry points of a library's derivatives and values functions (CasADi codegen's
+    signature ``int f(const double **arg, double **res, casadi_int *iw, double *w, int
+    mem)``) and, for each, its tables of argument and result pointers (int64; the
+    results point into the evaluations' own buffers, as
+    :meth:`.evals.DenseEvals.derivatives_raw` returns them; the arguments are the caller's
+    to set)
+    and its work arrays."""
+
+    functions: tuple[int, int]
+    args: tuple[np.ndarray, np.ndarray]
+    results: tuple[np.ndarray, np.ndarray]
+    iw: tuple[np.ndarray, np.ndarray]
+    w: tuple[np.ndarray, np.ndarray]
+
+    @cached_property
+    def table(self) -> np.ndarray:
+        """Both functions' entry point, argument and result tables and work arrays in
+        turn, and a last entry for the caller (ipm_kernel.c's E table)."""
+        return np.array([v for k in (0, 1) for v in (
+            self.functions[k], self.args[k].ctypes.data, self.results[k].ctypes.data,
+            self.iw[k].ctypes.data, self.w[k].ctypes.data)] + [0], dtype=np.int64)
+
+    @cached_property
+    def table_at(self) -> int:
+        return self.table.ctypes.data
+
+
+def _entry_points(lib: Path, names: list[str], calls: list) -> Native | None:
+    """The entry points of ``names`` in ``lib`` with results in ``calls``' buffers; None
+    where the library's number types are not int64 and double."""
+    try:
+        cdll = ctypes.CDLL(str(lib))
+        sizes = (cdll.evals_casadi_int_size, cdll.evals_casadi_real_size)
+        for size in sizes:
+            size.restype = ctypes.c_int
+        if [size() for size in sizes] != [8, 8]:
+            return None
+        fns, args, results, iws, ws = [], [], [], [], []
+        for name, call in zip(names, calls, strict=True):
+            work = getattr(cdll, name + "_work")
+            work.argtypes = [ctypes.POINTER(ctypes.c_int64)] * 4
+            n = [ctypes.c_int64() for _ in range(4)]
+            if work(*n):
+                return None
+            n_arg, n_res, n_iw, n_w = (max(int(v.value), 1) for v in n)
+            fns.append(ctypes.cast(getattr(cdll, name), ctypes.c_void_p).value)
+            args.append(np.zeros(max(n_arg, len(call.args)), dtype=np.int64))
+            res = np.zeros(max(n_res, len(call.addresses)), dtype=np.int64)
+            res[:len(call.addresses)] = call.addresses
+            results.append(res)
+            iws.append(np.zeros(n_iw, dtype=np.int64))
+            ws.append(np.zeros(n_w))
+    except (OSError, AttributeError):
+        return None
+    return Native(tuple(fns), tuple(args), tuple(results), tuple(iws), tuple(ws))

@@ -101,7 +101,7 @@ class _Layout:
         sizes = {"x": nx, "s": m, "z": m, "xt": nx, "st": m, "c": m, "a": nnz,
                  "L": nx * nx, "rd": nx, "rp": m, "sz": m, "sig": m, "sigrp": m, "dx": nx,
                  "ds": m, "dz": m, "rc": m, "tm": m, "tn": nx, "lam": ng + nx,
-                 "K": nx * nx, "w": ng + nx}
+                 "K": nx * nx, "w": ng + nx, "gv": int(gptr[-1])}
         work = np.zeros(sum(sizes.values()))
         sparsity = np.zeros(nnz + m + 1, dtype=np.int64)  # columns, row starts
         at, views, start = work.ctypes.data, {}, 0

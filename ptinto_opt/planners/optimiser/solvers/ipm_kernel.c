@@ -10,11 +10,11 @@
 
    A solve's state is a table of pointers and sizes P and a table of numbers D:
      P: m, nx, ng, idx, sign, off, x, s, z, xt, st, c, a, L, rd, rp, sz, sig, sigrp, dx,
-        ds, dz, rc, tm, tn, lam, K, cols, rows, gptr, gcol, w (the P_ names; a, with cols,
+        ds, dz, rc, tm, tn, lam, K, cols, rows, gptr, gcol, w, gv (the P_ names; a, with cols,
         the inequalities' Jacobian by rows, row k from rows[k] (m + 1 entries), over the
         structural nonzeros of dg/dx, row i at gcol[gptr[i]:gptr[i + 1]] (columns
-        ascending); L and K nx x nx row-major; lam ng + nx; tm, tn and w workspaces of m,
-        nx and ng + nx)
+        ascending, gv their values); L and K nx x nx row-major; lam ng + nx; tm, tn and w
+        workspaces of m, nx and ng + nx)
      D: tol, feas_tol, slack_tol, tau_min, then the outputs (see the D_ names).
    An iteration is ipm_step, then ipm_measure on each trial point's values until it
    accepts one. */
@@ -23,7 +23,7 @@
 #include <stdint.h>
 
 enum { P_M, P_NX, P_NG, P_IDX, P_SIGN, P_OFF, P_X, P_S, P_Z, P_XT, P_ST, P_C, P_A, P_L,
-       P_RD, P_RP, P_SZ, P_SIG, P_SIGRP, P_DX, P_DS, P_DZ, P_RC, P_TM, P_TN, P_LAM, P_K, P_COLS, P_ROWS, P_GPTR, P_GCOL, P_W };
+       P_RD, P_RP, P_SZ, P_SIG, P_SIGRP, P_DX, P_DS, P_DZ, P_RC, P_TM, P_TN, P_LAM, P_K, P_COLS, P_ROWS, P_GPTR, P_GCOL, P_W, P_GV };
 enum { D_TOL, D_FEAS, D_SLACK, D_TAU_MIN, D_MU, D_SD, D_RDMAX, D_RPMAX, D_MU_T, D_AP, D_AD,
        D_THETA0, D_PHI0, D_DPHI, D_DELTA, D_CMIN, D_THETA_MAX, D_FTYPE };
 
@@ -208,15 +208,17 @@ static int ipm_step(int64_t *P, double *D, double f, const double *g, const doub
     /* a = sign * dy/dx[idx] by rows: a constraint's structural nonzeros, a bound's one */
     int64_t *cols = PTR(int64_t, P_COLS), *rows = PTR(int64_t, P_ROWS);
     const int64_t *gptr = PTR(int64_t, P_GPTR), *gcol = PTR(int64_t, P_GCOL);
+    double *gv = PTR(double, P_GV);
+    for (int64_t i = 0; i < ng; i++)  /* dg/dx by rows: read once, then in order */
+        for (int64_t q = gptr[i]; q < gptr[i + 1]; q++) gv[q] = jg[gcol[q] * ng + i];
     int64_t e = 0;
     for (int64_t k = 0; k < m; k++) {
         int64_t i = idx[k];
         rows[k] = e;
         if (i < ng) {
             for (int64_t q = gptr[i]; q < gptr[i + 1]; q++) {
-                int64_t j = gcol[q];
-                a[e] = sign[k] * jg[j * ng + i];
-                cols[e++] = j;
+                a[e] = sign[k] * gv[q];
+                cols[e++] = gcol[q];
             }
         } else {
             a[e] = sign[k];
@@ -261,11 +263,12 @@ static int ipm_step(int64_t *P, double *D, double f, const double *g, const doub
     for (int64_t i = 0; i < ng; i++) {
         double wi = w[i];
         if (wi == 0.0) continue;
-        for (int64_t q = gptr[i]; q < gptr[i + 1]; q++) {
-            int64_t cq = gcol[q];
-            double jq = jg[cq * ng + i];
-            for (int64_t r = gptr[i]; r <= q; r++)  /* columns ascending: gcol[r] <= cq */
-                K[cq * nx + gcol[r]] += jq * (wi * jg[gcol[r] * ng + i]);
+        int64_t q0 = gptr[i], q1 = gptr[i + 1];
+        for (int64_t r = q0; r < q1; r++) tn[r - q0] = wi * gv[r];
+        for (int64_t q = q0; q < q1; q++) {
+            double jq = gv[q], *Kq = K + gcol[q] * nx;
+            for (int64_t r = q0; r <= q; r++)  /* columns ascending: gcol[r] <= gcol[q] */
+                Kq[gcol[r]] += jq * tn[r - q0];
         }
     }
     for (int64_t j = 0; j < nx; j++) K[j * nx + j] += w[ng + j];

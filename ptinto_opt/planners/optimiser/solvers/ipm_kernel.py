@@ -39,7 +39,7 @@ _SLOW = "the interior-point method runs on numpy alone (slower)"
 # The pointer table P of ipm_kernel.c, in order (m, nx, ng first), and the number table D.
 POINTERS = ("idx", "sign", "off", "x", "s", "z", "xt", "st", "c", "a", "L", "rd", "rp",
             "sz", "sig", "sigrp", "dx", "ds", "dz", "rc", "tm", "tn", "lam", "K", "cols",
-            "rows", "gptr", "gcol", "w")
+            "rows", "gptr", "gcol", "w", "gv")
 NUMBERS = ("tol", "feas_tol", "slack_tol", "tau_min", "mu", "sd", "rdmax", "rpmax", "mu_t",
            "ap", "ad", "theta0", "phi0", "dphi", "delta", "cmin", "theta_max", "f_type")
 D = {name: i for i, name in enumerate(NUMBERS)}

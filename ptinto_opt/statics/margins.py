@@ -4,6 +4,7 @@ the centre of mass to the nearest edge of the supported feet's convex hull, posi
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -71,6 +72,14 @@ def stability_margins(traj: Trajectory, geo: RobotGeometry = PTINTO,
     return _margins(to_world(traj.body_pos, traj.body_rot, com), traj.feet_world, traj.supp)
 
 
+def _edge(a: Point, b: Point) -> tuple[float, float, float, float]:
+    """The edge a -> b of a counter-clockwise polygon: its start corner and its unit
+    inward normal (b - a turned by +90 deg)."""
+    nx, ny = -(b[1] - a[1]), b[0] - a[0]
+    norm = math.sqrt(nx * nx + ny * ny)
+    return a[0], a[1], nx / norm, ny / norm
+
+
 def _margins(com_w: np.ndarray, feet: np.ndarray, supp: np.ndarray) -> np.ndarray:
     """Static stability margin of every row [m], (N,), from the world CoM (N, 2 or 3), the
     world feet (N, k, 2 or 3) and the supports (N, k)."""
@@ -88,17 +97,17 @@ def _margins(com_w: np.ndarray, feet: np.ndarray, supp: np.ndarray) -> np.ndarra
     # the most edges by repeating the first edge, which leaves the minimum unchanged. A
     # run without a polygon gets a dummy edge, and -inf at the end. The inward normal of
     # the edge a -> b of a counter-clockwise polygon is b - a turned by +90 deg.
+    # The normals made unit in Python floats: the same IEEE operations as numpy's on a
+    # table this small, without its per-call cost.
     width = max(1, *(len(h) for h in hulls))
     table = []
     for h in hulls:
         if len(h) < 3:
             table.append([(0.0, 0.0, 1.0, 0.0)] * width)
         else:
-            edges = [(*a, -(b[1] - a[1]), b[0] - a[0])
-                     for a, b in zip(h, h[1:] + h[:1], strict=True)]
+            edges = [_edge(a, b) for a, b in zip(h, h[1:] + h[:1], strict=True)]
             table.append(edges + edges[:1] * (width - len(h)))
-    edge = np.array(table)  # (run, edge, corner x y / normal x y)
-    edge[..., 2:] /= np.sqrt(edge[..., 2] ** 2 + edge[..., 3] ** 2)[..., None]
+    edge = np.array(table)  # (run, edge, corner x y / unit normal x y)
     # Each row against its run's edges: the signed distances of its CoM along the normals.
     lengths = [b - a for a, b in zip(starts, [*starts[1:], n], strict=True)]
     e = np.repeat(edge, lengths, axis=0)  # (row, edge, 4)

@@ -54,8 +54,8 @@ def pace_rows(pace: int, segments: list[Segment | None]) -> Trajectory:
     if not segs:
         return _rows(pace, np.zeros(0, dtype=object), np.zeros((0, 3)), np.zeros((0, 3, 3)),
                      np.zeros((0, 6, 3)), np.zeros((0, 6), dtype=bool))
-    section = np.concatenate([np.full(len(sg.bodies), sg.section, dtype=object)
-                              for sg in segs])
+    section = np.repeat(np.array([sg.section for sg in segs], dtype=object),
+                        [len(sg.bodies) for sg in segs])
     return _rows(pace, section, *(np.concatenate([getattr(sg, k) for sg in segs])
                                   for k in ("bodies", "rots", "feet", "supp")))
 

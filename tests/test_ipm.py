@@ -237,3 +237,13 @@ def test_fast_planner_matches_the_ipopt_planner(terrain):
     assert fast.paces == slow.paces
     np.testing.assert_allclose(fast.trajectory.body_pos[-1], slow.trajectory.body_pos[-1],
                                atol=5e-3)
+
+
+def test_without_compiled_code_the_method_runs_on_numpy(monkeypatch):
+    from ptinto_opt.planners.optimiser.solvers import ipm_kernel
+
+    monkeypatch.setenv("PTINTO_OPT_COMPILE", "0")
+    assert ipm_kernel.kernel() is None
+    r = disc_problem().solve(np.zeros(2), np.array([2.0, 1.0]), np.full(2, -INF),
+                             np.full(2, INF), np.array([-INF, -INF]), np.array([1.0, 0.9]))
+    assert r.success, r.status

@@ -41,6 +41,7 @@ import numpy as np
 from ptinto_opt.errors import EvaluationError
 from ptinto_opt.notices import notice
 from ptinto_opt.planners.optimiser.solvers import libcache
+from ptinto_opt.planners.optimiser.solvers.buffers import BufferedCall
 from ptinto_opt.planners.optimiser.solvers.libcache import cache_dir
 
 # Bumped whenever the derived functions below change, so old libraries are not loaded.
@@ -78,34 +79,6 @@ def compile_enabled(variant: bool = False) -> bool:
     return not variant or os.environ.get("PTINTO_OPT_COMPILE_VARIANTS", "1") != "0"
 
 
-class _Call:
-    """A CasADi function evaluated in place on preallocated numpy buffers (no copies
-    into DM matrices: those conversions cost more than the compiled evaluation)."""
-
-    def __init__(self, fn: ca.Function):
-        self.args = [np.zeros(fn.nnz_in(i)) for i in range(fn.n_in())]
-        # CasADi stores dense matrices column-major: a (cols, rows) array, transposed.
-        self.res = [np.zeros((fn.size2_out(i), fn.size1_out(i))) for i in range(fn.n_out())]
-        self._buf, self._run = fn.buffer()
-        for i, a in enumerate(self.args):
-            self._buf.set_arg(i, memoryview(a))
-        for i, r in enumerate(self.res):
-            self._buf.set_res(i, memoryview(r.reshape(-1)))
-        self.fn = fn
-
-    def __call__(self, *args: np.ndarray) -> list[np.ndarray]:
-        for buf, a in zip(self.args, args, strict=True):
-            buf[:] = a
-        try:
-            self._run()
-        except RuntimeError as exc:
-            raise EvaluationError(f"{self.fn.name()}: "
-                                  f"{str(exc).strip().splitlines()[-1]}") from None
-        if self._buf.ret():
-            raise EvaluationError(f"{self.fn.name()} returned status {self._buf.ret()}")
-        return [r.T.copy() for r in self.res]
-
-
 class CompiledLibrary:
     """One problem's library of compiled functions: a verified one from the cache, else one
     generated here from ``derive()`` and compiled in the background, waited for only when
@@ -124,7 +97,7 @@ class CompiledLibrary:
         self.derived: list[ca.Function] | None = None
         if not (compile_enabled() if compile is None else compile):
             return
-        cc = _compiler()
+        cc = compiler()
         if cc is None:
             warnings.warn(f"no C compiler found: {_SLOW}", stacklevel=3)
             return
@@ -216,11 +189,12 @@ class DenseEvals:
     def __init__(self, name: str, x: ca.SX, p: ca.SX, f: ca.SX, g: ca.SX,
                  compile: bool | None = None, no_curvature: tuple[int, ...] = ()):
         fg = ca.Function(f"{name}_fg", [x, p], [f, g], {"cse": True})
+        self.values_function = fg  # f and g of (x, p), as CasADi builds them
         self._symbols = (name, x, p, f, g, fg, tuple(no_curvature))
         self.compiled = False
         self._failed = 0  # compiled evaluations that failed
         self._names = [f"{name}_{k}" for k in ("all", "fg")]
-        self._calls: list[_Call] | None = None
+        self._calls: list[BufferedCall] | None = None
         # The values function determines the derived ones: its serialisation (with what
         # else shapes the library) keys the cache, so a cached library loads without
         # differentiating anything.
@@ -242,11 +216,11 @@ class DenseEvals:
     def _interpreted(self) -> list[ca.Function]:
         return self._library.derived or _derived(*self._symbols)
 
-    def _ready(self) -> list[_Call]:
+    def _ready(self) -> list[BufferedCall]:
         if self._calls is None:
             funcs = self._library.load(self._open, self._misfit)
             self.compiled = funcs is not None
-            self._calls = [_Call(fn) for fn in funcs or self._interpreted()]
+            self._calls = [BufferedCall(fn) for fn in funcs or self._interpreted()]
         return self._calls
 
     def _open(self, lib: Path) -> list[ca.Function]:
@@ -255,10 +229,10 @@ class DenseEvals:
     def _misfit(self, funcs: list[ca.Function]) -> str | None:
         return _misfit(funcs, self._symbols[5], self._symbols[4].numel())
 
-    def _eval(self, which: int, *args: np.ndarray) -> list[np.ndarray]:
+    def _eval(self, which: int, *args: np.ndarray, copy: bool = True) -> list[np.ndarray]:
         calls = self._calls or self._ready()
         try:
-            return calls[which](*args)
+            return calls[which](*args, copy=copy)
         except EvaluationError as exc:
             if not self.compiled:
                 raise
@@ -267,8 +241,8 @@ class DenseEvals:
                           stacklevel=3)
             self._failed += 1
             self.compiled = False
-            self._calls = [_Call(fn) for fn in self._interpreted()]
-            return self._calls[which](*args)
+            self._calls = [BufferedCall(fn) for fn in self._interpreted()]
+            return self._calls[which](*args, copy=copy)
 
     @property
     def compiling(self) -> bool:
@@ -287,6 +261,22 @@ class DenseEvals:
     def fg(self, x: np.ndarray, p: np.ndarray):
         f, g = self._eval(1, x, p)
         return float(f[0, 0]), g.ravel()
+
+    def compiled_calls(self) -> tuple[Path, list[str], list[BufferedCall]] | None:
+        """The compiled library, its functions' names and their :class:`BufferedCall` buffers
+        (derivatives, values), for C code that calls them itself; None without compiled
+        evaluations (not built, refused, or fallen back)."""
+        calls = self._calls or self._ready()
+        if not self.compiled or self._library.lib is None:
+            return None
+        return self._library.lib, self._names, calls
+
+    def derivatives_raw(self, x: np.ndarray, p: np.ndarray, lam: np.ndarray
+                        ) -> list[np.ndarray]:
+        """What :meth:`derivatives` computes, in place: the outputs f, g, grad f, dg/dx
+        and H flat in CasADi's column-major order (dg/dx: ng x nx), valid until the next
+        evaluation of this kind (no copies)."""
+        return self._eval(0, x, p, lam, copy=False)
 
 
 def _derived(name: str, x, p, f, g, fg: ca.Function, no_curvature: tuple[int, ...] = ()
@@ -331,7 +321,8 @@ def _misfit(funcs: list[ca.Function], fg: ca.Function, ng: int) -> str | None:
     return None
 
 
-def _compiler() -> str | None:
+def compiler() -> str | None:
+    """The C compiler: ``$CC`` where it exists, else gcc or cc on the path, else None."""
     cc = os.environ.get("CC")
     return cc if cc and shutil.which(cc) else shutil.which("gcc") or shutil.which("cc")
 

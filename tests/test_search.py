@@ -137,16 +137,18 @@ def test_a_run_that_gets_no_further_ends_blocked_within_its_budget_saying_where(
     _certified(result, terrain)
 
 
-def test_pace_states_within_a_centimetre_and_the_same_next_swing_set_are_one_state():
+def test_pace_states_in_the_same_cells_with_the_same_next_swing_set_are_one_state():
+    grid = Search().merge_grid
     feet = np.arange(18, dtype=float).reshape(6, 3) / 10
     a = Knot(np.array([1.0, 2.0, 1.14]), 0.0, 0.0, feet)
-    b = Knot(np.array([1.001, 2.0, 1.14]), 0.0, 0.0, feet + 0.001)
-    c = Knot(np.array([1.03, 2.0, 1.14]), 0.0, 0.0, feet)
+    b = Knot(np.array([1.0 + grid / 5, 2.0, 1.14]), 0.0, 0.0, feet + grid / 5)
+    c = Knot(np.array([1.0 + grid, 2.0, 1.14]), 0.0, 0.0, feet)
     first, other = TRIPODS
-    assert state_key(a, first) == state_key(b, first)
-    assert state_key(a, first) != state_key(a, other)  # the other tripod swings next
-    assert state_key(a, first) != state_key(a, (2,))  # one leg swings next
-    assert state_key(a, first) != state_key(c, first)
+    assert state_key(a, first, grid) == state_key(b, first, grid)
+    assert state_key(a, first, grid) != state_key(a, other, grid)  # the other tripod next
+    assert state_key(a, first, grid) != state_key(a, (2,), grid)  # one leg swings next
+    assert state_key(a, first, grid) != state_key(c, first, grid)
+    assert state_key(a, first, grid / 10) != state_key(b, first, grid / 10)
 
 
 def test_a_twenty_centimetre_step_down_is_descended_without_a_posture_dead_end(plans):

@@ -267,8 +267,9 @@ def test_the_same_pose_with_another_set_to_swing_next_is_another_state():
     waved = [n for n in search.nodes if n.swing is not None and len(n.swing) == 1]
     assert sorted(n.next_swing for n in waved) == [(1,), (5,)]
     np.testing.assert_array_equal(waved[0].end.feet, waved[1].end.feet)
-    assert len({state_key(n.end, n.next_swing) for n in waved}) == 2
-    assert state_key(waved[0].end, waved[0].next_swing) in search.seen
+    grid = search.params.merge_grid
+    assert len({state_key(n.end, n.next_swing, grid) for n in waved}) == 2
+    assert state_key(waved[0].end, waved[0].next_swing, grid) in search.seen
     assert {_kind(r) for p, x, r in planner.calls if p == 4} >= {"legs 2", "legs 6"}
 
 

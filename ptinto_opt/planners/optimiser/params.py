@@ -191,6 +191,9 @@ class Search:
     wide_budget: the same budget, afresh, once widened.
     budget_progress: the advance of the furthest progress that renews the budget [m].
     short_limit: consecutive paces advancing less than one Step that make a dead end.
+    merge_grid: pace states whose body and every foot round to the same cells of this
+        grid [m], with the same swing set next, are one state (the search plans from the
+        first only): the resolution of its closed list.
     window_paces: the recent paces a run keeps in memory, which a re-plan may still
         revisit; older rows are final (streamed out when the run has a sink). At least 2.
     max_paces: paces before the run ends as ``paces_exhausted``.
@@ -206,6 +209,7 @@ class Search:
     wide_budget: int = 1800
     budget_progress: float = 0.1
     short_limit: int = 2
+    merge_grid: float = 0.01
     window_paces: int = 10
     max_paces: int = 40
     time_limit_s: float | None = None
@@ -219,6 +223,8 @@ class Search:
         if self.short_limit < 1 or self.budget < 0 or self.wide_budget < 0:
             raise ValueError("budget and wide_budget must be at least 0, short_limit at "
                              "least 1")
+        if not self.merge_grid > 0.0:
+            raise ValueError(f"merge_grid must be positive, got {self.merge_grid}")
         if self.window_paces < 2:
             raise ValueError(f"window_paces must be at least 2, got {self.window_paces}")
 

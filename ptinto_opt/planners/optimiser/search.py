@@ -1,8 +1,8 @@
 """The search over pace sequences: a weighted A* over pace states (docs/optimiser.md,
 "Search").
 
-- **States**: the end of a planned pace (:class:`Node`); states closer than 1 cm in the
-  body and every foot, with the same swing set next, are one (:func:`state_key`).
+- **States**: the end of a planned pace (:class:`Node`); states alike within
+  ``Search.merge_grid`` with the same swing set next are one (:func:`state_key`).
 - **Successors**: each state's expansions (:mod:`.expansions`), declared as data and
   tried in their order (an expansion with a gait rule: each of its swing sets in turn),
   one queue entry per state at a time; once widened, each state also works through the
@@ -121,10 +121,10 @@ def veered(intent: Intent, angle: float) -> Intent:
                   intent.body_box)
 
 
-def state_key(knot: Knot, swing: tuple[int, ...], grid: float = 0.01) -> tuple:
-    """Pace states closer than ``grid`` [m] in body position and every foot, with the same
-    set ``swing`` (0-based legs) to swing next, are one state (the search plans from the
-    first only)."""
+def state_key(knot: Knot, swing: tuple[int, ...], grid: float) -> tuple:
+    """Pace states whose body position and every foot round to the same cells of
+    ``grid`` [m] (``Search.merge_grid``), with the same set ``swing`` (0-based legs) to
+    swing next, are one state (the search plans from the first only)."""
     q = np.round(np.concatenate([knot.body, knot.feet.ravel()]) / grid).astype(int)
     return (tuple(swing), *q.tolist())
 
@@ -156,7 +156,7 @@ class PaceSearch:
         self.seq = 0  # queue tie-break: first come, first served
         self.window_root = root  # the newest node no re-plan may leave (its rows are final)
         self.best = root  # the node furthest ahead
-        self.seen = {state_key(root.end, root.next_swing)}
+        self.seen = {state_key(root.end, root.next_swing, self.params.merge_grid)}
         self.solves_at_best = self.spent()  # when the search last got further
         self.x_at_best = root.score
         self.t0 = time.perf_counter()
@@ -270,7 +270,7 @@ class PaceSearch:
             self.counters["search_dead_ends"] += 1
             node.failure = (f"{short} paces in a row advanced less than one Step")
             return None
-        key = state_key(child.end, child.next_swing)
+        key = state_key(child.end, child.next_swing, self.params.merge_grid)
         if key in self.seen:
             self.counters["search_duplicates"] += 1
             return None

@@ -26,6 +26,12 @@ def wrap_angle(a: float) -> float:
     return math.pi if w == -math.pi else w
 
 
+def half_turn_error(target: float, yaw: float) -> float:
+    """target - yaw wrapped to [-pi/2, pi/2) [rad]: the footprint is the same turned by
+    a half turn, so a route heading is held either way round."""
+    return (target - yaw + math.pi / 2) % math.pi - math.pi / 2
+
+
 @dataclass(frozen=True)
 class Goal:
     """A goal: ``y`` None is the line x >= ``x``; else the point (x, y), reached within

@@ -19,6 +19,7 @@ import math
 
 import numpy as np
 
+from ptinto_opt.navigation.goals import half_turn_error
 from ptinto_opt.robot.footprint import route_footprint
 from ptinto_opt.terrain.ground import Terrain
 
@@ -81,8 +82,7 @@ class PoseLattice:
             kern = _inside(np.stack([oa, ob], -1), turned).astype(float)
             here = steps.copy()
             for rx0, rx1, ry0, ry1, psi in avoid_poses:
-                off = (k * math.pi / self.K - psi + math.pi / 2) % math.pi - math.pi / 2
-                if abs(off) <= math.pi / self.K + 1e-9:
+                if abs(half_turn_error(k * math.pi / self.K, psi)) <= math.pi / self.K + 1e-9:
                     here |= (px >= rx0) & (px <= rx1) & (py >= ry0) & (py <= ry1)
             hit = (fftconvolve(here.astype(float), kern, mode="same") > 0.5
                    if here.any() else np.zeros((na, nb), dtype=bool))

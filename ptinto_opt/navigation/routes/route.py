@@ -7,6 +7,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ptinto_opt.navigation.goals import half_turn_error
+
 DEFAULT_LOOKAHEAD = 1.0  # [m]
 _AT = 1e-9  # [m] closer than this to a point is at it
 
@@ -77,6 +79,28 @@ class Route:
         k = int(np.searchsorted(cum, min(max(float(s), 0.0), self.length) + 1e-9,
                                 side="right")) - 1
         return float(self.headings[max(k, 0)])
+
+    def pivots(self, tol: float = 0.0) -> tuple[tuple[float, float, float], ...]:
+        """(arc length [m], heading before, heading after [rad]) of each point where the
+        route turns in place by more than ``tol`` [rad], modulo a half turn (a run of
+        points less than 1 mm apart: a pose route changes heading only so), in order;
+        none without headings."""
+        if self.headings is None or len(self.points) < 2:
+            return ()
+        cum = self._cumulative
+        seg = np.diff(cum)
+        out, k = [], 0
+        while k < len(seg):
+            j = k
+            while j < len(seg) and seg[j] <= 1e-3:
+                j += 1
+            if j > k:
+                before = float(self.headings[max(k - 1, 0)])
+                after = float(self.headings[j])
+                if abs(half_turn_error(after, before)) > tol:
+                    out.append((float(cum[k]), before, after))
+            k = j + 1
+        return tuple(out)
 
     def progress(self, xy) -> float:
         """Arc length [m] of the projection of ``xy`` onto the route (its nearest point)."""

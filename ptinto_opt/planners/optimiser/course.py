@@ -15,7 +15,7 @@ from functools import cached_property
 import numpy as np
 
 from ptinto_opt.input_limits import shown
-from ptinto_opt.navigation.goals import Goal, wrap_angle
+from ptinto_opt.navigation.goals import Goal, half_turn_error, wrap_angle
 from ptinto_opt.navigation.routes import Route
 from ptinto_opt.planners.optimiser.densify import Knot
 from ptinto_opt.planners.optimiser.setting import STRAIGHT, TURN_RADIUS, Intent
@@ -28,12 +28,6 @@ TURN_AHEAD = 0.75  # [m] paces turn toward the route's heading this far ahead of
 HEADING_TOL = math.radians(4.0)  # [rad] a route heading this close is held already
 # [m] within this of a point where the route turns in place (a pivot), paces turn there
 PIVOT_NEAR = 0.1
-
-
-def half_turn_error(target: float, yaw: float) -> float:
-    """target - yaw wrapped to [-pi/2, pi/2) [rad]: the footprint is the same turned by
-    a half turn, so a route heading is held either way round."""
-    return (target - yaw + math.pi / 2) % math.pi - math.pi / 2
 
 
 def heading_of(knot: Knot) -> float:
@@ -84,25 +78,8 @@ class WayCourse:
 
     @cached_property
     def pivots(self) -> tuple[tuple[float, float, float], ...]:
-        """(arc length [m], heading before, heading after [rad]) of each point where the
-        route turns in place by more than HEADING_TOL (a run of points less than 1 mm
-        apart: a pose route changes heading only so), in order along it."""
-        if self.headings is None or len(self.way) < 2:
-            return ()
-        seg = np.hypot(*np.diff(self.way, axis=0).T)
-        cum = np.concatenate([[0.0], np.cumsum(seg)])
-        out, k = [], 0
-        while k < len(seg):
-            j = k
-            while j < len(seg) and seg[j] <= 1e-3:
-                j += 1
-            if j > k:
-                before = float(self.headings[max(k - 1, 0)])
-                after = float(self.headings[j])
-                if abs(half_turn_error(after, before)) > HEADING_TOL:
-                    out.append((float(cum[k]), before, after))
-            k = j + 1
-        return tuple(out)
+        """The route's turns in place by more than HEADING_TOL (:meth:`Route.pivots`)."""
+        return self.route.pivots(HEADING_TOL)
 
     def _pivot_ahead(self, arc: float, yaw: float) -> tuple[float, float, float] | None:
         """The first pivot not yet behind ``arc`` [m] (nor within PIVOT_NEAR beyond it)
@@ -142,17 +119,13 @@ class WayCourse:
         at each pivot beyond that), so that turning at a pivot is progress."""
         err = 0.0 if self.goal.heading is None else self.goal.heading_error(heading_of(knot))
         err += max(0.0, abs(self.heading_error(knot, PIVOT_NEAR)) - HEADING_TOL)
-        arc = self.route.progress(np.asarray(knot.body[:2], dtype=float))
+        arc, off = self._project(np.asarray(knot.body[:2], dtype=float))
         err += sum(abs(half_turn_error(after, before)) for at, before, after in self.pivots
                    if at > arc + PIVOT_NEAR)
-        return -self.remaining(knot) - TURN_RADIUS * err
+        return -(self.length - arc + off) - TURN_RADIUS * err
 
     def reached(self, knot: Knot) -> bool:
         return self.goal.reached(knot.body[:2], heading_of(knot))
-
-    def _aim(self, xy: np.ndarray) -> np.ndarray:
-        """The point ``lookahead`` further along the way than xy's closest point."""
-        return self.route.point_at(self.route.progress(xy) + self.lookahead)
 
     def intent(self, knot: Knot) -> Intent:
         xy = np.asarray(knot.body[:2], dtype=float)
@@ -169,7 +142,8 @@ class WayCourse:
             box = None if g.is_line else _box(xy, xy, g.radius / 2)
             return Intent((0.0, 0.0), turn, box)
         arc = self.route.progress(xy)
-        aim = self._aim(xy)
+        aim = self.route.point_at(arc + self.lookahead)
+        box = None
         if (piv := self._pivot_ahead(arc, yaw)) is not None:
             # The route turns in place there (where the turned footprint fits): walk up
             # to it holding the heading, then turn on the spot.
@@ -179,18 +153,14 @@ class WayCourse:
             held = half_turn_error(piv[1], yaw)
             turn = None if abs(held) <= HEADING_TOL else yaw + held
             aim = self.route.point_at(min(arc + self.lookahead, piv[0]))
-            if piv[0] - arc < NEAR:  # not past it
-                step = aim - xy
-                n = float(np.linalg.norm(step))
-                return Intent((float(step[0] / n), float(step[1] / n)), turn,
-                              _box(xy, aim, PIVOT_NEAR / 2))
+            if piv[0] - arc < NEAR:  # no pace ends past it
+                box = _box(xy, aim, PIVOT_NEAR / 2)
         step = aim - xy
         n = float(np.linalg.norm(step))
         if n < 1e-9:
             return Intent((0.0, 0.0), turn)
         direction = (float(step[0] / n), float(step[1] / n))
-        box = None
-        if not g.is_line and to_end < NEAR:
+        if box is None and not g.is_line and to_end < NEAR:
             box = _box(xy, end, BOX_SLACK)
         return Intent(direction, turn, box)
 

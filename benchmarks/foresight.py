@@ -73,22 +73,29 @@ def expand(spec: str) -> list[str]:
     return [spec]
 
 
-def run_one(job: tuple[str, str]) -> str:
-    """Plan one terrain under one variant; its line."""
+def plan_spec(variant: str, spec: str):
+    """Plan one terrain under one variant, straight as the frontier plans it (random
+    terrains to its goal x); the run and its wall time [s]."""
     from ptinto_opt.planners.optimiser import plan, prepare
     from ptinto_opt.sweep.tasks import RANDOM_GOAL_X
     from ptinto_opt.terrain.ground import load_terrain
 
-    variant, spec = job
     params = params_of(variant)
     prepare(params)
     goal = RANDOM_GOAL_X if spec.startswith("random:") else None  # the frontier's
     t0 = time.perf_counter()
     r = plan(load_terrain(spec), params=params, goal_x=goal)
+    return r, time.perf_counter() - t0
+
+
+def run_one(job: tuple[str, str]) -> str:
+    """Plan one terrain under one variant; its line."""
+    variant, spec = job
+    r, seconds = plan_spec(variant, spec)
     e = r.extra
-    return (f"{variant} {spec}: {r.status}, {r.paces} paces, "
-            f"{time.perf_counter() - t0:.1f} s, {e['solves']} solves, most stuck "
-            f"{e['search_most_stuck']}, widened {e['search_widened']}")
+    return (f"{variant} {spec}: {r.status}, {r.paces} paces, {seconds:.1f} s, "
+            f"{e['solves']} solves, most stuck {e['search_most_stuck']}, widened "
+            f"{e['search_widened']}")
 
 
 def main(argv: list[str]) -> int:

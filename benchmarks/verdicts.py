@@ -24,33 +24,24 @@ import datetime
 import shlex
 import statistics
 import sys
-import time
 from pathlib import Path
 
 try:  # run as a script (benchmarks/ on the path), or imported as benchmarks.verdicts
-    from foresight import expand
+    from foresight import expand, plan_spec
+    from frontier import VERDICT_LIMIT_S as MAX_S  # [s] the longest a "no" may take
 except ImportError:
-    from benchmarks.foresight import expand
+    from benchmarks.foresight import expand, plan_spec
+    from benchmarks.frontier import VERDICT_LIMIT_S as MAX_S
 
 ROOT = Path(__file__).resolve().parent.parent
-MAX_S = 30.0  # [s] the longest a "no" may take
 MEDIAN_S = 10.0  # [s] the median a "no" may take
 
 
 def run_one(spec: str) -> dict:
     """Plan ``spec`` as the frontier does; its verdict, paces, wall time [s] and solves."""
-    from ptinto_opt.planners.optimiser import PlannerParams, plan, prepare
-    from ptinto_opt.planners.optimiser.params import Routing
-    from ptinto_opt.sweep.tasks import RANDOM_GOAL_X
-    from ptinto_opt.terrain.ground import load_terrain
-
-    params = PlannerParams(routing=Routing(routes=False))
-    prepare(params)
-    goal = RANDOM_GOAL_X if spec.startswith("random:") else None
-    t0 = time.perf_counter()
-    r = plan(load_terrain(spec), params=params, goal_x=goal)
-    return {"terrain": spec, "status": r.status, "paces": r.paces,
-            "wall_s": time.perf_counter() - t0, "solves": r.extra.get("solves", 0),
+    r, seconds = plan_spec("default", spec)
+    return {"terrain": spec, "status": r.status, "paces": r.paces, "wall_s": seconds,
+            "solves": r.extra.get("solves", 0),
             "widened": r.extra.get("search_widened", False)}
 
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from scipy.linalg.lapack import dpotrf, dpotrs
@@ -177,7 +178,8 @@ class DenseIPM:
             z = np.maximum(z, o.mu_warm / s)
         else:
             z, s = np.ones(m), None
-        k = ipm_kernel.kernel() if self.use_kernel else None
+        # The kernel's layout needs constraints (bounds alone: numpy's path).
+        k = ipm_kernel.kernel() if self.use_kernel and ng > 0 else None
         native = ipm_kernel.native(ev) if k is not None else None
         if native is not None:
             r = self._solve_kernel(k, native, x, p, ng, idx, sign, off, z, s, cons, net)
@@ -290,6 +292,8 @@ class DenseIPM:
         x, z, c = views["x"], views["z"], views["c"]
         x[:], z[:] = x0, z0
         out = ev.derivatives_raw(x, p, net(z)[:ng])  # where native's results point
+        if not ev.compiled:  # that first evaluation failed: native's pointers are stale
+            return None
         views["s"][:] = np.maximum(cons(out[1], x), o.mu_init) if s0 is None else s0
         p = np.ascontiguousarray(p, dtype=float)
         native.args[0][:3] = views["x_at"], p.ctypes.data, views["lam_at"]
@@ -322,9 +326,14 @@ class DenseIPM:
         if lay is None:
             if len(self._layouts) >= 8:
                 self._layouts.clear()
-            lay = self._layouts[key] = _Layout.make(
-                ng, nx, idx, sign, ipm_kernel.jacobian_pattern(self.evals.values_function))
+            lay = self._layouts[key] = _Layout.make(ng, nx, idx, sign, self._pattern)
         return lay
+
+    @cached_property
+    def _pattern(self):
+        """The constraints' Jacobian pattern (:func:`.ipm_kernel.jacobian_pattern`): the
+        evaluations' own, whatever the bounds."""
+        return ipm_kernel.jacobian_pattern(self.evals.values_function)
 
     def _stalled(self, x, f, g, it: int, c: np.ndarray, why: str) -> IPMResult:
         """A failure where the method stopped making progress at ``x`` (constraints c)."""

@@ -69,11 +69,6 @@ def kernel() -> Kernel | None:
     return _LOADED[0]
 
 
-def reset() -> None:
-    """Forget the kernel loaded or refused, as a new process starts."""
-    _LOADED.clear()
-
-
 def _load() -> Kernel | None:
     cc = compiler()
     if cc is None:
